@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from workbench.collision import Obstacle
-from workbench.robot import Robot
+from workbench.collision.checker import Obstacle
+from workbench.model.robot import Robot
 
 
 @pytest.fixture(scope="session")

@@ -13,14 +13,14 @@ from __future__ import annotations
 import threading
 from pathlib import Path
 
-from workbench.scene import Scene, SceneError, World, build_world, load_scene
+from workbench.scenes.world import Scene, SceneError, World, build_world, load_scene
 
 __all__ = ["Scene", "SceneError", "World", "build_world", "load_scene", "plan", "problem_from_scene"]
 
 
 def problem_from_scene(world: World, task: str | None = None, seed: int | None = None):
     """The scene's planning problem (or one of its named tasks) for ``world``."""
-    from workbench.problem import Problem
+    from workbench.planning.problem import Problem
 
     scene = world.scene
     if task is not None:
@@ -49,10 +49,10 @@ def plan(scene: Scene | str | Path, planner: str | None = None, *, bidirectional
          cancel: threading.Event | None = None, world: World | None = None):
     """Plan a scene's problem; settings left out come from the scene's ``planner`` section.
 
-    Returns a :class:`~workbench.problem.PlanResult` (never ``None``): its ``status`` says
+    Returns a :class:`~workbench.planning.problem.PlanResult` (never ``None``): its ``status`` says
     whether a path was found; a returned path is collision-free at the resolution.
     """
-    from workbench.planning import solve
+    from workbench.planning.solve import solve
 
     if not isinstance(scene, Scene):
         scene = load_scene(scene)

@@ -15,8 +15,8 @@ def _print_json(data) -> None:
 
 
 def cmd_info(args) -> int:
-    from workbench.robot import Robot
-    from workbench.space import ConfigurationSpace
+    from workbench.model.robot import Robot
+    from workbench.planning.space import ConfigurationSpace
 
     robot = Robot.load(args.robot)
     space = ConfigurationSpace(robot)
@@ -50,7 +50,7 @@ def cmd_info(args) -> int:
 
 def cmd_plan(args) -> int:
     import workbench
-    from workbench.problem import Status
+    from workbench.planning.problem import Status
 
     result = workbench.plan(args.scene, planner=args.planner, bidirectional=args.bidirectional, seed=args.seed,
                             time_limit=args.time_limit, task=args.task)
@@ -74,8 +74,8 @@ def cmd_plan(args) -> int:
 
 
 def cmd_analyse(args) -> int:
-    from workbench.analysis import connectivity_report, diagonal_report, free_ratio
-    from workbench.scene import build_world, load_scene
+    from workbench.analysis.cspace import connectivity_report, diagonal_report, free_ratio
+    from workbench.scenes.world import build_world, load_scene
 
     world = build_world(load_scene(args.scene))
     active = args.group
@@ -94,7 +94,7 @@ def cmd_analyse(args) -> int:
 
 
 def cmd_schema(args) -> int:
-    from workbench.scene import scene_json_schema
+    from workbench.scenes.world import scene_json_schema
 
     _print_json(scene_json_schema())
     return EXIT_OK
@@ -102,7 +102,7 @@ def cmd_schema(args) -> int:
 
 def cmd_bench(args) -> int:
     if args.targets == ["checker"]:
-        from workbench.bench_checker import format_report, run_checker_benchmark
+        from workbench.bench.checker import format_report, run_checker_benchmark
 
         report = run_checker_benchmark(configurations=args.configurations, repeats=args.repeats, seed=args.seed)
         if args.json:
@@ -111,7 +111,7 @@ def cmd_bench(args) -> int:
             print(format_report(report))
         return EXIT_OK
     if args.targets == ["load"]:
-        from workbench.load_test import format_load_report, run_load_test
+        from workbench.bench.load import format_load_report, run_load_test
 
         report = run_load_test(time_limit=args.time_limit or 0.5, seed=args.seed)
         if args.json:
@@ -119,7 +119,7 @@ def cmd_bench(args) -> int:
         else:
             print(format_load_report(report))
         return EXIT_OK if report["ok"] else EXIT_ERROR
-    from workbench.bench import run_benchmark
+    from workbench.bench.runs import run_benchmark
 
     planners = args.planner or ["rdt-connect"]
     report = run_benchmark(args.targets, planners, runs=args.runs, seed=args.seed, time_limit=args.time_limit,
@@ -146,8 +146,8 @@ def cmd_serve(args) -> int:
 
     import uvicorn
 
-    from workbench.api import Settings, create_app
-    from workbench.scene import load_scene
+    from workbench.server.api import Settings, create_app
+    from workbench.scenes.world import load_scene
 
     if args.scene:
         load_scene(args.scene)  # a SceneError names the scene before anything starts
@@ -248,8 +248,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from workbench.robot import RobotModelError
-    from workbench.scene import SceneError
+    from workbench.model.robot import RobotModelError
+    from workbench.scenes.world import SceneError
 
     args = build_parser().parse_args(argv)
     try:

@@ -1,0 +1,267 @@
+"""The engine: job life cycles of each kind, events, cancellation, failures, the queue bound,
+persistence across restarts; the store; growth batches."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+from tests.server.api_fixtures import SCENE, WAIT_S, blocked_scene, register_test_kinds, wait_for
+
+from workbench.server.engine import JOB_KINDS, Engine, JobRequestError, JobStateError, QueueFullError
+from workbench.server.kinds import GrowthTracker
+from workbench.planning.problem import PlannerGraph
+from workbench.server.store import NotFoundError, Store
+
+register_test_kinds()
+
+
+@pytest.fixture(scope="module")
+def engine(tmp_path_factory):
+    store = Store(tmp_path_factory.mktemp("engine"))
+    # niceness 0: the timing assertions must not depend on what else the machine runs
+    engine = Engine(store, max_concurrent_jobs=1, max_queued_jobs=10, warmup_scene=None, worker_niceness=0).start()
+    yield engine
+    engine.stop()
+    store.close()
+
+
+def finished(engine: Engine, job_id: str) -> dict:
+    job = engine.wait(job_id, timeout=WAIT_S)
+    assert job["state"] not in ("queued", "running"), f"job {job_id} still {job['state']}"
+    return job
+
+
+def running(engine: Engine, job_id: str) -> dict:
+    """Wait until the job runs and has reported progress once."""
+    return wait_for(lambda: (job := engine.job(job_id))["state"] == "running" and job["progress"] and job)
+
+
+# ---------------------------------------------------------------------- life cycles
+def test_plan_job_life_cycle_events_and_result(engine):
+    job = engine.submit("plan", {"time_limit": 2.0, "seed": 1}, SCENE)
+    assert job["state"] in ("queued", "running") and job["kind"] == "plan" and job["scene"] == SCENE
+    done = finished(engine, job["id"])
+    assert done["state"] == "succeeded", done["error"]
+    result = engine.result(job["id"])
+    assert result["status"] == "success" and result["seed"] == 1 and result["scene"] == SCENE
+    assert len(result["path"]) >= 2 and result["path_length"] > 0 and result["collision_checks"] > 0
+    assert done["summary"]["status"] == "success" and done["progress"]["fraction"] == 1.0
+    assert [a["name"] for a in done["artefacts"]] == ["graph.json"]
+
+    events = engine.events(job["id"])
+    assert [e["index"] for e in events] == list(range(len(events)))
+    states = [e["data"]["state"] for e in events if e["type"] == "state"]
+    assert states == ["queued", "running", "succeeded"] and events[-1]["type"] == "state"
+    growth = [e["data"] for e in events if e["type"] == "growth"]
+    assert growth, "no growth batch"
+    first = 0
+    for batch in growth:  # vertex ids are contiguous across batches
+        assert batch["first"] == first and len(batch["vertices"]) == len(batch["component"])
+        first += len(batch["vertices"])
+    assert first == result["graph_vertices"] == growth[-1]["total_vertices"]
+    assert sum(len(b["edges"]) for b in growth) == result["graph_edges"]
+    assert engine.events(job["id"], after=2) == events[3:]
+
+
+def test_plan_job_task_and_planner_parameters(engine):
+    job = engine.submit("plan", {"planner": "prm-visibility", "time_limit": 2.0, "include_graph": True}, SCENE)
+    result = engine.result(finished(engine, job["id"])["id"])
+    assert result["planner"] == "prm-visibility" and "graph" in result
+    assert len(result["graph"]["vertices"]) == result["graph_vertices"]
+
+
+def test_bench_job_writes_artefacts(engine):
+    job = engine.submit("bench", {"planners": ["rdt-connect"], "runs": 2, "time_limit": 1.0}, SCENE)
+    done = finished(engine, job["id"])
+    assert done["state"] == "succeeded", done["error"]
+    result = engine.result(job["id"])
+    assert len(result["runs"]) == 2 and result["summaries"][0]["planner"] == "rdt-connect"
+    names = {a["name"] for a in done["artefacts"]}
+    assert {"bench.json", "bench.csv", "bench_summary.csv", "bench.log"} <= names
+    path, media_type = engine.store.artefact(job["id"], "bench.csv")
+    assert media_type == "text/csv" and path.read_text().startswith("scene,planner")
+
+
+@pytest.mark.skipif("analyse" not in JOB_KINDS, reason="workbench.analysis.cspace is not available")
+def test_analyse_job(engine):
+    job = engine.submit("analyse", {"analysis": "free_ratio", "samples": 2000}, SCENE)
+    done = finished(engine, job["id"])
+    assert done["state"] == "succeeded", done["error"]
+    result = engine.result(job["id"])
+    assert result["analysis"] == "free_ratio" and result["samples"] == 2000
+    diagonal = engine.result(finished(engine, engine.submit("analyse", {"analysis": "diagonal"}, SCENE)["id"])["id"])
+    assert diagonal["diagonal"] > 0
+
+
+# ---------------------------------------------------------------------- cancellation
+def test_cancel_running_plan_stops_within_100_ms(engine):
+    job = engine.submit("plan", {"time_limit": 30.0}, blocked_scene())
+    running(engine, job["id"])
+    asked = time.perf_counter()
+    engine.cancel(job["id"])
+    done = engine.wait(job["id"], timeout=5)
+    stopped_after = time.perf_counter() - asked
+    assert done["state"] == "cancelled" and stopped_after < 0.1, stopped_after
+    assert engine.result(job["id"])["status"] == "cancelled"
+    with pytest.raises(JobStateError, match="finished already"):
+        engine.cancel(job["id"])
+
+
+def test_cancel_queued_job_and_queue_bound(engine):
+    blocker = engine.submit("test-wait", {"seconds": 30})
+    running(engine, blocker["id"])
+    engine.max_queued_jobs = 1
+    try:
+        queued = engine.submit("plan", {"time_limit": 1.0})
+        with pytest.raises(QueueFullError, match="queue is full"):
+            engine.submit("plan", {"time_limit": 1.0})
+        assert engine.cancel(queued["id"])["state"] == "cancelled"
+        with pytest.raises(JobStateError, match="no result"):
+            engine.result(queued["id"])
+    finally:
+        engine.max_queued_jobs = 10
+    engine.cancel(blocker["id"])
+    assert finished(engine, blocker["id"])["state"] == "cancelled"
+    assert engine.result(blocker["id"])["cancelled"] is True
+
+
+def test_job_that_ignores_cancel_is_stopped_and_the_worker_replaced(engine):
+    job = engine.submit("test-stubborn", {"seconds": 60})
+    running(engine, job["id"])
+    cancelled = engine.cancel(job["id"])
+    assert cancelled["state"] == "cancelled" and "worker was stopped" in cancelled["error"]
+    after = engine.submit("plan", {"time_limit": 2.0})
+    assert finished(engine, after["id"])["state"] == "succeeded"
+
+
+# ---------------------------------------------------------------------- failures
+def test_job_that_raises_fails_and_the_engine_keeps_serving(engine):
+    job = engine.submit("test-explode")
+    done = finished(engine, job["id"])
+    assert done["state"] == "failed" and done["error"] == "RuntimeError: deliberate failure in the job"
+    with pytest.raises(JobStateError, match="deliberate failure"):
+        engine.result(job["id"])
+    scene = blocked_scene()
+    scene["obstacles"].append({"name": "part", "shape": "mesh", "mesh": "no/such/part.stl"})
+    missing_mesh = finished(engine, engine.submit("plan", {"time_limit": 1.0}, scene)["id"])
+    assert missing_mesh["state"] == "failed" and "mesh file" in missing_mesh["error"]
+    assert finished(engine, engine.submit("plan", {"time_limit": 2.0})["id"])["state"] == "succeeded"
+
+
+def test_worker_crash_fails_the_job_and_a_new_worker_takes_over(engine):
+    job = engine.submit("test-crash", {"exit_code": 3})
+    done = finished(engine, job["id"])
+    assert done["state"] == "failed" and "exit code 3" in done["error"]
+    assert finished(engine, engine.submit("plan", {"time_limit": 2.0})["id"])["state"] == "succeeded"
+    assert engine.status()["workers"] == 1
+
+
+def test_invalid_submissions_are_refused_with_the_field_named(engine):
+    with pytest.raises(JobRequestError, match="kind: unknown job kind 'sleep'"):
+        engine.submit("sleep")
+    with pytest.raises(JobRequestError, match=r"unknown parameter\(s\) \['colour'\]"):
+        engine.submit("plan", {"colour": "red"})
+    with pytest.raises(JobRequestError, match="params.time_limit"):
+        engine.submit("plan", {"time_limit": 0})
+    with pytest.raises(JobRequestError, match="params.planner: unknown planner 'rrt-magic'"):
+        engine.submit("plan", {"planner": "rrt-magic"})
+    with pytest.raises(JobRequestError, match="params.task: .* has no task 'nope'"):
+        engine.submit("plan", {"task": "nope"})
+    with pytest.raises(NotFoundError, match="scene 'atlantis'"):
+        engine.submit("plan", {}, "atlantis")
+    bad = blocked_scene()
+    bad["obstacles"][0]["shape"] = "pyramid"
+    with pytest.raises(JobRequestError, match="obstacles.0.shape"):
+        engine.submit("plan", {}, bad)
+    bad = blocked_scene()
+    bad["start"] = {"A9": 0.0}
+    with pytest.raises(JobRequestError, match=r"start: unknown joint\(s\) \['A9'\]"):
+        engine.submit("plan", {}, bad)
+    with pytest.raises(NotFoundError):
+        engine.job("0123456789abcdef")
+
+
+# ---------------------------------------------------------------------- persistence
+def test_restart_keeps_results_and_interrupts_running_jobs(tmp_path):
+    engine = Engine(Store(tmp_path), max_concurrent_jobs=1, warmup_scene=None).start()
+    done = engine.submit("test-wait", {"seconds": 0.05})
+    assert finished(engine, done["id"])["state"] == "succeeded"
+    long = engine.submit("test-wait", {"seconds": 60})
+    running(engine, long["id"])
+    queued = engine.submit("test-wait", {"seconds": 1})
+    engine.stop()
+    engine.store.close()
+
+    store = Store(tmp_path)
+    assert store.get_job(done["id"])["state"] == "succeeded" and store.get_result(done["id"])["cancelled"] is False
+    for job_id, where in ((long["id"], "running"), (queued["id"], "queued")):
+        job = store.get_job(job_id)
+        assert job["state"] == "interrupted" and where in job["error"]
+        assert store.events(job_id)[-1]["data"]["state"] == "interrupted"
+    store.close()
+
+
+def test_store_marks_jobs_left_active_by_a_dead_server_interrupted(tmp_path):
+    store = Store(tmp_path)
+    job = store.create_job("plan", {}, None)
+    store.set_running(job["id"])
+    store.close()  # no engine.stop(): as if the process had been killed
+    reopened = Store(tmp_path)
+    assert reopened.interrupted_at_open == [job["id"]]
+    assert reopened.get_job(job["id"])["state"] == "interrupted"
+    reopened.close()
+
+
+def test_store_scenes_builtin_read_only_and_user_crud(tmp_path):
+    from workbench.scenes.world import parse_scene
+    from workbench.server.store import ConflictError
+
+    store = Store(tmp_path)
+    ids = {s["id"]: s["builtin"] for s in store.list_scenes()}
+    assert ids[SCENE] is True
+    scene = parse_scene(blocked_scene())
+    with pytest.raises(ConflictError, match="built-in"):
+        store.put_scene(SCENE, scene)
+    assert store.create_scene(scene)["id"] == "kr16_blocked"
+    with pytest.raises(ConflictError, match="exists already"):
+        store.create_scene(scene)
+    assert store.load_scene("kr16_blocked").obstacles[-1].name == "stop"
+    store.delete_scene("kr16_blocked")
+    with pytest.raises(NotFoundError):
+        store.get_scene("kr16_blocked")
+    store.close()
+
+
+# ---------------------------------------------------------------------- growth batches
+def _tree_graph(start_tree: int, goal_tree: int) -> PlannerGraph:
+    """Two chains, as RDT's graph() lays them out: start tree first, then the goal tree."""
+    n = start_tree + goal_tree
+    vertices = np.arange(n, dtype=float)[:, None] * np.ones((1, 2))
+    vertices[start_tree:] += 1000  # goal tree vertices are recognisable
+    edges = [(i, i - 1) for i in range(1, start_tree)] + [(start_tree + i, start_tree + i - 1) for i in range(1, goal_tree)]
+    component = np.array([0] * start_tree + [1] * goal_tree)
+    return PlannerGraph(vertices, np.array(edges, dtype=np.int64).reshape(-1, 2), component)
+
+
+def test_growth_batches_keep_vertex_ids_when_the_start_tree_grows():
+    tracker = GrowthTracker(trees=True)
+    first = tracker.batch(_tree_graph(2, 1))
+    assert first["first"] == 0 and len(first["vertices"]) == 3 and first["edges"] == [[0, 1]]
+    second = tracker.batch(_tree_graph(4, 2))  # positions of the goal tree shifted by 2
+    assert second["first"] == 3 and second["component"] == [0, 0, 1]
+    assert second["vertices"][2][0] == 1000 + 4 + 1  # the goal tree's second vertex
+    # new edges in stable ids: start tree 1-3 (new vertex 3 = position 2), 3-4, goal tree 2-5
+    assert sorted(map(tuple, second["edges"])) == [(1, 3), (2, 5), (3, 4)]
+    assert tracker.batch(_tree_graph(4, 2))["vertices"] == []
+    assert second["total_vertices"] == 6 and second["total_edges"] == 4
+
+
+def test_growth_batches_of_a_roadmap_report_new_edges_between_old_vertices():
+    tracker = GrowthTracker(trees=False)
+    vertices = np.zeros((3, 2))
+    tracker.batch(PlannerGraph(vertices, np.array([[0, 1]]), np.array([0, 0, 1])))
+    merged = tracker.batch(PlannerGraph(np.zeros((4, 2)), np.array([[0, 1], [1, 2], [2, 3]]), np.array([0, 0, 0, 0])))
+    assert merged["first"] == 3 and len(merged["vertices"]) == 1
+    assert sorted(map(tuple, merged["edges"])) == [(1, 2), (2, 3)]

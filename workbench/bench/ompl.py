@@ -1,0 +1,347 @@
+"""Side-by-side timing against OMPL's RRTConnect and PRM on the workbench's own problems.
+
+OMPL is an optional dependency (``pip install "planning-workbench[ompl]"``); it is imported
+only when a comparison runs.
+
+How the comparison is made fair
+-------------------------------
+* **Same validity test.** OMPL's state-validity callback is the workbench's
+  ``world.checker.is_valid`` (same robot model, padded obstacles, self-collision matrix), so
+  every collision check OMPL makes is counted by ``checker.counter`` like ours.
+* **Same space.** OMPL plans over the problem's active joints only, inside the same joint
+  limits; the inactive joints keep the start's values, as in our planners.
+* **Same checking density.** OMPL measures L2 distance and checks motions every
+  ``fraction * maximum extent``; we check every ``resolution`` metric units of the weighted
+  L1 metric. OMPL therefore plans in scaled coordinates ``x_i = w_i q_i`` (``w``: our joint
+  weights in metric units per joint unit), where its L2 distance is the weighted L2 distance.
+  Two motion-checking modes:
+
+  - ``"discrete"`` (default): OMPL's own ``DiscreteMotionValidator`` with a longest valid
+    segment of ``resolution / sqrt(k)`` (k active joints). Because the weighted L1 length
+    of a motion is at most ``sqrt(k)`` times its weighted L2 length, OMPL checks every
+    motion at least as densely as we do (measured on random motions: 1.3x as many checks on
+    average for the KR16, k = 6; 1.4x for the LWR, k = 7), so it is never rewarded with
+    coarser checks; this handicaps OMPL somewhat.
+  - ``"matched"``: a motion validator (Python) that checks exactly our points:
+    ``ceil(weighted L1 / resolution)`` of them, in our bisection order (end point first),
+    one ``is_valid`` call each (the validator's loop runs in Python: a small extra cost).
+
+* **Same termination and measurement.** The same time limit; time is OMPL's own
+  ``getLastPlanComputationTime`` (set-up excluded), ours ``PlanResult.planning_time_s``
+  (endpoint checks included). Neither side simplifies its path. Runs are interleaved (ours,
+  RRTConnect, PRM for each seed) so drifts in machine load hit all planners alike.
+
+What remains different
+----------------------
+* Our planners check a whole line with one batched call into the compiled checker; OMPL pays
+  a Python callback per configuration (measured and reported as
+  ``checker_us_per_call`` vs ``checker_us_per_batched_config``). A native C++ checker
+  would make OMPL faster; this compares planners *behind this workbench's checker*.
+  ``check_ratio`` (median collision checks / ours) compares the planners' work without it.
+* OMPL's RRTConnect extends by at most its range (default 0.2 x maximum extent) per step and
+  repeats steps to connect; our RDT-connect goes to the farthest free point in one line
+  check. OMPL uses its own nearest-neighbour structure (GNAT) under L2; we use weighted L1.
+* OMPL's PRM grows its roadmap until a solution appears (two threads: one grows, one checks
+  for a solution); the roadmap is rebuilt from scratch for every run.
+* OMPL's random generator can be seeded only once per process (``RNG.setSeed``): OMPL runs are
+  reproducible as a sequence within one process, not one by one.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+from typing import Callable
+
+import numpy as np
+
+from workbench.planning.local_planner import bisection_order
+from workbench.planning.problem import Problem, Termination, path_length
+
+OMPL_PLANNERS = ("RRTConnect", "PRM")
+MOTION_CHECKS = ("discrete", "matched")
+REFERENCE = "rdt-connect:bi"
+WARMUP_TIME_LIMIT = 0.2  # seconds
+
+_STATUS = {"Timeout": "timeout", "Approximate solution": "timeout", "Invalid start": "invalid_start",
+           "Invalid goal": "invalid_goal", "Abort": "cancelled"}  # OMPL's status -> ours (unsolved runs)
+_seeded = False
+
+
+class OmplMissingError(ImportError):
+    """OMPL's Python bindings are not installed."""
+
+
+def require_ompl():
+    """The ``ompl.base``, ``ompl.geometric`` and ``ompl.util`` modules, or a clear error."""
+    try:
+        from ompl import base, geometric, util
+    except ImportError as error:
+        raise OmplMissingError(
+            "the OMPL comparison needs OMPL's Python bindings: "
+            "pip install 'planning-workbench[ompl]' (or pip install 'ompl>=2.0')") from error
+    return base, geometric, util
+
+
+class OmplSetup:
+    """One problem of a world expressed for OMPL: scaled active-joint space, validity callback
+    and motion checking (see the module docstring). ``solve`` builds a fresh OMPL
+    ``SimpleSetup`` per run, so runs share no roadmap or tree."""
+
+    def __init__(self, world, problem: Problem, motion_check: str = "discrete"):
+        if motion_check not in MOTION_CHECKS:
+            raise ValueError(f"motion_check must be one of {MOTION_CHECKS}, got {motion_check!r}")
+        self.ob, self.og, self.ou = require_ompl()
+        self.ou.setLogLevel(self.ou.LOG_WARN)
+        self.world = world
+        self.problem = problem
+        self.motion_check = motion_check
+        self.active = problem.active_joints
+        weights = world.space.unit_weights[self.active]
+        # a joint that moves nothing keeps unit scale so that OMPL still samples it
+        self.scale = np.where(weights > 0, weights, 1.0)
+        self.dimension = len(self.active)
+        self.resolution = world.space.resolution
+        self.longest_segment = self.resolution / math.sqrt(self.dimension)
+        self._template = problem.start.copy()
+
+    # -- conversions between OMPL states (scaled active joints) and configurations
+    def configuration(self, state) -> np.ndarray:
+        q = self._template.copy()
+        q[self.active] = [state[i] for i in range(self.dimension)]
+        q[self.active] /= self.scale
+        return q
+
+    def _state(self, space, q: np.ndarray):
+        state = space.allocState()
+        for i, value in enumerate(q[self.active] * self.scale):
+            state[i] = float(value)
+        return state
+
+    def _space(self):
+        ob = self.ob
+        space = ob.RealVectorStateSpace(self.dimension)
+        bounds = ob.RealVectorBounds(self.dimension)
+        lower = self.world.space.lower[self.active] * self.scale
+        upper = self.world.space.upper[self.active] * self.scale
+        for i in range(self.dimension):
+            bounds.setLow(i, float(lower[i]))
+            bounds.setHigh(i, float(upper[i]))
+        space.setBounds(bounds)
+        return space
+
+    def _validity(self) -> Callable:
+        checker = self.world.checker
+        template, active, scale, dimension = self._template, self.active, self.scale, self.dimension
+
+        def is_valid(state) -> bool:
+            q = template.copy()
+            q[active] = [state[i] for i in range(dimension)]
+            q[active] /= scale
+            return checker.is_valid(q)
+
+        return is_valid
+
+    def _matched_validator(self, si, space, is_valid: Callable):
+        """Checks exactly our points of a motion (count and order), one callback each."""
+        resolution, dimension = self.resolution, self.dimension
+
+        class MatchedMotionValidator(self.ob.MotionValidator):
+            def checkMotion(self, a, b) -> bool:
+                xa = np.array([a[i] for i in range(dimension)])
+                xb = np.array([b[i] for i in range(dimension)])
+                n = max(1, math.ceil(np.abs(xb - xa).sum() / resolution - 1e-9))
+                point = space.allocState()
+                for index in bisection_order(n):
+                    x = xa + (index + 1) / n * (xb - xa)
+                    for i in range(dimension):
+                        point[i] = float(x[i])
+                    if not is_valid(point):
+                        return False
+                return True
+
+        return MatchedMotionValidator(si)
+
+    def simple_setup(self, is_valid: Callable | None = None) -> tuple:
+        """An OMPL ``SimpleSetup`` with space, validity callback (``is_valid`` replaces ours,
+        e.g. to count calls), motion checking, start and goal, but no planner yet. Returns
+        ``(setup, space, validator)``; keep ``validator`` (the matched motion validator or
+        ``None``) alive while the setup is in use."""
+        ob, og = self.ob, self.og
+        space = self._space()
+        setup = og.SimpleSetup(space)
+        is_valid = is_valid or self._validity()
+        setup.setStateValidityChecker(is_valid)
+        si = setup.getSpaceInformation()
+        si.setStateValidityCheckingResolution(self.longest_segment / space.getMaximumExtent())
+        validator = None
+        if self.motion_check == "matched":
+            validator = self._matched_validator(si, space, is_valid)
+            si.setMotionValidator(validator)
+        start = self._state(space, self.problem.start)
+        if len(self.problem.goals) == 1:
+            setup.setStartAndGoalStates(start, self._state(space, self.problem.goals[0]))
+        else:
+            setup.setStartState(start)
+            goal = ob.GoalStates(si)
+            for q in self.problem.goals:
+                goal.addState(self._state(space, q))
+            setup.setGoal(goal)
+        return setup, space, validator
+
+    def solve(self, planner: str, time_limit: float) -> dict:
+        """One OMPL run: a record with the same fields as a benchmark run."""
+        if planner not in OMPL_PLANNERS:
+            raise ValueError(f"unknown OMPL planner {planner!r}; known: {OMPL_PLANNERS}")
+        setup, _, validator = self.simple_setup()  # the validator stays referenced until we return
+        si = setup.getSpaceInformation()
+        setup.setPlanner(getattr(self.og, planner)(si))
+        setup.setup()
+        counter = self.world.checker.counter
+        checks_before = counter.configurations
+        status = setup.solve(float(time_limit))
+        elapsed = setup.getLastPlanComputationTime()
+        checks = counter.configurations - checks_before
+        solved = bool(setup.haveExactSolutionPath())
+        length = 0.0
+        if solved:
+            solution = setup.getSolutionPath()
+            path = np.array([self.configuration(solution.getState(i)) for i in range(solution.getStateCount())])
+            length = path_length(self.world.space, path)
+        return {
+            "planner": f"ompl:{planner}", "status": "success" if solved else _STATUS.get(status.asString(), "no_path"),
+            "ompl_status": status.asString(), "solved": solved, "time_s": float(elapsed),
+            "path_length": float(length), "collision_checks": int(checks), "samples": 0,
+            "iterations": 0, "graph_vertices": 0,
+        }
+
+
+def _reference_run(world, problem: Problem, time_limit: float) -> dict:
+    """Our RDT-connect, bidirectional, without shortcutting (OMPL's side is not simplified either)."""
+    from workbench.planning.planners.rdt import RDTConnect, RDTOptions
+
+    planner = RDTConnect(world.space, world.checker, RDTOptions(bidirectional=True))
+    result = planner.solve(problem, Termination.time(time_limit))
+    return {
+        "planner": REFERENCE, "status": result.status.value, "solved": result.solved,
+        "time_s": float(result.planning_time_s), "path_length": float(result.path_length),
+        "collision_checks": int(result.collision_checks), "samples": int(result.samples),
+        "iterations": int(result.iterations), "graph_vertices": int(result.graph_size),
+    }
+
+
+def checker_call_costs(world, problem: Problem, count: int = 2000, seed: int = 0) -> tuple[float, float]:
+    """Microseconds per ``is_valid`` call and per configuration of one batched call, on random
+    configurations of the problem's active joints."""
+    rng = np.random.default_rng(seed)
+    active = problem.active_joints
+    Q = np.repeat(problem.start[None, :], count, axis=0)
+    Q[:, active] = rng.uniform(world.space.lower[active], world.space.upper[active], (count, len(active)))
+    checker = world.checker
+    before = checker.counter.configurations
+    started = time.perf_counter()
+    for q in Q:
+        checker.is_valid(q)
+    per_call = (time.perf_counter() - started) / count * 1e6
+    started = time.perf_counter()
+    checker.is_valid_batch(Q)
+    per_batched = (time.perf_counter() - started) / count * 1e6
+    checker.counter.configurations = before
+    return per_call, per_batched
+
+
+def _ratio(value: float | None, reference: float | None) -> float | None:
+    return value / reference if value is not None and reference else None
+
+
+def compare(world, problem: Problem, runs: int = 10, time_limit: float = 5.0, seed: int = 0,
+            planners: tuple[str, ...] = OMPL_PLANNERS, motion_check: str = "discrete") -> dict:
+    """Solve ``problem`` ``runs`` times with our RDT-connect (bidirectional) and each OMPL
+    planner; per planner the success rate, medians of time, collision checks and path length,
+    ``time_ratio`` = its median time / ours (above 1: ours is faster) and ``check_ratio`` =
+    its median collision checks / ours (the planners' work, free of the callback overhead).
+    Our runs use seeds ``seed, seed + 1, ...``; OMPL's random generator is seeded once per
+    process (with ``seed + 1``). ``runs`` holds every run's record."""
+    global _seeded
+    setup = OmplSetup(world, problem, motion_check)
+    if not _seeded:
+        setup.ou.RNG.setSeed(int(seed) + 1)  # OMPL rejects seed 0
+        _seeded = True
+    # one unrecorded run each loads compiled code and OMPL's planners before timing starts
+    warmup = min(WARMUP_TIME_LIMIT, time_limit)
+    _reference_run(world, problem, warmup)
+    for planner in planners:
+        setup.solve(planner, warmup)
+    records: list[dict] = []
+    for run in range(runs):
+        run_problem = Problem(problem.start, problem.goal, problem.goal_set, problem.active_joints, seed + run)
+        records.append({**_reference_run(world, run_problem, time_limit), "seed": seed + run})
+        for planner in planners:
+            records.append({**setup.solve(planner, time_limit), "seed": seed + run})
+    per_call, per_batched = checker_call_costs(world, problem)
+    summary = {}
+    for name in [REFERENCE] + [f"ompl:{p}" for p in planners]:
+        mine = [r for r in records if r["planner"] == name]
+        solved = [r for r in mine if r["solved"]]
+        summary[name] = {
+            "runs": len(mine),
+            "success_rate": len(solved) / len(mine) if mine else 0.0,
+            "median_time_s": statistics.median(r["time_s"] for r in mine) if mine else None,
+            "median_collision_checks": statistics.median(r["collision_checks"] for r in mine) if mine else None,
+            "median_path_length": statistics.median(r["path_length"] for r in solved) if solved else None,
+        }
+    reference = summary[REFERENCE]
+    for entry in summary.values():
+        entry["time_ratio"] = _ratio(entry["median_time_s"], reference["median_time_s"])
+        entry["check_ratio"] = _ratio(entry["median_collision_checks"], reference["median_collision_checks"])
+    return {
+        "reference": REFERENCE,
+        "runs_per_planner": runs,
+        "time_limit_s": float(time_limit),
+        "seed": int(seed),
+        "motion_check": motion_check,
+        "active_joints": len(problem.active_joints),
+        "resolution": float(world.space.resolution),
+        "ompl_longest_valid_segment": float(setup.longest_segment),
+        "checker_us_per_call": per_call,
+        "checker_us_per_batched_config": per_batched,
+        "planners": summary,
+        "runs": records,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m workbench.bench.ompl SCENE [--runs N] [--time-limit S] [--motion-check M]``"""
+    import argparse
+    import json
+
+    from workbench import load_scene, problem_from_scene
+    from workbench.scenes.world import build_world
+
+    parser = argparse.ArgumentParser(prog="python -m workbench.bench.ompl", description=main.__doc__)
+    parser.add_argument("scene", help="scene name or file")
+    parser.add_argument("--runs", type=int, default=20)
+    parser.add_argument("--time-limit", type=float, default=10.0)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--motion-check", choices=MOTION_CHECKS, default="discrete")
+    parser.add_argument("--json", action="store_true", help="print the whole result as JSON")
+    args = parser.parse_args(argv)
+    world = build_world(load_scene(args.scene))
+    result = compare(world, problem_from_scene(world, seed=args.seed), runs=args.runs,
+                     time_limit=args.time_limit, seed=args.seed, motion_check=args.motion_check)
+    if args.json:
+        print(json.dumps(result, indent=2))
+        return 0
+    print(f"{world.scene.name}: {args.runs} runs, motion check {args.motion_check}, "
+          f"{result['active_joints']} active joints, resolution {result['resolution']:g}; is_valid "
+          f"{result['checker_us_per_call']:.1f} us a call, {result['checker_us_per_batched_config']:.1f} us batched")
+    for name, entry in result["planners"].items():
+        print(f"  {name:16s} success {entry['success_rate']:4.0%}  median {entry['median_time_s'] * 1000:8.2f} ms"
+              f"  checks {entry['median_collision_checks']:7.0f}  time / ours {entry['time_ratio']:6.2f}"
+              f"  checks / ours {entry['check_ratio']:5.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

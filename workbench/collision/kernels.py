@@ -1,0 +1,522 @@
+"""Compiled two-sided collision filters for convex primitives (numba).
+
+Every primitive is either a *swept sphere* (a segment of half-length ``h`` along the local z
+axis, grown by radius ``r``: a sphere when ``h == 0``, else a capsule) or a *box* (half
+extents). A pair test returns bounds ``(lo, hi)`` on a separation measure whose sign is
+certain: ``lo > margin`` proves the shapes apart, ``hi < -margin`` proves they overlap, and
+anything in between is *undecided* and goes to the exact checker (python-fcl).
+
+Shapes that are not exactly representable (cylinders, meshes) carry an *outer* primitive that
+contains them (can prove "free") and an optional *inner* one contained in them (can prove
+"in collision"). The kernels never decide a pair that python-fcl could answer differently.
+
+The box-box test is the separating-axis theorem (Gottschalk, Lin, Manocha: "OBBTree", 1996);
+segment-segment distance follows Ericson, "Real-Time Collision Detection" (2005), §5.1.9.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from workbench.model.robot import fk_links_into
+
+SWEPT_SPHERE, BOX, CYLINDER_BOUND, CYLINDER_CORE, NO_SHAPE = 0, 1, 2, 3, -1
+# A cylinder of radius r and half-length h is bounded by two shapes that contain it and
+# witnessed by two it contains; each pair is tested as swept sphere and as box:
+# CYLINDER_BOUND (outer; params (r, r, h)): capsule (r, h) and box (r, r, h). A lower bound on
+#   the distance to either bounds the distance to the cylinder: the larger one is used (the
+#   capsule is tight on the side, the box on the flat ends).
+# CYLINDER_CORE (inner; params (r/√2, r/√2, h)): capsule (min(r, h), max(h - r, 0)) and the
+#   inscribed box (r/√2, r/√2, h). Overlap with either proves overlap with the cylinder.
+FREE, HIT, UNDECIDED = 0, 1, 2
+_GOLDEN = 0.6180339887498949
+_SEGMENT_BOX_ITERATIONS = 36
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _point_box_distance(px, py, pz, T, j, half, k):
+    dx, dy, dz = px - T[j, 0, 3], py - T[j, 1, 3], pz - T[j, 2, 3]
+    total = 0.0
+    for i in range(3):
+        local = T[j, 0, i] * dx + T[j, 1, i] * dy + T[j, 2, i] * dz
+        excess = abs(local) - half[k, i]
+        if excess > 0.0:
+            total += excess * excess
+    return math.sqrt(total)
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _point_cylinder_distance(px, py, pz, T, j, param, k):
+    """Distance from a point to the solid cylinder of radius ``param[k, 0]`` and half-length
+    ``param[k, 2]`` along the z axis of frame ``T[j]`` (0 inside)."""
+    dx, dy, dz = px - T[j, 0, 3], py - T[j, 1, 3], pz - T[j, 2, 3]
+    x = T[j, 0, 0] * dx + T[j, 1, 0] * dy + T[j, 2, 0] * dz
+    y = T[j, 0, 1] * dx + T[j, 1, 1] * dy + T[j, 2, 1] * dz
+    z = T[j, 0, 2] * dx + T[j, 1, 2] * dy + T[j, 2, 2] * dz
+    radial = max(math.sqrt(x * x + y * y) - param[k, 0], 0.0)
+    axial = max(abs(z) - param[k, 2], 0.0)
+    return math.sqrt(radial * radial + axial * axial)
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _point_convex_distance(px, py, pz, T, j, param, k, cylinder):
+    if cylinder:
+        return _point_cylinder_distance(px, py, pz, T, j, param, k)
+    return _point_box_distance(px, py, pz, T, j, param, k)
+
+
+@numba.njit(cache=True, boundscheck=False, error_model="numpy")
+def segment_box_bounds(TS, i, half_length, TB, j, half, k, decide_above, decide_below, cylinder=False):
+    """Bounds (lo, hi) on the distance from segment ``TS[i]`` to box ``TB[j]`` (or, with
+    ``cylinder``, to the cylinder of :func:`_point_cylinder_distance`).
+
+    The distance from a point moving along the segment to a convex body is a convex,
+    1-Lipschitz function of the arc length, so a golden-section search brackets its minimum
+    and the bracket width turns the best value found into a certified lower bound. The
+    search stops as soon as the bounds decide the question: ``lo > decide_above`` or
+    ``hi < decide_below``.
+    """
+    cx, cy, cz = TS[i, 0, 3], TS[i, 1, 3], TS[i, 2, 3]
+    ax, ay, az = TS[i, 0, 2], TS[i, 1, 2], TS[i, 2, 2]
+    centre = _point_convex_distance(cx, cy, cz, TB, j, half, k, cylinder)
+    if half_length <= 0.0:
+        return centre, centre
+    a, b = -half_length, half_length
+    if centre - half_length > decide_above or centre < decide_below:
+        return max(centre - half_length, 0.0), centre
+    best = min(
+        centre,
+        _point_convex_distance(cx + a * ax, cy + a * ay, cz + a * az, TB, j, half, k, cylinder),
+        _point_convex_distance(cx + b * ax, cy + b * ay, cz + b * az, TB, j, half, k, cylinder),
+    )
+    t1 = b - _GOLDEN * (b - a)
+    t2 = a + _GOLDEN * (b - a)
+    f1 = _point_convex_distance(cx + t1 * ax, cy + t1 * ay, cz + t1 * az, TB, j, half, k, cylinder)
+    f2 = _point_convex_distance(cx + t2 * ax, cy + t2 * ay, cz + t2 * az, TB, j, half, k, cylinder)
+    for _ in range(_SEGMENT_BOX_ITERATIONS):
+        best = min(best, f1, f2)
+        lower = max(best - (b - a), 0.0)
+        if best == 0.0 or best < decide_below or lower > decide_above:
+            return lower, best
+        if f1 < f2:
+            b, t2, f2 = t2, t1, f1
+            t1 = b - _GOLDEN * (b - a)
+            f1 = _point_convex_distance(cx + t1 * ax, cy + t1 * ay, cz + t1 * az, TB, j, half, k, cylinder)
+        else:
+            a, t1, f1 = t1, t2, f2
+            t2 = a + _GOLDEN * (b - a)
+            f2 = _point_convex_distance(cx + t2 * ax, cy + t2 * ay, cz + t2 * az, TB, j, half, k, cylinder)
+    best = min(best, f1, f2)
+    return max(best - (b - a), 0.0), best
+
+
+@numba.njit(cache=True, boundscheck=False, error_model="numpy")
+def segment_segment_distance(TA, i, ha, TB, j, hb):
+    """Distance between two segments, each centred at a frame origin along its z axis."""
+    p1x, p1y, p1z = TA[i, 0, 3] - ha * TA[i, 0, 2], TA[i, 1, 3] - ha * TA[i, 1, 2], TA[i, 2, 3] - ha * TA[i, 2, 2]
+    p2x, p2y, p2z = TB[j, 0, 3] - hb * TB[j, 0, 2], TB[j, 1, 3] - hb * TB[j, 1, 2], TB[j, 2, 3] - hb * TB[j, 2, 2]
+    d1x, d1y, d1z = 2.0 * ha * TA[i, 0, 2], 2.0 * ha * TA[i, 1, 2], 2.0 * ha * TA[i, 2, 2]
+    d2x, d2y, d2z = 2.0 * hb * TB[j, 0, 2], 2.0 * hb * TB[j, 1, 2], 2.0 * hb * TB[j, 2, 2]
+    rx, ry, rz = p1x - p2x, p1y - p2y, p1z - p2z
+    a = d1x * d1x + d1y * d1y + d1z * d1z
+    e = d2x * d2x + d2y * d2y + d2z * d2z
+    f = d2x * rx + d2y * ry + d2z * rz
+    eps = 1e-14
+    if a <= eps and e <= eps:
+        s, t = 0.0, 0.0
+    elif a <= eps:
+        s, t = 0.0, min(max(f / e, 0.0), 1.0)
+    else:
+        c = d1x * rx + d1y * ry + d1z * rz
+        if e <= eps:
+            t, s = 0.0, min(max(-c / a, 0.0), 1.0)
+        else:
+            b = d1x * d2x + d1y * d2y + d1z * d2z
+            denom = a * e - b * b
+            s = min(max((b * f - c * e) / denom, 0.0), 1.0) if denom > eps else 0.0
+            t = (b * s + f) / e
+            if t < 0.0:
+                t, s = 0.0, min(max(-c / a, 0.0), 1.0)
+            elif t > 1.0:
+                t, s = 1.0, min(max((b - c) / a, 0.0), 1.0)
+    qx = p1x + d1x * s - (p2x + d2x * t)
+    qy = p1y + d1y * s - (p2y + d2y * t)
+    qz = p1z + d1z * s - (p2z + d2z * t)
+    return math.sqrt(qx * qx + qy * qy + qz * qz)
+
+
+@numba.njit(cache=True, boundscheck=False, error_model="numpy")
+def box_box_separation(TA, i, HA, ka, TB, j, HB, kb):
+    """Largest separation of the two boxes' projections over the 15 SAT axes.
+
+    Positive: a separating axis exists and the boxes are at least that far apart.
+    Negative: no axis separates them, so they overlap.
+    """
+    a0, a1, a2 = HA[ka, 0], HA[ka, 1], HA[ka, 2]
+    b0, b1, b2 = HB[kb, 0], HB[kb, 1], HB[kb, 2]
+    # R = A^T B and the centre offset in A's frame
+    r00 = TA[i, 0, 0] * TB[j, 0, 0] + TA[i, 1, 0] * TB[j, 1, 0] + TA[i, 2, 0] * TB[j, 2, 0]
+    r01 = TA[i, 0, 0] * TB[j, 0, 1] + TA[i, 1, 0] * TB[j, 1, 1] + TA[i, 2, 0] * TB[j, 2, 1]
+    r02 = TA[i, 0, 0] * TB[j, 0, 2] + TA[i, 1, 0] * TB[j, 1, 2] + TA[i, 2, 0] * TB[j, 2, 2]
+    r10 = TA[i, 0, 1] * TB[j, 0, 0] + TA[i, 1, 1] * TB[j, 1, 0] + TA[i, 2, 1] * TB[j, 2, 0]
+    r11 = TA[i, 0, 1] * TB[j, 0, 1] + TA[i, 1, 1] * TB[j, 1, 1] + TA[i, 2, 1] * TB[j, 2, 1]
+    r12 = TA[i, 0, 1] * TB[j, 0, 2] + TA[i, 1, 1] * TB[j, 1, 2] + TA[i, 2, 1] * TB[j, 2, 2]
+    r20 = TA[i, 0, 2] * TB[j, 0, 0] + TA[i, 1, 2] * TB[j, 1, 0] + TA[i, 2, 2] * TB[j, 2, 0]
+    r21 = TA[i, 0, 2] * TB[j, 0, 1] + TA[i, 1, 2] * TB[j, 1, 1] + TA[i, 2, 2] * TB[j, 2, 1]
+    r22 = TA[i, 0, 2] * TB[j, 0, 2] + TA[i, 1, 2] * TB[j, 1, 2] + TA[i, 2, 2] * TB[j, 2, 2]
+    e = 1e-12
+    q00, q01, q02 = abs(r00) + e, abs(r01) + e, abs(r02) + e
+    q10, q11, q12 = abs(r10) + e, abs(r11) + e, abs(r12) + e
+    q20, q21, q22 = abs(r20) + e, abs(r21) + e, abs(r22) + e
+    dx, dy, dz = TB[j, 0, 3] - TA[i, 0, 3], TB[j, 1, 3] - TA[i, 1, 3], TB[j, 2, 3] - TA[i, 2, 3]
+    t0 = TA[i, 0, 0] * dx + TA[i, 1, 0] * dy + TA[i, 2, 0] * dz
+    t1 = TA[i, 0, 1] * dx + TA[i, 1, 1] * dy + TA[i, 2, 1] * dz
+    t2 = TA[i, 0, 2] * dx + TA[i, 1, 2] * dy + TA[i, 2, 2] * dz
+    # face axes of A, then of B
+    best = abs(t0) - a0 - (b0 * q00 + b1 * q01 + b2 * q02)
+    best = max(best, abs(t1) - a1 - (b0 * q10 + b1 * q11 + b2 * q12))
+    best = max(best, abs(t2) - a2 - (b0 * q20 + b1 * q21 + b2 * q22))
+    if best > 0.0:
+        return best
+    best = max(best, abs(t0 * r00 + t1 * r10 + t2 * r20) - (a0 * q00 + a1 * q10 + a2 * q20) - b0)
+    best = max(best, abs(t0 * r01 + t1 * r11 + t2 * r21) - (a0 * q01 + a1 * q11 + a2 * q21) - b1)
+    best = max(best, abs(t0 * r02 + t1 * r12 + t2 * r22) - (a0 * q02 + a1 * q12 + a2 * q22) - b2)
+    if best > 0.0:
+        return best
+    # edge-edge axes A_i x B_j, normalised; parallel edges repeat a face axis and are skipped
+    best = _edge_axis(best, r00, t2 * r10 - t1 * r20, a1 * q20 + a2 * q10, b1 * q02 + b2 * q01)
+    best = _edge_axis(best, r01, t2 * r11 - t1 * r21, a1 * q21 + a2 * q11, b0 * q02 + b2 * q00)
+    best = _edge_axis(best, r02, t2 * r12 - t1 * r22, a1 * q22 + a2 * q12, b0 * q01 + b1 * q00)
+    best = _edge_axis(best, r10, t0 * r20 - t2 * r00, a0 * q20 + a2 * q00, b1 * q12 + b2 * q11)
+    best = _edge_axis(best, r11, t0 * r21 - t2 * r01, a0 * q21 + a2 * q01, b0 * q12 + b2 * q10)
+    best = _edge_axis(best, r12, t0 * r22 - t2 * r02, a0 * q22 + a2 * q02, b0 * q11 + b1 * q10)
+    best = _edge_axis(best, r20, t1 * r00 - t0 * r10, a0 * q10 + a1 * q00, b1 * q22 + b2 * q21)
+    best = _edge_axis(best, r21, t1 * r01 - t0 * r11, a0 * q11 + a1 * q01, b0 * q22 + b2 * q20)
+    best = _edge_axis(best, r22, t1 * r02 - t0 * r12, a0 * q12 + a1 * q02, b0 * q21 + b1 * q20)
+    return best
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _edge_axis(best, r, projection, ra, rb):
+    norm_sq = 1.0 - r * r
+    if norm_sq < 1e-10:
+        return best
+    return max(best, (abs(projection) - ra - rb) / math.sqrt(norm_sq))
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _swept_sphere(mode, param, k):
+    """(radius, half-length) of a swept sphere (mode 0), of the capsule around a cylinder
+    (mode 1, CYLINDER_BOUND) or of the capsule inside one (mode 2, CYLINDER_CORE)."""
+    if mode == 1:
+        return param[k, 0], param[k, 2]
+    if mode == 2:
+        r, h = param[k, 0] * math.sqrt(2.0), param[k, 2]
+        return min(r, h), max(h - r, 0.0)
+    return param[k, 0], param[k, 1]
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _basic_bounds(kind_a, mode_a, param_a, Ta, a, kind_b, mode_b, param_b, Tb, b, margin):
+    """Bounds for two primitives seen as swept spheres or boxes."""
+    if kind_a == SWEPT_SPHERE and kind_b == SWEPT_SPHERE:
+        ra, ha = _swept_sphere(mode_a, param_a, a)
+        rb, hb = _swept_sphere(mode_b, param_b, b)
+        d = segment_segment_distance(Ta, a, ha, Tb, b, hb) - ra - rb
+        return d, d
+    if kind_a == BOX and kind_b == BOX:
+        s = box_box_separation(Ta, a, param_a, a, Tb, b, param_b, b)
+        return s, s
+    if kind_a == SWEPT_SPHERE:
+        r, h = _swept_sphere(mode_a, param_a, a)
+        lo, hi = segment_box_bounds(Ta, a, h, Tb, b, param_b, b, r + margin, r - margin)
+        return lo - r, hi - r
+    r, h = _swept_sphere(mode_b, param_b, b)
+    lo, hi = segment_box_bounds(Tb, b, h, Ta, a, param_a, a, r + margin, r - margin)
+    return lo - r, hi - r
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _mode(kind):
+    return 1 if kind == CYLINDER_BOUND else 2 if kind == CYLINDER_CORE else 0
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def pair_bounds(kind_a, param_a, Ta, a, kind_b, param_b, Tb, b, margin):
+    """Bounds (lo, hi) on the separation of primitives a and b (negative: overlap).
+
+    Iterative tests may stop once ``lo > margin`` or ``hi < -margin`` is established. For the
+    cylinder shapes only ``lo`` (bound) or ``hi`` (core) is meaningful, except for a cylinder
+    against a swept sphere: that pair is measured exactly (segment-to-cylinder distance).
+    """
+    mode_a, mode_b = _mode(kind_a), _mode(kind_b)
+    if mode_a == 0 and mode_b == 0:
+        return _basic_bounds(kind_a, 0, param_a, Ta, a, kind_b, 0, param_b, Tb, b, margin)
+    if kind_a == CYLINDER_BOUND and kind_b == SWEPT_SPHERE:
+        r = param_b[b, 0]
+        lo, hi = segment_box_bounds(Tb, b, param_b[b, 1], Ta, a, param_a, a, r + margin, r - margin, True)
+        return lo - r, hi - r
+    if kind_b == CYLINDER_BOUND and kind_a == SWEPT_SPHERE:
+        r = param_a[a, 0]
+        lo, hi = segment_box_bounds(Ta, a, param_a[a, 1], Tb, b, param_b, b, r + margin, r - margin, True)
+        return lo - r, hi - r
+    view_a = SWEPT_SPHERE if mode_a else kind_a
+    view_b = SWEPT_SPHERE if mode_b else kind_b
+    lo, hi = _basic_bounds(view_a, mode_a, param_a, Ta, a, view_b, mode_b, param_b, Tb, b, margin)
+    if lo > margin or hi < -margin:
+        return lo, hi
+    view_a = BOX if mode_a else kind_a
+    view_b = BOX if mode_b else kind_b
+    lo_box, hi_box = _basic_bounds(view_a, mode_a, param_a, Ta, a, view_b, mode_b, param_b, Tb, b, margin)
+    return max(lo, lo_box), min(hi, hi_box)
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _exact_cylinder_pair(kind_a, exact_a, kind_b, exact_b):
+    """A cylinder against an exact swept sphere (sphere, capsule) is measured exactly."""
+    return ((kind_a == CYLINDER_BOUND and exact_b and kind_b == SWEPT_SPHERE)
+            or (kind_b == CYLINDER_BOUND and exact_a and kind_a == SWEPT_SPHERE))
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def classify_pair(kind_a, param_a, inner_kind_a, inner_a, exact_a, Ta, a,
+                  kind_b, param_b, inner_kind_b, inner_b, exact_b, Tb, b, margin):
+    """FREE, HIT or UNDECIDED for primitive a of one set and b of another (posed in Ta, Tb).
+
+    A set is given by its outer kinds and parameters, inner kinds and parameters, and whether
+    the outer shape is exact.
+    """
+    lo, hi = pair_bounds(kind_a[a], param_a, Ta, a, kind_b[b], param_b, Tb, b, margin)
+    if lo > margin:
+        return FREE
+    if (exact_a[a] and exact_b[b]) or _exact_cylinder_pair(kind_a[a], exact_a[a], kind_b[b], exact_b[b]):
+        return HIT if hi < -margin else UNDECIDED
+    if inner_kind_a[a] == NO_SHAPE or inner_kind_b[b] == NO_SHAPE:
+        return UNDECIDED
+    lo, hi = pair_bounds(inner_kind_a[a], inner_a, Ta, a, inner_kind_b[b], inner_b, Tb, b, margin)
+    return HIT if hi < -margin else UNDECIDED
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _pose_centres(prim_link, prim_local, link_T, centres, posed):
+    """Centres of the primitives after FK, as rows x, y, z of ``centres`` (their full poses are
+    composed on demand by :func:`_ensure_pose`, for the few pairs that pass the sphere test)."""
+    for p in range(prim_link.shape[0]):
+        k = prim_link[p]
+        x, y, z = prim_local[p, 0, 3], prim_local[p, 1, 3], prim_local[p, 2, 3]
+        centres[0, p] = link_T[k, 0, 0] * x + link_T[k, 0, 1] * y + link_T[k, 0, 2] * z + link_T[k, 0, 3]
+        centres[1, p] = link_T[k, 1, 0] * x + link_T[k, 1, 1] * y + link_T[k, 1, 2] * z + link_T[k, 1, 3]
+        centres[2, p] = link_T[k, 2, 0] * x + link_T[k, 2, 1] * y + link_T[k, 2, 2] * z + link_T[k, 2, 3]
+        posed[p] = False
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _ensure_pose(p, prim_link, prim_local, link_T, prim_T, posed):
+    if posed[p]:
+        return
+    k = prim_link[p]
+    for r in range(3):
+        l0, l1, l2, l3 = link_T[k, r, 0], link_T[k, r, 1], link_T[k, r, 2], link_T[k, r, 3]
+        for c in range(4):
+            prim_T[p, r, c] = l0 * prim_local[p, 0, c] + l1 * prim_local[p, 1, c] + l2 * prim_local[p, 2, c]
+        prim_T[p, r, 3] += l3
+    prim_T[p, 3, 0] = 0.0
+    prim_T[p, 3, 1] = 0.0
+    prim_T[p, 3, 2] = 0.0
+    prim_T[p, 3, 3] = 1.0
+    posed[p] = True
+
+
+# A configuration is classified from plain arrays only: numba pays for every array taken out
+# of a tuple (a view plus reference counting), so the tuples of the Python side are unpacked
+# once per batch.  Robot primitives: prim_link, prim_local (pose in the link), kind, param,
+# inner_kind, inner, exact, radius.  Obstacles: the same (o*) with poses obstacle_T.
+#
+# World pairs are grouped by robot primitive: group g holds primitive world_prim[g] against
+# the obstacles pair_obstacle[world_start[g]:world_start[g + 1]]; column w of pair_sphere
+# holds obstacle w's centre and the squared reach (radius sum + margin)^2, so the sphere pass
+# is one contiguous loop that counts close obstacles (integer counting vectorises) before any
+# of them is looked at. Self pairs: rows (a, b) of self_pairs, squared reach in self_reach2.
+# (Python 3.11 passes calls of more than 30 arguments as *args, which numba cannot inline:
+# hence the stacked arrays.)
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _world_pair(a, o, centres, prim_link, prim_local, link_T, prim_T, posed,
+                kind, param, inner_kind, inner, exact, radius,
+                okind, oparam, oinner_kind, oinner, oexact, obstacle_T, margin):
+    """Classify robot primitive a against obstacle o once their bounding spheres overlap."""
+    # a's bounding sphere against the obstacle itself (box or cylinder): certified, needs only
+    # a's centre, and much tighter than the obstacle's bounding sphere for walls and pillars
+    if okind[o] == BOX or okind[o] == CYLINDER_BOUND:
+        if _point_convex_distance(centres[0, a], centres[1, a], centres[2, a], obstacle_T, o, oparam, o,
+                                  okind[o] == CYLINDER_BOUND) - radius[a] > margin:
+            return FREE
+    _ensure_pose(a, prim_link, prim_local, link_T, prim_T, posed)
+    return classify_pair(kind, param, inner_kind, inner, exact, prim_T, a,
+                         okind, oparam, oinner_kind, oinner, oexact, obstacle_T, o, margin)
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _self_pair(a, b, prim_link, prim_local, link_T, prim_T, posed, kind, param, inner_kind, inner, exact, margin):
+    _ensure_pose(a, prim_link, prim_local, link_T, prim_T, posed)
+    _ensure_pose(b, prim_link, prim_local, link_T, prim_T, posed)
+    return classify_pair(kind, param, inner_kind, inner, exact, prim_T, a,
+                         kind, param, inner_kind, inner, exact, prim_T, b, margin)
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _close(centres, a, x, y, z, reach2):
+    dx, dy, dz = centres[0, a] - x, centres[1, a] - y, centres[2, a] - z
+    return dx * dx + dy * dy + dz * dz <= reach2
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _tally(result, status, record, rows, pair_kind, a, b):
+    """Fold one pair's result into the configuration's status; record an undecided pair
+    (when recording) as the row (pair_kind, a, b)."""
+    if result == HIT:
+        return HIT, rows
+    if result == UNDECIDED:
+        if record.shape[0] > 0:
+            record[rows, 0], record[rows, 1], record[rows, 2] = pair_kind, a, b
+            rows += 1
+        if status == FREE:
+            return UNDECIDED, rows
+    return status, rows
+
+
+# No reference counting here (_nrt=False): numba would otherwise count references to each of
+# these arrays on every call, which cost more than the whole sphere pass (measured 2x slower).
+@numba.njit(cache=True, _nrt=False, boundscheck=False, error_model="numpy")
+def classify_configuration(link_T, centres, prim_T, posed,
+                           prim_link, prim_local, kind, param, inner_kind, inner, exact, radius,
+                           okind, oparam, oinner_kind, oinner, oexact, obstacle_T,
+                           world_prim, world_start, pair_obstacle, pair_sphere,
+                           self_pairs, self_reach2, margin, record):
+    """Classify one configuration whose link poses are in ``link_T`` (centres already posed).
+
+    With a non-empty ``record`` (int array), undecided pairs are written there as rows
+    (kind, i, j): kind 0 = robot primitive i vs obstacle j, 1 = robot primitives i and j; the
+    search then does not stop at the first hit. Returns (FREE | HIT | UNDECIDED, rows).
+    """
+    recording = record.shape[0] > 0
+    status = FREE
+    rows = 0
+    for s in range(self_pairs.shape[0]):
+        a, b = self_pairs[s, 0], self_pairs[s, 1]
+        if not _close(centres, a, centres[0, b], centres[1, b], centres[2, b], self_reach2[s]):
+            continue
+        result = _self_pair(a, b, prim_link, prim_local, link_T, prim_T, posed, kind, param, inner_kind, inner,
+                            exact, margin)
+        if result == HIT and not recording:
+            return HIT, rows
+        status, rows = _tally(result, status, record, rows, 1, a, b)
+    for g in range(world_prim.shape[0]):
+        a = world_prim[g]
+        x, y, z = centres[0, a], centres[1, a], centres[2, a]
+        start, stop = world_start[g], world_start[g + 1]
+        close = 0
+        for w in range(start, stop):
+            dx, dy, dz = x - pair_sphere[0, w], y - pair_sphere[1, w], z - pair_sphere[2, w]
+            close += dx * dx + dy * dy + dz * dz <= pair_sphere[3, w]
+        if close == 0:
+            continue
+        for w in range(start, stop):
+            dx, dy, dz = x - pair_sphere[0, w], y - pair_sphere[1, w], z - pair_sphere[2, w]
+            if dx * dx + dy * dy + dz * dz > pair_sphere[3, w]:
+                continue
+            o = pair_obstacle[w]
+            result = _world_pair(a, o, centres, prim_link, prim_local, link_T, prim_T, posed, kind, param,
+                                 inner_kind, inner, exact, radius, okind, oparam, oinner_kind, oinner, oexact,
+                                 obstacle_T, margin)
+            if result == HIT and not recording:
+                return HIT, rows
+            status, rows = _tally(result, status, record, rows, 0, a, o)
+    return status, rows
+
+
+@numba.njit(cache=True, boundscheck=False, error_model="numpy")
+def classify_batch(Q, kinematics, robot, obstacles, world, self_pairs, margin, stop_at_first, out):
+    """Classify configurations in order into ``out``; returns how many were evaluated.
+
+    ``robot``/``obstacles``/``world``/``self_pairs`` are the tuples built by
+    :mod:`workbench.collision.checker`. With ``stop_at_first`` it stops after the first configuration
+    that is not FREE.
+    """
+    base, parent, origin, axis, joint_type, source, multiplier, offset = kinematics
+    prim_link, prim_local, kind, param, inner_kind, inner, exact, radius = robot
+    okind, oparam, oinner_kind, oinner, oexact, oradius, obstacle_T = obstacles
+    world_prim, world_start, pair_obstacle, pair_sphere = world
+    self_index, self_reach2 = self_pairs
+    n_prims = prim_link.shape[0]
+    link_T = np.empty((parent.shape[0], 4, 4))
+    prim_T = np.empty((n_prims, 4, 4))
+    centres = np.empty((3, n_prims))
+    posed = np.zeros(n_prims, dtype=np.bool_)
+    no_record = np.empty((0, 3), dtype=np.int64)
+    for n in range(Q.shape[0]):
+        fk_links_into(Q, n, base, parent, origin, axis, joint_type, source, multiplier, offset, link_T)
+        _pose_centres(prim_link, prim_local, link_T, centres, posed)
+        out[n], _ = classify_configuration(
+            link_T, centres, prim_T, posed, prim_link, prim_local, kind, param, inner_kind, inner, exact, radius,
+            okind, oparam, oinner_kind, oinner, oexact, obstacle_T,
+            world_prim, world_start, pair_obstacle, pair_sphere, self_index, self_reach2, margin, no_record)
+        if stop_at_first and out[n] != FREE:
+            return n + 1
+    return Q.shape[0]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def undecided_pairs(q, kinematics, robot, obstacles, world, self_pairs, margin):
+    """Status and undecided pair rows of configuration ``q``: only these go to the exact checker."""
+    base, parent, origin, axis, joint_type, source, multiplier, offset = kinematics
+    prim_link, prim_local, kind, param, inner_kind, inner, exact, radius = robot
+    okind, oparam, oinner_kind, oinner, oexact, oradius, obstacle_T = obstacles
+    world_prim, world_start, pair_obstacle, pair_sphere = world
+    self_index, self_reach2 = self_pairs
+    n_prims = prim_link.shape[0]
+    link_T = np.empty((parent.shape[0], 4, 4))
+    prim_T = np.empty((n_prims, 4, 4))
+    centres = np.empty((3, n_prims))
+    posed = np.zeros(n_prims, dtype=np.bool_)
+    Q = q.reshape(1, -1)
+    fk_links_into(Q, 0, base, parent, origin, axis, joint_type, source, multiplier, offset, link_T)
+    _pose_centres(prim_link, prim_local, link_T, centres, posed)
+    record = np.empty((self_index.shape[0] + pair_obstacle.shape[0] + 1, 3), dtype=np.int64)
+    status, rows = classify_configuration(
+        link_T, centres, prim_T, posed, prim_link, prim_local, kind, param, inner_kind, inner, exact, radius,
+        okind, oparam, oinner_kind, oinner, oexact, obstacle_T,
+        world_prim, world_start, pair_obstacle, pair_sphere, self_index, self_reach2, margin, record)
+    return status, record[:rows].copy()
+
+
+@numba.njit(cache=True, boundscheck=False, error_model="numpy")
+def self_pair_contacts(Q, kinematics, robot, self_pairs, margin, counts):
+    """For sampling the allowed-collision matrix: per self pair, count the configurations in
+    which it is not proven free (``counts[s, 0]``) and those in which it is proven in contact
+    (``counts[s, 1]``)."""
+    base, parent, origin, axis, joint_type, source, multiplier, offset = kinematics
+    prim_link, prim_local, kind, param, inner_kind, inner, exact, radius = robot
+    self_index, self_reach2 = self_pairs
+    n_prims = prim_link.shape[0]
+    link_T = np.empty((parent.shape[0], 4, 4))
+    prim_T = np.empty((n_prims, 4, 4))
+    centres = np.empty((3, n_prims))
+    posed = np.zeros(n_prims, dtype=np.bool_)
+    for n in range(Q.shape[0]):
+        fk_links_into(Q, n, base, parent, origin, axis, joint_type, source, multiplier, offset, link_T)
+        _pose_centres(prim_link, prim_local, link_T, centres, posed)
+        for s in range(self_index.shape[0]):
+            a, b = self_index[s, 0], self_index[s, 1]
+            if not _close(centres, a, centres[0, b], centres[1, b], centres[2, b], self_reach2[s]):
+                continue
+            result = _self_pair(a, b, prim_link, prim_local, link_T, prim_T, posed, kind, param, inner_kind, inner,
+                                exact, margin)
+            if result != FREE:
+                counts[s, 0] += 1
+            if result == HIT:
+                counts[s, 1] += 1

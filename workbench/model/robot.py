@@ -1,0 +1,603 @@
+"""Robot model: URDF kinematic tree, collision shapes, joint groups and batched forward kinematics.
+
+Any URDF loads (revolute, continuous, prismatic, fixed and mimic joints; trees, not only
+chains). The configuration vector holds the *planned* joints: actuated, not mimic, not locked.
+Its order is the URDF's joint order unless the groups file gives ``joint_order``.
+
+Groups file: ``<stem>.yaml`` next to the URDF (or ``<stem>.srdf``)::
+
+    version: 1
+    metric_unit: 0.01          # metres per unit of the C-space metric
+    resolution: 5.0            # default edge-checking resolution, metric units
+    joint_order: [a1, a2, ...] # optional
+    locked_joints: {head_pan: 0.0}
+    default_group: arm
+    groups: {arm: [a1, a2, ...]}
+    presets: [arm]
+    collision_classes: {sensor: [sensor_head]}
+    allowed_collisions: [[link_a, link_b]]
+    named_configurations: {home: {a2: -1.57}}
+    weights: {a1: 2.1}         # optional metric weights (metres per joint unit) overriding
+                               # the automatic ones of workbench.planning.space
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import xml.etree.ElementTree as ElementTree
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import numba
+import numpy as np
+import trimesh
+import yaml
+import yourdfpy
+
+from workbench.paths import ROBOTS_DIR
+
+FIXED, REVOLUTE, PRISMATIC = 0, 1, 2
+
+
+class RobotModelError(ValueError):
+    """A robot description that cannot be loaded; the message names the offending part."""
+
+
+@dataclass(frozen=True, eq=False)
+class Shape:
+    """A collision primitive in its own frame: box (size), sphere (radius), cylinder and
+    capsule (radius, length, axis z), or mesh (vertices, faces)."""
+
+    kind: str
+    size: tuple[float, ...] = ()
+    radius: float = 0.0
+    length: float = 0.0
+    vertices: np.ndarray | None = None
+    faces: np.ndarray | None = None
+    source: str = ""
+
+    def bounding_radius(self) -> float:
+        """Radius of the smallest origin-centred sphere containing the shape."""
+        if self.kind == "box":
+            return 0.5 * float(np.linalg.norm(self.size))
+        if self.kind == "sphere":
+            return self.radius
+        if self.kind == "capsule":
+            return 0.5 * self.length + self.radius
+        if self.kind == "cylinder":
+            return math.hypot(self.radius, 0.5 * self.length)
+        return float(np.linalg.norm(self.vertices, axis=1).max())
+
+
+@dataclass(frozen=True, eq=False)
+class LinkShape:
+    """A shape attached to a link at a fixed pose (``origin``: 4x4 in the link frame)."""
+
+    link: str
+    shape: Shape
+    origin: np.ndarray
+
+
+@dataclass(frozen=True)
+class JointInfo:
+    name: str
+    type: str
+    parent: str
+    child: str
+    origin: np.ndarray
+    axis: np.ndarray
+    lower: float
+    upper: float
+    mimic: tuple[str, float, float] | None  # (source joint, multiplier, offset)
+
+
+@dataclass
+class Robot:
+    """A kinematic tree with collision shapes; see the module docstring for the groups file."""
+
+    name: str
+    urdf_path: Path
+    links: list[str]                       # topological order, root first
+    joints: dict[str, JointInfo]           # by name, every URDF joint
+    joint_names: list[str]                 # planned joints = configuration vector order
+    lower: np.ndarray
+    upper: np.ndarray
+    shapes: list[LinkShape]
+    groups: dict[str, list[str]] = field(default_factory=dict)
+    presets: list[str] = field(default_factory=list)
+    default_group: str | None = None
+    locked_joints: dict[str, float] = field(default_factory=dict)
+    collision_classes: dict[str, str] = field(default_factory=dict)  # link -> class
+    allowed_collisions: set[frozenset[str]] = field(default_factory=set)
+    named_configurations: dict[str, np.ndarray] = field(default_factory=dict)
+    metric_unit: float = 0.01
+    resolution: float = 1.0
+    weight_overrides: dict[str, float] = field(default_factory=dict)
+
+    # ------------------------------------------------------------------ loading
+    @classmethod
+    def load(cls, name_or_path: str | Path) -> "Robot":
+        """Load a built-in robot by name (``robots/<name>/<name>.urdf``) or any URDF by path."""
+        path = Path(name_or_path)
+        if path.suffix.lower() != ".urdf":
+            builtin = ROBOTS_DIR / str(name_or_path) / f"{name_or_path}.urdf"
+            if not builtin.exists():
+                known = sorted(p.name for p in ROBOTS_DIR.iterdir() if (p / f"{p.name}.urdf").exists())
+                raise RobotModelError(f"unknown robot {str(name_or_path)!r}; built-in robots: {known}")
+            path = builtin
+        return cls.from_urdf(path)
+
+    @classmethod
+    def from_urdf(cls, path: str | Path, groups_path: str | Path | None = None) -> "Robot":
+        """Parse a URDF (and its groups YAML/SRDF, found next to it when not given)."""
+        path = Path(path).resolve()
+        if not path.is_file():
+            raise RobotModelError(f"URDF not found: {path}")
+        try:
+            ElementTree.parse(path)
+        except ElementTree.ParseError as error:
+            raise RobotModelError(f"malformed URDF {path.name}: {error}") from error
+        try:
+            urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False)
+        except Exception as error:  # yourdfpy raises plain ValueErrors and KeyErrors
+            raise RobotModelError(f"malformed URDF {path.name}: {error}") from error
+        if groups_path is None:
+            for suffix in (".yaml", ".srdf"):
+                candidate = path.with_suffix(suffix)
+                if candidate.exists():
+                    groups_path = candidate
+                    break
+        meta = _read_groups_file(Path(groups_path)) if groups_path else {}
+        return _build_robot(urdf, path, meta)
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def dof(self) -> int:
+        return len(self.joint_names)
+
+    @cached_property
+    def joint_index(self) -> dict[str, int]:
+        return {name: i for i, name in enumerate(self.joint_names)}
+
+    @cached_property
+    def link_index(self) -> dict[str, int]:
+        return {name: i for i, name in enumerate(self.links)}
+
+    @cached_property
+    def kinematics(self) -> "KinematicArrays":
+        return KinematicArrays.from_robot(self)
+
+    def home(self) -> np.ndarray:
+        """The zero configuration, clipped into the joint limits."""
+        return np.clip(np.zeros(self.dof), self.lower, self.upper)
+
+    def indices(self, joints: list[str] | str | None) -> np.ndarray:
+        """Configuration indices of a group name, a list of joint names, or all joints."""
+        if joints is None:
+            return np.arange(self.dof)
+        if isinstance(joints, str):
+            if joints not in self.groups:
+                raise RobotModelError(f"unknown joint group {joints!r} of robot {self.name}; groups: {sorted(self.groups)}")
+            joints = self.groups[joints]
+        unknown = [j for j in joints if j not in self.joint_index]
+        if unknown:
+            raise RobotModelError(f"unknown joint(s) {unknown} for robot {self.name}; planned joints: {self.joint_names}")
+        return np.array([self.joint_index[j] for j in joints], dtype=np.int64)
+
+    def configuration(self, values: dict[str, float] | None = None, base: np.ndarray | None = None) -> np.ndarray:
+        """A configuration from joint values by name, starting from ``base`` (default home)."""
+        q = self.home() if base is None else np.array(base, dtype=float)
+        for joint, value in (values or {}).items():
+            if joint not in self.joint_index:
+                raise RobotModelError(f"unknown joint {joint!r} for robot {self.name}")
+            q[self.joint_index[joint]] = value
+        return q
+
+    # ------------------------------------------------------------------ kinematics
+    def fk(self, Q: np.ndarray, base_pose: np.ndarray | None = None) -> np.ndarray:
+        """Poses of every link for a batch of configurations: (N, dof) -> (N, links, 4, 4)."""
+        Q = np.ascontiguousarray(np.atleast_2d(Q), dtype=np.float64)
+        if Q.shape[1] != self.dof:
+            raise ValueError(f"configurations have {Q.shape[1]} values, robot {self.name} has {self.dof} joints")
+        base = np.eye(4) if base_pose is None else np.asarray(base_pose, dtype=np.float64)
+        k = self.kinematics
+        out = np.empty((Q.shape[0], len(self.links), 4, 4))
+        fk_batch(Q, base, k.parent, k.origin, k.axis, k.joint_type, k.source, k.multiplier, k.offset, out)
+        return out
+
+    def fk_reference(self, q: np.ndarray, base_pose: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Plain-Python forward kinematics of one configuration, the reference for the tests."""
+        poses = {self.links[0]: np.eye(4) if base_pose is None else np.asarray(base_pose, dtype=float)}
+        k = self.kinematics
+        for i in range(1, len(self.links)):
+            value = k.offset[i] + (k.multiplier[i] * q[k.source[i]] if k.source[i] >= 0 else 0.0)
+            motion = np.eye(4)
+            if k.joint_type[i] == REVOLUTE:
+                motion[:3, :3] = _rotation(k.axis[i], value)
+            elif k.joint_type[i] == PRISMATIC:
+                motion[:3, 3] = k.axis[i] * value
+            poses[self.links[i]] = poses[self.links[k.parent[i]]] @ k.origin[i] @ motion
+        return poses
+
+
+@dataclass(frozen=True)
+class KinematicArrays:
+    """The tree as flat arrays, one entry per link (entry 0 is the root)."""
+
+    parent: np.ndarray
+    origin: np.ndarray
+    axis: np.ndarray
+    joint_type: np.ndarray
+    source: np.ndarray       # configuration index driving the joint, -1 for none
+    multiplier: np.ndarray
+    offset: np.ndarray       # joint value = offset + multiplier * q[source]
+
+    @classmethod
+    def from_robot(cls, robot: Robot) -> "KinematicArrays":
+        n = len(robot.links)
+        parent = np.full(n, -1, dtype=np.int64)
+        origin = np.tile(np.eye(4), (n, 1, 1))
+        axis = np.zeros((n, 3))
+        joint_type = np.zeros(n, dtype=np.int64)
+        source = np.full(n, -1, dtype=np.int64)
+        multiplier = np.zeros(n)
+        offset = np.zeros(n)
+        by_child = {j.child: j for j in robot.joints.values()}
+        for i, link in enumerate(robot.links[1:], start=1):
+            joint = by_child[link]
+            parent[i] = robot.link_index[joint.parent]
+            origin[i] = joint.origin
+            axis[i] = joint.axis
+            joint_type[i] = {"fixed": FIXED, "prismatic": PRISMATIC}.get(joint.type, REVOLUTE)
+            driver, scale, shift = resolve_driver(robot, joint.name)
+            if driver is None:
+                offset[i] = shift
+            else:
+                source[i], multiplier[i], offset[i] = robot.joint_index[driver], scale, shift
+        return cls(parent, origin, axis, joint_type, source, multiplier, offset)
+
+
+def resolve_driver(robot: Robot, name: str) -> tuple[str | None, float, float]:
+    """Follow mimic chains to a planned joint: value = shift + scale * q[driver]."""
+    scale, shift, seen = 1.0, 0.0, set()
+    while True:
+        if name in seen:
+            raise RobotModelError(f"mimic joints form a cycle through {name!r}")
+        seen.add(name)
+        joint = robot.joints[name]
+        if joint.type == "fixed":
+            return None, 0.0, 0.0
+        if name in robot.locked_joints:
+            return None, 0.0, shift + scale * robot.locked_joints[name]
+        if joint.mimic is None:
+            return name, scale, shift
+        source, multiplier, mimic_offset = joint.mimic
+        shift += scale * mimic_offset
+        scale *= multiplier
+        name = source
+
+
+def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    x, y, z = axis
+    c, s = math.cos(angle), math.sin(angle)
+    t = 1.0 - c
+    return np.array([
+        [t * x * x + c, t * x * y - s * z, t * x * z + s * y],
+        [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
+        [t * x * z - s * y, t * y * z + s * x, t * z * z + c],
+    ])
+
+
+@numba.njit(cache=True, boundscheck=False, error_model="numpy")
+def fk_links_into(Q, n, base, parent, origin, axis, joint_type, source, multiplier, offset, T):
+    """Link poses of configuration ``Q[n]`` into ``T`` (links, 4, 4).
+
+    Written with scalars and indices rather than array views: numba creates a view per slice,
+    which costs more than the arithmetic here.
+    """
+    for a in range(4):
+        for b in range(4):
+            T[0, a, b] = base[a, b]
+    for i in range(1, parent.shape[0]):
+        value = offset[i]
+        if source[i] >= 0:
+            value += multiplier[i] * Q[n, source[i]]
+        if joint_type[i] == REVOLUTE:
+            x, y, z = axis[i, 0], axis[i, 1], axis[i, 2]
+            c, s = math.cos(value), math.sin(value)
+            t = 1.0 - c
+            r00, r01, r02 = t * x * x + c, t * x * y - s * z, t * x * z + s * y
+            r10, r11, r12 = t * x * y + s * z, t * y * y + c, t * y * z - s * x
+            r20, r21, r22 = t * x * z - s * y, t * y * z + s * x, t * z * z + c
+            o00, o01, o02 = origin[i, 0, 0], origin[i, 0, 1], origin[i, 0, 2]
+            o10, o11, o12 = origin[i, 1, 0], origin[i, 1, 1], origin[i, 1, 2]
+            o20, o21, o22 = origin[i, 2, 0], origin[i, 2, 1], origin[i, 2, 2]
+            m00, m01, m02 = o00 * r00 + o01 * r10 + o02 * r20, o00 * r01 + o01 * r11 + o02 * r21, o00 * r02 + o01 * r12 + o02 * r22
+            m10, m11, m12 = o10 * r00 + o11 * r10 + o12 * r20, o10 * r01 + o11 * r11 + o12 * r21, o10 * r02 + o11 * r12 + o12 * r22
+            m20, m21, m22 = o20 * r00 + o21 * r10 + o22 * r20, o20 * r01 + o21 * r11 + o22 * r21, o20 * r02 + o21 * r12 + o22 * r22
+            m03, m13, m23 = origin[i, 0, 3], origin[i, 1, 3], origin[i, 2, 3]
+        else:
+            m00, m01, m02, m03 = origin[i, 0, 0], origin[i, 0, 1], origin[i, 0, 2], origin[i, 0, 3]
+            m10, m11, m12, m13 = origin[i, 1, 0], origin[i, 1, 1], origin[i, 1, 2], origin[i, 1, 3]
+            m20, m21, m22, m23 = origin[i, 2, 0], origin[i, 2, 1], origin[i, 2, 2], origin[i, 2, 3]
+            if joint_type[i] == PRISMATIC:
+                m03 += value * (m00 * axis[i, 0] + m01 * axis[i, 1] + m02 * axis[i, 2])
+                m13 += value * (m10 * axis[i, 0] + m11 * axis[i, 1] + m12 * axis[i, 2])
+                m23 += value * (m20 * axis[i, 0] + m21 * axis[i, 1] + m22 * axis[i, 2])
+        p = parent[i]
+        for a in range(3):
+            p0, p1, p2, p3 = T[p, a, 0], T[p, a, 1], T[p, a, 2], T[p, a, 3]
+            T[i, a, 0] = p0 * m00 + p1 * m10 + p2 * m20
+            T[i, a, 1] = p0 * m01 + p1 * m11 + p2 * m21
+            T[i, a, 2] = p0 * m02 + p1 * m12 + p2 * m22
+            T[i, a, 3] = p0 * m03 + p1 * m13 + p2 * m23 + p3
+        T[i, 3, 0] = 0.0
+        T[i, 3, 1] = 0.0
+        T[i, 3, 2] = 0.0
+        T[i, 3, 3] = 1.0
+
+
+@numba.njit(cache=True, boundscheck=False, error_model="numpy")
+def fk_batch(Q, base, parent, origin, axis, joint_type, source, multiplier, offset, out):
+    for n in range(Q.shape[0]):
+        fk_links_into(Q, n, base, parent, origin, axis, joint_type, source, multiplier, offset, out[n])
+
+
+# ---------------------------------------------------------------------- URDF parsing helpers
+def _build_robot(urdf: yourdfpy.URDF, path: Path, meta: dict) -> Robot:
+    joints: dict[str, JointInfo] = {}
+    for joint in urdf.robot.joints:
+        if joint.type in ("floating", "planar"):
+            raise RobotModelError(
+                f"joint {joint.name!r} in {path.name} is {joint.type}; model a mobile base as prismatic x, y and a revolute yaw joint"
+            )
+        if joint.type not in ("fixed", "revolute", "continuous", "prismatic"):
+            raise RobotModelError(f"joint {joint.name!r} in {path.name} has unknown type {joint.type!r}")
+        if joint.parent not in urdf.link_map or joint.child not in urdf.link_map:
+            missing = joint.parent if joint.parent not in urdf.link_map else joint.child
+            raise RobotModelError(f"joint {joint.name!r} in {path.name} refers to unknown link {missing!r}")
+        axis = np.array(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), dtype=float)
+        if joint.type != "fixed":
+            norm = np.linalg.norm(axis)
+            if norm < 1e-12:
+                raise RobotModelError(f"joint {joint.name!r} in {path.name} has a zero axis")
+            axis = axis / norm
+        lower, upper = _limits(joint, path)
+        mimic = None
+        if joint.mimic is not None:
+            if joint.mimic.joint not in urdf.joint_map:
+                raise RobotModelError(f"joint {joint.name!r} in {path.name} mimics unknown joint {joint.mimic.joint!r}")
+            mimic = (joint.mimic.joint, float(joint.mimic.multiplier or 1.0), float(joint.mimic.offset or 0.0))
+        origin = np.array(joint.origin if joint.origin is not None else np.eye(4), dtype=float)
+        joints[joint.name] = JointInfo(joint.name, joint.type, joint.parent, joint.child, origin, axis, lower, upper, mimic)
+
+    links = _topological_links(urdf, path)
+    locked = {str(k): float(v) for k, v in (meta.get("locked_joints") or {}).items()}
+    for name in locked:
+        if name not in joints:
+            raise RobotModelError(f"locked joint {name!r} is not a joint of {path.name}")
+    planned = [j.name for j in urdf.robot.joints if j.type != "fixed" and j.mimic is None and j.name not in locked]
+    order = meta.get("joint_order")
+    if order:
+        unknown = [j for j in order if j not in planned]
+        if unknown:
+            raise RobotModelError(f"joint_order names {unknown}, which are not planned joints of {path.name}")
+        missing = [j for j in planned if j not in order]
+        if missing:
+            raise RobotModelError(f"joint_order of {path.name} misses planned joints {missing}")
+        planned = list(order)
+
+    robot = Robot(
+        name=str(meta.get("name") or urdf.robot.name or path.stem),
+        urdf_path=path,
+        links=links,
+        joints=joints,
+        joint_names=planned,
+        lower=np.array([joints[j].lower for j in planned]),
+        upper=np.array([joints[j].upper for j in planned]),
+        shapes=_collision_shapes(urdf, path),
+        locked_joints=locked,
+        metric_unit=float(meta.get("metric_unit", 0.01)),
+        resolution=float(meta.get("resolution", 1.0)),
+    )
+    _apply_groups(robot, meta, path)
+    return robot
+
+
+def _limits(joint, path: Path) -> tuple[float, float]:
+    if joint.type == "fixed":
+        return 0.0, 0.0
+    if joint.type == "continuous":
+        return -math.pi, math.pi
+    if joint.limit is None or joint.limit.lower is None or joint.limit.upper is None:
+        if joint.mimic is not None:
+            return -math.inf, math.inf
+        raise RobotModelError(f"joint {joint.name!r} in {path.name} has no <limit lower upper>")
+    lower, upper = float(joint.limit.lower), float(joint.limit.upper)
+    if lower > upper:
+        raise RobotModelError(f"joint {joint.name!r} in {path.name} has lower limit {lower} > upper limit {upper}")
+    return lower, upper
+
+
+def _topological_links(urdf: yourdfpy.URDF, path: Path) -> list[str]:
+    children: dict[str, list[str]] = {name: [] for name in urdf.link_map}
+    has_parent: set[str] = set()
+    for joint in urdf.robot.joints:
+        if joint.child in has_parent:
+            raise RobotModelError(f"link {joint.child!r} in {path.name} has more than one parent joint")
+        has_parent.add(joint.child)
+        children[joint.parent].append(joint.child)
+    roots = [name for name in urdf.link_map if name not in has_parent]
+    if len(roots) != 1:
+        raise RobotModelError(f"{path.name} must have exactly one root link, found {roots}")
+    order, stack = [], [roots[0]]
+    while stack:
+        link = stack.pop()
+        order.append(link)
+        stack.extend(reversed(children[link]))
+    if len(order) != len(urdf.link_map):
+        raise RobotModelError(f"{path.name} has links not connected to the root {roots[0]!r}")
+    return order
+
+
+def _resolve_mesh(filename: str, urdf_path: Path, link: str) -> Path:
+    """package://, file:// and relative mesh paths; a clear error names a missing mesh.
+
+    ``package://pkg/rel`` is looked up in every folder above the URDF that is named ``pkg``
+    or contains ``pkg``, then in ``ROS_PACKAGE_PATH``.
+    """
+    tried: list[Path] = []
+    if filename.startswith("package://"):
+        package, _, relative = filename[len("package://"):].partition("/")
+        folders = [urdf_path.parent, *urdf_path.parents]
+        folders += [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
+        for folder in folders:
+            if folder.name == package:
+                tried.append(folder / relative)
+            tried.append(folder / package / relative)
+    elif filename.startswith("file://"):
+        tried.append(Path(filename[len("file://"):]))
+    else:
+        candidate = Path(filename)
+        tried.append(candidate if candidate.is_absolute() else urdf_path.parent / candidate)
+    for candidate in tried:
+        if candidate.is_file():
+            return candidate
+    raise RobotModelError(
+        f"mesh {filename!r} of link {link!r} in {urdf_path.name} not found (looked at {[str(p) for p in tried[:3]]})"
+    )
+
+
+def _collision_shapes(urdf: yourdfpy.URDF, path: Path) -> list[LinkShape]:
+    shapes: list[LinkShape] = []
+    for link in urdf.robot.links:
+        found: list[LinkShape] = []
+        for collision in link.collisions:
+            geometry = collision.geometry
+            origin = np.array(collision.origin if collision.origin is not None else np.eye(4), dtype=float)
+            if geometry.box is not None:
+                shape = Shape("box", size=tuple(float(s) for s in geometry.box.size))
+            elif geometry.sphere is not None:
+                shape = Shape("sphere", radius=float(geometry.sphere.radius))
+            elif geometry.cylinder is not None:
+                shape = Shape("cylinder", radius=float(geometry.cylinder.radius), length=float(geometry.cylinder.length))
+            elif geometry.mesh is not None:
+                mesh_path = _resolve_mesh(geometry.mesh.filename, path, link.name)
+                try:
+                    mesh = trimesh.load(str(mesh_path), force="mesh")
+                except Exception as error:
+                    raise RobotModelError(f"mesh {mesh_path} of link {link.name!r} cannot be read: {error}") from error
+                if len(mesh.faces) == 0:
+                    raise RobotModelError(f"mesh {mesh_path} of link {link.name!r} has no faces")
+                scale = np.ones(3) if geometry.mesh.scale is None else np.broadcast_to(np.asarray(geometry.mesh.scale, dtype=float), 3)
+                vertices = np.asarray(mesh.vertices, dtype=float) * scale
+                shape = Shape("mesh", vertices=vertices, faces=np.asarray(mesh.faces, dtype=np.int32), source=str(mesh_path))
+            else:
+                raise RobotModelError(f"link {link.name!r} in {path.name} has a collision element without geometry")
+            found.append(LinkShape(link.name, shape, origin))
+        shapes.extend(fuse_capsules(found))
+    return shapes
+
+
+def fuse_capsules(shapes: list[LinkShape], tolerance: float = 1e-6) -> list[LinkShape]:
+    """Replace a cylinder plus two equal spheres at its axis ends by one exact capsule.
+
+    URDF has no capsule; writing one as cylinder + end spheres is the usual convention, and
+    the union of the three is exactly the capsule, which is much cheaper to check.
+    """
+    remaining = list(shapes)
+    fused: list[LinkShape] = []
+    for item in shapes:
+        if item.shape.kind != "cylinder" or item not in remaining:
+            continue
+        half = 0.5 * item.shape.length
+        ends = [item.origin[:3, :3] @ np.array([0.0, 0.0, s * half]) + item.origin[:3, 3] for s in (-1.0, 1.0)]
+        caps = []
+        for end in ends:
+            match = next(
+                (
+                    other for other in remaining
+                    if other.shape.kind == "sphere" and other not in caps
+                    and abs(other.shape.radius - item.shape.radius) < tolerance
+                    and np.linalg.norm(other.origin[:3, 3] - end) < tolerance
+                ),
+                None,
+            )
+            caps.append(match)
+        if all(cap is not None for cap in caps):
+            for piece in (item, *caps):
+                remaining.remove(piece)
+            fused.append(LinkShape(item.link, Shape("capsule", radius=item.shape.radius, length=item.shape.length), item.origin))
+    return fused + remaining
+
+
+def _read_groups_file(path: Path) -> dict:
+    if not path.is_file():
+        raise RobotModelError(f"groups file not found: {path}")
+    if path.suffix.lower() == ".srdf":
+        return _read_srdf(path)
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as error:
+        raise RobotModelError(f"malformed groups file {path.name}: {error}") from error
+    if not isinstance(data, dict):
+        raise RobotModelError(f"groups file {path.name} must be a mapping")
+    if data.get("version", 1) != 1:
+        raise RobotModelError(f"groups file {path.name} has unsupported version {data.get('version')!r}")
+    return data
+
+
+def _read_srdf(path: Path) -> dict:
+    try:
+        root = ElementTree.parse(path).getroot()
+    except ElementTree.ParseError as error:
+        raise RobotModelError(f"malformed SRDF {path.name}: {error}") from error
+    groups = {
+        group.get("name"): [joint.get("name") for joint in group.findall("joint")]
+        for group in root.findall("group")
+    }
+    allowed = [[d.get("link1"), d.get("link2")] for d in root.findall("disable_collisions")]
+    states = {}
+    for state in root.findall("group_state"):
+        states[state.get("name")] = {j.get("name"): float(j.get("value")) for j in state.findall("joint")}
+    return {"groups": groups, "allowed_collisions": allowed, "named_configurations": states}
+
+
+def _apply_groups(robot: Robot, meta: dict, path: Path) -> None:
+    for name, joints in (meta.get("groups") or {}).items():
+        if not isinstance(joints, list):
+            raise RobotModelError(f"group {name!r} in the groups file of {path.name} must be a list of joint names")
+        unknown = [j for j in joints if j not in robot.joint_index]
+        if unknown:
+            raise RobotModelError(f"group {name!r} names unknown joint(s) {unknown} (robot {robot.name}; planned joints: {robot.joint_names})")
+        robot.groups[str(name)] = list(joints)
+    robot.groups.setdefault("all", list(robot.joint_names))
+    robot.presets = [p for p in (meta.get("presets") or []) if _known_group(robot, p, "preset")]
+    default = meta.get("default_group")
+    robot.default_group = default if default is None or _known_group(robot, default, "default_group") else None
+    for collision_class, links in (meta.get("collision_classes") or {}).items():
+        for link in links:
+            if link not in robot.link_index:
+                raise RobotModelError(f"collision class {collision_class!r} names unknown link {link!r}")
+            robot.collision_classes[link] = str(collision_class)
+    for pair in meta.get("allowed_collisions") or []:
+        for link in pair:
+            if link not in robot.link_index:
+                raise RobotModelError(f"allowed collision pair {pair} names unknown link {link!r}")
+        robot.allowed_collisions.add(frozenset(pair))
+    for joint, weight in (meta.get("weights") or {}).items():
+        if joint not in robot.joint_index:
+            raise RobotModelError(f"weights of {path.name} name unknown joint {joint!r}")
+        if float(weight) < 0:
+            raise RobotModelError(f"weight of joint {joint!r} must not be negative")
+        robot.weight_overrides[joint] = float(weight)
+    for name, values in (meta.get("named_configurations") or {}).items():
+        robot.named_configurations[str(name)] = robot.configuration(values or {})
+
+
+def _known_group(robot: Robot, name: str, what: str) -> bool:
+    if name not in robot.groups:
+        raise RobotModelError(f"{what} {name!r} of robot {robot.name} is not a group; groups: {sorted(robot.groups)}")
+    return True

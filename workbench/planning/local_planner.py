@@ -1,0 +1,70 @@
+"""Local planner: the straight line in C between two configurations, checked at the resolution.
+
+All interpolation points of a line go to the collision checker as one batch. ``check_motion``
+orders them by bisection (the end point, then the midpoint, then the quarter points, ...), which
+finds collisions in the middle of a line sooner than a sweep; ``farthest_free`` sweeps from the
+start because it needs the first collision along the line. Both stop at the first collision.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from workbench.collision.checker import CollisionChecker
+from workbench.planning.space import ConfigurationSpace
+
+
+@lru_cache(maxsize=4096)
+def bisection_order(n: int) -> np.ndarray:
+    """Indices 0..n-1 of the points i/n (i = 1..n): the end point first, then breadth-first bisection."""
+    order = [n]
+    intervals = [(0, n)]
+    while intervals:
+        following = []
+        for low, high in intervals:
+            middle = (low + high) // 2
+            if middle in (low, high):
+                continue
+            order.append(middle)
+            following += [(low, middle), (middle, high)]
+        intervals = following
+    result = np.array(order, dtype=np.int64) - 1
+    result.flags.writeable = False
+    return result
+
+
+class LocalPlanner:
+    """Straight-line motions checked at ``space.resolution``; counts checks on ``checker``."""
+
+    def __init__(self, space: ConfigurationSpace, checker: CollisionChecker):
+        self.space = space
+        self.checker = checker
+
+    def check_motion(self, q0: np.ndarray, q1: np.ndarray) -> bool:
+        """Whether the line q0 -> q1 is free (q0 itself is assumed valid)."""
+        points = self.space.line(q0, q1)
+        return self.checker.first_invalid(points[bisection_order(len(points))]) < 0
+
+    def farthest_free(self, q0: np.ndarray, q1: np.ndarray) -> tuple[np.ndarray, float]:
+        """The farthest configuration along q0 -> q1 up to which the line is free, and the
+        fraction of the line it reaches (1.0: all of it; 0.0: no step is free)."""
+        points = self.space.line(q0, q1)
+        first = self.checker.first_invalid(points)
+        if first < 0:
+            return np.array(q1, dtype=float), 1.0
+        if first == 0:
+            return np.array(q0, dtype=float), 0.0
+        return points[first - 1], first / len(points)
+
+    def densify(self, path: np.ndarray) -> np.ndarray:
+        """The path with every segment interpolated at the resolution (for display, execution
+        and re-validation)."""
+        path = np.atleast_2d(np.asarray(path, dtype=float))
+        pieces = [path[:1]] + [self.space.line(a, b) for a, b in zip(path[:-1], path[1:])]
+        return np.concatenate(pieces)
+
+    def path_is_valid(self, path: np.ndarray) -> bool:
+        """Every configuration of the densified path, start included, is collision-free."""
+        return self.checker.first_invalid(self.densify(path)) < 0

@@ -1,0 +1,283 @@
+"""Rapidly-exploring dense trees (RDT: RRT with any dense sampler), three extension rules.
+
+* :class:`RDTClassic` — step a fixed length toward the sample, add the step if it is free
+  (LaValle 1998, "Rapidly-exploring random trees"); goal bias in the unidirectional form.
+* :class:`RDTVisibility` — add the sample itself if the whole line to it is free, else
+  discard it.
+* :class:`RDTConnect` — go as far along the line as it is free and add a vertex at the end
+  of the free stretch (the study's definition; Kuffner & LaValle 2000, "RRT-Connect").
+
+Each runs unidirectionally (one tree from the start; after every extension it tries to join
+the new vertex to the nearest goal) or bidirectionally (one tree from the start, one rooted at
+every goal, alternating; after every extension the other tree tries to join the new vertex
+with the same rule: classic repeats fixed steps, visibility checks the whole line, connect
+goes to the farthest free point). Samples vary only the problem's active joints, so the trees
+grow by moving only those.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from workbench.collision.checker import CollisionChecker
+from workbench.planning.local_planner import LocalPlanner
+from workbench.planning.nearest import NearestNeighbors
+from workbench.planning.problem import PlannerGraph, PlanResult, Problem, Status, Termination, check_endpoints, path_length
+from workbench.planning.sampling import SampleStream, make_sampler
+from workbench.planning.space import ConfigurationSpace
+
+
+@dataclass
+class RDTOptions:
+    """Options of the RDT planners.
+
+    Parameters
+    ----------
+    bidirectional : grow a second tree from the goal(s) and alternate.
+    step_size : classic rule's step, metric units (default: 10 resolutions).
+    goal_bias : probability of using a goal as the sample (unidirectional form only).
+    sampler : a name of :data:`workbench.planning.sampling.SAMPLERS` or a sampler object.
+    sample_batch : samples drawn from the sampler per call.
+    """
+
+    bidirectional: bool = True
+    step_size: float | None = None
+    goal_bias: float = 0.05
+    sampler: object = "uniform"
+    sample_batch: int = 64
+
+
+class Tree:
+    """Vertices with parent links; ``root_of[i]`` is the index of the root vertex i grew from."""
+
+    def __init__(self, weights: np.ndarray, capacity: int = 256):
+        self.vertices = np.empty((capacity, len(weights)))
+        self.parent: list[int] = []
+        self.root_of: list[int] = []
+        self.index = NearestNeighbors(weights, capacity)
+
+    def __len__(self) -> int:
+        return len(self.parent)
+
+    def add(self, q: np.ndarray, parent: int) -> int:
+        n = len(self.parent)
+        if n == len(self.vertices):
+            self.vertices = np.concatenate([self.vertices, np.empty_like(self.vertices)])
+        self.vertices[n] = q
+        self.parent.append(parent)
+        self.root_of.append(n if parent < 0 else self.root_of[parent])
+        self.index.add(q)
+        return n
+
+    def nearest(self, q: np.ndarray) -> int:
+        return self.index.nearest(q)[0]
+
+    def path_from_root(self, vertex: int) -> np.ndarray:
+        chain = []
+        while vertex >= 0:
+            chain.append(vertex)
+            vertex = self.parent[vertex]
+        return self.vertices[chain[::-1]]
+
+
+class RDT:
+    """The loop shared by the RDT planners. Each planner class defines its rule as
+    ``_extend(tree, target, termination)`` (grow ``tree`` toward ``target``; the new vertex or
+    -1) and ``_join(tree, q, termination)`` (grow ``tree`` toward another tree's vertex ``q``;
+    the vertex equal to ``q`` if reached, else -1)."""
+
+    name = "rdt"
+    Options = RDTOptions
+
+    def __init__(self, space: ConfigurationSpace, checker: CollisionChecker, options: RDTOptions | None = None):
+        self.space = space
+        self.checker = checker
+        self.local_planner = LocalPlanner(space, checker)
+        self.options = options if options is not None else RDTOptions()
+        self.step_size = self.options.step_size if self.options.step_size is not None else 10 * space.resolution
+        self.trees: list[Tree] = []
+
+    def clear(self) -> None:
+        self.trees = []
+
+    def graph(self) -> PlannerGraph:
+        """Both trees for drawing; component 0 is the start tree, 1 the goal tree."""
+        if not self.trees:
+            return PlannerGraph.empty(self.space.dof)
+        vertices, edges, component, offset = [], [], [], 0
+        for tree_id, tree in enumerate(self.trees):
+            n = len(tree)
+            parent = np.asarray(tree.parent, dtype=np.int64)
+            child = np.flatnonzero(parent >= 0)
+            vertices.append(tree.vertices[:n])
+            edges.append(np.stack([child, parent[child]], axis=1) + offset)
+            component.append(np.full(n, tree_id, dtype=np.int64))
+            offset += n
+        return PlannerGraph(np.concatenate(vertices), np.concatenate(edges).reshape(-1, 2), np.concatenate(component))
+
+    # ------------------------------------------------------------------ the loop
+    def solve(self, problem: Problem, termination: Termination) -> PlanResult:
+        """Grow the tree(s) until they join or ``termination`` fires."""
+        started = time.perf_counter()
+        checks_before = self.checker.counter.configurations
+        self.trees = []
+        endpoints = check_endpoints(problem, self.space, self.checker)
+        if endpoints.status is not None:
+            return self._result(problem, endpoints.status, started, checks_before, message=endpoints.message)
+        rng = np.random.default_rng(problem.seed)
+        streams = self._sample_streams(problem)
+        start_tree, goal_tree = Tree(self.space.unit_weights), Tree(self.space.unit_weights)
+        start_tree.add(problem.start, -1)
+        for goal in endpoints.goals:
+            goal_tree.add(goal, -1)
+        self.trees = [start_tree, goal_tree]
+        bidirectional = self.options.bidirectional
+        goals = endpoints.goals
+
+        joined = self._join_directly(start_tree, 0, goal_tree)
+        iterations = 0
+        grow, other = start_tree, goal_tree
+        while joined is None and not termination:
+            termination.step()
+            iterations += 1
+            if not bidirectional and rng.random() < self.options.goal_bias:
+                target = goals[rng.integers(len(goals))]
+            else:
+                target = streams[0 if grow is start_tree else 1].next()
+                if target is None:
+                    continue
+            new = self._extend(grow, target, termination)
+            if new >= 0:
+                if bidirectional:
+                    reached = self._join(other, grow.vertices[new], termination)
+                    if reached >= 0:
+                        joined = (new, reached) if grow is start_tree else (reached, new)
+                else:
+                    joined = self._join_directly(start_tree, new, goal_tree)
+            if bidirectional:
+                grow, other = other, grow
+        samples = streams[0].drawn + (streams[1].drawn if streams[1] is not streams[0] else 0)
+        if joined is None:
+            status = termination.status if termination.fired else Status.NO_PATH
+            return self._result(problem, status, started, checks_before, iterations, samples,
+                                message=termination.reason or endpoints.message)
+        start_vertex, goal_vertex = joined
+        path = np.concatenate([start_tree.path_from_root(start_vertex), goal_tree.path_from_root(goal_vertex)[::-1]])
+        path = _drop_repeats(path)
+        goal_index = int(endpoints.goal_indices[goal_tree.root_of[goal_vertex]])
+        return self._result(problem, Status.SUCCESS, started, checks_before, iterations, samples, path,
+                            goal_index, endpoints.message)
+
+    def _sample_streams(self, problem: Problem) -> list[SampleStream]:
+        """Samples for the start tree and the goal tree. A sampler given by name is built once
+        per tree (seeds ``seed`` and ``seed + 1``), so each tree sees a whole dense sequence:
+        alternating one Halton sequence between two trees would give each tree only every
+        other element, which covers half of the first joint's range. A sampler object is
+        shared by both trees."""
+        choice, batch = self.options.sampler, self.options.sample_batch
+        if not isinstance(choice, str):
+            stream = SampleStream(choice, batch)
+            return [stream, stream]
+        return [SampleStream(make_sampler(choice, self.space, problem.active_joints, problem.start,
+                                          problem.seed + tree), batch) for tree in (0, 1)]
+
+    def _join_directly(self, tree: Tree, vertex: int, goal_tree: Tree) -> tuple[int, int] | None:
+        """Unidirectional join (and the initial try): the straight line to the nearest goal."""
+        q = tree.vertices[vertex]
+        goal = goal_tree.nearest(q)
+        if self._join_allowed(q, goal_tree.vertices[goal]) and self.local_planner.check_motion(q, goal_tree.vertices[goal]):
+            return vertex, goal
+        return None
+
+    def _join_allowed(self, q: np.ndarray, goal: np.ndarray) -> bool:
+        return True
+
+    def _result(self, problem: Problem, status: Status, started: float, checks_before: int, iterations: int = 0,
+                samples: int = 0, path: np.ndarray | None = None, goal_index: int = -1, message: str = "") -> PlanResult:
+        path = np.empty((0, self.space.dof)) if path is None else path
+        return PlanResult(
+            status=status, planner=self.name, seed=problem.seed, joint_names=list(self.space.robot.joint_names),
+            path=path, path_length=path_length(self.space, path), planning_time_s=time.perf_counter() - started,
+            collision_checks=self.checker.counter.configurations - checks_before, samples=samples,
+            iterations=iterations, graph=self.graph(), goal_index=goal_index, message=message,
+            details={"bidirectional": self.options.bidirectional,
+                     "tree_sizes": [len(tree) for tree in self.trees]},
+        )
+
+
+class RDTClassic(RDT):
+    """RDT with fixed steps (LaValle 1998); best in narrow, convoluted spaces.
+
+    The bidirectional join repeats steps toward the other tree's new vertex until it is
+    reached or a step collides (the CONNECT heuristic of Kuffner & LaValle 2000)."""
+
+    name = "rdt-classic"
+
+    def _step(self, tree: Tree, near: int, target: np.ndarray) -> tuple[int, bool]:
+        """One step from vertex ``near`` toward ``target``: (new vertex or -1, target reached)."""
+        q_near = tree.vertices[near]
+        distance = self.space.distance(q_near, target)
+        if distance <= self.step_size:
+            return (tree.add(target, near), True) if self.local_planner.check_motion(q_near, target) else (-1, False)
+        q_step = q_near + (self.step_size / distance) * (target - q_near)
+        return (tree.add(q_step, near), False) if self.local_planner.check_motion(q_near, q_step) else (-1, False)
+
+    def _extend(self, tree: Tree, target: np.ndarray, termination: Termination) -> int:
+        return self._step(tree, tree.nearest(target), target)[0]
+
+    def _join(self, tree: Tree, q: np.ndarray, termination: Termination) -> int:
+        vertex = tree.nearest(q)
+        while not termination:
+            vertex, reached = self._step(tree, vertex, q)
+            if vertex < 0:
+                return -1
+            if reached:
+                return vertex
+        return -1
+
+    def _join_allowed(self, q: np.ndarray, goal: np.ndarray) -> bool:
+        return self.space.distance(q, goal) <= self.step_size
+
+
+class RDTVisibility(RDT):
+    """RDT that adds a sample only if the whole line to it is free; best in open spaces."""
+
+    name = "rdt-visibility"
+
+    def _extend(self, tree: Tree, target: np.ndarray, termination: Termination) -> int:
+        near = tree.nearest(target)
+        return tree.add(target, near) if self.local_planner.check_motion(tree.vertices[near], target) else -1
+
+    def _join(self, tree: Tree, q: np.ndarray, termination: Termination) -> int:
+        return self._extend(tree, q, termination)
+
+
+class RDTConnect(RDT):
+    """RDT that extends to the farthest free point along the line (Kuffner & LaValle 2000, as
+    the study defines RDT-connect); between classic and visibility."""
+
+    name = "rdt-connect"
+
+    def _reach(self, tree: Tree, target: np.ndarray) -> tuple[int, bool]:
+        near = tree.nearest(target)
+        q_free, fraction = self.local_planner.farthest_free(tree.vertices[near], target)
+        if fraction <= 0.0:
+            return -1, False
+        return tree.add(q_free, near), fraction >= 1.0
+
+    def _extend(self, tree: Tree, target: np.ndarray, termination: Termination) -> int:
+        return self._reach(tree, target)[0]
+
+    def _join(self, tree: Tree, q: np.ndarray, termination: Termination) -> int:
+        vertex, reached = self._reach(tree, q)
+        return vertex if reached else -1
+
+
+def _drop_repeats(path: np.ndarray) -> np.ndarray:
+    """Remove consecutive duplicate waypoints (where the two trees meet)."""
+    keep = np.ones(len(path), dtype=bool)
+    keep[1:] = np.any(path[1:] != path[:-1], axis=1)
+    return path[keep]

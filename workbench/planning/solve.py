@@ -1,0 +1,105 @@
+"""One call from a problem to a checked path: plan, shortcut, re-validate.
+
+Example::
+
+    robot = Robot.load("kr16")
+    space = ConfigurationSpace(robot)
+    checker = CollisionChecker(robot, obstacles, padding=space.padding)
+    result = solve(space, checker, Problem(start, goal), planner="rdt-connect", time_limit=1.0)
+    print(result.status, result.path_length, result.to_dict())
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import threading
+import time
+
+import numpy as np
+
+from workbench.collision.checker import CollisionChecker
+from workbench.planning.local_planner import LocalPlanner
+from workbench.planning.planners import PLANNERS, TREE_PLANNERS
+from workbench.planning.shortcut import ShortcutOptions, shortcut_path
+from workbench.planning.problem import PlanResult, Problem, Status, Termination, path_length
+from workbench.planning.space import ConfigurationSpace
+
+
+def make_termination(time_limit: float | None = None, cancel: threading.Event | None = None,
+                     extra: Termination | None = None) -> Termination:
+    """Time limit, cancel event and any further condition, whichever comes first."""
+    termination = Termination.never() if time_limit is None else Termination.time(time_limit)
+    if cancel is not None:
+        termination = termination | Termination.cancelled_by(cancel)
+    if extra is not None:
+        termination = termination | extra
+    return termination
+
+
+def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem, planner="rdt-connect", *,
+          bidirectional: bool | None = None, time_limit: float | None = 1.0, seed: int | None = None,
+          options=None, cancel: threading.Event | None = None, termination: Termination | None = None,
+          shortcut: bool = True, shortcut_options: ShortcutOptions | None = None) -> PlanResult:
+    """Plan ``problem`` and return a path that is collision-free at the resolution.
+
+    The planner (a name of :data:`~workbench.planning.planners.PLANNERS` or a planner object, e.g. a PRM
+    whose roadmap should be reused) validates start and goals (``INVALID_START`` /
+    ``INVALID_GOAL``) and plans until it succeeds or ``time_limit``, ``cancel`` or
+    ``termination`` stops it. A found path is shortcut within what is left of the time limit
+    and then re-validated, densified at the resolution, before ``SUCCESS`` is reported.
+    ``collision_checks`` counts every configuration checked during the call.
+
+    Parameters
+    ----------
+    bidirectional : for the RDT planners, overrides ``options.bidirectional``.
+    seed : overrides ``problem.seed``.
+    options : the planner's ``Options`` (used when ``planner`` is a name).
+    """
+    if time_limit is not None and not time_limit > 0:
+        raise ValueError(f"time_limit must be a positive number of seconds (or None for no limit), got {time_limit}")
+    started = time.perf_counter()
+    checks_before = checker.counter.configurations
+    if seed is not None:
+        problem = dataclasses.replace(problem, seed=seed)
+    if isinstance(planner, str):
+        if planner not in PLANNERS:
+            raise ValueError(f"unknown planner {planner!r}; known: {sorted(PLANNERS)}")
+        planner_class = PLANNERS[planner]
+        options = options if options is not None else planner_class.Options()
+        if bidirectional is not None and planner in TREE_PLANNERS:
+            options = dataclasses.replace(options, bidirectional=bidirectional)
+        planner = planner_class(space, checker, options)
+    stop = make_termination(time_limit, cancel, termination)
+    result = planner.solve(problem, stop)
+    result.details["planner_time_s"] = result.planning_time_s
+    if result.status is Status.SUCCESS:
+        local_planner = LocalPlanner(space, checker)
+        raw_length = result.path_length
+        path = result.path
+        if shortcut:
+            remaining = None if time_limit is None else max(0.0, time_limit - (time.perf_counter() - started))
+            path = shortcut_path(path, local_planner, make_termination(remaining, cancel),
+                                 np.random.default_rng(problem.seed), shortcut_options)
+        if not _path_is_valid(problem, local_planner, path):
+            if path is not result.path and _path_is_valid(problem, local_planner, result.path):
+                path = result.path
+                result.details["shortcut_rejected"] = True
+            else:
+                result.status = Status.INVALID_PATH
+                result.message = "the planned path failed re-validation at the resolution"
+        result.path = path
+        result.path_length = path_length(space, path)
+        result.details["raw_path_length"] = raw_length
+        result.details["waypoints"] = len(path)
+    result.planning_time_s = time.perf_counter() - started
+    result.collision_checks = checker.counter.configurations - checks_before
+    return result
+
+
+def _path_is_valid(problem: Problem, local_planner: LocalPlanner, path: np.ndarray) -> bool:
+    """Starts at the start, ends at a goal, collision-free at the resolution."""
+    if len(path) == 0:
+        return False
+    starts_at_start = bool(np.all(np.abs(path[0] - problem.start) <= 1e-9))
+    reaches_goal = bool(np.any(np.all(np.abs(problem.goals - path[-1]) <= 1e-9, axis=1)))
+    return starts_at_start and reaches_goal and local_planner.path_is_valid(path)
