@@ -3,7 +3,7 @@
 Run ``python -m workbench.studies.scenes`` to rewrite them; the output is deterministic. Poses
 that the study describes in the workspace (scan poses, grasps, task goals) become joint
 values by numerical inverse kinematics: least squares on the forward kinematics
-(:func:`solve_ik`) from several seeded starts, keeping the first solution that is
+(:func:`workbench.model.ik.solve_ik`) from several seeded starts, keeping the first solution that is
 collision-free in the scene (with the scene's padding).
 
 Conventions: KR16 cells have the robot base at the origin, facing +x, the scanned wall in
@@ -19,11 +19,12 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from scipy.optimize import least_squares
 
 from workbench.paths import SCENES_DIR, atomic_write_text
+from workbench.model.ik import Target, solve_ik
 from workbench.model.robot import Robot
-from workbench.scenes.world import World, build_world, parse_scene
+from workbench.scenes.schema import parse_scene
+from workbench.scenes.world import World, build_world
 
 JUSTIN_X, JUSTIN_Y = 1.2, 1.0          # the abstract scenes' robot position (SPEC §9)
 RIGHT_ARM = [f"right_arm_{i}" for i in range(1, 8)]
@@ -32,67 +33,12 @@ GRASP_POINT = (0.0, -0.075, 0.12)      # in the hand frame: in front of the palm
 
 
 # ---------------------------------------------------------------------- inverse kinematics
-@dataclass
-class Target:
-    """Place ``point`` (in ``link``'s frame) at ``position``; optionally align link axes
-    (``axes``: list of (axis in the link frame, world direction, weight); NaN components of a
-    direction are free) and require a link axis to face a direction (``facing``: axis,
-    direction, minimum cosine)."""
-
-    link: str
-    position: tuple[float, float, float]
-    point: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    axes: list = field(default_factory=list)
-    facing: tuple | None = None
-
-    def faces(self, pose: np.ndarray) -> bool:
-        if self.facing is None:
-            return True
-        axis, direction, min_cos = self.facing
-        return float(pose[:3, :3] @ np.asarray(axis, dtype=float) @ np.asarray(direction, dtype=float)) >= min_cos
-
-
-def solve_ik(world: World, target: Target, joints: list[str], base: np.ndarray, seed: int = 0,
-             attempts: int = 40, tolerance: float = 2e-3, regularization: float = 0.05) -> np.ndarray | None:
-    """A collision-free configuration meeting ``target`` by moving ``joints`` from ``base``,
-    or None. Least squares (scipy, trust region reflective, inside the joint limits) from the
-    base and from seeded random starts; a first pass pulls towards the start
-    (``regularization`` per radian), so that the solution stays in the start's posture
-    family, and a second pass polishes without the pull."""
-    robot = world.robot
-    indices = robot.indices(joints)
-    link = robot.link_index[target.link]
-    point = np.append(np.asarray(target.point, dtype=float), 1.0)
-    goal = np.asarray(target.position, dtype=float)
-    lower, upper = robot.lower[indices], robot.upper[indices]
-    rng = np.random.default_rng(seed)
-
-    def configuration(x):
-        q = base.copy()
-        q[indices] = x
-        return q
-
-    def residual(x, x0=None):
-        pose = robot.fk(configuration(x)[None, :], world.base_pose)[0, link]
-        errors = [(pose @ point)[:3] - goal]
-        for axis, direction, weight in target.axes:
-            direction = np.asarray(direction, dtype=float)
-            bound = ~np.isnan(direction)
-            errors.append(weight * (pose[:3, :3] @ np.asarray(axis, dtype=float) - direction)[bound])
-        if x0 is not None:
-            errors.append(regularization * (x - x0))
-        return np.concatenate(errors)
-
-    starts = [np.clip(base[indices], lower, upper)] + [rng.uniform(lower, upper) for _ in range(attempts - 1)]
-    for x0 in starts:
-        near = least_squares(residual, x0, bounds=(lower, upper), args=(x0,))
-        solution = least_squares(residual, near.x, bounds=(lower, upper), xtol=1e-10, ftol=1e-10)
-        if np.linalg.norm(solution.fun) > tolerance:
-            continue
-        q = configuration(solution.x)
-        if target.faces(robot.fk(q[None, :], world.base_pose)[0, link]) and world.checker.is_valid(q):
-            return q
-    return None
+def solve_in(world: World, target: Target, joints: list[str] | None, base: np.ndarray, **options) -> np.ndarray | None:
+    """A configuration of ``world``'s robot meeting ``target`` that is collision-free in the
+    scene (with its padding), or None; see :func:`workbench.model.ik.solve_ik`."""
+    result = solve_ik(world.robot, target, base, joints, base_pose=world.base_pose,
+                      is_valid=world.checker.is_valid, **options)
+    return result.configuration if result.ok else None
 
 
 # ---------------------------------------------------------------------- writing scenes
@@ -201,8 +147,7 @@ def kr16_endpoints(world: World, poses: np.ndarray, retreat: float = 0.25) -> tu
         for pose in candidates:
             aimed = base.copy()
             aimed[0] = -math.atan2(pose[1], pose[0])   # A1 turns about -z
-            q = solve_ik(world, kr16_sensor_target(pose - np.array([retreat, 0.0, 0.0])), world.robot.joint_names,
-                         aimed, attempts=8)
+            q = solve_in(world, kr16_sensor_target(pose - np.array([retreat, 0.0, 0.0])), None, aimed, attempts=8)
             if q is not None:
                 found.append(q)
                 break
@@ -456,7 +401,7 @@ def workshop_scenes() -> list[tuple[dict, str]]:
         start = rest_at(robot, task.base)
         needs_via = task.name.startswith("4")
         for seed in range(number, number + 20):
-            goal = solve_ik(world, task.target, ARM_AND_TORSO, robot.configuration(task.hand, start), seed=seed)
+            goal = solve_in(world, task.target, ARM_AND_TORSO, robot.configuration(task.hand, start), seed=seed)
             via = approach_above(world, goal) if needs_via and goal is not None else None
             if goal is not None and (via is not None or not needs_via):
                 break
@@ -545,7 +490,7 @@ def grasp_scenes() -> list[tuple[dict, str]]:
     start = world.configuration(base["start"])
     goals = []
     for number, target in enumerate(grasp_targets()):
-        q = solve_ik(world, target, GRASP_ACTIVE, start, seed=number)
+        q = solve_in(world, target, GRASP_ACTIVE, start, seed=number)
         if q is None:
             raise RuntimeError(f"grasp {number}: no collision-free configuration found")
         goals.append(q)
