@@ -12,10 +12,25 @@ from __future__ import annotations
 
 import threading
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from workbench.scenes.world import Scene, SceneError, World, build_world, load_scene
+from workbench.scenes.files import load_scene
+from workbench.scenes.schema import Scene, SceneError
+
+if TYPE_CHECKING:
+    from workbench.scenes.world import World
 
 __all__ = ["Scene", "SceneError", "World", "build_world", "load_scene", "plan", "problem_from_scene"]
+
+
+def __getattr__(name: str):
+    # The world pulls in the geometry stack (fcl, numba, trimesh); importing the package or
+    # its scene schema alone must not.
+    if name in ("World", "build_world"):
+        from workbench.scenes import world
+
+        return getattr(world, name)
+    raise AttributeError(f"module 'workbench' has no attribute {name!r}")
 
 
 def problem_from_scene(world: World, task: str | None = None, seed: int | None = None):
@@ -53,6 +68,7 @@ def plan(scene: Scene | str | Path, planner: str | None = None, *, bidirectional
     whether a path was found; a returned path is collision-free at the resolution.
     """
     from workbench.planning.solve import solve
+    from workbench.scenes.world import build_world
 
     if not isinstance(scene, Scene):
         scene = load_scene(scene)

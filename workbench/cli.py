@@ -75,7 +75,8 @@ def cmd_plan(args) -> int:
 
 def cmd_analyse(args) -> int:
     from workbench.analysis.cspace import connectivity_report, diagonal_report, free_ratio
-    from workbench.scenes.world import build_world, load_scene
+    from workbench.scenes.files import load_scene
+    from workbench.scenes.world import build_world
 
     world = build_world(load_scene(args.scene))
     active = args.group
@@ -94,7 +95,7 @@ def cmd_analyse(args) -> int:
 
 
 def cmd_schema(args) -> int:
-    from workbench.scenes.world import scene_json_schema
+    from workbench.scenes.schema import scene_json_schema
 
     _print_json(scene_json_schema())
     return EXIT_OK
@@ -147,7 +148,7 @@ def cmd_serve(args) -> int:
     import uvicorn
 
     from workbench.server.api import Settings, create_app
-    from workbench.scenes.world import load_scene
+    from workbench.scenes.files import load_scene
 
     if args.scene:
         load_scene(args.scene)  # a SceneError names the scene before anything starts
@@ -249,7 +250,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     from workbench.model.robot import RobotModelError
-    from workbench.scenes.world import SceneError
+    from workbench.scenes.schema import SceneError
 
     args = build_parser().parse_args(argv)
     try:

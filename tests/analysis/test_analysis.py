@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from workbench.analysis.cspace import connectivity_report, diagonal_report, free_ratio, wilson_interval
-from workbench.scenes.world import build_world, load_scene
+from workbench.scenes.files import load_scene
+from workbench.scenes.world import build_world
 
 # A point-like robot moving in the unit square: prismatic x and y carrying a 5 cm sphere.
 PLANAR_URDF = """<?xml version="1.0"?>

@@ -14,7 +14,8 @@ import pytest
 
 from workbench import problem_from_scene
 from workbench.bench.runs import BenchmarkReport, PlannerChoice, Statistics, run_benchmark
-from workbench.scenes.world import build_world, load_scene
+from workbench.scenes.files import load_scene
+from workbench.scenes.world import build_world
 
 SCENE = "kr16_cell_pillar"
 PLANNERS = ["rdt-connect", "rdt-classic:uni"]

@@ -10,7 +10,9 @@ import pytest
 import yaml
 
 from workbench.paths import SCENES_DIR
-from workbench.scenes.world import SceneError, build_world, load_scene, parse_scene, save_scene
+from workbench.scenes.files import load_scene, save_scene
+from workbench.scenes.schema import SceneError, parse_scene
+from workbench.scenes.world import build_world
 
 SCENES = sorted(p.stem for p in SCENES_DIR.glob("*.yaml"))
 

@@ -13,7 +13,7 @@ from pydantic import Field
 
 from workbench.server.api.sse import EventParser
 from workbench.server.engine import JOB_KINDS, JobContext, JobKind, _Params, register_kind
-from workbench.scenes.world import load_scene
+from workbench.scenes.files import load_scene
 
 SCENE = "kr16_cell_pillar"
 WAIT_S = 60.0  # generous: a worker's first job loads compiled kernels (longer on a busy machine)

@@ -215,7 +215,7 @@ def test_store_marks_jobs_left_active_by_a_dead_server_interrupted(tmp_path):
 
 
 def test_store_scenes_builtin_read_only_and_user_crud(tmp_path):
-    from workbench.scenes.world import parse_scene
+    from workbench.scenes.schema import parse_scene
     from workbench.server.store import ConflictError
 
     store = Store(tmp_path)

@@ -44,7 +44,9 @@ from tqdm import tqdm
 
 from workbench.paths import atomic_write_text
 from workbench.planning.problem import Status
-from workbench.scenes.world import Scene, World, build_world, load_scene
+from workbench.scenes.files import load_scene
+from workbench.scenes.schema import Scene
+from workbench.scenes.world import World, build_world
 
 WARMUP_TIME_LIMIT = 0.2  # seconds: one discarded run per scene and worker loads compiled code
 RUN_FIELDS = ("scene", "planner", "seed", "status", "solved", "time_s", "planner_time_s", "path_length",
@@ -372,7 +374,7 @@ def run_benchmark(scenes: list, planners: list[str], runs: int = 20, seed: int =
 
     Parameters
     ----------
-    scenes : :class:`~workbench.scenes.world.Scene` objects, scene names or paths.
+    scenes : :class:`~workbench.scenes.schema.Scene` objects, scene names or paths.
     planners : planner names, optionally with ``:bi`` / ``:uni`` (see the module docstring).
     time_limit : seconds per run; default: each scene's ``planner.time_limit``.
     workers : processes (default: all cores); 1 runs everything in this process.

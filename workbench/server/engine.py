@@ -57,7 +57,8 @@ from typing import Any, Callable
 import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationError
 
-from workbench.scenes.world import Scene, SceneError, check_scene, parse_scene
+from workbench.scenes.schema import Scene, SceneError, parse_scene
+from workbench.scenes.world import check_scene
 from workbench.server.store import ACTIVE_STATES, FINAL_STATES, NotFoundError, Store, write_atomically
 
 log = logging.getLogger("workbench.server.engine")
@@ -215,7 +216,7 @@ def _worker_main(slot: int, tasks, messages, cancel: CancelFlag, warmup_scene: s
     if warmup_scene:
         try:
             import workbench
-            from workbench.scenes.world import load_scene
+            from workbench.scenes.files import load_scene
 
             scene = load_scene(warmup_scene)
             workbench.plan(scene, time_limit=WARMUP_TIME_LIMIT, world=worlds.get(scene))

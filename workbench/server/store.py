@@ -10,7 +10,7 @@ as ``interrupted``.
 Example::
 
     store = Store("/tmp/wb")
-    store.create_scene(scene)              # a workbench.scenes.world.Scene; its name is its id
+    store.create_scene(scene)              # a workbench.scenes.schema.Scene; its name is its id
     job = store.create_job("plan", {"time_limit": 1.0}, scene_data, scene_id="kr16_cell_pillar")
     store.add_event(job["id"], "progress", {"fraction": 0.5})
 """
@@ -28,7 +28,8 @@ from pathlib import Path
 from typing import Any
 
 from workbench.paths import SCENES_DIR
-from workbench.scenes.world import Scene, SceneError, load_scene
+from workbench.scenes.files import load_scene
+from workbench.scenes.schema import Scene, SceneError, parse_scene
 
 SCHEMA_VERSION = 1
 DEFAULT_DATA_DIR = Path(os.environ.get("WORKBENCH_DATA_DIR", Path.home() / ".local" / "share" / "workbench"))
@@ -197,8 +198,6 @@ class Store:
         builtin = self.builtin_scenes().get(scene_id)
         if builtin is not None:
             return self._builtin(builtin)
-        from workbench.scenes.world import parse_scene
-
         return parse_scene(self.get_scene(scene_id)["scene"], source=f"scene {scene_id!r}")
 
     def _writable_scene_data(self, scene_id: str, scene: Scene) -> str:

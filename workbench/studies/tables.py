@@ -13,7 +13,8 @@ import time
 from dataclasses import dataclass
 
 from workbench.analysis.cspace import diagonal_report, free_ratio
-from workbench.scenes.world import build_world, load_scene
+from workbench.scenes.files import load_scene
+from workbench.scenes.world import build_world
 
 PRESET_LABELS = {"all": "1 all", "no_hands": "2 no hands", "arms": "3 arms only",
                  "no_hands_left_arm": "4 no hands/left arm", "right_arm": "5 right arm"}

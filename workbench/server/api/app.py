@@ -21,7 +21,7 @@ from workbench.server.api.routes import health, jobs, robots, scenes
 from workbench.server.engine import Engine, JobRequestError, JobStateError, QueueFullError
 from workbench.paths import STATIC_DIR
 from workbench.model.robot import RobotModelError
-from workbench.scenes.world import SceneError
+from workbench.scenes.schema import SceneError
 from workbench.server.store import ConflictError, NotFoundError, Store
 
 __all__ = ["Settings", "create_app"]

@@ -8,7 +8,8 @@ from fastapi import APIRouter, Body, Response, status
 from pydantic import BaseModel
 
 from workbench.server.api.deps import StoreDep
-from workbench.scenes.world import Scene, check_scene, parse_scene, scene_json_schema
+from workbench.scenes.schema import Scene, parse_scene, scene_json_schema
+from workbench.scenes.world import check_scene
 
 router = APIRouter(prefix="/scenes", tags=["scenes"])
 
