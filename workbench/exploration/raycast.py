@@ -1,0 +1,232 @@
+"""Ray casting for the simulated sensors and the view-point scores.
+
+Two halves: exact ray-primitive intersection against the ground-truth obstacles (numpy, one
+batch of rays per obstacle, as the intersection of the ray's parameter interval with the
+shape's slabs, cylinder or spheres), and voxel traversal (Amanatides & Woo, "A fast voxel
+traversal algorithm for ray tracing", Eurographics 1987) compiled with numba. Each kernel
+has a plain-Python reference in the tests.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+import trimesh
+
+from workbench.collision.checker import Obstacle
+
+UNSEEN, SEEN_FREE, SEEN_OCCUPIED = 0, 1, 2
+
+
+# ---------------------------------------------------------------------- rays against shapes
+def _slab(origin: np.ndarray, direction: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Parameter interval of each ray inside the box |x| <= half (local frame)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1 = (-half - origin) / direction
+        t2 = (half - origin) / direction
+    parallel = direction == 0.0
+    inside = np.abs(origin) <= half
+    low = np.where(parallel, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2))
+    high = np.where(parallel, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2))
+    return low.max(axis=1), high.min(axis=1)
+
+
+def _quadratic(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Interval where a t^2 + 2 b t + c <= 0 (a >= 0); empty as (inf, -inf)."""
+    disc = b * b - a * c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        root = np.sqrt(np.maximum(disc, 0.0))
+        low, high = (-b - root) / a, (-b + root) / a
+    degenerate = a <= 1e-15
+    low = np.where(degenerate, np.where(c <= 0, -np.inf, np.inf), np.where(disc >= 0, low, np.inf))
+    high = np.where(degenerate, np.where(c <= 0, np.inf, -np.inf), np.where(disc >= 0, high, -np.inf))
+    return low, high
+
+
+def _sphere(origin, direction, centre, radius):
+    offset = origin - centre
+    return _quadratic(np.einsum("ij,ij->i", direction, direction), np.einsum("ij,ij->i", offset, direction),
+                      np.einsum("ij,ij->i", offset, offset) - radius * radius)
+
+
+def _tube(origin, direction, radius, half_length):
+    """Interval inside the finite cylinder of local axis z."""
+    low, high = _quadratic(direction[:, 0] ** 2 + direction[:, 1] ** 2,
+                           origin[:, 0] * direction[:, 0] + origin[:, 1] * direction[:, 1],
+                           origin[:, 0] ** 2 + origin[:, 1] ** 2 - radius * radius)
+    z_low, z_high = _slab(origin[:, 2:], direction[:, 2:], np.array([half_length]))
+    return np.maximum(low, z_low), np.minimum(high, z_high)
+
+
+def ray_intervals(obstacle: Obstacle, origins: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Parameter interval (entry, exit) of each ray inside the obstacle; entry > exit when
+    the ray's line misses it. Directions need not be unit vectors."""
+    pose = obstacle.pose
+    local_origin = (origins - pose[:3, 3]) @ pose[:3, :3]
+    local_direction = directions @ pose[:3, :3]
+    shape = obstacle.shape
+    if shape.kind == "box":
+        return _slab(local_origin, local_direction, np.asarray(shape.size, dtype=float) / 2)
+    if shape.kind == "sphere":
+        return _sphere(local_origin, local_direction, np.zeros(3), shape.radius)
+    if shape.kind == "cylinder":
+        return _tube(local_origin, local_direction, shape.radius, shape.length / 2)
+    if shape.kind == "capsule":
+        half = shape.length / 2
+        pieces = [_tube(local_origin, local_direction, shape.radius, half)]
+        pieces += [_sphere(local_origin, local_direction, np.array([0.0, 0.0, z]), shape.radius) for z in (-half, half)]
+        low = np.min([p[0] for p in pieces], axis=0)
+        high = np.max([p[1] for p in pieces], axis=0)  # the three pieces overlap along the axis: one interval
+        return low, high
+    if shape.kind == "mesh":
+        return _mesh_intervals(shape, local_origin, local_direction)
+    raise ValueError(f"obstacle {obstacle.name!r}: cannot cast rays against shape kind {shape.kind!r}")
+
+
+def _mesh_intervals(shape, origins, directions):
+    mesh = trimesh.Trimesh(shape.vertices, shape.faces, process=False)
+    locations, ray_index, _ = mesh.ray.intersects_location(origins, directions, multiple_hits=True)
+    low, high = np.full(len(origins), np.inf), np.full(len(origins), -np.inf)
+    if len(ray_index):
+        scale = np.einsum("ij,ij->i", directions[ray_index], directions[ray_index])
+        t = np.einsum("ij,ij->i", locations - origins[ray_index], directions[ray_index]) / scale
+        np.minimum.at(low, ray_index, t)
+        np.maximum.at(high, ray_index, t)
+    inside = mesh.contains(origins) if mesh.is_watertight else np.zeros(len(origins), dtype=bool)
+    low[inside] = 0.0
+    return low, high
+
+
+def first_hits(origins: np.ndarray, directions: np.ndarray, obstacles: list[Obstacle],
+               max_range: float) -> tuple[np.ndarray, np.ndarray]:
+    """Distance along each unit ray to the first obstacle surface within ``max_range``
+    (``max_range`` when none) and the obstacle's index (-1 when none). A ray starting inside
+    an obstacle hits it at distance 0."""
+    origins = np.atleast_2d(np.asarray(origins, dtype=float))
+    directions = np.atleast_2d(np.asarray(directions, dtype=float))
+    origins = np.broadcast_to(origins, directions.shape)
+    distance = np.full(len(directions), float(max_range))
+    which = np.full(len(directions), -1, dtype=np.int64)
+    for index, obstacle in enumerate(obstacles):
+        low, high = ray_intervals(obstacle, origins, directions)
+        entry = np.maximum(low, 0.0)
+        hit = (low <= high) & (high >= 0.0) & (entry < distance)
+        distance[hit] = entry[hit]
+        which[hit] = index
+    return distance, which
+
+
+# ---------------------------------------------------------------------- voxel traversal
+@numba.njit(cache=True)
+def _enter_grid(start, direction, length, dims):
+    """Parameter interval of the ray (grid units) inside the grid box, clipped to [0, length]."""
+    t0, t1 = 0.0, length
+    for axis in range(3):
+        if direction[axis] == 0.0:
+            if start[axis] < 0.0 or start[axis] >= dims[axis]:
+                return 1.0, 0.0
+        else:
+            a = (0.0 - start[axis]) / direction[axis]
+            b = (dims[axis] - start[axis]) / direction[axis]
+            if a > b:
+                a, b = b, a
+            t0 = max(t0, a)
+            t1 = min(t1, b)
+    return t0, t1
+
+
+@numba.njit(cache=True)
+def _walk(start, direction, t0, t1, dims, out):
+    """Amanatides & Woo: the voxels the segment start + t direction, t in [t0, t1), crosses
+    (grid units), written to ``out`` (k, 4) as (i, j, k, exit t); returns k."""
+    index = np.empty(3, dtype=np.int64)
+    step = np.empty(3, dtype=np.int64)
+    t_max = np.empty(3)
+    t_delta = np.empty(3)
+    for axis in range(3):
+        p = start[axis] + t0 * direction[axis]
+        cell = int(np.floor(p))
+        cell = min(max(cell, 0), dims[axis] - 1)
+        index[axis] = cell
+        if direction[axis] > 0.0:
+            step[axis] = 1
+            t_max[axis] = t0 + (cell + 1 - p) / direction[axis]
+            t_delta[axis] = 1.0 / direction[axis]
+        elif direction[axis] < 0.0:
+            step[axis] = -1
+            t_max[axis] = t0 + (cell - p) / direction[axis]
+            t_delta[axis] = -1.0 / direction[axis]
+        else:
+            step[axis] = 0
+            t_max[axis] = np.inf
+            t_delta[axis] = np.inf
+    count = 0
+    t = t0
+    while t < t1 and count < out.shape[0]:
+        axis = 0
+        if t_max[1] < t_max[axis]:
+            axis = 1
+        if t_max[2] < t_max[axis]:
+            axis = 2
+        exit_t = min(t_max[axis], t1)
+        out[count, 0] = index[0]
+        out[count, 1] = index[1]
+        out[count, 2] = index[2]
+        out[count, 3] = exit_t
+        count += 1
+        t = t_max[axis]
+        index[axis] += step[axis]
+        t_max[axis] += t_delta[axis]
+        if index[axis] < 0 or index[axis] >= dims[axis]:
+            break
+    return count
+
+
+@numba.njit(cache=True)
+def observe_rays(grid_origin, voxel_size, dims, origins, directions, lengths, hits, observed):
+    """Mark what each ray saw in ``observed`` (flat, per voxel): the voxels it crossed up to
+    ``lengths`` free, and the voxel at its end occupied when ``hits``. Occupied wins over
+    free within one scan. Lengths in metres, unit directions."""
+    nx, ny, nz = dims[0], dims[1], dims[2]
+    out = np.empty((3 * (nx + ny + nz) + 8, 4))
+    start = np.empty(3)
+    for r in range(origins.shape[0]):
+        for axis in range(3):
+            start[axis] = (origins[r, axis] - grid_origin[axis]) / voxel_size
+        length = lengths[r] / voxel_size
+        direction = directions[r]
+        end = length + 1e-9 if hits[r] else length
+        t0, t1 = _enter_grid(start, direction, end, dims)
+        if t0 >= t1:
+            continue
+        count = _walk(start, direction, t0, t1, dims, out)
+        for c in range(count):
+            flat = (int(out[c, 0]) * ny + int(out[c, 1])) * nz + int(out[c, 2])
+            value = SEEN_FREE
+            if hits[r] and out[c, 3] >= end:
+                value = SEEN_OCCUPIED
+            if value > observed[flat]:
+                observed[flat] = value
+
+
+@numba.njit(cache=True)
+def visible_voxels(grid_origin, voxel_size, dims, states, origins, directions, max_range, blocking, seen):
+    """Mark in ``seen`` (flat) the voxels each ray reaches through the map ``states`` (flat):
+    it crosses unknown and free voxels and stops in the first voxel whose state is
+    ``blocking`` (occupied), which it sees too. The expected view of a sensor whose world is
+    only the map (unknown treated as transparent): the visibility behind MPV and MER."""
+    nx, ny, nz = dims[0], dims[1], dims[2]
+    out = np.empty((3 * (nx + ny + nz) + 8, 4))
+    start = np.empty(3)
+    for r in range(origins.shape[0]):
+        for axis in range(3):
+            start[axis] = (origins[r, axis] - grid_origin[axis]) / voxel_size
+        t0, t1 = _enter_grid(start, directions[r], max_range / voxel_size, dims)
+        if t0 >= t1:
+            continue
+        count = _walk(start, directions[r], t0, t1, dims, out)
+        for c in range(count):
+            flat = (int(out[c, 0]) * ny + int(out[c, 1])) * nz + int(out[c, 2])
+            seen[flat] = 1
+            if states[flat] == blocking:
+                break
