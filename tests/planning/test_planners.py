@@ -1,7 +1,7 @@
 """Planners, problem/termination/result types, nearest neighbours and the solve() entry point.
 
 Every returned path is re-checked independently with plain python-fcl
-(:class:`workbench.collision.checker.ReferenceChecker`) on the path densified at the resolution.
+(:class:`workbench.collision.reference.ReferenceChecker`) on the path densified at the resolution.
 """
 
 from __future__ import annotations
@@ -13,7 +13,8 @@ import time
 import numpy as np
 import pytest
 
-from workbench.collision.checker import CollisionChecker, Obstacle, ReferenceChecker
+from workbench.collision.checker import CollisionChecker, Obstacle
+from workbench.collision.reference import ReferenceChecker
 from workbench.planning.local_planner import LocalPlanner
 from workbench.planning.nearest import NearestNeighbors
 from workbench.planning.planners import PLANNERS, TREE_PLANNERS, PRMOptions, PRMVisibility, RDTConnect
@@ -208,8 +209,8 @@ def test_cancel_stops_within_100_ms(planar_walled, name, bidirectional):
 @pytest.mark.parametrize("name", sorted(PLANNERS))
 def test_halton_runs_are_identical(kr16, name):
     def run() -> PlanResult:
-        options = PLANNERS[name].Options(sampler="halton")
-        return solve(kr16.space, kr16.checker, kr16_problem(kr16.robot), planner=name, options=options,
+        options = None
+        return solve(kr16.space, kr16.checker, kr16_problem(kr16.robot), planner=name, options=options, sampler="halton",
                      time_limit=None, termination=Termination.iterations(5000))
 
     first, second = run(), run()

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from tests.conftest import random_boxes
-from workbench.collision.checker import CollisionChecker, ReferenceChecker
+from workbench.collision.checker import CollisionChecker
+from workbench.collision.reference import ReferenceChecker
 from workbench.planning.local_planner import LocalPlanner, bisection_order
 from workbench.planning.space import ConfigurationSpace
 

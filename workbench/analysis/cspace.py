@@ -1,10 +1,11 @@
-"""C-space analysis (SPEC §6): the diagonal, the free ratio with a confidence interval, and
-the connectivity of ``C_free`` read off a visibility roadmap.
+"""C-space analysis (docs/algorithms.md#c-space-analysis): the diagonal, the free ratio with a
+confidence interval, and the connectivity of ``C_free`` read off a visibility roadmap.
 
 All three work on a :class:`workbench.scenes.world.World` and a joint subset (a group name, joint
 names or configuration indices; default: the scene's active joints). Inactive joints keep the
 values of a base configuration (default: the scene's start, else the robot's home), as
-planning does (SPEC §5). Each report has ``to_dict()`` (JSON-ready) and ``format_table()``.
+planning does (docs/algorithms.md#task-oriented-planning). Each report has ``to_dict()``
+(JSON-ready) and ``format_table()``.
 """
 
 from __future__ import annotations
@@ -17,7 +18,8 @@ import numpy as np
 from scipy.stats import norm
 
 from workbench.collision.checker import CollisionChecker
-from workbench.planning.planners.prm import PRMOptions, PRMVisibility
+from workbench.planning.planners import GrowthBatch, make_planner
+from workbench.planning.union_find import UnionFind
 from workbench.planning.problem import Termination
 from workbench.scenes.world import World
 
@@ -110,7 +112,7 @@ class DiagonalReport:
 
 
 def diagonal_report(world: World, active=None) -> DiagonalReport:
-    """Diagonal of C over ``active`` (SPEC §1) and the checks needed to cross it."""
+    """Diagonal of C over ``active`` (docs/algorithms.md#metric) and the checks needed to cross it."""
     indices = active_indices(world, active)
     space = world.space
     spans = (space.upper - space.lower) * space.unit_weights
@@ -184,7 +186,7 @@ def free_ratio(world: World, active=None, samples: int = 100_000, seed: int = 0,
     low, high = wilson_interval(free, samples, confidence)
     return FreeRatioReport(
         robot=world.robot.name, active_joints=_joint_names(world, indices), samples=samples, free=free,
-        confidence=confidence, ci_low=low, ci_high=high, seed=seed, obstacles=len(checker.obstacles),
+        confidence=confidence, ci_low=low, ci_high=high, seed=seed, obstacles=len(checker.obstacles()),
         seconds=time.perf_counter() - started)
 
 
@@ -202,50 +204,58 @@ class ComponentLife:
         return (self.merged_at if self.merged_at is not None else end) - self.born_at
 
 
-class _RecordingVisibility(PRMVisibility):
-    """PRM-visibility that records, per kept sample, guard/connector and which components a
-    connector merged, to follow component counts and lifetimes."""
+class GrowthLog:
+    """A growth observer that keeps every batch of a roadmap's growth (see
+    :class:`workbench.planning.planners.base.GrowthBatch`)."""
 
-    def __init__(self, *args, **kwargs):
-        self.lives: list[ComponentLife] = []
-        self.curve: list[tuple[int, int, int]] = []    # (samples drawn, roadmap vertices, components)
-        self._label: list[int] = []                     # roadmap vertex -> founding component
-        self._merged_into: list[int] = []               # union-find over components
-        self.guards = self.connectors = 0
-        super().__init__(*args, **kwargs)
+    def __init__(self):
+        self.ids: list[np.ndarray] = []
+        self.samples_at: list[np.ndarray] = []
+        self.edges: list[np.ndarray] = []
 
-    def _root(self, label: int) -> int:
-        while self._merged_into[label] != label:
-            self._merged_into[label] = self._merged_into[self._merged_into[label]]
-            label = self._merged_into[label]
-        return label
+    def __call__(self, batch: GrowthBatch) -> None:
+        self.ids.append(batch.first_vertex + np.arange(len(batch.vertices)))
+        self.samples_at.append(batch.samples_at)
+        self.edges.append(batch.edges)
 
-    def _add_sample(self, q: np.ndarray, termination: Termination) -> bool:
-        vertex = len(self.roadmap)
-        kept = super()._add_sample(q, termination)
-        if not kept:
-            return False
-        if self.roadmap.guard[vertex]:
-            self.guards += 1
-            label = len(self.lives)
-            self.lives.append(ComponentLife(born_at=self.samples_drawn))
-            self._merged_into.append(label)
+
+def component_history(log: GrowthLog) -> tuple[list[ComponentLife], list[tuple[int, int, int]], int]:
+    """Replay a visibility roadmap's growth: a vertex without edges to older vertices is a
+    guard and founds a component; a connector merges the components of the guards it links
+    into the oldest of them. Returns the component lives, the curve (samples drawn, roadmap
+    vertices, components) after every kept vertex, and the number of guards."""
+    ids = np.concatenate(log.ids) if log.ids else np.empty(0, dtype=np.int64)
+    samples_at = np.concatenate(log.samples_at) if log.samples_at else np.empty(0, dtype=np.int64)
+    edges = np.concatenate(log.edges).reshape(-1, 2) if log.edges else np.empty((0, 2), dtype=np.int64)
+    older: dict[int, list[int]] = {}
+    for a, b in edges.tolist():
+        older.setdefault(max(a, b), []).append(min(a, b))
+    sets, oldest = UnionFind(), []
+    label_of: dict[int, int] = {}
+    lives: list[ComponentLife] = []
+    curve: list[tuple[int, int, int]] = []
+    for count, (vertex, samples) in enumerate(zip(ids.tolist(), samples_at.tolist()), start=1):
+        linked = older.get(vertex)
+        if not linked:
+            label = sets.add()
+            oldest.append(label)
+            lives.append(ComponentLife(born_at=samples))
         else:
-            self.connectors += 1
-            roots = sorted({self._root(self._label[u]) for u in self.roadmap.neighbors[vertex]})
-            label = roots[0]                            # the oldest component survives
-            for other in roots[1:]:
-                self._merged_into[other] = label
-                self.lives[other].merged_at = self.samples_drawn
-                self.lives[label].guards += self.lives[other].guards
-        self._label.append(label)
-        self.curve.append((self.samples_drawn, len(self.roadmap), self.roadmap.components))
-        return True
+            labels = sorted({oldest[sets.find(label_of[u])] for u in linked})
+            label = labels[0]
+            for other in labels[1:]:
+                lives[other].merged_at = samples
+                lives[label].guards += lives[other].guards
+                oldest[sets.union(label, other)] = label
+        label_of[vertex] = label
+        curve.append((samples, count, sets.components))
+    return lives, curve, len(lives)
 
 
 @dataclass
 class ConnectivityReport:
-    """Growth of a PRM-visibility roadmap over the active joints, and its reading (SPEC §6)."""
+    """Growth of a PRM-visibility roadmap over the active joints, and its reading
+    (docs/algorithms.md#c-space-analysis)."""
 
     robot: str
     active_joints: list[str]
@@ -317,7 +327,7 @@ def _thin(curve: list, rows: int) -> list:
 
 
 def interpret(report: ConnectivityReport) -> list[str]:
-    """The plain-language reading of SPEC §6, from the roadmap's history.
+    """The plain-language reading (docs/algorithms.md#c-space-analysis), from the roadmap's history.
 
     * components merge fast -> well-connected
     * several large components persist -> narrow passages
@@ -368,16 +378,19 @@ def connectivity_report(world: World, active=None, samples: int = 1000, seed: in
     """Grow a PRM-visibility roadmap (Nissoux, Siméon, Laumond 1999) over the active joints
     for ``samples`` samples (or ``time_limit`` seconds) and report how it grew."""
     indices = active_indices(world, active)
-    planner = _RecordingVisibility(world.space, world.checker, PRMOptions(max_samples=samples))
+    log = GrowthLog()
+    planner = make_planner("prm-visibility", world.space, world.checker, options={"max_samples": samples},
+                           observer=log)
     started = time.perf_counter()
     planner.construct(Termination.time(time_limit), indices, base_configuration(world, base), seed)
-    free = planner.guards + planner.connectors + planner.discarded_samples
+    lives, curve, guards = component_history(log)
+    connectors = len(planner.roadmap) - guards
     report = ConnectivityReport(
         robot=world.robot.name, active_joints=_joint_names(world, indices), samples=planner.samples_drawn,
-        free_samples=free, guards=planner.guards, connectors=planner.connectors,
+        free_samples=len(planner.roadmap) + planner.discarded_samples, guards=guards, connectors=connectors,
         discarded=planner.discarded_samples, components=planner.roadmap.components, seed=seed,
         seconds=time.perf_counter() - started,
-        curve=planner.curve + [(planner.samples_drawn, len(planner.roadmap), planner.roadmap.components)],
-        lives=planner.lives)
+        curve=curve + [(planner.samples_drawn, len(planner.roadmap), planner.roadmap.components)],
+        lives=lives)
     report.findings = interpret(report)
     return report

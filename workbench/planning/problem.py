@@ -102,6 +102,7 @@ class EndpointCheck:
     goals: np.ndarray      # the usable goals (G', dof)
     goal_indices: np.ndarray  # their indices in problem.goals
     message: str = ""
+    dropped: dict[int, str] = field(default_factory=dict)  # problem goal index -> why it is unusable
 
 
 def check_endpoints(problem: Problem, space, checker) -> EndpointCheck:
@@ -124,6 +125,9 @@ def check_endpoints(problem: Problem, space, checker) -> EndpointCheck:
     if np.any(keep):
         keep[keep] = checker.is_valid_batch(goals[keep])
     kept = np.flatnonzero(keep)
+    dropped = {int(i): ("differs from the start on inactive joints" if not agrees[i] else
+                        "outside the joint limits" if not inside[i] else "in collision")
+               for i in np.flatnonzero(~keep)}
     if len(kept) == 0:
         if not np.any(agrees):
             reason = "the goal differs from the start on inactive joints"
@@ -133,10 +137,9 @@ def check_endpoints(problem: Problem, space, checker) -> EndpointCheck:
             reason = "the goal is in collision"
         if len(goals) > 1:
             reason = f"no usable goal in the goal set ({reason.replace('the goal', 'each goal')})"
-        return EndpointCheck(Status.INVALID_GOAL, empty, none, reason)
-    dropped = len(goals) - len(kept)
-    message = f"{dropped} of {len(goals)} goals dropped (invalid)" if dropped else ""
-    return EndpointCheck(None, goals[kept], kept, message)
+        return EndpointCheck(Status.INVALID_GOAL, empty, none, reason, dropped)
+    message = f"{len(dropped)} of {len(goals)} goals dropped (invalid)" if dropped else ""
+    return EndpointCheck(None, goals[kept], kept, message, dropped)
 
 
 # ---------------------------------------------------------------------- termination

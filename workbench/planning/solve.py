@@ -19,7 +19,7 @@ import numpy as np
 
 from workbench.collision.checker import CollisionChecker
 from workbench.planning.local_planner import LocalPlanner
-from workbench.planning.planners import PLANNERS, TREE_PLANNERS
+from workbench.planning.planners import TREE_PLANNERS, GrowthObserver, make_planner
 from workbench.planning.shortcut import ShortcutOptions, shortcut_path
 from workbench.planning.problem import PlanResult, Problem, Status, Termination, path_length
 from workbench.planning.space import ConfigurationSpace
@@ -38,7 +38,8 @@ def make_termination(time_limit: float | None = None, cancel: threading.Event | 
 
 def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem, planner="rdt-connect", *,
           bidirectional: bool | None = None, time_limit: float | None = 1.0, seed: int | None = None,
-          options=None, cancel: threading.Event | None = None, termination: Termination | None = None,
+          options=None, sampler="uniform", observer: GrowthObserver | None = None,
+          cancel: threading.Event | None = None, termination: Termination | None = None,
           shortcut: bool = True, shortcut_options: ShortcutOptions | None = None) -> PlanResult:
     """Plan ``problem`` and return a path that is collision-free at the resolution.
 
@@ -46,14 +47,17 @@ def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem
     whose roadmap should be reused) validates start and goals (``INVALID_START`` /
     ``INVALID_GOAL``) and plans until it succeeds or ``time_limit``, ``cancel`` or
     ``termination`` stops it. A found path is shortcut within what is left of the time limit
-    and then re-validated, densified at the resolution, before ``SUCCESS`` is reported.
+    and then re-validated, densified at the resolution, before ``SUCCESS`` is reported; so
+    are the paths to the other reached goals of a goal-set planner (``details["goals"]``,
+    not shortcut).
     ``collision_checks`` counts every configuration checked during the call.
 
     Parameters
     ----------
     bidirectional : for the RDT planners, overrides ``options.bidirectional``.
     seed : overrides ``problem.seed``.
-    options : the planner's ``Options`` (used when ``planner`` is a name).
+    options, sampler, observer : passed to :func:`~workbench.planning.planners.make_planner`
+        when ``planner`` is a name (options: an ``Options`` object or a mapping).
     """
     if time_limit is not None and not time_limit > 0:
         raise ValueError(f"time_limit must be a positive number of seconds (or None for no limit), got {time_limit}")
@@ -62,13 +66,10 @@ def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem
     if seed is not None:
         problem = dataclasses.replace(problem, seed=seed)
     if isinstance(planner, str):
-        if planner not in PLANNERS:
-            raise ValueError(f"unknown planner {planner!r}; known: {sorted(PLANNERS)}")
-        planner_class = PLANNERS[planner]
-        options = options if options is not None else planner_class.Options()
         if bidirectional is not None and planner in TREE_PLANNERS:
-            options = dataclasses.replace(options, bidirectional=bidirectional)
-        planner = planner_class(space, checker, options)
+            options = {**(options or {}), "bidirectional": bidirectional} if not dataclasses.is_dataclass(options) \
+                else dataclasses.replace(options, bidirectional=bidirectional)
+        planner = make_planner(planner, space, checker, options=options, sampler=sampler, observer=observer)
     stop = make_termination(time_limit, cancel, termination)
     result = planner.solve(problem, stop)
     result.details["planner_time_s"] = result.planning_time_s
@@ -87,6 +88,11 @@ def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem
             else:
                 result.status = Status.INVALID_PATH
                 result.message = "the planned path failed re-validation at the resolution"
+        invalid_goals = [g["index"] for g in result.details.get("goals", [])
+                         if len(g["path"]) and not _path_is_valid(problem, local_planner, g["path"])]
+        if invalid_goals:
+            result.status = Status.INVALID_PATH
+            result.message = f"the paths to goals {invalid_goals} failed re-validation at the resolution"
         result.path = path
         result.path_length = path_length(space, path)
         result.details["raw_path_length"] = raw_length

@@ -15,7 +15,8 @@ import math
 
 import numpy as np
 
-from workbench.model.robot import Robot, resolve_driver
+from workbench.model.kinematics import resolve_driver
+from workbench.model.robot import Robot
 
 
 def automatic_weights(robot: Robot) -> np.ndarray:

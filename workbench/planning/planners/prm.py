@@ -26,67 +26,45 @@ from __future__ import annotations
 import heapq
 import math
 import time
-from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
-from workbench.collision.checker import CollisionChecker
 from workbench.planning.local_planner import LocalPlanner
 from workbench.planning.nearest import NearestNeighbors
+from workbench.planning.planners.base import GrowthObserver, GrowthRecorder
+from workbench.planning.planners.options import PRMOptions, PRMStarOptions
 from workbench.planning.problem import PlannerGraph, PlanResult, Problem, Status, Termination, check_endpoints, path_length
 from workbench.planning.sampling import SampleStream, make_sampler
 from workbench.planning.space import ConfigurationSpace
-
-
-@dataclass
-class PRMOptions:
-    """Options of the PRM planners.
-
-    Parameters
-    ----------
-    max_samples : building is complete after this many samples drawn (free or not).
-    stable_samples : building is complete once the component count has not changed for this
-        many free samples. With neither set, the roadmap grows until the query is solved or
-        the termination fires.
-    radius : connection radius of PRM-classic, metric units (default: a quarter of the
-        diagonal over the active joints).
-    max_neighbors : PRM-classic tries at most this many neighbours per sample.
-    sampler : a name of :data:`workbench.planning.sampling.SAMPLERS` or a sampler object.
-    sample_batch : samples drawn and collision-checked per batch.
-    """
-
-    max_samples: int | None = None
-    stable_samples: int | None = None
-    radius: float | None = None
-    max_neighbors: int = 15
-    sampler: object = "uniform"
-    sample_batch: int = 32
-
-
-@dataclass
-class PRMStarOptions(PRMOptions):
-    """PRM* options: ``improve_samples`` more samples are drawn after the first solution
-    (``None``: keep improving until the termination fires)."""
-
-    improve_samples: int | None = 300
+from workbench.planning.union_find import UnionFind
 
 
 class Roadmap:
-    """Vertices, weighted undirected edges and connected components (union-find)."""
+    """Vertices, weighted undirected edges and connected components (union-find).
 
-    def __init__(self, weights: np.ndarray, dof: int):
+    ``ids[v]`` is vertex v's global id for the growth observer (insertion order; query
+    vertices removed by :meth:`remove_query_vertices` keep their ids used up)."""
+
+    def __init__(self, weights: np.ndarray, dof: int, recorder: GrowthRecorder | None = None,
+                 samples: Callable[[], int] = lambda: 0):
         self.weights = weights
         self.vertices = np.empty((256, dof))
         self.neighbors: list[dict[int, float]] = []
         self.guard: list[bool] = []
         self.query: list[bool] = []
+        self.ids: list[int] = []
         self.index = NearestNeighbors(weights)
-        self._parent: list[int] = []
-        self._size: list[int] = []
-        self.components = 0
+        self.sets = UnionFind()
+        self._recorder = recorder if recorder is not None else GrowthRecorder(dof, 1, dict)
+        self._samples = samples
 
     def __len__(self) -> int:
         return len(self.neighbors)
+
+    @property
+    def components(self) -> int:
+        return self.sets.components
 
     def add_vertex(self, q: np.ndarray, guard: bool = False, query: bool = False) -> int:
         n = len(self.neighbors)
@@ -97,33 +75,18 @@ class Roadmap:
         self.guard.append(guard)
         self.query.append(query)
         self.index.add(q)
-        self._parent.append(n)
-        self._size.append(1)
-        self.components += 1
+        self.sets.add()
+        self.ids.append(self._recorder.vertex(q, n, -1, self._samples()))
         return n
 
     def add_edge(self, a: int, b: int, length: float) -> None:
         self.neighbors[a][b] = length
         self.neighbors[b][a] = length
-        self._union(a, b)
+        self.sets.union(a, b)
+        self._recorder.edge(self.ids[a], self.ids[b])
 
     def component(self, v: int) -> int:
-        root = v
-        while self._parent[root] != root:
-            root = self._parent[root]
-        while self._parent[v] != root:  # path compression
-            self._parent[v], v = root, self._parent[v]
-        return root
-
-    def _union(self, a: int, b: int) -> None:
-        a, b = self.component(a), self.component(b)
-        if a == b:
-            return
-        if self._size[a] < self._size[b]:
-            a, b = b, a
-        self._parent[b] = a
-        self._size[a] += self._size[b]
-        self.components -= 1
+        return self.sets.find(v)
 
     def remove_query_vertices(self) -> None:
         """Drop the query vertices and their edges; components are recomputed without them."""
@@ -131,22 +94,21 @@ class Roadmap:
             return
         keep = np.flatnonzero(~np.asarray(self.query, dtype=bool))
         renumber = {int(old): new for new, old in enumerate(keep)}
-        old_neighbors, old_guard = self.neighbors, self.guard
+        old_neighbors, old_guard, old_ids = self.neighbors, self.guard, self.ids
         vertices = self.vertices[keep]
         self.vertices = np.empty((max(256, 2 * len(keep)), vertices.shape[1]))
         self.vertices[:len(keep)] = vertices
         self.neighbors = [{renumber[u]: d for u, d in old_neighbors[old].items() if u in renumber} for old in keep]
         self.guard = [old_guard[old] for old in keep]
+        self.ids = [old_ids[old] for old in keep]
         self.query = [False] * len(keep)
         self.index = NearestNeighbors(self.weights)
         self.index.add_batch(vertices)
-        self._parent = list(range(len(keep)))
-        self._size = [1] * len(keep)
-        self.components = len(keep)
+        self.sets = UnionFind(len(keep))
         for a, edges in enumerate(self.neighbors):
             for b in edges:
                 if a < b:
-                    self._union(a, b)
+                    self.sets.union(a, b)
 
     def shortest_path(self, start: int, goals: list[int]) -> tuple[list[int], int]:
         """A* from ``start`` to the nearest of ``goals`` (heuristic: distance to the nearest
@@ -186,23 +148,47 @@ class Roadmap:
 class PRM:
     """The roadmap life cycle shared by the PRM planners. Each planner class defines
     ``_add_sample(q, termination) -> bool`` (process one free sample; whether it was kept) and
-    ``_connect_query(q, termination) -> int`` (add a query vertex, connected by its rule)."""
+    ``_connect_query(q, termination) -> int`` (add a query vertex, connected by its rule).
+
+    Parameters
+    ----------
+    space, checker : the configuration space and the collision checker.
+    options : the planner's options (:class:`PRMOptions`).
+    local_planner : checks straight lines (default: one over ``space`` and ``checker``).
+    sampler : a name of :data:`workbench.planning.sampling.SAMPLERS` (built for the active
+        joints, base configuration and seed of the roadmap) or a sampler object.
+    observer : receives :class:`~workbench.planning.planners.base.GrowthBatch` increments;
+        ``trees`` is a vertex's roadmap index at insertion (its own component then).
+    """
 
     name = "prm"
     Options = PRMOptions
     improves = False  # keep growing after the first solution (asymptotically optimal planners)
 
-    def __init__(self, space: ConfigurationSpace, checker: CollisionChecker, options: PRMOptions | None = None):
+    def __init__(self, space: ConfigurationSpace, checker, options: PRMOptions | None = None, *,
+                 local_planner: LocalPlanner | None = None, sampler="uniform", observer: GrowthObserver | None = None):
         self.space = space
         self.checker = checker
-        self.local_planner = LocalPlanner(space, checker)
-        self.options = options if options is not None else PRMOptions()
+        self.local_planner = local_planner if local_planner is not None else LocalPlanner(space, checker)
+        self.options = options if options is not None else self.Options()
+        self.sampler = sampler
+        self.observer = observer
+        self._checks_before = checker.counter.configurations
+        self.recorder = GrowthRecorder(space.dof, self.options.observer_batch, self._counters)
         self.clear()
+
+    def _counters(self) -> dict:
+        return {"samples": self.samples_drawn, "iterations": self.samples_drawn,
+                "collision_checks": self.checker.counter.configurations - self._checks_before}
+
+    def _start_run(self) -> None:
+        self._checks_before = self.checker.counter.configurations
+        self.recorder.restart(self.observer)
 
     # ------------------------------------------------------------------ life cycle
     def clear(self) -> None:
         """Forget the roadmap (and the query)."""
-        self.roadmap = Roadmap(self.space.unit_weights, self.space.dof)
+        self.roadmap = Roadmap(self.space.unit_weights, self.space.dof, self.recorder, lambda: self.samples_drawn)
         self.samples_drawn = 0
         self.unchanged_samples = 0
         self.discarded_samples = 0
@@ -235,14 +221,17 @@ class PRM:
                   base: np.ndarray | None = None, seed: int = 0) -> None:
         """Grow the roadmap without a query until building is complete or ``termination``."""
         active = np.arange(self.space.dof) if active_joints is None else np.asarray(active_joints, dtype=np.int64)
+        self._start_run()
         self._prepare(active, self.space.robot.home() if base is None else np.asarray(base, dtype=float), seed)
         while not self.building_complete and not termination:
             self._grow(termination, lambda: False)
+        self.recorder.flush()
 
     # ------------------------------------------------------------------ query
     def solve(self, problem: Problem, termination: Termination) -> PlanResult:
         """Connect start and goals to the roadmap, grow it while needed and allowed, run A*."""
         started = time.perf_counter()
+        self._start_run()
         checks_before = self.checker.counter.configurations
         samples_before = self.samples_drawn
         endpoints = check_endpoints(problem, self.space, self.checker)
@@ -289,7 +278,7 @@ class PRM:
             message = ""
         self._active_joints = np.array(active_joints, dtype=np.int64)
         self._base = np.array(base, dtype=float)
-        sampler = make_sampler(self.options.sampler, self.space, self._active_joints, self._base, seed)
+        sampler = make_sampler(self.sampler, self.space, self._active_joints, self._base, seed)
         self._stream = SampleStream(sampler, self.options.sample_batch)
         return message
 
@@ -321,6 +310,7 @@ class PRM:
 
     def _result(self, problem: Problem, status: Status, started: float, checks_before: int, samples_before: int,
                 path: np.ndarray | None = None, goal_index: int = -1, message: str = "") -> PlanResult:
+        self.recorder.flush()
         path = np.empty((0, self.space.dof)) if path is None else path
         samples = self.samples_drawn - samples_before
         return PlanResult(

@@ -18,46 +18,35 @@ grow by moving only those.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
-from workbench.collision.checker import CollisionChecker
 from workbench.planning.local_planner import LocalPlanner
 from workbench.planning.nearest import NearestNeighbors
+from workbench.planning.planners.base import GrowthObserver, GrowthRecorder
+from workbench.planning.planners.options import RDTOptions
 from workbench.planning.problem import PlannerGraph, PlanResult, Problem, Status, Termination, check_endpoints, path_length
 from workbench.planning.sampling import SampleStream, make_sampler
 from workbench.planning.space import ConfigurationSpace
 
 
-@dataclass
-class RDTOptions:
-    """Options of the RDT planners.
-
-    Parameters
-    ----------
-    bidirectional : grow a second tree from the goal(s) and alternate.
-    step_size : classic rule's step, metric units (default: 10 resolutions).
-    goal_bias : probability of using a goal as the sample (unidirectional form only).
-    sampler : a name of :data:`workbench.planning.sampling.SAMPLERS` or a sampler object.
-    sample_batch : samples drawn from the sampler per call.
-    """
-
-    bidirectional: bool = True
-    step_size: float | None = None
-    goal_bias: float = 0.05
-    sampler: object = "uniform"
-    sample_batch: int = 64
-
-
 class Tree:
-    """Vertices with parent links; ``root_of[i]`` is the index of the root vertex i grew from."""
+    """Vertices with parent links, one tree of a planner's forest.
 
-    def __init__(self, weights: np.ndarray, capacity: int = 256):
+    ``root_of[i]`` is the index of the root vertex i grew from; ``ids[i]`` its global id in
+    the forest (insertion order over all trees, as the growth observer reports it)."""
+
+    def __init__(self, tree_id: int, weights: np.ndarray, recorder: GrowthRecorder, samples: Callable[[], int],
+                 capacity: int = 256):
+        self.tree_id = tree_id
         self.vertices = np.empty((capacity, len(weights)))
         self.parent: list[int] = []
         self.root_of: list[int] = []
+        self.ids: list[int] = []
         self.index = NearestNeighbors(weights, capacity)
+        self._recorder = recorder
+        self._samples = samples
 
     def __len__(self) -> int:
         return len(self.parent)
@@ -70,6 +59,8 @@ class Tree:
         self.parent.append(parent)
         self.root_of.append(n if parent < 0 else self.root_of[parent])
         self.index.add(q)
+        self.ids.append(self._recorder.vertex(q, self.tree_id, self.ids[parent] if parent >= 0 else -1,
+                                              self._samples()))
         return n
 
     def nearest(self, q: np.ndarray) -> int:
@@ -84,69 +75,123 @@ class Tree:
 
 
 class RDT:
-    """The loop shared by the RDT planners. Each planner class defines its rule as
-    ``_extend(tree, target, termination)`` (grow ``tree`` toward ``target``; the new vertex or
-    -1) and ``_join(tree, q, termination)`` (grow ``tree`` toward another tree's vertex ``q``;
-    the vertex equal to ``q`` if reached, else -1)."""
+    """The loop shared by the RDT planners, over a forest of trees: ``trees[0]`` grows from
+    the start, ``trees[1:]`` from the goals (here one tree rooted at every goal; RDTPRM keeps
+    one per goal). Each planner class defines its rule as ``_extend(tree, target,
+    termination)`` (grow ``tree`` toward ``target``; the new vertex or -1) and ``_join(tree, q,
+    termination)`` (grow ``tree`` toward another tree's vertex ``q``; the vertex equal to ``q``
+    if reached, else -1).
+
+    Parameters
+    ----------
+    space, checker : the configuration space and the collision checker.
+    options : the planner's options (:class:`RDTOptions`).
+    local_planner : checks straight lines (default: one over ``space`` and ``checker``).
+    sampler : a name of :data:`workbench.planning.sampling.SAMPLERS` (built per tree for each
+        problem) or a sampler object shared by all trees.
+    observer : receives :class:`~workbench.planning.planners.base.GrowthBatch` increments.
+    """
 
     name = "rdt"
     Options = RDTOptions
 
-    def __init__(self, space: ConfigurationSpace, checker: CollisionChecker, options: RDTOptions | None = None):
+    def __init__(self, space: ConfigurationSpace, checker, options: RDTOptions | None = None, *,
+                 local_planner: LocalPlanner | None = None, sampler="uniform", observer: GrowthObserver | None = None):
         self.space = space
         self.checker = checker
-        self.local_planner = LocalPlanner(space, checker)
-        self.options = options if options is not None else RDTOptions()
-        self.step_size = self.options.step_size if self.options.step_size is not None else 10 * space.resolution
+        self.local_planner = local_planner if local_planner is not None else LocalPlanner(space, checker)
+        self.options = options if options is not None else self.Options()
+        self.sampler = sampler
+        self.observer = observer
+        step_size = getattr(self.options, "step_size", None)
+        self.step_size = step_size if step_size is not None else 10 * space.resolution
         self.trees: list[Tree] = []
+        self.iterations = 0
+        self._streams: list[SampleStream] = []
+        self._checks_before = 0
+        self.recorder = GrowthRecorder(space.dof, self.options.observer_batch, self._counters)
 
     def clear(self) -> None:
         self.trees = []
 
+    def clear_query(self) -> None:
+        """A tree planner's trees belong to one query: the same as :meth:`clear`."""
+        self.clear()
+
     def graph(self) -> PlannerGraph:
-        """Both trees for drawing; component 0 is the start tree, 1 the goal tree."""
+        """The forest for drawing; ``component`` is the tree id (0 the start tree, 1.. goal trees)."""
         if not self.trees:
             return PlannerGraph.empty(self.space.dof)
         vertices, edges, component, offset = [], [], [], 0
-        for tree_id, tree in enumerate(self.trees):
+        for tree in self.trees:
             n = len(tree)
             parent = np.asarray(tree.parent, dtype=np.int64)
             child = np.flatnonzero(parent >= 0)
             vertices.append(tree.vertices[:n])
             edges.append(np.stack([child, parent[child]], axis=1) + offset)
-            component.append(np.full(n, tree_id, dtype=np.int64))
+            component.append(np.full(n, tree.tree_id, dtype=np.int64))
             offset += n
         return PlannerGraph(np.concatenate(vertices), np.concatenate(edges).reshape(-1, 2), np.concatenate(component))
+
+    # ------------------------------------------------------------------ forest
+    def _start_run(self, problem: Problem) -> None:
+        self.trees = []
+        self.iterations = 0
+        self._streams = []
+        self._checks_before = self.checker.counter.configurations
+        self.recorder.restart(self.observer)
+
+    def _new_tree(self) -> Tree:
+        tree = Tree(len(self.trees), self.space.unit_weights, self.recorder, self._samples_drawn)
+        self.trees.append(tree)
+        return tree
+
+    def _samples_drawn(self) -> int:
+        unique = {id(stream): stream for stream in self._streams}
+        return sum(stream.drawn for stream in unique.values())
+
+    def _counters(self) -> dict:
+        return {"samples": self._samples_drawn(), "iterations": self.iterations,
+                "collision_checks": self.checker.counter.configurations - self._checks_before}
+
+    def _sample_streams(self, problem: Problem, count: int) -> list[SampleStream]:
+        """One sample stream per tree. A sampler given by name is built once per tree (seeds
+        ``seed``, ``seed + 1``, ...), so each tree sees a whole dense sequence: alternating one
+        Halton sequence between two trees would give each tree only every other element, which
+        covers half of the first joint's range. A sampler object is shared by all trees."""
+        batch = self.options.sample_batch
+        if not isinstance(self.sampler, str):
+            stream = SampleStream(self.sampler, batch)
+            return [stream] * count
+        return [SampleStream(make_sampler(self.sampler, self.space, problem.active_joints, problem.start,
+                                          problem.seed + tree), batch) for tree in range(count)]
 
     # ------------------------------------------------------------------ the loop
     def solve(self, problem: Problem, termination: Termination) -> PlanResult:
         """Grow the tree(s) until they join or ``termination`` fires."""
         started = time.perf_counter()
-        checks_before = self.checker.counter.configurations
-        self.trees = []
+        self._start_run(problem)
         endpoints = check_endpoints(problem, self.space, self.checker)
         if endpoints.status is not None:
-            return self._result(problem, endpoints.status, started, checks_before, message=endpoints.message)
+            return self._result(problem, endpoints.status, started, message=endpoints.message)
         rng = np.random.default_rng(problem.seed)
-        streams = self._sample_streams(problem)
-        start_tree, goal_tree = Tree(self.space.unit_weights), Tree(self.space.unit_weights)
+        self._streams = self._sample_streams(problem, 2)
+        start_tree, goal_tree = self._new_tree(), self._new_tree()
         start_tree.add(problem.start, -1)
         for goal in endpoints.goals:
             goal_tree.add(goal, -1)
-        self.trees = [start_tree, goal_tree]
         bidirectional = self.options.bidirectional
         goals = endpoints.goals
 
         joined = self._join_directly(start_tree, 0, goal_tree)
-        iterations = 0
         grow, other = start_tree, goal_tree
         while joined is None and not termination:
             termination.step()
-            iterations += 1
+            self.iterations += 1
             if not bidirectional and rng.random() < self.options.goal_bias:
                 target = goals[rng.integers(len(goals))]
             else:
-                target = streams[0 if grow is start_tree else 1].next()
+                target = self._streams[grow.tree_id].next()
                 if target is None:
                     continue
             new = self._extend(grow, target, termination)
@@ -159,30 +204,15 @@ class RDT:
                     joined = self._join_directly(start_tree, new, goal_tree)
             if bidirectional:
                 grow, other = other, grow
-        samples = streams[0].drawn + (streams[1].drawn if streams[1] is not streams[0] else 0)
         if joined is None:
             status = termination.status if termination.fired else Status.NO_PATH
-            return self._result(problem, status, started, checks_before, iterations, samples,
-                                message=termination.reason or endpoints.message)
+            return self._result(problem, status, started, message=termination.reason or endpoints.message)
         start_vertex, goal_vertex = joined
+        self.recorder.edge(start_tree.ids[start_vertex], goal_tree.ids[goal_vertex])
         path = np.concatenate([start_tree.path_from_root(start_vertex), goal_tree.path_from_root(goal_vertex)[::-1]])
-        path = _drop_repeats(path)
+        path = drop_repeats(path)
         goal_index = int(endpoints.goal_indices[goal_tree.root_of[goal_vertex]])
-        return self._result(problem, Status.SUCCESS, started, checks_before, iterations, samples, path,
-                            goal_index, endpoints.message)
-
-    def _sample_streams(self, problem: Problem) -> list[SampleStream]:
-        """Samples for the start tree and the goal tree. A sampler given by name is built once
-        per tree (seeds ``seed`` and ``seed + 1``), so each tree sees a whole dense sequence:
-        alternating one Halton sequence between two trees would give each tree only every
-        other element, which covers half of the first joint's range. A sampler object is
-        shared by both trees."""
-        choice, batch = self.options.sampler, self.options.sample_batch
-        if not isinstance(choice, str):
-            stream = SampleStream(choice, batch)
-            return [stream, stream]
-        return [SampleStream(make_sampler(choice, self.space, problem.active_joints, problem.start,
-                                          problem.seed + tree), batch) for tree in (0, 1)]
+        return self._result(problem, Status.SUCCESS, started, path, goal_index, endpoints.message)
 
     def _join_directly(self, tree: Tree, vertex: int, goal_tree: Tree) -> tuple[int, int] | None:
         """Unidirectional join (and the initial try): the straight line to the nearest goal."""
@@ -195,16 +225,18 @@ class RDT:
     def _join_allowed(self, q: np.ndarray, goal: np.ndarray) -> bool:
         return True
 
-    def _result(self, problem: Problem, status: Status, started: float, checks_before: int, iterations: int = 0,
-                samples: int = 0, path: np.ndarray | None = None, goal_index: int = -1, message: str = "") -> PlanResult:
+    def _result(self, problem: Problem, status: Status, started: float, path: np.ndarray | None = None,
+                goal_index: int = -1, message: str = "", details: dict | None = None) -> PlanResult:
+        self.recorder.flush()
         path = np.empty((0, self.space.dof)) if path is None else path
         return PlanResult(
             status=status, planner=self.name, seed=problem.seed, joint_names=list(self.space.robot.joint_names),
             path=path, path_length=path_length(self.space, path), planning_time_s=time.perf_counter() - started,
-            collision_checks=self.checker.counter.configurations - checks_before, samples=samples,
-            iterations=iterations, graph=self.graph(), goal_index=goal_index, message=message,
-            details={"bidirectional": self.options.bidirectional,
-                     "tree_sizes": [len(tree) for tree in self.trees]},
+            collision_checks=self.checker.counter.configurations - self._checks_before,
+            samples=self._samples_drawn(), iterations=self.iterations, graph=self.graph(), goal_index=goal_index,
+            message=message,
+            details={"bidirectional": getattr(self.options, "bidirectional", True),
+                     "tree_sizes": [len(tree) for tree in self.trees], **(details or {})},
         )
 
 
@@ -276,7 +308,7 @@ class RDTConnect(RDT):
         return vertex if reached else -1
 
 
-def _drop_repeats(path: np.ndarray) -> np.ndarray:
+def drop_repeats(path: np.ndarray) -> np.ndarray:
     """Remove consecutive duplicate waypoints (where the two trees meet)."""
     keep = np.ones(len(path), dtype=bool)
     keep[1:] = np.any(path[1:] != path[:-1], axis=1)

@@ -1,0 +1,149 @@
+"""The planner contract: the :class:`Planner` protocol and the growth observer.
+
+Every planner is built from the space, the collision checker, the local planner and the
+sampler it is given (see :func:`workbench.planning.planners.make_planner`) and follows OMPL's
+life cycle: ``solve(problem, termination) -> PlanResult``, ``clear()`` forgets everything,
+``clear_query()`` forgets only the last query's start and goals (a roadmap survives), and
+``graph()`` exports the trees or the roadmap for drawing (OMPL's ``PlannerData``).
+
+A planner reports its growth as it happens to an optional **observer**: a callable that
+receives :class:`GrowthBatch` increments (new vertices with their tree and parent, new edges,
+counters). Additions are buffered in numpy arrays and handed over every
+``options.observer_batch`` additions and once before ``solve`` (or ``construct``) returns, so
+watching a planner costs little; without an observer nothing is buffered.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Protocol
+
+import numpy as np
+
+from workbench.planning.problem import PlannerGraph, PlanResult, Problem, Termination
+
+
+@dataclass
+class GrowthBatch:
+    """What a planner added since the previous batch.
+
+    ``first_vertex`` is the global id of ``vertices[0]``; global ids count insertions over the
+    whole forest or roadmap (query vertices included), so the k vertices of a batch have the
+    ids ``first_vertex .. first_vertex + k - 1``. ``trees`` is the RDT forest's tree index
+    (0 the start tree, 1.. goal trees) or, for roadmaps, the component label at insertion;
+    ``parents`` the global id of each vertex's parent (-1 for roots and roadmap vertices);
+    ``edges`` (m, 2) global ids of the edges added (tree edges included); ``samples_at`` the
+    samples drawn when each vertex was added; ``counters`` totals so far: ``vertices``,
+    ``edges``, ``samples``, ``collision_checks``, ``iterations``, ``elapsed_s``.
+    """
+
+    first_vertex: int
+    vertices: np.ndarray
+    trees: np.ndarray
+    parents: np.ndarray
+    edges: np.ndarray
+    counters: dict
+    samples_at: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=np.int64))
+
+
+GrowthObserver = Callable[[GrowthBatch], None]
+
+
+class Planner(Protocol):
+    """What every planner offers (OMPL's ``Planner``); see the module docstring."""
+
+    name: str
+    observer: GrowthObserver | None
+
+    def solve(self, problem: Problem, termination: Termination) -> PlanResult: ...
+
+    def clear(self) -> None: ...
+
+    def clear_query(self) -> None: ...
+
+    def graph(self) -> PlannerGraph: ...
+
+
+class GrowthRecorder:
+    """Global vertex ids and the observer's buffer, shared by the planners.
+
+    Planners call :meth:`vertex` and :meth:`edge` for every addition and :meth:`flush` before
+    they return; ``counters`` is a callable giving the planner's totals (samples, iterations,
+    collision checks) when a batch is handed over.
+    """
+
+    def __init__(self, dof: int, batch: int, counters: Callable[[], dict]):
+        self.dof = dof
+        self.batch = max(1, int(batch))
+        self.counters = counters
+        self.observer: GrowthObserver | None = None
+        self.started = time.perf_counter()
+        self.vertices_total = 0
+        self.edges_total = 0
+        self._reset()
+
+    def restart(self, observer: GrowthObserver | None) -> None:
+        """Start a new run (ids keep counting; the clock restarts)."""
+        self.observer = observer
+        self.started = time.perf_counter()
+        self._reset()
+
+    def _reset(self) -> None:
+        self._first = self.vertices_total
+        self._count = 0
+        self._vertices = np.empty((self.batch, self.dof))
+        self._trees = np.empty(self.batch, dtype=np.int64)
+        self._parents = np.empty(self.batch, dtype=np.int64)
+        self._samples = np.empty(self.batch, dtype=np.int64)
+        self._edges = np.empty((self.batch, 2), dtype=np.int64)
+        self._edge_count = 0
+
+    def vertex(self, q: np.ndarray, tree: int, parent: int, samples: int) -> int:
+        """Record a new vertex; returns its global id."""
+        vertex_id = self.vertices_total
+        self.vertices_total += 1
+        if self.observer is not None:
+            k = self._count
+            self._vertices[k] = q
+            self._trees[k] = tree
+            self._parents[k] = parent
+            self._samples[k] = samples
+            self._count = k + 1
+            if parent >= 0:
+                self._add_edge(parent, vertex_id)
+            if self._count + self._edge_count >= self.batch or self._count == self.batch:
+                self.flush()
+        elif parent >= 0:
+            self.edges_total += 1
+        return vertex_id
+
+    def edge(self, a: int, b: int) -> None:
+        """Record an edge between the global ids ``a`` and ``b`` (not a tree edge)."""
+        if self.observer is None:
+            self.edges_total += 1
+            return
+        self._add_edge(a, b)
+        if self._count + self._edge_count >= self.batch:
+            self.flush()
+
+    def _add_edge(self, a: int, b: int) -> None:
+        if self._edge_count == len(self._edges):
+            self._edges = np.concatenate([self._edges, np.empty_like(self._edges)])
+        self._edges[self._edge_count] = (a, b)
+        self._edge_count += 1
+        self.edges_total += 1
+
+    def flush(self) -> None:
+        """Hand the buffered additions to the observer (nothing without one or without news)."""
+        if self.observer is None or (self._count == 0 and self._edge_count == 0):
+            return
+        k, m = self._count, self._edge_count
+        counters = {"vertices": self.vertices_total, "edges": self.edges_total,
+                    "elapsed_s": time.perf_counter() - self.started, **self.counters()}
+        batch = GrowthBatch(self._first, self._vertices[:k].copy(), self._trees[:k].copy(),
+                            self._parents[:k].copy(), self._edges[:m].copy(), counters, self._samples[:k].copy())
+        self._first = self.vertices_total
+        self._count = 0
+        self._edge_count = 0
+        self.observer(batch)

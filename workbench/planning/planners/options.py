@@ -1,0 +1,177 @@
+"""The options of every planner, and the names of planners and samplers, without the geometry
+stack: scene files and job submissions are checked against these (``fields(OPTIONS[name])``)
+in processes that never plan."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+
+@dataclass
+class PlannerOptions:
+    """Options every planner has.
+
+    Parameters
+    ----------
+    observer_batch : growth additions (vertices plus edges) buffered before the observer is
+        called; it is always called once more before ``solve`` returns.
+    """
+
+    observer_batch: int = 64
+
+
+@dataclass
+class RDTOptions(PlannerOptions):
+    """Options of the RDT planners.
+
+    Parameters
+    ----------
+    bidirectional : grow a second tree from the goal(s) and alternate.
+    step_size : classic rule's step, metric units (default: 10 resolutions).
+    goal_bias : probability of using a goal as the sample (unidirectional form only).
+    sample_batch : samples drawn from the sampler per call.
+    """
+
+    bidirectional: bool = True
+    step_size: float | None = None
+    goal_bias: float = 0.05
+    sample_batch: int = 64
+
+
+@dataclass
+class RDTPRMOptions(PlannerOptions):
+    """Options of RDTPRM (one RDT-connect tree per goal and one at the start).
+
+    Parameters
+    ----------
+    mode : ``"connect-break"`` stops at the first goal connected to the start;
+        ``"connect-all"`` plans until every usable goal is connected (or the termination).
+    qualities : one score per goal of the problem's goal set (higher is better); chooses the
+        goal whose path is returned among the reached ones. Default: all equal, so the first
+        goal reached (connect-break) or the one with the shortest path (connect-all).
+    sample_batch : samples drawn from the sampler per call.
+    """
+
+    mode: str = "connect-break"
+    qualities: list[float] | None = None
+    sample_batch: int = 64
+
+    def __post_init__(self) -> None:
+        if self.mode not in RDTPRM_MODES:
+            raise ValueError(f"rdtprm mode must be one of {list(RDTPRM_MODES)}, got {self.mode!r}")
+
+
+RDTPRM_MODES = ("connect-break", "connect-all")
+
+
+@dataclass
+class PRMOptions(PlannerOptions):
+    """Options of the PRM planners.
+
+    Parameters
+    ----------
+    max_samples : building is complete after this many samples drawn (free or not).
+    stable_samples : building is complete once the component count has not changed for this
+        many free samples. With neither set, the roadmap grows until the query is solved or
+        the termination fires.
+    radius : connection radius of PRM-classic, metric units (default: a quarter of the
+        diagonal over the active joints).
+    max_neighbors : PRM-classic tries at most this many neighbours per sample.
+    sample_batch : samples drawn and collision-checked per batch.
+    """
+
+    max_samples: int | None = None
+    stable_samples: int | None = None
+    radius: float | None = None
+    max_neighbors: int = 15
+    sample_batch: int = 32
+
+
+@dataclass
+class PRMStarOptions(PRMOptions):
+    """PRM* options: ``improve_samples`` more samples are drawn after the first solution
+    (``None``: keep improving until the termination fires)."""
+
+    improve_samples: int | None = 300
+
+
+OPTIONS: dict[str, type[PlannerOptions]] = {
+    "rdt-classic": RDTOptions,
+    "rdt-visibility": RDTOptions,
+    "rdt-connect": RDTOptions,
+    "rdtprm": RDTPRMOptions,
+    "prm-classic": PRMOptions,
+    "prm-visibility": PRMOptions,
+    "prm-star": PRMStarOptions,
+}
+"""Each planner's options class, by planner name."""
+
+PLANNER_NAMES = tuple(OPTIONS)
+TREE_PLANNERS = frozenset({"rdt-classic", "rdt-visibility", "rdt-connect"})
+"""Planners with a ``bidirectional`` option."""
+ROADMAP_PLANNERS = frozenset({"prm-classic", "prm-visibility", "prm-star"})
+"""Planners whose roadmap survives between queries (``construct``, ``clear_query``)."""
+SAMPLER_NAMES = ("uniform", "halton")
+"""Samplers a planner builds by name (:data:`workbench.planning.sampling.SAMPLERS`)."""
+
+
+def check_planner_name(name: str) -> None:
+    if name not in OPTIONS:
+        raise ValueError(f"unknown planner {name!r}; known: {sorted(OPTIONS)}")
+
+
+def check_sampler_name(name: str) -> None:
+    if name not in SAMPLER_NAMES:
+        raise ValueError(f"unknown sampler {name!r}; known: {sorted(SAMPLER_NAMES)}")
+
+
+def options_from_dict(name: str, values: dict | None = None, **overrides) -> PlannerOptions:
+    """The options of planner ``name`` from a mapping (a scene's ``planner.options``), with
+    ``overrides`` on top (``None`` values are left out). An unknown option is an error naming
+    it and the planner's options; a value of the wrong kind is an error naming the option."""
+    check_planner_name(name)
+    cls = OPTIONS[name]
+    merged = {**(values or {}), **{k: v for k, v in overrides.items() if v is not None}}
+    known = {f.name: f for f in fields(cls)}
+    unknown = sorted(set(merged) - set(known))
+    if unknown:
+        raise ValueError(f"planner {name!r} has no option(s) {unknown}; its options: {sorted(known)}")
+    for key, value in merged.items():
+        _check_kind(name, key, known[key].default, value)
+    return cls(**merged)
+
+
+def _check_kind(planner: str, key: str, default, value) -> None:
+    """Reject values whose kind differs from the option's default (numbers stay numbers)."""
+    if value is None:
+        return
+    if isinstance(default, bool):
+        ok = isinstance(value, bool)
+    elif isinstance(default, int):
+        ok = isinstance(value, int) and not isinstance(value, bool)
+    elif isinstance(default, float) or (default is None and key in _FLOAT_OPTIONS):
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+    elif default is None and key in _INT_OPTIONS:
+        ok = isinstance(value, int) and not isinstance(value, bool)
+    elif isinstance(default, str):
+        ok = isinstance(value, str)
+    else:
+        ok = True
+    if not ok:
+        raise ValueError(f"planner {planner!r} option {key!r}: {value!r} is not a {_kind_name(default, key)}")
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and value < 0:
+        raise ValueError(f"planner {planner!r} option {key!r} must not be negative, got {value!r}")
+
+
+_FLOAT_OPTIONS = frozenset({"step_size", "radius"})
+_INT_OPTIONS = frozenset({"max_samples", "stable_samples", "improve_samples"})
+
+
+def _kind_name(default, key: str) -> str:
+    if isinstance(default, bool):
+        return "boolean"
+    if isinstance(default, int) or key in _INT_OPTIONS:
+        return "whole number"
+    if isinstance(default, str):
+        return "string"
+    return "number"

@@ -1,0 +1,248 @@
+"""RDTPRM: planning to a goal set (e.g. the grasps of an object) with one tree per goal.
+
+The study's planner for goals of unknown reachability: one RDT-connect tree grows from the
+start and one from every goal of the set (Kuffner & LaValle 2000 for the connect rule). Trees
+behave like the components of a roadmap (Kavraki et al. 1996): when a tree reaches another
+they merge (union-find over trees), so a goal tree that meets a neighbouring goal tree helps
+it on. Goals in collision (or outside the limits) are dropped before planning starts and
+reported. Modes:
+
+* ``connect-break`` — stop as soon as the start's component holds a goal; the goal returned
+  is the best-scoring among those it holds (the one whose tree made the connection when
+  scores tie).
+* ``connect-all`` — plan until every usable goal is in the start's component or the
+  termination fires; the goal returned is the best-scoring reached goal (the one with the
+  shortest path when scores tie), and every reached goal gets its own path.
+
+The start tree and the goal trees not yet connected to the start take turns; after every
+extension, the nearest tree of the start's component and of the nearest other component try
+to reach the new vertex with the connect rule. The result's ``details["goals"]`` lists every
+goal of the problem with its fate (:class:`GoalFate`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from workbench.planning.planners.options import RDTPRMOptions
+from workbench.planning.planners.rdt import RDTConnect, Tree, drop_repeats
+from workbench.planning.problem import PlanResult, Problem, Status, Termination, check_endpoints, path_length
+from workbench.planning.union_find import UnionFind
+
+
+class Fate(str, Enum):
+    """What became of one goal of a goal set."""
+
+    REACHED = "reached"
+    DROPPED = "dropped"          # unusable before planning (in collision, outside the limits, ...)
+    NOT_REACHED = "not_reached"  # usable, but not connected to the start when planning stopped
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass
+class GoalFate:
+    """One goal of the problem's goal set after RDTPRM planned."""
+
+    index: int                   # in problem.goals
+    fate: Fate
+    quality: float
+    reason: str = ""             # why a goal was dropped
+    reached_after_s: float | None = None
+    path: np.ndarray = field(default_factory=lambda: np.empty((0, 0)))
+
+    def to_dict(self, space=None) -> dict:
+        """JSON-ready once passed through ``PlanResult.to_dict`` (the path stays an array here)."""
+        length = path_length(space, self.path) if space is not None and len(self.path) else None
+        return {"index": self.index, "fate": self.fate.value, "quality": self.quality, "reason": self.reason,
+                "reached_after_s": self.reached_after_s, "path": np.asarray(self.path, dtype=float),
+                "path_length": length}
+
+
+def goal_fates(result: PlanResult) -> list[GoalFate]:
+    """The per-goal outcome of an RDTPRM result (empty for other planners), in goal order."""
+    return [GoalFate(g["index"], Fate(g["fate"]), g["quality"], g["reason"], g["reached_after_s"],
+                     np.asarray(g["path"], dtype=float)) for g in result.details.get("goals", [])]
+
+
+class RDTPRM(RDTConnect):
+    """One RDT-connect tree at the start and one at each goal; trees merge when they connect.
+    See the module docstring; options: :class:`RDTPRMOptions`."""
+
+    name = "rdtprm"
+    Options = RDTPRMOptions
+
+    def solve(self, problem: Problem, termination: Termination) -> PlanResult:
+        started = time.perf_counter()
+        self._start_run(problem)
+        goals = problem.goals
+        qualities = self._qualities(len(goals))
+        endpoints = check_endpoints(problem, self.space, self.checker)
+        fates = {i: GoalFate(i, Fate.DROPPED, qualities[i], reason) for i, reason in endpoints.dropped.items()}
+        if endpoints.status is not None:
+            return self._finish(problem, endpoints.status, started, fates, endpoints.message)
+        usable = [int(i) for i in endpoints.goal_indices]
+        count = 1 + len(usable)
+        self._streams = self._sample_streams(problem, count)
+        for tree_id in range(count):
+            self._new_tree()
+        self.trees[0].add(problem.start, -1)
+        for tree_id, goal_index in enumerate(usable, start=1):
+            self.trees[tree_id].add(goals[goal_index], -1)
+        self._sets = UnionFind(count)
+        self._connections: list[tuple[int, int, int, int]] = []  # (tree a, vertex a, tree b, vertex b)
+        self._reached_at: dict[int, float] = {}
+        self._first_goal = -1
+        all_goals = self.options.mode == "connect-all"
+
+        self._connect_directly(started)
+        turn = 0
+        while not self._done(all_goals) and not termination:
+            termination.step()
+            self.iterations += 1
+            tree = self._next_tree(turn)
+            turn += 1
+            target = self._streams[tree.tree_id].next()
+            if target is None:
+                continue
+            new = self._extend(tree, target, termination)
+            if new >= 0:
+                self._try_joins(tree, new, started)
+
+        for tree_id, goal_index in enumerate(usable, start=1):
+            if tree_id in self._reached_at:
+                fates[goal_index] = GoalFate(goal_index, Fate.REACHED, qualities[goal_index],
+                                             reached_after_s=self._reached_at[tree_id])
+            else:
+                fates[goal_index] = GoalFate(goal_index, Fate.NOT_REACHED, qualities[goal_index])
+        if not self._reached_at:
+            status = termination.status if termination.fired else Status.NO_PATH
+            return self._finish(problem, status, started, fates, termination.reason or endpoints.message)
+        self._attach_paths(fates, usable, all_goals)
+        reached = [f for f in fates.values() if f.fate is Fate.REACHED and len(f.path)]
+        first_goal = usable[self._first_goal - 1]
+
+        def preference(f: GoalFate):
+            tie = path_length(self.space, f.path) if all_goals else (0 if f.index == first_goal else 1)
+            return (-f.quality, tie, f.index)
+
+        chosen = min(reached, key=preference)
+        return self._finish(problem, Status.SUCCESS, started, fates, endpoints.message, chosen.path, chosen.index)
+
+    # ------------------------------------------------------------------ internals
+    def _qualities(self, count: int) -> list[float]:
+        given = self.options.qualities
+        if given is None:
+            return [0.0] * count
+        if len(given) != count:
+            raise ValueError(f"rdtprm: {len(given)} goal qualities given for {count} goals")
+        return [float(q) for q in given]
+
+    def _done(self, all_goals: bool) -> bool:
+        if not all_goals:
+            return self._first_goal >= 0
+        return len(self._reached_at) == len(self.trees) - 1
+
+    def _next_tree(self, turn: int) -> Tree:
+        """The start tree and the goal trees not yet connected to the start, in turn."""
+        if turn % 2 == 0:
+            return self.trees[0]
+        waiting = [t for t in self.trees[1:] if not self._sets.connected(t.tree_id, 0)]
+        if not waiting:
+            return self.trees[0]
+        return waiting[(turn // 2) % len(waiting)]
+
+    def _connect_directly(self, started: float) -> None:
+        """The straight line from the start to its nearest goal, as the RDT planners try first."""
+        start, q = self.trees[0], self.trees[0].vertices[0]
+        if len(self.trees) < 2:
+            return
+        nearest = min(self.trees[1:], key=lambda t: self.space.distance(q, t.vertices[0]))
+        if self.local_planner.check_motion(q, nearest.vertices[0]):
+            self._merge(start, 0, nearest, 0, started)
+
+    def _try_joins(self, tree: Tree, new: int, started: float) -> None:
+        """The start's component and the nearest other component try to reach the new vertex."""
+        q = tree.vertices[new]
+        own = self._sets.find(tree.tree_id)
+        best: dict[int, tuple[float, Tree]] = {}
+        for other in self.trees:
+            root = self._sets.find(other.tree_id)
+            if root == own:
+                continue
+            distance = float(self.space.distance(q, other.vertices[other.nearest(q)]))
+            if root not in best or distance < best[root][0]:
+                best[root] = (distance, other)
+        if not best:
+            return
+        start_root = self._sets.find(0)
+        candidates = sorted(best.items(), key=lambda item: item[1][0])
+        chosen = [entry for root, entry in candidates if root == start_root]
+        chosen += [entry for root, entry in candidates if root != start_root][:1]
+        for _, other in chosen:
+            if self._sets.connected(other.tree_id, tree.tree_id):
+                continue
+            reached = self._join(other, q, self._never)
+            if reached >= 0:
+                self._merge(tree, new, other, reached, started)
+
+    _never = Termination.never()
+
+    def _merge(self, a: Tree, vertex_a: int, b: Tree, vertex_b: int, started: float) -> None:
+        self.recorder.edge(a.ids[vertex_a], b.ids[vertex_b])
+        self._connections.append((a.tree_id, vertex_a, b.tree_id, vertex_b))
+        a_had_start, b_had_start = self._sets.connected(a.tree_id, 0), self._sets.connected(b.tree_id, 0)
+        self._sets.union(a.tree_id, b.tree_id)
+        if a_had_start == b_had_start:
+            return  # two goal components merged (or a join inside the start's component)
+        elapsed = time.perf_counter() - started
+        for t in range(1, len(self.trees)):
+            if t not in self._reached_at and self._sets.connected(t, 0):
+                self._reached_at[t] = elapsed
+        if self._first_goal < 0:
+            # the goal tree on the far side of the join made the connection
+            self._first_goal = b.tree_id if a_had_start else a.tree_id
+
+    def _attach_paths(self, fates: dict[int, GoalFate], usable: list[int], all_goals: bool) -> None:
+        """Shortest paths (by metric length) through the merged trees from the start to every
+        reached goal (connect-all) or to the reached goals (connect-break)."""
+        offsets = np.cumsum([0] + [len(t) for t in self.trees])
+        points = np.concatenate([t.vertices[:len(t)] for t in self.trees])
+        rows, cols = [], []
+        for tree, offset in zip(self.trees, offsets):
+            parent = np.asarray(tree.parent, dtype=np.int64)
+            child = np.flatnonzero(parent >= 0)
+            rows.append(child + offset)
+            cols.append(parent[child] + offset)
+        for ta, va, tb, vb in self._connections:
+            rows.append(np.array([offsets[ta] + va]))
+            cols.append(np.array([offsets[tb] + vb]))
+        rows, cols = np.concatenate(rows), np.concatenate(cols)
+        # zero-length joins still count as edges: a tiny positive weight keeps them in the sparse graph
+        weights = np.maximum(self.space.distance(points[rows], points[cols]), 1e-12)
+        graph = coo_matrix((weights, (rows, cols)), shape=(len(points), len(points))).tocsr()
+        _, predecessors = dijkstra(graph, directed=False, indices=0, return_predecessors=True)
+        for tree_id, goal_index in enumerate(usable, start=1):
+            if fates[goal_index].fate is not Fate.REACHED:
+                continue
+            chain, vertex = [], int(offsets[tree_id])
+            while vertex >= 0:
+                chain.append(vertex)
+                vertex = int(predecessors[vertex]) if vertex != 0 else -1
+            if chain[-1] == 0:
+                fates[goal_index].path = drop_repeats(points[chain[::-1]])
+
+    def _finish(self, problem: Problem, status: Status, started: float, fates: dict[int, GoalFate], message: str,
+                path: np.ndarray | None = None, goal_index: int = -1) -> PlanResult:
+        ordered = [fates[i] for i in sorted(fates)]
+        counts = {fate.value: sum(f.fate is fate for f in ordered) for fate in Fate}
+        return self._result(problem, status, started, path, goal_index, message,
+                            details={"mode": self.options.mode, "goals": [f.to_dict(self.space) for f in ordered],
+                                     "goal_counts": counts})
