@@ -13,36 +13,84 @@ never loads the geometry stack; building the collision world is :mod:`workbench.
 
 from __future__ import annotations
 
+import math
+from collections import Counter
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from workbench.paths import SCENES_DIR
 
 SCENE_VERSION = 1
-ConfigurationSpec = dict[str, float] | str | list[float]
+
+# Physical bounds of every number a scene holds. A non-finite number would turn a comparison
+# in the collision kernels into "no contact", so NaN and infinity are refused where they enter.
+MAX_COORDINATE = 1000.0       # m: positions, the robot's base
+MAX_LENGTH = 1000.0           # m: sizes, radii, lengths
+MAX_ANGLE = 2 * math.pi       # rad: roll, pitch, yaw
+MAX_SCALE = 1000.0            # mesh scale factor
+MAX_JOINT_VALUE = 1000.0      # rad or m; the robot's joint limits are checked when it is known
+MAX_TIME_LIMIT = 3600.0       # s per plan
+MIN_RESOLUTION = 0.01         # metric units (1 cm each for the built-in robots): 0.1 mm
+MAX_RESOLUTION = 1000.0       # metric units
+MAX_PADDING = 1.0             # m
+MAX_SEED = 2**63 - 1
+MAX_OBSTACLES = 100_000       # per list (obstacles, hidden obstacles)
+MAX_CONFIGURATIONS = 10_000   # per list (goal set, via points)
+MAX_TASKS = 1_000
+MAX_NAME_LENGTH = 200
+
+# Strict: a number must be written as a number (a bool or a string is refused, not converted).
+FiniteFloat = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+Coordinate = Annotated[FiniteFloat, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
+Length = Annotated[FiniteFloat, Field(gt=0, le=MAX_LENGTH)]
+Angle = Annotated[FiniteFloat, Field(ge=-MAX_ANGLE, le=MAX_ANGLE)]
+JointValue = Annotated[FiniteFloat, Field(ge=-MAX_JOINT_VALUE, le=MAX_JOINT_VALUE)]
+Name = Annotated[str, Field(min_length=1, max_length=MAX_NAME_LENGTH)]
+Position = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]
+Orientation = Annotated[list[Angle], Field(min_length=3, max_length=3, description="roll, pitch, yaw (rad, fixed axes x, y, z)")]
+ConfigurationSpec = dict[str, JointValue] | str | Annotated[list[JointValue], Field(max_length=MAX_CONFIGURATIONS)]
 
 
 class SceneError(ValueError):
     """A scene that cannot be used; the message names the file and the field."""
 
 
+def non_finite_numbers(value: Any, where: str = "") -> list[str]:
+    """Where in nested data (dicts, lists) a float is NaN or infinite."""
+    if isinstance(value, float):
+        return [] if math.isfinite(value) else [where or "(value)"]
+    if isinstance(value, dict):
+        return [place for key, item in value.items() for place in non_finite_numbers(item, f"{where}.{key}".lstrip("."))]
+    if isinstance(value, (list, tuple)):
+        return [place for i, item in enumerate(value) for place in non_finite_numbers(item, f"{where}.{i}".lstrip("."))]
+    return []
+
+
+def _finite_everywhere(value: dict[str, Any]) -> dict[str, Any]:
+    bad = non_finite_numbers(value)
+    if bad:
+        raise ValueError(f"numbers must be finite; not at {', '.join(bad[:5])}")
+    return value
+
+
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 class ObstacleSpec(_Strict):
-    name: str
+    name: Name
     shape: Literal["box", "sphere", "cylinder", "capsule", "mesh"]
-    size: list[float] | None = Field(None, description="box: full extents x, y, z (m)")
-    radius: float | None = Field(None, gt=0, description="sphere, cylinder, capsule radius (m)")
-    length: float | None = Field(None, gt=0, description="cylinder/capsule length along local z (m)")
+    size: Annotated[list[Length], Field(min_length=3, max_length=3)] | None = Field(
+        None, description="box: full extents x, y, z (m)")
+    radius: Length | None = Field(None, description="sphere, cylinder, capsule radius (m)")
+    length: Length | None = Field(None, description="cylinder/capsule length along local z (m)")
     mesh: str | None = Field(None, description="mesh file, relative to the scene file")
-    scale: float = Field(1.0, gt=0)
-    position: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3)
-    rpy: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3)
+    scale: FiniteFloat = Field(1.0, gt=0, le=MAX_SCALE)
+    position: Position = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="m")
+    rpy: Orientation = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     static: bool = Field(True, description="part of the invariant scene (stored roadmaps)")
 
     @model_validator(mode="after")
@@ -52,8 +100,6 @@ class ObstacleSpec(_Strict):
         missing = [name for name in needed if getattr(self, name) is None]
         if missing:
             raise ValueError(f"obstacle {self.name!r} ({self.shape}) needs {', '.join(missing)}")
-        if self.shape == "box" and (len(self.size) != 3 or min(self.size) <= 0):
-            raise ValueError(f"obstacle {self.name!r}: box size must be three positive lengths")
         return self
 
     def pose(self) -> np.ndarray:
@@ -61,9 +107,9 @@ class ObstacleSpec(_Strict):
 
 
 class RobotSpec(_Strict):
-    urdf: str = Field(..., description="built-in robot name or URDF path relative to the scene file")
-    base_position: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3)
-    base_rpy: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3)
+    urdf: str = Field(..., min_length=1, description="built-in robot name or URDF path relative to the scene file")
+    base_position: Position = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="m")
+    base_rpy: Orientation = Field(default_factory=lambda: [0.0, 0.0, 0.0])
 
     def base_pose(self) -> np.ndarray:
         return pose_matrix(self.base_position, self.base_rpy)
@@ -73,46 +119,54 @@ class PlannerSettings(_Strict):
     planner: str = "rdt-connect"
     bidirectional: bool = True
     sampler: str = "uniform"
-    time_limit: float = Field(5.0, gt=0)
-    seed: int = 0
-    resolution: float | None = Field(None, gt=0, description="metric units; default: the robot's")
-    padding: float | None = Field(None, ge=0, description="metres; default: half the resolution")
-    options: dict[str, Any] = Field(default_factory=dict)
+    time_limit: FiniteFloat = Field(5.0, gt=0, le=MAX_TIME_LIMIT, description="seconds")
+    seed: int = Field(0, ge=0, le=MAX_SEED)
+    resolution: FiniteFloat | None = Field(None, ge=MIN_RESOLUTION, le=MAX_RESOLUTION,
+                                     description="metric units; default: the robot's")
+    padding: FiniteFloat | None = Field(None, ge=0, le=MAX_PADDING, description="metres; default: half the resolution")
+    options: dict[str, Any] = Field(default_factory=dict, description="planner options; numbers finite")
+
+    _options_finite = field_validator("options")(_finite_everywhere)
 
 
 class TaskSpec(_Strict):
     """A named start/goal pair of the scene (e.g. the workshop's five tasks)."""
 
-    name: str
+    name: Name
     start: ConfigurationSpec
     goal: ConfigurationSpec
     active_joints: list[str] | str | None = None
-    via: list[ConfigurationSpec] = Field(default_factory=list, description="intermediate configurations")
+    via: list[ConfigurationSpec] = Field(default_factory=list, max_length=MAX_CONFIGURATIONS,
+                                         description="intermediate configurations")
     description: str = ""
 
 
 class Scene(_Strict):
     version: Literal[1] = SCENE_VERSION
-    name: str
+    name: Name
     description: str = ""
     robot: RobotSpec
-    obstacles: list[ObstacleSpec] = Field(default_factory=list)
+    obstacles: list[ObstacleSpec] = Field(default_factory=list, max_length=MAX_OBSTACLES)
     start: ConfigurationSpec | None = None
     goal: ConfigurationSpec | None = None
-    goal_set: list[ConfigurationSpec] | None = None
+    goal_set: list[ConfigurationSpec] | None = Field(None, max_length=MAX_CONFIGURATIONS)
     active_joints: list[str] | str | None = Field(None, description="joint names or a group name")
     planner: PlannerSettings = Field(default_factory=PlannerSettings)
-    tasks: list[TaskSpec] = Field(default_factory=list)
+    tasks: list[TaskSpec] = Field(default_factory=list, max_length=MAX_TASKS)
     hidden_obstacles: list[ObstacleSpec] = Field(
-        default_factory=list, description="ground truth for simulated sensing, unknown to the planner")
-    extensions: dict[str, Any] = Field(default_factory=dict, description="feature-specific data (scan trajectories, regions, ...)")
+        default_factory=list, max_length=MAX_OBSTACLES,
+        description="ground truth for simulated sensing, unknown to the planner")
+    extensions: dict[str, Any] = Field(
+        default_factory=dict, description="feature-specific data (scan trajectories, regions, ...); numbers finite")
+
+    _extensions_finite = field_validator("extensions")(_finite_everywhere)
 
     @model_validator(mode="after")
     def _unique_names(self) -> "Scene":
-        names = [o.name for o in self.obstacles + self.hidden_obstacles]
-        repeated = sorted({n for n in names if names.count(n) > 1})
+        counts = Counter(o.name for o in self.obstacles + self.hidden_obstacles)
+        repeated = sorted(name for name, count in counts.items() if count > 1)
         if repeated:
-            raise ValueError(f"obstacle names must be unique; repeated: {repeated}")
+            raise ValueError(f"obstacle names must be unique; repeated: {repeated[:10]}")
         return self
 
     # set by load_scene: where relative paths start
@@ -131,7 +185,7 @@ def _format_validation_error(error: ValidationError, source: str) -> str:
     lines = []
     for item in error.errors():
         where = ".".join(str(part) for part in item["loc"]) or "(scene)"
-        lines.append(f"{where}: {item['msg']}")
+        lines.append(f"{where}: {item['msg'].removeprefix('Value error, ')}")
     return f"invalid scene {source}: " + "; ".join(lines)
 
 

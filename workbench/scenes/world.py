@@ -45,25 +45,37 @@ class World:
 
 
 def resolve_configuration(robot: Robot, spec: ConfigurationSpec, field_name: str = "configuration") -> np.ndarray:
-    """A configuration vector from a scene's configuration spec, checked against the limits."""
+    """A configuration vector from a scene's configuration spec, checked to be finite and
+    within the joint limits."""
     if isinstance(spec, str):
         if spec not in robot.named_configurations:
             raise SceneError(f"{field_name}: unknown named configuration {spec!r} of robot {robot.name}; "
                              f"known: {sorted(robot.named_configurations)}")
         q = robot.named_configurations[spec].copy()
-    elif isinstance(spec, list):
-        if len(spec) != robot.dof:
-            raise SceneError(f"{field_name}: {len(spec)} values given, robot {robot.name} has {robot.dof} joints")
-        q = np.array(spec, dtype=float)
-    else:
+    elif isinstance(spec, dict):
         unknown = [j for j in spec if j not in robot.joint_index]
         if unknown:
             raise SceneError(f"{field_name}: unknown joint(s) {unknown} of robot {robot.name}")
-        q = robot.configuration(spec)
+        q = robot.configuration({joint: _joint_value(value, field_name) for joint, value in spec.items()})
+    elif isinstance(spec, (list, tuple, np.ndarray)):
+        if len(spec) != robot.dof:
+            raise SceneError(f"{field_name}: {len(spec)} values given, robot {robot.name} has {robot.dof} joints")
+        q = np.array([_joint_value(value, field_name) for value in spec], dtype=float)
+    else:
+        raise SceneError(f"{field_name}: expected a mapping of joint values, a list of {robot.dof} values "
+                         f"or a named configuration, got {type(spec).__name__}")
+    if not np.all(np.isfinite(q)):
+        raise SceneError(f"{field_name}: joint values must be finite numbers")
     outside = [robot.joint_names[i] for i in np.flatnonzero((q < robot.lower - 1e-9) | (q > robot.upper + 1e-9))]
     if outside:
         raise SceneError(f"{field_name}: joint(s) {outside} outside their limits")
     return q
+
+
+def _joint_value(value, field_name: str) -> float:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise SceneError(f"{field_name}: joint values must be numbers, got {value!r}")
+    return float(value)
 
 
 @lru_cache(maxsize=16)
