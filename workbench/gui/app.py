@@ -1,0 +1,101 @@
+"""The 3D workbench: a viser server next to the HTTP API, on the same engine.
+
+:class:`WorkbenchGui` starts viser on the GUI port (failing clearly when viser had to take
+another one), opens a scene in the shared :class:`~workbench.gui.state.Workspace` and builds
+the panels of :data:`workbench.gui.panels.PANELS`, one tab each. Everything the GUI shows is
+server-side state, so every browser sees the same scene and a reload loses nothing.
+"""
+
+from __future__ import annotations
+
+import logging
+import socket
+
+import viser
+
+from workbench.gui.panels import PANELS, Panel
+from workbench.gui.state import Workspace
+from workbench.server.engine import Engine
+
+log = logging.getLogger("workbench.gui")
+
+
+class GuiPortError(RuntimeError):
+    """The GUI port is taken (viser would silently move to another one)."""
+
+
+def port_taken_message(host: str, port: int) -> str | None:
+    """Why the 3D workbench cannot listen on ``host:port``, or None when it can."""
+    with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_STREAM) as probe:
+        try:
+            probe.bind((host, port))
+        except OSError as error:
+            return (f"the 3D workbench cannot listen on {host}:{port}: {error.strerror or error} "
+                    "(is another server running there? choose another --gui-port)")
+    return None
+
+
+class WorkbenchGui:
+    """The viser app: ``WorkbenchGui(engine, scene_id="kr16_cell_pillar", port=8080).start()``."""
+
+    def __init__(self, engine: Engine, scene_id: str, host: str = "127.0.0.1", port: int = 8080,
+                 api_url: str | None = None):
+        self.engine, self.scene_id, self.host, self.port, self.api_url = engine, scene_id, host, port, api_url
+        self.server: viser.ViserServer | None = None
+        self.workspace: Workspace | None = None
+        self.panels: list[Panel] = []
+
+    def start(self) -> "WorkbenchGui":
+        taken = port_taken_message(self.host, self.port)
+        if taken:
+            raise GuiPortError(taken)
+        server = viser.ViserServer(host=self.host, port=self.port, label="Planning Workbench", verbose=False)
+        if server.get_port() != self.port:
+            got = server.get_port()
+            server.stop()
+            raise GuiPortError(f"the 3D workbench asked for port {self.port} but viser took {got} "
+                               "(the port was taken meanwhile); choose another --gui-port")
+        self.server = server
+        try:
+            self.workspace = Workspace(self.engine, self.scene_id)
+            self._build()
+        except Exception:
+            server.stop()
+            raise
+        log.info("3D workbench on http://%s:%d/", self.host, self.port)
+        return self
+
+    def _build(self) -> None:
+        server = self.server
+        server.scene.set_up_direction("+z")
+        self._aim_camera()
+        self.workspace.on("opened", self._aim_camera)
+        server.scene.add_grid("/floor", width=6.0, height=6.0, cell_size=0.25, section_size=1.0)
+        server.gui.configure_theme(control_width="large", dark_mode=False)
+        if self.api_url:
+            server.gui.add_markdown(f"[API documentation]({self.api_url}/docs) · [server]({self.api_url}/)")
+        tabs = server.gui.add_tab_group()
+        for panel_class in PANELS:
+            tab = tabs.add_tab(panel_class.title, icon=panel_class.icon)
+            panel = panel_class(self, tab)
+            with panel.in_tab():
+                panel.build()
+            self.panels.append(panel)
+
+    def _aim_camera(self) -> None:
+        """New browsers look at the robot from behind its left shoulder, over the cell."""
+        world = self.workspace.world
+        links = world.robot.fk(self.workspace.start[None, :], world.base_pose)[0, :, :3, 3]
+        centre = links.mean(axis=0)
+        self.server.initial_camera.look_at = tuple(centre)
+        self.server.initial_camera.position = tuple(centre + (-2.2, -2.6, 1.6))
+
+    def stop(self) -> None:
+        for panel in self.panels:
+            try:
+                panel.close()
+            except Exception:
+                log.exception("closing panel %s", type(panel).__name__)
+        if self.server is not None:
+            self.server.stop()
+            self.server = None

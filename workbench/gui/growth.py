@@ -1,0 +1,129 @@
+"""A planner's tree(s) or roadmap drawn live in the workspace.
+
+Each vertex is drawn at the position of one link of the robot in that configuration (the
+study's way of showing a C-space graph in the workspace); each tree (or roadmap component at
+insertion) gets its own colour. Edges go into line-segment chunks and vertices into point
+clouds of at most ``chunk_edges`` / ``chunk_vertices`` elements: only the newest, still
+growing chunk is sent again on an update, the full ones stay as they are in the browser.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from workbench.model.robot import Robot
+
+TREE_COLOURS = np.array([(40, 110, 230), (235, 120, 20), (30, 160, 80), (170, 60, 200),
+                         (200, 40, 90), (0, 160, 170), (130, 110, 40), (90, 90, 90)], dtype=np.uint8)
+
+
+class _Growing:
+    """A numpy array that grows by appending rows."""
+
+    def __init__(self, width: int, dtype):
+        self.data = np.empty((1024, width) if width else 1024, dtype=dtype)
+        self.size = 0
+
+    def extend(self, rows: np.ndarray) -> None:
+        needed = self.size + len(rows)
+        if needed > len(self.data):
+            grown = np.empty((max(needed, 2 * len(self.data)),) + self.data.shape[1:], dtype=self.data.dtype)
+            grown[:self.size] = self.data[:self.size]
+            self.data = grown
+        self.data[self.size:needed] = rows
+        self.size = needed
+
+    @property
+    def view(self) -> np.ndarray:
+        return self.data[:self.size]
+
+
+class GrowthDrawing:
+    """Vertices and edges of growth events, as chunked viser line segments and point clouds."""
+
+    def __init__(self, scene, robot: Robot, base_pose: np.ndarray, link: str, root: str = "/plan/graph",
+                 chunk_edges: int = 5000, chunk_vertices: int = 5000, point_size: float = 0.012,
+                 line_pixels: float = 1.5):
+        self.scene, self.robot, self.base_pose, self.root = scene, robot, base_pose, root
+        self.link = robot.link_index[link]
+        self.chunk_edges, self.chunk_vertices = chunk_edges, chunk_vertices
+        self.point_size, self.line_pixels = point_size, line_pixels
+        self.positions = _Growing(3, np.float32)
+        self.components = _Growing(0, np.int64)
+        self.edges = _Growing(2, np.int64)
+        self._edge_chunk_start = 0     # first edge of the growing chunk
+        self._vertex_chunk_start = 0
+        self._edge_chunks: list = []    # nodes of the full chunks and of the growing one
+        self._vertex_chunks: list = []
+        self.updates_sent = 0
+
+    @property
+    def vertex_count(self) -> int:
+        return self.positions.size
+
+    @property
+    def edge_count(self) -> int:
+        return self.edges.size
+
+    def add(self, batch: dict) -> None:
+        """Take one ``growth`` event's data (see the engine's growth events)."""
+        vertices = np.asarray(batch.get("vertices") or [], dtype=float)
+        if len(vertices):
+            if batch["first"] != self.positions.size:
+                raise ValueError(f"growth batch starts at vertex {batch['first']}, {self.positions.size} drawn")
+            links = self.robot.fk(vertices, self.base_pose)[:, self.link, :3, 3]
+            self.positions.extend(links.astype(np.float32))
+            self.components.extend(np.asarray(batch["component"], dtype=np.int64))
+        edges = np.asarray(batch.get("edges") or [], dtype=np.int64).reshape(-1, 2)
+        if len(edges):
+            self.edges.extend(edges)
+
+    def flush(self) -> None:
+        """Send the growing chunks (and start new ones where they are full)."""
+        with_updates = False
+        while self._edge_chunk_start < self.edges.size:
+            end = min(self.edges.size, self._edge_chunk_start + self.chunk_edges)
+            self._send_edges(self._edge_chunk_start, end)
+            with_updates = True
+            if end - self._edge_chunk_start < self.chunk_edges:
+                break
+            self._edge_chunk_start = end
+        while self._vertex_chunk_start < self.positions.size:
+            end = min(self.positions.size, self._vertex_chunk_start + self.chunk_vertices)
+            self._send_vertices(self._vertex_chunk_start, end)
+            with_updates = True
+            if end - self._vertex_chunk_start < self.chunk_vertices:
+                break
+            self._vertex_chunk_start = end
+        self.updates_sent += with_updates
+
+    def _colours(self, vertex_ids: np.ndarray) -> np.ndarray:
+        return TREE_COLOURS[self.components.view[vertex_ids] % len(TREE_COLOURS)]
+
+    def _send_edges(self, start: int, end: int) -> None:
+        index = start // self.chunk_edges
+        edges = self.edges.view[start:end]
+        points = self.positions.view[edges]                       # (n, 2, 3)
+        colours = np.repeat(self._colours(edges[:, 1])[:, None, :], 2, axis=1)
+        node = self.scene.add_line_segments(f"{self.root}/edges_{index}", points, colours,
+                                            thickness=self.line_pixels, thickness_units="screen")
+        self._keep(self._edge_chunks, index, node)
+
+    def _send_vertices(self, start: int, end: int) -> None:
+        index = start // self.chunk_vertices
+        ids = np.arange(start, end)
+        node = self.scene.add_point_cloud(f"{self.root}/vertices_{index}", self.positions.view[start:end],
+                                          self._colours(ids), point_size=self.point_size, point_shape="circle")
+        self._keep(self._vertex_chunks, index, node)
+
+    @staticmethod
+    def _keep(chunks: list, index: int, node) -> None:
+        if index < len(chunks):
+            chunks[index] = node
+        else:
+            chunks.append(node)
+
+    def clear(self) -> None:
+        for node in self._edge_chunks + self._vertex_chunks:
+            node.remove()
+        self._edge_chunks, self._vertex_chunks = [], []

@@ -1,0 +1,19 @@
+"""The panels of the 3D workbench, one module each, in the order of their tabs.
+
+Adding a feature's panel: write a module here with a :class:`Panel` subclass (``title``, and
+``build`` adding its GUI elements and scene nodes), import it below and list it in
+:data:`PANELS`. ``docs/gui.md`` describes what a panel gets.
+"""
+
+from __future__ import annotations
+
+from workbench.gui.panels.base import Panel
+from workbench.gui.panels.scene import ScenePanel
+from workbench.gui.panels.robot import RobotPanel
+from workbench.gui.panels.joints import JointSubsetPanel
+from workbench.gui.panels.planning import PlanningPanel
+from workbench.gui.panels.analysis import AnalysisPanel
+
+PANELS: list[type[Panel]] = [ScenePanel, RobotPanel, JointSubsetPanel, PlanningPanel, AnalysisPanel]
+
+__all__ = ["PANELS", "Panel"]

@@ -1,0 +1,271 @@
+"""Scene tab: pick, save, save as and revert scenes; add, select, move, resize, duplicate and
+delete obstacles. Obstacles that touch the robot in its shown pose are drawn red."""
+
+from __future__ import annotations
+
+import numpy as np
+import viser.transforms as vtf
+
+from workbench.gui.panels.base import Panel
+from workbench.gui.shapes import OBSTACLE_COLOUR, SELECTED_COLOUR, TOUCHING_COLOUR, add_obstacle
+from workbench.gui.state import EditError
+
+NEW_SHAPES = {
+    "box": {"shape": "box", "size": [0.2, 0.2, 0.2]},
+    "sphere": {"shape": "sphere", "radius": 0.1},
+    "cylinder": {"shape": "cylinder", "radius": 0.08, "length": 0.5},
+    "capsule": {"shape": "capsule", "radius": 0.08, "length": 0.4},
+}
+NEW_POSITION = [0.9, -0.6, 0.4]
+NO_SELECTION = "(none)"
+
+
+class ScenePanel(Panel):
+    title = "Scene"
+    icon = "box"
+
+    def build(self) -> None:
+        gui, workspace = self.server.gui, self.workspace
+        self.selected: str | None = None
+        self._nodes: dict[str, object] = {}
+        self._shapes: dict[str, str] = {}
+        self._gizmo = None
+        self.picker = gui.add_dropdown("Scene", workspace.scene_ids(), initial_value=workspace.scene_id)
+        self.picker.on_update(self._on_pick)
+        self.info = gui.add_markdown("")
+        with gui.add_folder("Save"):
+            self.save_button = gui.add_button("Save", icon="device-floppy")
+            self.save_button.on_click(self._on_save)
+            self.revert_button = gui.add_button("Revert", icon="arrow-back-up")
+            self.revert_button.on_click(self._on_revert)
+            self.save_as_name = gui.add_text("Save as name", initial_value="")
+            self.save_as_button = gui.add_button("Save as")
+            self.save_as_button.on_click(self._on_save_as)
+        with gui.add_folder("Obstacles"):
+            self.new_shape = gui.add_dropdown("New shape", list(NEW_SHAPES), initial_value="box")
+            gui.add_button("Add obstacle", icon="plus").on_click(self._on_add)
+            self.choice = gui.add_dropdown("Obstacle", [NO_SELECTION], initial_value=NO_SELECTION)
+            self.choice.on_update(self._on_choose)
+            self.position = gui.add_vector3("Position", (0.0, 0.0, 0.0), step=0.01)
+            self.rpy = gui.add_vector3("Rotation rpy", (0.0, 0.0, 0.0), step=0.01)
+            self.size = gui.add_vector3("Size", (0.1, 0.1, 0.1), step=0.01)
+            self.radius = gui.add_number("Radius", 0.1, step=0.01)
+            self.length = gui.add_number("Length", 0.1, step=0.01)
+            for handle in (self.position, self.rpy, self.size, self.radius, self.length):
+                handle.on_update(self._on_dimension)
+            gui.add_button("Duplicate", icon="copy").on_click(self._on_duplicate)
+            gui.add_button("Delete", icon="trash", color="red").on_click(self._on_delete)
+        self.add_status()
+        workspace.on("scene", self._draw_obstacles)
+        workspace.on("pose", self._colour_obstacles)
+        workspace.on("saved", self._show_info)
+        self._draw_obstacles()
+        self._show_info()
+
+    # ------------------------------------------------------------------ scenes
+    def _show_info(self) -> None:
+        workspace = self.workspace
+        kind = ("built-in, read-only: *Save as* makes an editable copy" if workspace.builtin
+                else "your scene: every edit is stored at once; *Revert* returns to the last *Save*")
+        robot = workspace.world.robot
+        self.info.content = f"**{workspace.scene_id}** ({kind}) · robot {robot.name}, {robot.dof} joints"
+        self.save_button.disabled = workspace.builtin
+        options = workspace.scene_ids()
+        self.picker.options = options
+        if self.picker.value != workspace.scene_id:
+            self.picker.value = workspace.scene_id
+
+    def _on_pick(self, event) -> None:
+        if event.client is None or self.picker.value == self.workspace.scene_id:
+            return
+        self._guard(lambda: self.workspace.open(self.picker.value), event, f"opened {self.picker.value}")
+
+    def _on_save(self, event) -> None:
+        self._guard(self.workspace.save, event, f"saved {self.workspace.scene_id}")
+
+    def _on_revert(self, event) -> None:
+        self._guard(self.workspace.revert, event, f"reverted {self.workspace.scene_id}")
+
+    def _on_save_as(self, event) -> None:
+        name = self.save_as_name.value.strip()
+        if not name:
+            self.report("Save as: type a name for the copy first", error=True, event=event)
+            return
+        self._guard(lambda: self.workspace.save_as(name), event, f"saved as {name}")
+
+    def _guard(self, action, event, done: str) -> bool:
+        try:
+            action()
+        except (EditError, ValueError, KeyError) as error:
+            self.report(str(error), error=True, event=event)
+            self._show_selected()
+            return False
+        self.report(done)
+        return True
+
+    # ------------------------------------------------------------------ obstacles in 3D
+    def _draw_obstacles(self) -> None:
+        """Add nodes for new or reshaped obstacles, move the others (a drag sends poses only)."""
+        workspace = self.workspace
+        with workspace.lock:
+            specs = list(workspace.scene.obstacles)
+            folder = workspace.scene.folder
+        names = [spec.name for spec in specs]
+        for name in list(self._nodes):
+            if name not in names:
+                self._nodes.pop(name).remove()
+                self._shapes.pop(name, None)
+        touching = workspace.contacts().obstacles
+        for spec in specs:
+            shape = spec.model_dump_json(exclude={"position", "rpy"})
+            node = self._nodes.get(spec.name)
+            if node is not None and self._shapes.get(spec.name) == shape:
+                pose = spec.pose()
+                node.wxyz, node.position = vtf.SO3.from_matrix(pose[:3, :3]).wxyz, pose[:3, 3]
+                node.color = self._colour(spec.name, touching)
+                continue
+            node = add_obstacle(self.server.scene, f"/obstacles/{spec.name}", spec, folder,
+                                self._colour(spec.name, touching))
+            node.on_click(lambda event, name=spec.name: self._select(name, event))
+            self._nodes[spec.name], self._shapes[spec.name] = node, shape
+        if self.selected not in names:
+            self.selected = None
+        if list(self.choice.options) != [NO_SELECTION] + names:
+            self.choice.options = [NO_SELECTION] + names
+        self.choice.value = self.selected or NO_SELECTION
+        self._show_selected()
+
+    def _colour(self, name: str, touching: set[str]) -> tuple:
+        if name in touching:
+            return TOUCHING_COLOUR
+        return SELECTED_COLOUR if name == self.selected else OBSTACLE_COLOUR
+
+    def _colour_obstacles(self) -> None:
+        touching = self.workspace.contacts().obstacles
+        for name, node in self._nodes.items():
+            node.color = self._colour(name, touching)
+
+    # ------------------------------------------------------------------ selection
+    def _select(self, name: str | None, event=None) -> None:
+        self.selected = name
+        self.choice.value = name or NO_SELECTION
+        self._colour_obstacles()
+        self._show_selected()
+
+    def _on_choose(self, event) -> None:
+        if event.client is None:
+            return
+        value = self.choice.value
+        self._select(None if value == NO_SELECTION else value)
+
+    def _show_selected(self) -> None:
+        spec = self.workspace.obstacle(self.selected) if self.selected else None
+        self._updating = True
+        try:
+            for handle in (self.position, self.rpy, self.size, self.radius, self.length):
+                handle.disabled = spec is None
+            if spec is None:
+                if self._gizmo is not None:
+                    self._gizmo.remove()
+                    self._gizmo = None
+                return
+            self.position.value = tuple(spec.position)
+            self.rpy.value = tuple(spec.rpy)
+            self.size.visible = spec.shape == "box"
+            self.radius.visible = spec.shape in ("sphere", "cylinder", "capsule")
+            self.length.visible = spec.shape in ("cylinder", "capsule")
+            if spec.size:
+                self.size.value = tuple(spec.size)
+            if spec.radius:
+                self.radius.value = spec.radius
+            if spec.length:
+                self.length.value = spec.length
+            self._place_gizmo(spec)
+        finally:
+            self._updating = False
+
+    def _place_gizmo(self, spec) -> None:
+        wxyz = vtf.SO3.from_matrix(spec.pose()[:3, :3]).wxyz
+        if self._gizmo is None or self._gizmo_for != spec.name:
+            if self._gizmo is not None:
+                self._gizmo.remove()
+            self._gizmo = self.server.scene.add_transform_controls(
+                "/obstacle_gizmo", scale=0.35, depth_test=False, wxyz=wxyz, position=spec.position)
+            self._gizmo_for = spec.name
+            self._gizmo.on_update(self._on_gizmo)
+        elif not self._dragging:
+            self._gizmo.wxyz, self._gizmo.position = wxyz, tuple(spec.position)
+
+    _gizmo_for = ""
+    _dragging = False
+    _updating = False
+
+    # ------------------------------------------------------------------ edits
+    def _edit_selected(self, change, event) -> bool:
+        name = self.selected
+
+        def apply(data: dict) -> None:
+            for obstacle in data["obstacles"]:
+                if obstacle["name"] == name:
+                    change(obstacle)
+
+        return self._guard(lambda: self.workspace.edit(apply), event, f"changed {name}")
+
+    def _on_gizmo(self, event) -> None:
+        if event.client is None or self.selected is None:
+            return
+        gizmo = event.target
+        self._dragging = event.phase != "end"
+        rpy = vtf.SO3(np.asarray(gizmo.wxyz)).as_rpy_radians()
+        position = [round(float(v), 4) for v in gizmo.position]
+
+        def move(obstacle: dict) -> None:
+            obstacle["position"] = position
+            obstacle["rpy"] = [round(float(rpy.roll), 5), round(float(rpy.pitch), 5), round(float(rpy.yaw), 5)]
+
+        self._edit_selected(move, event)
+
+    def _on_dimension(self, event) -> None:
+        if event.client is None or self._updating or self.selected is None:
+            return
+        handle = event.target
+        value = handle.value
+        field = {id(self.position): "position", id(self.rpy): "rpy", id(self.size): "size",
+                 id(self.radius): "radius", id(self.length): "length"}[id(handle)]
+        value = [float(v) for v in value] if isinstance(value, tuple) else float(value)
+
+        def resize(obstacle: dict) -> None:
+            obstacle[field] = value
+
+        self._edit_selected(resize, event)
+
+    def _on_add(self, event) -> None:
+        kind = self.new_shape.value
+        name = self.workspace.unique_name(kind)
+        spec = {"name": name, **NEW_SHAPES[kind], "position": list(NEW_POSITION)}
+        if self._guard(lambda: self.workspace.edit(lambda data: data["obstacles"].append(spec)), event, f"added {name}"):
+            self._select(name)
+
+    def _on_duplicate(self, event) -> None:
+        spec = self.workspace.obstacle(self.selected) if self.selected else None
+        if spec is None:
+            self.report("Duplicate: select an obstacle first", error=True, event=event)
+            return
+        copy = spec.model_dump(mode="json", exclude_none=True)
+        copy["name"] = self.workspace.unique_name(spec.name)
+        copy["position"] = [copy["position"][0], copy["position"][1] + 0.25, copy["position"][2]]
+        if self._guard(lambda: self.workspace.edit(lambda data: data["obstacles"].append(copy)), event,
+                       f"duplicated {spec.name} as {copy['name']}"):
+            self._select(copy["name"])
+
+    def _on_delete(self, event) -> None:
+        name = self.selected
+        if name is None:
+            self.report("Delete: select an obstacle first", error=True, event=event)
+            return
+
+        def delete(data: dict) -> None:
+            data["obstacles"] = [o for o in data["obstacles"] if o["name"] != name]
+
+        self.selected = None
+        self._guard(lambda: self.workspace.edit(delete), event, f"deleted {name}")

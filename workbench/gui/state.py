@@ -1,0 +1,247 @@
+"""The workbench's shared state: the open scene, the robot's shown configuration, the start,
+goal and joint subset of the next plan. One instance per server, so every browser sees the
+same thing; panels change it through its methods and hear about changes through topics.
+
+Topics (callbacks get no arguments and run in the thread that made the change):
+``scene`` (another scene opened, or its obstacles changed), ``pose`` (the shown configuration),
+``problem`` (start, goal or joint subset), ``saved`` (the scene was written or reverted),
+``opened`` (another scene, maybe another robot, before ``scene``).
+"""
+
+from __future__ import annotations
+
+import collections
+import threading
+from typing import Callable
+
+import numpy as np
+
+from workbench.gui.contacts import ContactFinder, Contacts
+from workbench.scenes.schema import Scene, SceneError
+from workbench.scenes.world import World, build_world, obstacle_from_spec
+from workbench.server.store import ConflictError
+from workbench.server.engine import Engine
+
+
+def _shape_of(spec) -> str:
+    return spec.model_dump_json(exclude={"position", "rpy"})
+
+
+class EditError(ValueError):
+    """An edit the scene rules refuse; the message names the field."""
+
+
+class Workspace:
+    """The open scene and the robot state of the 3D workbench, shared by every browser."""
+
+    def __init__(self, engine: Engine, scene_id: str):
+        self.engine = engine
+        self.lock = threading.RLock()
+        self._listeners: dict[str, list[Callable[[], None]]] = collections.defaultdict(list)
+        self.scene_id = ""
+        self.builtin = True
+        self.scene: Scene | None = None
+        self.saved_data: dict = {}
+        self.world: World | None = None
+        self.q = np.zeros(0)
+        self.start = np.zeros(0)
+        self.goal = np.zeros(0)
+        self.active: list[str] = []
+        self._finder: ContactFinder | None = None
+        self._contacts: tuple[bytes, Contacts] | None = None
+        self.open(scene_id)
+
+    # ------------------------------------------------------------------ topics
+    def on(self, topic: str, callback: Callable[[], None]) -> None:
+        self._listeners[topic].append(callback)
+
+    def emit(self, *topics: str) -> None:
+        for topic in topics:
+            for callback in list(self._listeners[topic]):
+                callback()
+
+    # ------------------------------------------------------------------ scenes
+    def scene_ids(self) -> list[str]:
+        scenes, _ = self.engine.scenes(limit=10_000)
+        return [s["id"] for s in scenes if not s.get("error")]
+
+    def open(self, scene_id: str) -> None:
+        """Open a built-in or stored scene (read from the engine's store)."""
+        with self.lock:
+            record = self.engine.scene(scene_id)
+            scene = self.engine.load_scene(scene_id)
+            world = build_world(scene)
+            self.scene_id, self.builtin, self.scene, self.world = scene_id, record["builtin"], scene, world
+            self.saved_data = record["scene"]
+            self._finder, self._contacts = ContactFinder(world), None
+            self._problem_from_scene()
+            self.q = self.start.copy()
+        self.emit("opened", "scene", "problem", "pose", "saved")
+
+    def _problem_from_scene(self) -> None:
+        world, scene = self.world, self.scene
+        home = world.robot.home()
+        self.start = world.configuration(scene.start, "start") if scene.start is not None else home.copy()
+        self.goal = world.configuration(scene.goal, "goal") if scene.goal is not None else self.start.copy()
+        self.active = [world.robot.joint_names[i] for i in world.active_indices()]
+
+    def problem_data(self) -> dict:
+        """:attr:`data` as a job gets it: joints outside the subset keep the start's values in
+        the goal too (the planner moves only the subset)."""
+        with self.lock:
+            data = self.data
+            names = self.world.robot.joint_names
+            goal = self.goal.copy()
+            locked = [i for i, name in enumerate(names) if name not in set(self.active)]
+            goal[locked] = self.start[locked]
+            data["goal"] = dict(zip(names, map(float, goal)))
+            return data
+
+    @property
+    def data(self) -> dict:
+        """The open scene as JSON-able data, with the shown start, goal and subset in it."""
+        with self.lock:
+            data = self.scene.model_dump(mode="json", exclude_none=True)
+            names = self.world.robot.joint_names
+            data["start"] = dict(zip(names, map(float, self.start)))
+            data["goal"] = dict(zip(names, map(float, self.goal)))
+            data["active_joints"] = list(self.active)
+            return data
+
+    def edit(self, change: Callable[[dict], None]) -> None:
+        """Apply ``change`` to the scene's data, validate the result as the API does, then
+        persist it (user scenes) and tell the panels. Raises :class:`EditError` and changes
+        nothing when the scene rules refuse the result."""
+        with self.lock:
+            data = self.data
+            change(data)
+            scene = self._validated(data, "after this edit")
+            self._update_checker(self.scene, scene)
+            self.scene = scene
+            self.world.scene = scene
+            self._finder.set_obstacles()
+            self._contacts = None
+            self._persist()
+        self.emit("scene", "pose")
+
+    def _update_checker(self, old: Scene, new: Scene) -> None:
+        """Tell the collision world what changed: moved obstacles are moved, new or reshaped
+        ones go to the movable layer, deleted ones are removed."""
+        checker = self.world.checker
+        before = {o.name: o for o in old.obstacles}
+        after = {o.name: o for o in new.obstacles}
+        try:
+            built = {name: obstacle_from_spec(spec, new.folder) for name, spec in after.items()
+                     if name not in before or _shape_of(spec) != _shape_of(before[name])}
+        except SceneError as error:
+            raise EditError(str(error)) from None
+        for name in before:
+            if name not in after or name in built:
+                checker.remove_obstacle(name)
+        for name, spec in after.items():
+            if name in built:
+                checker.add_obstacle(built[name], layer="movable")
+            elif spec.position != before[name].position or spec.rpy != before[name].rpy:
+                checker.move_obstacle(name, spec.pose())
+
+    def _persist(self) -> None:
+        """User scenes keep every edit (start, goal and subset included); built-ins are read-only."""
+        if not self.builtin:
+            self._write(self.data)
+
+    def save(self) -> None:
+        """Write the open user scene with its start, goal and subset (built-ins are read-only)."""
+        with self.lock:
+            if self.builtin:
+                raise EditError(f"scene {self.scene_id!r} is built-in and read-only: use 'Save as' to make a copy")
+            record = self._write(self.data)
+            self.saved_data = record["scene"]
+        self.emit("saved")
+
+    def save_as(self, scene_id: str) -> None:
+        """Store a copy under a new id (its name) and open it."""
+        scene_id = scene_id.strip()
+        with self.lock:
+            data = self.data
+            data["name"] = scene_id
+            try:
+                self.engine.create_scene(data)
+            except (SceneError, ConflictError) as error:  # names the conflict: exists, built-in, bad id
+                raise EditError(str(error)) from None
+        self.open(scene_id)
+
+    def revert(self) -> None:
+        """Back to the scene as last saved (or as opened, for a built-in)."""
+        with self.lock:
+            if not self.builtin:
+                self._write(self.saved_data)
+        self.open(self.scene_id)
+
+    def _validated(self, data: dict, source: str) -> Scene:
+        """The engine's validation (schema, server limits, robot); the scene keeps its folder."""
+        try:
+            scene = self.engine.validate_scene(data, source=source)
+        except SceneError as error:
+            raise EditError(str(error)) from None
+        scene._folder = self.scene.folder
+        return scene
+
+    def _write(self, data: dict) -> dict:
+        try:
+            record, _ = self.engine.put_scene(self.scene_id, data)
+        except (SceneError, ConflictError) as error:
+            raise EditError(str(error)) from None
+        return record
+
+    def obstacle(self, name: str):
+        return next((o for o in self.scene.obstacles if o.name == name), None)
+
+    def unique_name(self, base: str) -> str:
+        names = {o.name for o in self.scene.obstacles + self.scene.hidden_obstacles}
+        index = 1
+        while f"{base}_{index}" in names:
+            index += 1
+        return f"{base}_{index}"
+
+    # ------------------------------------------------------------------ robot state
+    def contacts(self) -> Contacts:
+        """What the shown configuration touches (computed once per pose and obstacle set)."""
+        with self.lock:
+            key = self.q.tobytes()
+            if self._contacts is None or self._contacts[0] != key:
+                self._contacts = (key, self._finder.find(self.q))
+            return self._contacts[1]
+
+    def set_pose(self, q: np.ndarray) -> None:
+        with self.lock:
+            robot = self.world.robot
+            self.q = np.clip(np.asarray(q, dtype=float), robot.lower, robot.upper)
+        self.emit("pose")
+
+    def set_joint(self, name: str, value: float) -> None:
+        with self.lock:
+            q = self.q.copy()
+            q[self.world.robot.joint_index[name]] = value
+        self.set_pose(q)
+
+    def set_start(self, q: np.ndarray) -> None:
+        with self.lock:
+            self.start = np.asarray(q, dtype=float).copy()
+            self._persist()
+        self.emit("problem")
+
+    def set_goal(self, q: np.ndarray) -> None:
+        with self.lock:
+            self.goal = np.asarray(q, dtype=float).copy()
+            self._persist()
+        self.emit("problem")
+
+    def set_active(self, joints: list[str]) -> None:
+        with self.lock:
+            order = self.world.robot.joint_names
+            chosen = [name for name in order if name in set(joints)]
+            if not chosen:
+                raise EditError("active joints: choose at least one joint")
+            self.active = chosen
+            self._persist()
+        self.emit("problem")
