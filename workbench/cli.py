@@ -48,12 +48,28 @@ def cmd_info(args) -> int:
     return EXIT_OK
 
 
+def _option_values(pairs: list[str] | None) -> dict | None:
+    """``KEY=VALUE`` pairs; values are read as YAML scalars (numbers, booleans, strings)."""
+    if not pairs:
+        return None
+    import yaml
+
+    values = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key:
+            raise ValueError(f"--option {pair!r}: write KEY=VALUE")
+        values[key.strip()] = yaml.safe_load(value)
+    return values
+
+
 def cmd_plan(args) -> int:
     import workbench
     from workbench.planning.problem import Status
 
     result = workbench.plan(args.scene, planner=args.planner, bidirectional=args.bidirectional, seed=args.seed,
-                            time_limit=args.time_limit, task=args.task)
+                            time_limit=args.time_limit, task=args.task, sampler=args.sampler,
+                            options=_option_values(args.option), resolution=args.resolution, use_via=not args.no_via)
     data = result.to_dict(include_graph=args.graph)
     if args.json:
         _print_json(data)
@@ -64,6 +80,12 @@ def cmd_plan(args) -> int:
               f"{data['graph_vertices']} graph vertices")
         if result.message:
             print(f"  {result.message}")
+        for segment in result.details.get("segments", []):
+            print(f"  {segment['name']:<16} {segment['planner']:<15} {segment['dof']:>2} joints  {segment['status']:<10} "
+                  f"{1000 * segment['planning_time_s']:8.1f} ms {segment['collision_checks']:>8} checks")
+        for goal in result.details.get("goals", []):
+            length = "" if goal["path_length"] is None else f", path {goal['path_length']:.1f}"
+            print(f"  goal {goal['index']:>2}: {goal['fate']}{' (' + goal['reason'] + ')' if goal['reason'] else ''}{length}")
     if result.status is Status.SUCCESS:
         return EXIT_OK
     if result.status in (Status.INVALID_START, Status.INVALID_GOAL):
@@ -142,16 +164,28 @@ def cmd_bench(args) -> int:
     return EXIT_OK
 
 
+def _port(text: str) -> int:
+    if not text.isdigit() or not 1 <= int(text) <= 65535:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a port number (1-65535)")
+    return int(text)
+
+
 def cmd_serve(args) -> int:
     import socket
 
     import uvicorn
 
+    from workbench.server.access import Access
     from workbench.server.api import Settings, create_app
     from workbench.scenes.files import load_scene
 
     if args.scene:
         load_scene(args.scene)  # a SceneError names the scene before anything starts
+    overrides = {"data_dir": args.data_dir, "gui_port": args.gui_port, "default_scene": args.scene,
+                 "max_concurrent_jobs": args.jobs, "host": args.host, "token": args.token,
+                 "allowed_hosts": args.allow_host}
+    settings = Settings(**{key: value for key, value in overrides.items() if value is not None})
+    Access.for_bind(settings.host, settings.token)  # ValueError: a non-loopback bind needs a token
     # IPPROTO_TCP explicitly: asyncio sets TCP_NODELAY only on sockets that say so, and without
     # it small responses wait ~40 ms for delayed ACKs
     listener = socket.socket(socket.AF_INET6 if ":" in args.host else socket.AF_INET, socket.SOCK_STREAM,
@@ -164,14 +198,21 @@ def cmd_serve(args) -> int:
         print(f"error: cannot listen on {args.host}:{args.port}: {error.strerror or error} "
               "(is another server running there? choose another --port)", file=sys.stderr)
         return EXIT_ERROR
-    overrides = {"data_dir": args.data_dir, "gui_port": args.gui_port, "default_scene": args.scene,
-                 "max_concurrent_jobs": args.jobs}
-    settings = Settings(**{key: value for key, value in overrides.items() if value is not None})
-    print(f"Planning Workbench on http://{args.host}:{args.port}/ (API docs: /docs), data in {settings.data_dir}",
-          flush=True)
-    config = uvicorn.Config(create_app(settings), log_level=args.log_level, timeout_graceful_shutdown=3)
-    uvicorn.Server(config).run(sockets=[listener])  # the socket bound above: no race for the port
-    return EXIT_OK
+    url = f"http://{args.host}:{args.port}"
+    if not args.no_gui:
+        from workbench.gui.app import port_taken_message
+
+        taken = port_taken_message(settings.gui_host, settings.gui_port)
+        if taken:
+            listener.close()
+            print(f"error: {taken}", file=sys.stderr)
+            return EXIT_ERROR
+    gui = "" if args.no_gui else f", 3D workbench on http://{settings.gui_host}:{settings.gui_port}/"
+    print(f"Planning Workbench on {url}/ (API docs: /docs){gui}, data in {settings.data_dir}", flush=True)
+    app = create_app(settings, gui_api_url=None if args.no_gui else url)
+    server = uvicorn.Server(uvicorn.Config(app, log_level=args.log_level, timeout_graceful_shutdown=3))
+    server.run(sockets=[listener])  # the socket bound above: no race for the port
+    return EXIT_OK if server.started else EXIT_ERROR
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -188,19 +229,25 @@ def build_parser() -> argparse.ArgumentParser:
         description="Exit codes: 0 path found, 2 no path found (timeout, no path, cancelled), "
                     "3 invalid start or goal, 1 error (bad input).")
     plan.add_argument("scene", help="scene file or built-in scene name")
-    plan.add_argument("--planner", help="rdt-classic, rdt-visibility, rdt-connect, prm-classic, prm-visibility, prm-star")
+    plan.add_argument("--planner", help="rdt-classic, rdt-visibility, rdt-connect, rdtprm, prm-classic, prm-visibility, "
+                                        "prm-star")
     direction = plan.add_mutually_exclusive_group()
     direction.add_argument("--bidirectional", dest="bidirectional", action="store_true", default=None)
     direction.add_argument("--unidirectional", dest="bidirectional", action="store_false")
     plan.add_argument("--seed", type=int)
     plan.add_argument("--time-limit", type=float, help="seconds")
-    plan.add_argument("--task", help="one of the scene's named tasks")
+    plan.add_argument("--task", help="one of the scene's named tasks (planned through its via configurations)")
+    plan.add_argument("--no-via", action="store_true", help="plan the task undivided, ignoring its via configurations")
+    plan.add_argument("--sampler", help="uniform or halton (default: the scene's)")
+    plan.add_argument("--option", action="append", metavar="KEY=VALUE",
+                      help="planner option over the scene's (repeatable), e.g. --option mode=connect-all")
+    plan.add_argument("--resolution", type=float, help="metric units (default: the scene's, else the robot's)")
     plan.add_argument("--graph", action="store_true", help="include the planner's graph in the JSON")
     plan.add_argument("--json", action="store_true")
     plan.set_defaults(run=cmd_plan)
 
     analyse = commands.add_parser(
-        "analyse", help="C-space analysis of a scene: diagonal, free ratio, connectivity (SPEC §6)")
+        "analyse", help="C-space analysis of a scene: diagonal, free ratio, connectivity")
     analyse.add_argument("scene")
     analyse.add_argument("--group", help="joint group, or comma-separated joint names (default: the scene's)")
     analyse.add_argument("--samples", type=int, default=100_000, help="uniform samples for the free ratio")
@@ -238,10 +285,15 @@ def build_parser() -> argparse.ArgumentParser:
                                 description="Refuses to start if the port is taken. Settings not given here "
                                             "come from WORKBENCH_* environment variables.")
     serve.add_argument("--host", default="127.0.0.1")
-    serve.add_argument("--port", type=int, default=8000)
-    serve.add_argument("--gui-port", type=int, help="port of the 3D GUI (default 8080)")
+    serve.add_argument("--port", type=_port, default=8000)
+    serve.add_argument("--token", help="access token (16+ characters; default $WORKBENCH_TOKEN); needed unless "
+                       "--host is a loopback address")
+    serve.add_argument("--allow-host", action="append", metavar="NAME",
+                       help="a host name clients use to reach the server (Host header); repeatable; '*' for any")
+    serve.add_argument("--gui-port", type=_port, help="port of the 3D workbench (default 8080)")
+    serve.add_argument("--no-gui", action="store_true", help="the API only, without the 3D workbench")
     serve.add_argument("--data-dir", help="database and artefacts (default ~/.local/share/workbench)")
-    serve.add_argument("--scene", help="default scene (of jobs that name none)")
+    serve.add_argument("--scene", help="the scene the 3D workbench opens; default scene of jobs that name none")
     serve.add_argument("--jobs", type=int, help="concurrent jobs (default: one per core)")
     serve.add_argument("--log-level", default="info", choices=["critical", "error", "warning", "info", "debug"])
     serve.set_defaults(run=cmd_serve)

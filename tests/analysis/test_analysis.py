@@ -1,4 +1,5 @@
-"""C-space analysis: diagonal, free ratio with its Wilson interval, connectivity (SPEC §6)."""
+"""C-space analysis: diagonal, free ratio with its Wilson interval, connectivity
+(docs/algorithms.md#c-space-analysis)."""
 
 from __future__ import annotations
 

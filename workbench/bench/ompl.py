@@ -219,9 +219,9 @@ class OmplSetup:
 
 def _reference_run(world, problem: Problem, time_limit: float) -> dict:
     """Our RDT-connect, bidirectional, without shortcutting (OMPL's side is not simplified either)."""
-    from workbench.planning.planners.rdt import RDTConnect, RDTOptions
+    from workbench.planning.planners import make_planner
 
-    planner = RDTConnect(world.space, world.checker, RDTOptions(bidirectional=True))
+    planner = make_planner("rdt-connect", world.space, world.checker, options={"bidirectional": True})
     result = planner.solve(problem, Termination.time(time_limit))
     return {
         "planner": REFERENCE, "status": result.status.value, "solved": result.solved,

@@ -6,6 +6,11 @@ solved them) are planned once per pair; the table reports the success rate withi
 limit and statistics of the planner's own time (all problems, and those whose straight line
 is blocked), of the whole ``solve`` (shortcut and re-validation included), of path length and
 of collision checks. Times are planner times unless marked "solve".
+
+``--observer`` also plans every problem a second time with a growth observer subscribed (one
+that keeps every batch, as a viewer would), alternating the order, and reports the median
+planner time with and without it and the median of the per-problem ratios: the plans are
+identical, so the difference is the observer's cost.
 """
 
 from __future__ import annotations
@@ -61,9 +66,19 @@ def _stats(values: list[float]) -> dict:
             "median": float(np.median(array)), "std": float(array.std())}
 
 
+class _KeepBatches:
+    """A subscriber that keeps what it is sent, like a viewer's queue."""
+
+    def __init__(self):
+        self.batches = []
+
+    def __call__(self, batch) -> None:
+        self.batches.append(batch)
+
+
 def run_planner_benchmark(planners=("rdt-connect",), bidirectional=(True,), problems: int = 100,
                           obstacles: int = 10, time_limit: float = 1.0, seed: int = 0, shortcut: bool = True,
-                          verbose: bool = True) -> dict:
+                          verbose: bool = True, observer: bool = False) -> dict:
     """Run every planner variant on the same seeded KR16 problems; returns
     ``{"setup": ..., "results": {variant: statistics}}`` and prints a table when ``verbose``."""
     rng = np.random.default_rng(seed)
@@ -82,8 +97,20 @@ def run_planner_benchmark(planners=("rdt-connect",), bidirectional=(True,), prob
     for name in planners:
         for both_ways in (bidirectional if name in TREE_PLANNERS else (True,)):
             label = name if name not in TREE_PLANNERS else f"{name} {'bi' if both_ways else 'uni'}"
-            runs = [solve(space, checker, problem, name, bidirectional=both_ways, time_limit=time_limit,
-                          shortcut=shortcut) for problem in problem_set]
+            runs, watched = [], []
+            for index, problem in enumerate(problem_set):
+                def run(subscriber=None):
+                    return solve(space, checker, problem, name, bidirectional=both_ways, time_limit=time_limit,
+                                 shortcut=shortcut, observer=subscriber)
+
+                if not observer:
+                    runs.append(run())
+                elif index % 2:
+                    runs.append(run())
+                    watched.append(run(_KeepBatches()))
+                else:
+                    watched.append(run(_KeepBatches()))
+                    runs.append(run())
             solved = [run for run in runs if run.solved]
             blocked = [run for run, free in zip(runs, straight_free) if not free]
             results[label] = {
@@ -95,6 +122,14 @@ def run_planner_benchmark(planners=("rdt-connect",), bidirectional=(True,), prob
                 "collision_checks": _stats([run.collision_checks for run in runs]),
                 "samples": _stats([run.samples for run in runs]),
             }
+            if observer:
+                plain = np.array([run.details["planner_time_s"] for run in runs])
+                seen = np.array([run.details["planner_time_s"] for run in watched])
+                results[label]["observer"] = {
+                    "planner_time_s": _stats(seen.tolist()),
+                    "median_ratio": float(np.median(seen / plain)),
+                    "ratio_of_medians": float(np.median(seen) / np.median(plain)),
+                }
     report = {"setup": setup, "results": results}
     if verbose:
         print(format_table(report))
@@ -114,6 +149,14 @@ def format_table(report: dict) -> str:
             f"{1e3 * r['planner_time_s']['mean']:>9.2f} {1e3 * r['planner_time_s']['max']:>9.1f} "
             f"{1e3 * r['planner_time_blocked_s']['median']:>11.2f} {1e3 * r['total_time_s']['median']:>12.2f} {r['path_length']['median']:>8.0f} "
             f"{r['collision_checks']['median']:>8.0f}")
+    watched = {label: r["observer"] for label, r in report["results"].items() if "observer" in r}
+    if watched:
+        lines.append(f"{'with observer':<20} {'median ms':>10} {'without':>9} {'ratio of medians':>17} "
+                     f"{'median ratio':>13}")
+        for label, o in watched.items():
+            plain = report["results"][label]["planner_time_s"]["median"]
+            lines.append(f"{label:<20} {1e3 * o['planner_time_s']['median']:>10.2f} {1e3 * plain:>9.2f} "
+                         f"{o['ratio_of_medians']:>17.3f} {o['median_ratio']:>13.3f}")
     return "\n".join(lines)
 
 
@@ -125,9 +168,10 @@ def main() -> None:
     parser.add_argument("--obstacles", type=int, default=10)
     parser.add_argument("--time-limit", type=float, default=1.0)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--observer", action="store_true", help="also plan with a growth observer subscribed")
     args = parser.parse_args()
     run_planner_benchmark(args.planners, (True, False) if args.unidirectional else (True,), args.problems,
-                          args.obstacles, args.time_limit, args.seed)
+                          args.obstacles, args.time_limit, args.seed, observer=args.observer)
 
 
 if __name__ == "__main__":

@@ -42,7 +42,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from workbench.paths import atomic_write_text
+from workbench.paths import atomic_write
 from workbench.planning.problem import Status
 from workbench.scenes.files import load_scene
 from workbench.scenes.schema import Scene
@@ -208,7 +208,7 @@ class BenchmarkReport:
                 "runs": self.runs, "ompl": self.ompl}
 
     def write_json(self, path: str | Path) -> None:
-        atomic_write_text(Path(path), json.dumps(self.to_dict(), indent=2, allow_nan=False))
+        atomic_write(Path(path), json.dumps(self.to_dict(), indent=2, allow_nan=False))
 
     def write_csv(self, path: str | Path, summary: bool = False) -> None:
         """One row per run, or with ``summary`` one row per (scene, planner) with
@@ -229,7 +229,7 @@ class BenchmarkReport:
         writer = csv.DictWriter(buffer, fieldnames=fields, extrasaction="ignore", lineterminator="\n")
         writer.writeheader()
         writer.writerows(rows)
-        atomic_write_text(Path(path), buffer.getvalue())
+        atomic_write(Path(path), buffer.getvalue())
 
     def write_ompl_log(self, path: str | Path) -> list[Path]:
         """OMPL's benchmark log format (one experiment per scene; read by
@@ -241,7 +241,7 @@ class BenchmarkReport:
         written = []
         for scene in scenes:
             target = path if len(scenes) == 1 else path.with_name(f"{path.stem}.{scene}{path.suffix}")
-            atomic_write_text(target, self._ompl_log(scene))
+            atomic_write(target, self._ompl_log(scene))
             written.append(target)
         return written
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from workbench.planning.local_planner import LocalPlanner
 from workbench.planning.planners.base import GrowthBatch, GrowthObserver, Planner
-from workbench.planning.planners.options import (OPTIONS, ROADMAP_PLANNERS, TREE_PLANNERS, PlannerOptions, PRMOptions,
+from workbench.planning.options import (OPTIONS, ROADMAP_PLANNERS, TREE_PLANNERS, PlannerOptions, PRMOptions,
                                                  PRMStarOptions, RDTOptions, RDTPRMOptions, check_planner_name,
                                                  check_sampler_name, options_from_dict)
 from workbench.planning.planners.prm import PRMClassic, PRMStar, PRMVisibility

@@ -25,7 +25,7 @@ import numpy as np
 from workbench.planning.local_planner import LocalPlanner
 from workbench.planning.nearest import NearestNeighbors
 from workbench.planning.planners.base import GrowthObserver, GrowthRecorder
-from workbench.planning.planners.options import RDTOptions
+from workbench.planning.options import RDTOptions
 from workbench.planning.problem import PlannerGraph, PlanResult, Problem, Status, Termination, check_endpoints, path_length
 from workbench.planning.sampling import SampleStream, make_sampler
 from workbench.planning.space import ConfigurationSpace

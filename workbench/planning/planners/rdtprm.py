@@ -30,7 +30,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from workbench.planning.planners.options import RDTPRMOptions
+from workbench.planning.options import RDTPRMOptions
 from workbench.planning.planners.rdt import RDTConnect, Tree, drop_repeats
 from workbench.planning.problem import PlanResult, Problem, Status, Termination, check_endpoints, path_length
 from workbench.planning.union_find import UnionFind

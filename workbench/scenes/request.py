@@ -1,0 +1,289 @@
+"""From a scene and overrides to a plan request: the one place scene settings are resolved.
+
+The library call :func:`workbench.plan`, the command ``workbench plan``, the benchmarks and the
+server's ``plan`` job all go through :func:`resolve_plan_request` and then
+:func:`run_plan_request` (or build planners with :func:`planner_for`, which calls the one
+factory :func:`workbench.planning.planners.make_planner`).
+
+Every setting is honoured or rejected: :func:`check_plan_settings` names an unknown planner,
+sampler, planner option, task or segment setting, without loading the robot or the geometry
+stack (a server can call it when a job is submitted).
+
+A scene's ``planner`` section gives the defaults; ``PlanOverrides`` replace single fields
+(``options`` are merged over the scene's). A task with intermediate configurations (``via``)
+becomes a chain of segments, start → via 1 → ... → goal, planned one after the other
+(:mod:`workbench.tasks.subdivided`); ``use_via=False`` plans it undivided. Per-segment
+settings come from ``extensions.task_segments.<task>``: a list with one mapping per segment
+of ``planner``, ``sampler``, ``active_joints``, ``options``, ``time_limit`` (each optional).
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
+
+from workbench.planning.options import (OPTIONS, TREE_PLANNERS, PlannerOptions, check_planner_name,
+                                                 check_sampler_name, options_from_dict)
+from workbench.scenes.schema import Scene, SceneError
+
+if TYPE_CHECKING:
+    from workbench.planning.planners.base import GrowthObserver, Planner
+    from workbench.planning.problem import PlanResult, Problem
+    from workbench.scenes.world import World
+
+SEGMENT_KEYS = frozenset({"planner", "sampler", "active_joints", "options", "time_limit"})
+TASK_SEGMENTS = "task_segments"  # the scene extension with per-segment settings
+
+
+@dataclass(frozen=True)
+class PlanOverrides:
+    """Settings that replace the scene's (``None``: keep the scene's)."""
+
+    planner: str | None = None
+    bidirectional: bool | None = None
+    sampler: str | None = None
+    options: dict | None = None
+    seed: int | None = None
+    time_limit: float | None = None
+    task: str | None = None
+    resolution: float | None = None
+    use_via: bool = True
+
+
+@dataclass
+class Segment:
+    """One leg of a plan: its problem and the planner settings that apply to it."""
+
+    name: str
+    problem: "Problem"
+    planner: str
+    options: PlannerOptions
+    sampler: str
+    time_limit: float | None  # None: the rest of the request's time limit
+
+
+@dataclass
+class PlanRequest:
+    """A resolved request: the world, the whole problem, the planner settings and the segments
+    (one for an undivided problem)."""
+
+    scene: Scene
+    world: "World"
+    problem: "Problem"
+    planner: str
+    options: PlannerOptions
+    sampler: str
+    time_limit: float
+    seed: int
+    task: str | None = None
+    segments: list[Segment] = field(default_factory=list)
+
+    @property
+    def divided(self) -> bool:
+        return len(self.segments) > 1
+
+
+# ---------------------------------------------------------------------- checking (light)
+def check_plan_settings(scene: Scene, overrides: PlanOverrides | None = None) -> None:
+    """Reject what cannot be planned as asked, naming the setting: an unknown planner,
+    sampler, planner option (or a value of the wrong kind), task, or per-segment setting; a
+    time limit that is not positive. Loads neither the robot nor the geometry."""
+    overrides = overrides or PlanOverrides()
+    settings = scene.planner
+    _named("planner.planner", check_planner_name, settings.planner)
+    _named("planner.options", lambda _: options_from_dict(settings.planner, settings.options), None)
+    planner = overrides.planner or settings.planner
+    _named("planner", check_planner_name, planner)
+    _named("planner.sampler", check_sampler_name, overrides.sampler or settings.sampler)
+    _named("options", lambda _: _options(scene, planner, overrides), None)
+    if overrides.time_limit is not None and not overrides.time_limit > 0:
+        raise SceneError(f"time_limit must be a positive number of seconds, got {overrides.time_limit}")
+    if overrides.task is not None:
+        task = _task(scene, overrides.task)
+        for i, entry in enumerate(_segment_settings(scene, task.name, len(task.via) + 1)):
+            where = f"extensions.{TASK_SEGMENTS}.{task.name}.{i}"
+            seg_planner = overrides.planner or entry.get("planner", settings.planner)
+            _named(f"{where}.planner", check_planner_name, seg_planner)
+            _named(f"{where}.sampler", check_sampler_name, overrides.sampler or entry.get("sampler", settings.sampler))
+            _named(f"{where}.options", lambda _: _options(scene, seg_planner, overrides, entry), None)
+            limit = entry.get("time_limit")
+            if limit is not None and not (isinstance(limit, (int, float)) and not isinstance(limit, bool) and limit > 0):
+                raise SceneError(f"{where}.time_limit must be a positive number of seconds, got {limit!r}")
+    elif scene.start is None:
+        raise SceneError(f"scene {scene.name} has no start configuration (name a task?)")
+    elif scene.goal is None and not scene.goal_set:
+        raise SceneError(f"scene {scene.name} has neither goal nor goal_set")
+
+
+def _named(where: str, check, value) -> None:
+    try:
+        check(value)
+    except ValueError as error:
+        raise SceneError(f"{where}: {error}") from None
+
+
+def _options(scene: Scene, planner: str, overrides: PlanOverrides, segment: dict | None = None) -> PlannerOptions:
+    """The planner's options: the scene's ``planner.options`` when ``planner`` is the scene's
+    planner (they belong to it), a segment's options, the overrides' on top, then
+    ``bidirectional`` (the override's, else the scene's ``planner.bidirectional``)."""
+    values = dict(scene.planner.options) if planner == scene.planner.planner else {}
+    values.update((segment or {}).get("options", {}))
+    values.update(overrides.options or {})
+    if planner in TREE_PLANNERS:
+        if overrides.bidirectional is not None:
+            values["bidirectional"] = overrides.bidirectional
+        else:
+            values.setdefault("bidirectional", scene.planner.bidirectional)
+    return options_from_dict(planner, values)
+
+
+def _task(scene: Scene, name: str):
+    match = next((t for t in scene.tasks if t.name == name), None)
+    if match is None:
+        raise SceneError(f"scene {scene.name} has no task {name!r}; tasks: {[t.name for t in scene.tasks]}")
+    return match
+
+
+def _segment_settings(scene: Scene, task: str, count: int) -> list[dict]:
+    table = scene.extensions.get(TASK_SEGMENTS, {})
+    if not isinstance(table, dict):
+        raise SceneError(f"extensions.{TASK_SEGMENTS} must map task names to lists of segment settings")
+    unknown_tasks = sorted(set(table) - {t.name for t in scene.tasks})
+    if unknown_tasks:
+        raise SceneError(f"extensions.{TASK_SEGMENTS}: no task(s) {unknown_tasks} in scene {scene.name}")
+    entries = table.get(task)
+    if entries is None:
+        return [{} for _ in range(count)]
+    if not isinstance(entries, list) or len(entries) != count or not all(isinstance(e, dict) for e in entries):
+        raise SceneError(f"extensions.{TASK_SEGMENTS}.{task}: give a list of {count} mappings, one per segment")
+    for i, entry in enumerate(entries):
+        unknown = sorted(set(entry) - SEGMENT_KEYS)
+        if unknown:
+            raise SceneError(f"extensions.{TASK_SEGMENTS}.{task}.{i}: unknown setting(s) {unknown}; "
+                             f"known: {sorted(SEGMENT_KEYS)}")
+    return entries
+
+
+# ---------------------------------------------------------------------- resolving
+def resolve_plan_request(scene: Scene, overrides: PlanOverrides | None = None,
+                         world: "World | None" = None) -> PlanRequest:
+    """The plan request for ``scene`` with ``overrides``: builds the world unless one is given
+    (``overrides.resolution`` then must match it), resolves the problem (the scene's, or the
+    task's) and the segments. Raises :class:`SceneError` naming a bad setting."""
+    from workbench.planning.problem import Problem
+    from workbench.scenes.world import build_world
+
+    overrides = overrides or PlanOverrides()
+    check_plan_settings(scene, overrides)
+    if overrides.resolution is not None:
+        if world is None:
+            scene = scene.model_copy(update={"planner": scene.planner.model_copy(
+                update={"resolution": float(overrides.resolution)})})
+        elif abs(world.space.resolution - overrides.resolution) > 1e-12:
+            raise SceneError(f"resolution {overrides.resolution:g} differs from the given world's "
+                             f"{world.space.resolution:g}")
+    world = world or build_world(scene)
+    settings = scene.planner
+    planner = overrides.planner or settings.planner
+    sampler = overrides.sampler or settings.sampler
+    options = _options(scene, planner, overrides)
+    seed = settings.seed if overrides.seed is None else int(overrides.seed)
+    time_limit = float(settings.time_limit if overrides.time_limit is None else overrides.time_limit)
+    problem = scene_problem(world, overrides.task, seed)
+    request = PlanRequest(scene, world, problem, planner, options, sampler, time_limit, seed, overrides.task)
+    if overrides.task is not None and overrides.use_via:
+        request.segments = _task_segments(request, overrides)
+    if not request.segments:
+        request.segments = [Segment(overrides.task or scene.name, problem, planner, options, sampler, None)]
+    return request
+
+
+def scene_problem(world: "World", task: str | None = None, seed: int | None = None) -> "Problem":
+    """The scene's planning problem (start to goal or goal set), or a named task's (start to
+    goal, undivided), for ``world``."""
+    from workbench.planning.problem import Problem
+
+    scene = world.scene
+    seed = scene.planner.seed if seed is None else seed
+    if task is not None:
+        spec = _task(scene, task)
+        start = world.configuration(spec.start, f"tasks.{task}.start")
+        goal = world.configuration(spec.goal, f"tasks.{task}.goal")
+        return Problem(start, goal=goal, active_joints=world.active_indices(spec.active_joints), seed=seed)
+    if scene.start is None:
+        raise SceneError(f"scene {scene.name} has no start configuration")
+    start = world.configuration(scene.start, "start")
+    active = world.active_indices()
+    if scene.goal_set:
+        goals = [world.configuration(g, f"goal_set.{i}") for i, g in enumerate(scene.goal_set)]
+        return Problem(start, goal_set=goals, active_joints=active, seed=seed)
+    if scene.goal is None:
+        raise SceneError(f"scene {scene.name} has neither goal nor goal_set")
+    return Problem(start, goal=world.configuration(scene.goal, "goal"), active_joints=active, seed=seed)
+
+
+def _task_segments(request: PlanRequest, overrides: PlanOverrides) -> list[Segment]:
+    """start → via 1 → ... → goal, each leg with the scene's per-segment settings."""
+    from workbench.planning.problem import Problem
+
+    scene, world = request.scene, request.world
+    spec = _task(scene, request.task)
+    if not spec.via:
+        return []
+    points = [request.problem.start]
+    points += [world.configuration(v, f"tasks.{spec.name}.via.{i}") for i, v in enumerate(spec.via)]
+    points.append(request.problem.goal)
+    names = ["start"] + [f"via {i + 1}" for i in range(len(spec.via))] + ["goal"]
+    settings = _segment_settings(scene, spec.name, len(points) - 1)
+    segments = []
+    for i, entry in enumerate(settings):
+        planner = overrides.planner or entry.get("planner", request.planner)
+        active = entry.get("active_joints", spec.active_joints)
+        problem = Problem(points[i], goal=points[i + 1], active_joints=world.active_indices(active),
+                          seed=request.seed + i)
+        segments.append(Segment(f"{names[i]} → {names[i + 1]}", problem, planner,
+                                _options(scene, planner, overrides, entry), overrides.sampler or entry.get(
+                                    "sampler", request.sampler), entry.get("time_limit")))
+    return segments
+
+
+# ---------------------------------------------------------------------- running
+def planner_for(segment: Segment | PlanRequest, world: "World", observer: "GrowthObserver | None" = None) -> "Planner":
+    """The planner a segment (or an undivided request) asks for, from the one factory."""
+    from workbench.planning.planners import make_planner
+
+    return make_planner(segment.planner, world.space, world.checker, options=segment.options,
+                        sampler=segment.sampler, observer=observer, local_planner=world.local)
+
+
+def run_plan_request(request: PlanRequest, cancel: threading.Event | None = None,
+                     observer: "GrowthObserver | None" = None, shortcut: bool = True) -> "PlanResult":
+    """Plan a resolved request: one ``solve`` for an undivided problem, the chain of segments
+    otherwise (:func:`workbench.tasks.subdivided.plan_segments`). The result's path is
+    collision-free at the resolution (re-validated)."""
+    from workbench.planning.solve import solve
+
+    if request.divided:
+        from workbench.tasks.subdivided import plan_segments
+
+        result = plan_segments(request, cancel=cancel, observer=observer, shortcut=shortcut)
+    else:
+        segment = request.segments[0]
+        planner = planner_for(segment, request.world, observer)
+        result = solve(request.world.space, request.world.checker, segment.problem, planner,
+                       time_limit=request.time_limit, cancel=cancel, shortcut=shortcut)
+    result.joint_names = list(request.world.robot.joint_names)
+    result.details.setdefault("sampler", request.sampler)
+    if request.task is not None:
+        result.details["task"] = request.task
+    return result
+
+
+def with_overrides(overrides: PlanOverrides | None, **changes) -> PlanOverrides:
+    """``overrides`` with some fields replaced (for callers that add a seed or time limit)."""
+    return replace(overrides or PlanOverrides(), **changes)
+
+
+__all__ = ["OPTIONS", "PlanOverrides", "PlanRequest", "Segment", "check_plan_settings", "planner_for",
+           "resolve_plan_request", "run_plan_request", "scene_problem", "with_overrides"]
