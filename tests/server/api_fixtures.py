@@ -12,7 +12,8 @@ import time
 from pydantic import Field
 
 from workbench.server.api.sse import EventParser
-from workbench.server.engine import JOB_KINDS, JobContext, JobKind, _Params, register_kind
+from workbench.server.jobs import JobKind, KindParams
+from workbench.server.worker import JobContext
 from workbench.scenes.files import load_scene
 
 SCENE = "kr16_cell_pillar"
@@ -32,11 +33,11 @@ def blocked_scene() -> dict:
 
 
 # ---------------------------------------------------------------------- test job kinds
-class WaitParams(_Params):
+class WaitParams(KindParams):
     seconds: float = Field(30.0, gt=0)
 
 
-class CrashParams(_Params):
+class CrashParams(KindParams):
     exit_code: int = 3
 
 
@@ -66,13 +67,19 @@ def run_crash(context: JobContext) -> dict:
     os._exit(context.params["exit_code"])
 
 
-def register_test_kinds() -> None:
-    if "test-explode" in JOB_KINDS:
-        return
-    register_kind(JobKind("test-explode", run_explode, _Params, needs_scene=False))
-    register_kind(JobKind("test-wait", run_wait, WaitParams, needs_scene=False))
-    register_kind(JobKind("test-stubborn", run_stubborn, WaitParams, needs_scene=False, cooperative_cancel=False))
-    register_kind(JobKind("test-crash", run_crash, CrashParams, needs_scene=False))
+TEST_KINDS = [
+    JobKind("test-explode", run_explode, KindParams, needs_scene=False),
+    JobKind("test-wait", run_wait, WaitParams, needs_scene=False),
+    JobKind("test-stubborn", run_stubborn, WaitParams, needs_scene=False, cooperative_cancel=False),
+    JobKind("test-crash", run_crash, CrashParams, needs_scene=False),
+]
+
+
+def engine_kinds() -> dict[str, JobKind]:
+    """The built-in kinds and the test kinds."""
+    from workbench.server.kinds import builtin_kinds
+
+    return {**builtin_kinds(), **{kind.name: kind for kind in TEST_KINDS}}
 
 
 # ---------------------------------------------------------------------- servers

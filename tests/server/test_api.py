@@ -15,26 +15,23 @@ from tests.server.api_fixtures import (
     blocked_scene,
     iter_sse,
     parse_sse,
-    register_test_kinds,
+    TEST_KINDS,
     wait_for,
 )
 from fastapi.testclient import TestClient
 
 from workbench.server.api import Settings, create_app
-from workbench.server.engine import JOB_KINDS
-
-register_test_kinds()
 
 
 def settings_for(data_dir, **overrides) -> Settings:
     values = dict(data_dir=data_dir, max_concurrent_jobs=1, max_queued_jobs=20, warmup=False, gui_port=1,
-                  worker_niceness=0)
+                  worker_niceness=0, allowed_hosts=["testserver"])  # the TestClient's Host
     return Settings(**{**values, **overrides})
 
 
 @pytest.fixture(scope="module")
 def client(tmp_path_factory):
-    app = create_app(settings_for(tmp_path_factory.mktemp("api")))
+    app = create_app(extra_kinds=TEST_KINDS, settings=settings_for(tmp_path_factory.mktemp("api")))
     with TestClient(app) as test_client:
         yield test_client
 
@@ -187,7 +184,6 @@ def test_bench_job(client):
     assert log.status_code == 200 and "Experiment" in log.text
 
 
-@pytest.mark.skipif("analyse" not in JOB_KINDS, reason="workbench.analysis.cspace is not available")
 def test_analyse_job(client):
     job_id = submit(client, "analyse", {"analysis": "connectivity", "samples": 200})
     assert finished(client, job_id)["state"] == "succeeded"
@@ -232,7 +228,7 @@ def test_unknown_jobs_are_404(client):
 
 
 def test_full_queue_is_503(tmp_path):
-    with TestClient(create_app(settings_for(tmp_path, max_queued_jobs=1))) as http:
+    with TestClient(create_app(extra_kinds=TEST_KINDS, settings=settings_for(tmp_path, max_queued_jobs=1))) as http:
         blocker = submit(http, "test-wait", {"seconds": 30}, scene=None)
         running(http, blocker)
         submit(http, "test-wait", {"seconds": 1}, scene=None)
@@ -245,7 +241,7 @@ def test_full_queue_is_503(tmp_path):
 # ---------------------------------------------------------------------- a real server
 def test_real_server_life_cycle_and_restart_persistence(tmp_path):
     settings = settings_for(tmp_path)
-    with ThreadedServer(create_app(settings)) as server, httpx.Client(base_url=server.url, timeout=10) as http:
+    with ThreadedServer(create_app(settings, TEST_KINDS)) as server, httpx.Client(base_url=server.url, timeout=10) as http:
         assert http.get("/api/health").json()["status"] == "ok"
         done_id = submit(http, params={"time_limit": 2.0})
         assert finished(http, done_id)["state"] == "succeeded"
@@ -275,7 +271,7 @@ def test_real_server_life_cycle_and_restart_persistence(tmp_path):
         running(http, long_id)
         result = http.get(f"/api/jobs/{done_id}/result").json()
 
-    with ThreadedServer(create_app(settings)) as server, httpx.Client(base_url=server.url, timeout=10) as http:
+    with ThreadedServer(create_app(settings, TEST_KINDS)) as server, httpx.Client(base_url=server.url, timeout=10) as http:
         assert http.get(f"/api/jobs/{done_id}/result").json() == result
         assert http.get(f"/api/jobs/{bench_id}/artefacts/bench.json").status_code == 200
         assert http.get(f"/api/jobs/{failed_id}").json()["error"] == "RuntimeError: deliberate failure in the job"

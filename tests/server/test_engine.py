@@ -7,21 +7,21 @@ import time
 
 import numpy as np
 import pytest
-from tests.server.api_fixtures import SCENE, WAIT_S, blocked_scene, register_test_kinds, wait_for
+from tests.server.api_fixtures import SCENE, WAIT_S, blocked_scene, engine_kinds, wait_for
 
-from workbench.server.engine import JOB_KINDS, Engine, JobRequestError, JobStateError, QueueFullError
-from workbench.server.kinds import GrowthTracker
+from workbench.server.engine import Engine
+from workbench.server.jobs import JobRequestError, JobStateError, QueueFullError
+from workbench.server.kinds.plan import GrowthTracker
 from workbench.planning.problem import PlannerGraph
 from workbench.server.store import NotFoundError, Store
-
-register_test_kinds()
 
 
 @pytest.fixture(scope="module")
 def engine(tmp_path_factory):
     store = Store(tmp_path_factory.mktemp("engine"))
     # niceness 0: the timing assertions must not depend on what else the machine runs
-    engine = Engine(store, max_concurrent_jobs=1, max_queued_jobs=10, warmup_scene=None, worker_niceness=0).start()
+    engine = Engine(store, max_concurrent_jobs=1, max_queued_jobs=10, warmup_scene=None, worker_niceness=0,
+                    kinds=engine_kinds()).start()
     yield engine
     engine.stop()
     store.close()
@@ -80,11 +80,10 @@ def test_bench_job_writes_artefacts(engine):
     assert len(result["runs"]) == 2 and result["summaries"][0]["planner"] == "rdt-connect"
     names = {a["name"] for a in done["artefacts"]}
     assert {"bench.json", "bench.csv", "bench_summary.csv", "bench.log"} <= names
-    path, media_type = engine.store.artefact(job["id"], "bench.csv")
+    path, media_type = engine.artefact(job["id"], "bench.csv")
     assert media_type == "text/csv" and path.read_text().startswith("scene,planner")
 
 
-@pytest.mark.skipif("analyse" not in JOB_KINDS, reason="workbench.analysis.cspace is not available")
 def test_analyse_job(engine):
     job = engine.submit("analyse", {"analysis": "free_ratio", "samples": 2000}, SCENE)
     done = finished(engine, job["id"])
@@ -145,8 +144,12 @@ def test_job_that_raises_fails_and_the_engine_keeps_serving(engine):
         engine.result(job["id"])
     scene = blocked_scene()
     scene["obstacles"].append({"name": "part", "shape": "mesh", "mesh": "no/such/part.stl"})
-    missing_mesh = finished(engine, engine.submit("plan", {"time_limit": 1.0}, scene)["id"])
-    assert missing_mesh["state"] == "failed" and "mesh file" in missing_mesh["error"]
+    with pytest.raises(JobRequestError, match="obstacles.4.mesh: file 'no/such/part.stl' not found"):
+        engine.submit("plan", {"time_limit": 1.0}, scene)
+    scene["obstacles"][-1]["mesh"] = f"{SCENE}.yaml"  # a file, but not a mesh: building the world fails
+    not_a_mesh = finished(engine, engine.submit("plan", {"time_limit": 1.0}, scene)["id"])
+    assert not_a_mesh["state"] == "failed" and not_a_mesh["error"]
+    assert "/" not in not_a_mesh["error"], "the error names a server path"
     assert finished(engine, engine.submit("plan", {"time_limit": 2.0})["id"])["state"] == "succeeded"
 
 
@@ -185,7 +188,7 @@ def test_invalid_submissions_are_refused_with_the_field_named(engine):
 
 # ---------------------------------------------------------------------- persistence
 def test_restart_keeps_results_and_interrupts_running_jobs(tmp_path):
-    engine = Engine(Store(tmp_path), max_concurrent_jobs=1, warmup_scene=None).start()
+    engine = Engine(Store(tmp_path), max_concurrent_jobs=1, warmup_scene=None, kinds=engine_kinds()).start()
     done = engine.submit("test-wait", {"seconds": 0.05})
     assert finished(engine, done["id"])["state"] == "succeeded"
     long = engine.submit("test-wait", {"seconds": 60})
@@ -199,7 +202,7 @@ def test_restart_keeps_results_and_interrupts_running_jobs(tmp_path):
     for job_id, where in ((long["id"], "running"), (queued["id"], "queued")):
         job = store.get_job(job_id)
         assert job["state"] == "interrupted" and where in job["error"]
-        assert store.events(job_id)[-1]["data"]["state"] == "interrupted"
+        assert store.events_since(job_id)[0][-1]["data"]["state"] == "interrupted"
     store.close()
 
 
@@ -219,7 +222,7 @@ def test_store_scenes_builtin_read_only_and_user_crud(tmp_path):
     from workbench.server.store import ConflictError
 
     store = Store(tmp_path)
-    ids = {s["id"]: s["builtin"] for s in store.list_scenes()}
+    ids = {s["id"]: s["builtin"] for s in store.list_scenes()[0]}
     assert ids[SCENE] is True
     scene = parse_scene(blocked_scene())
     with pytest.raises(ConflictError, match="built-in"):

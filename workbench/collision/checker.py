@@ -25,7 +25,7 @@ import fcl
 import numpy as np
 
 from workbench.collision import kernels as gk
-from workbench.paths import CACHE_DIR, atomic_write_text
+from workbench.paths import CACHE_DIR, atomic_write
 from workbench.model.robot import FIXED, PRISMATIC, Robot, Shape
 
 DEFAULT_MARGIN = 1e-4  # metres: filters decide a pair only when it is clear by this much
@@ -270,7 +270,7 @@ def _sampled_reasons(robot: Robot, candidates: list[frozenset[str]], samples: in
             reasons[pair] = "always"
     rows = [[*sorted(pair), reason] for pair, reason in reasons.items()]
     try:
-        atomic_write_text(path, json.dumps({"version": _ACM_VERSION, "samples": samples, "pairs": rows}))
+        atomic_write(path, json.dumps({"version": _ACM_VERSION, "samples": samples, "pairs": rows}))
     except OSError:
         pass  # a read-only cache only costs the sampling next time
     return reasons

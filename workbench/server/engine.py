@@ -1,27 +1,23 @@
-"""Jobs: the one place that runs work, off the request path, for the API, the GUI and the CLI.
+"""The engine: the one door through which the API, the 3D workbench and the CLI reach jobs,
+their events and artefacts, scenes and robots.
 
-A job has a kind (``plan``, ``bench``, ``analyse``: :data:`JOB_KINDS`), validated parameters,
-usually a scene, and a state::
+A job has a kind (``plan``, ``bench``, ``analyse``: :mod:`workbench.server.kinds`), validated
+parameters, usually a scene, and a :class:`~workbench.server.jobs.JobState`. While it runs it
+appends events (``state``, ``progress``, ``growth``: the planner's new vertices and edges since
+the last batch, ``result``), numbered from 0 per job so that a reader can resume after any
+index; at the end it has a result (JSON), artefacts (files) or an error message. Everything is
+persisted by :class:`workbench.server.store.Store`, and every event is also handed, as it is
+recorded, to the callbacks registered with :meth:`Engine.subscribe`.
 
-    queued -> running -> succeeded | failed | cancelled
-    queued | running -> interrupted      (the server stopped first)
-
-While it runs it appends events (``state``, ``progress``, ``growth``: the planner's new
-vertices and edges since the last batch), numbered from 0 per job so that a reader can resume
-after any index; at the end it has a result (JSON), artefacts (files) or an error message.
-Everything is persisted by :class:`workbench.server.store.Store`.
-
-Jobs run in long-lived worker processes (``spawn`` start method; each keeps the worlds of
-recent scenes, so a second job on a scene skips loading it): at most ``max_concurrent_jobs``
-at once (default: one per core), at most ``max_queued_jobs`` waiting (then
-:class:`QueueFullError`). Each worker talks to the server through its own pipes and a
-lock-free shared cancel flag, so a worker that has to be killed (a kind that cannot stop by
-itself, or one that hangs) corrupts nothing shared; it is replaced. A pump thread in the
-server process moves the workers' messages into the store. Cancelling a plan job sets the
-flag its planner's termination condition polls every iteration, which stops it within
-milliseconds. A job that raises is ``failed`` with the error; the worker lives on. Workers
-run at the lowest CPU priority by default (niceness 19): planning gets whatever CPU time the
-API and GUI leave, so they stay responsive while jobs compute.
+Jobs run in long-lived worker processes (:mod:`workbench.server.worker`): at most
+``max_concurrent_jobs`` at once (default: one per core), at most ``max_queued_jobs`` waiting
+and ``limits.max_queued_per_client`` per client (then :class:`QueueFullError`). A pump thread
+in the server process moves the workers' messages into the store. Cancelling a plan job sets
+the flag its planner's termination condition polls every iteration, which stops it within
+milliseconds; a kind that cannot stop by itself has its worker killed and replaced. A job
+that raises or outgrows its memory budget is ``failed`` with the error; the worker lives on.
+Workers run at the lowest CPU priority by default (niceness 19): planning gets whatever CPU
+time the API and GUI leave, so they stay responsive while jobs compute.
 
 Example::
 
@@ -30,249 +26,46 @@ Example::
     done = engine.wait(job["id"], timeout=10)
     print(done["state"], engine.result(job["id"])["status"])
     engine.stop()
-
-A kind is a :class:`JobKind`: a runner ``run(context: JobContext) -> dict`` (importable at
-module level: workers receive it by reference), a pydantic model of its parameters (unknown
-parameters are rejected) and an optional ``check(params, scene)`` run at submission.
 """
 
 from __future__ import annotations
 
 import collections
-import dataclasses
-import json
 import logging
-import math
 import multiprocessing
 import multiprocessing.connection
 import os
 import threading
 import time
-import traceback
 from dataclasses import dataclass
-from enum import Enum
+from functools import lru_cache
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
-import numpy as np
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import ValidationError
 
-from workbench.scenes.schema import Scene, SceneError, parse_scene
-from workbench.scenes.world import check_scene
-from workbench.server.store import ACTIVE_STATES, FINAL_STATES, NotFoundError, Store, write_atomically
+from workbench.paths import ROBOTS_DIR, SCENES_DIR
+from workbench.scenes.schema import Scene, SceneError, parse_scene, scene_json_schema
+from workbench.server.jobs import (
+    FINAL_STATES,
+    JobKind,
+    JobRequestError,
+    JobState,
+    JobStateError,
+    QueueFullError,
+)
+from workbench.server.kinds import builtin_kinds
+from workbench.server.limits import Limits
+from workbench.server.references import check_references
+from workbench.server.store import NotFoundError, Store, StoreUnavailableError
+from workbench.server.worker import CancelFlag, worker_main
 
 log = logging.getLogger("workbench.server.engine")
 
-JOB_STATES = ("queued", "running", "succeeded", "failed", "cancelled", "interrupted")
 DEFAULT_SCENE = "kr16_cell_pillar"
-WARMUP_TIME_LIMIT = 0.2  # seconds: one unrecorded plan per worker loads the compiled kernels
+EventCallback = Callable[[dict], None]
 
 
-# ---------------------------------------------------------------------- errors
-class JobError(Exception):
-    """Base of the engine's errors."""
-
-
-class JobRequestError(JobError, ValueError):
-    """A submission that cannot run: unknown kind, invalid parameters or scene (HTTP 422)."""
-
-
-class JobStateError(JobError):
-    """The job is not in a state that allows the request (HTTP 409)."""
-
-
-class QueueFullError(JobError):
-    """Too many jobs are waiting (HTTP 503: retry later)."""
-
-
-# ---------------------------------------------------------------------- kinds
-@dataclass(frozen=True)
-class JobKind:
-    """A kind of job: how to run it and which parameters it takes."""
-
-    name: str
-    run: Callable[["JobContext"], dict]
-    params: type[BaseModel]
-    check: Callable[[BaseModel, Scene | None], None] | None = None
-    needs_scene: bool = True
-    cooperative_cancel: bool = True  # False: cancelling kills and replaces the worker
-    description: str = ""
-
-
-JOB_KINDS: dict[str, JobKind] = {}
-
-
-def register_kind(kind: JobKind) -> JobKind:
-    JOB_KINDS[kind.name] = kind
-    return kind
-
-
-class _Params(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
-
-# ---------------------------------------------------------------------- the worker's side
-class CancelFlag:
-    """A cancel flag shared with one worker: a lock-free shared byte, so that killing the
-    worker can never leave a lock held (``multiprocessing.Event`` takes one on every read).
-    Has ``is_set``/``set``/``clear`` like an Event, so ``Termination.cancelled_by`` takes it."""
-
-    def __init__(self, context):
-        self._value = context.RawValue("b", 0)
-
-    def is_set(self) -> bool:
-        return bool(self._value.value)
-
-    def set(self) -> None:
-        self._value.value = 1
-
-    def clear(self) -> None:
-        self._value.value = 0
-
-
-class JobContext:
-    """What a runner gets: its parameters and scene, the cancel flag, and ways to report."""
-
-    def __init__(self, job_id: str, params: dict, scene: Scene | None, cancel: CancelFlag, artefact_dir: Path,
-                 send: Callable[[tuple], None], worlds: "_WorldCache"):
-        self.job_id = job_id
-        self.params = params
-        self.scene = scene
-        self.cancel = cancel
-        self.artefact_dir = artefact_dir
-        self._send = send
-        self._worlds = worlds
-        self.last_progress: dict = {}
-
-    @property
-    def cancelled(self) -> bool:
-        return self.cancel.is_set()
-
-    def world(self):
-        """The scene's :class:`~workbench.scenes.world.World`, built once per worker and scene."""
-        if self.scene is None:
-            raise JobRequestError("this job has no scene")
-        return self._worlds.get(self.scene)
-
-    def progress(self, fraction: float | None = None, **counters) -> None:
-        """Report progress: ``fraction`` in [0, 1] (``None``: unknown) and counters such as
-        ``nodes`` or ``checks``."""
-        data = {"fraction": None if fraction is None else round(min(max(float(fraction), 0.0), 1.0), 4), **counters}
-        self.last_progress = data
-        self._send(("progress", self.job_id, _to_json(data)))
-
-    def emit(self, event_type: str, data: Any) -> None:
-        """Append an event of any JSON-able data (readers see it in order)."""
-        self._send(("event", self.job_id, event_type, _to_json(data)))
-
-    def artefact_path(self, name: str) -> Path:
-        self.artefact_dir.mkdir(parents=True, exist_ok=True)
-        return self.artefact_dir / name
-
-    def add_artefact(self, name: str, media_type: str = "application/octet-stream") -> None:
-        """Register a file that was written (atomically) to :meth:`artefact_path`."""
-        self._send(("artefact", self.job_id, name, media_type))
-
-    def write_artefact(self, name: str, data: str | bytes, media_type: str = "application/octet-stream") -> Path:
-        path = self.artefact_path(name)
-        write_atomically(path, data)
-        self.add_artefact(name, media_type)
-        return path
-
-
-class _WorldCache:
-    """The worlds of the last few scenes a worker planned in (building one takes ~0.2 s)."""
-
-    def __init__(self, size: int = 4):
-        self.size = size
-        self._worlds: collections.OrderedDict[str, Any] = collections.OrderedDict()
-
-    def get(self, scene: Scene):
-        from workbench.scenes.world import build_world
-
-        key = json.dumps(scene.model_dump(mode="json", exclude_none=True), sort_keys=True) + str(scene.folder)
-        if key in self._worlds:
-            self._worlds.move_to_end(key)
-            return self._worlds[key]
-        world = build_world(scene)
-        self._worlds[key] = world
-        while len(self._worlds) > self.size:
-            self._worlds.popitem(last=False)
-        return world
-
-
-def _worker_main(slot: int, tasks, messages, cancel: CancelFlag, warmup_scene: str | None, niceness: int) -> None:
-    """A worker process: warm up, then run the tasks it is sent until it gets ``None``."""
-    if niceness:
-        try:
-            os.nice(niceness)  # the API process must stay responsive while jobs compute
-        except OSError:
-            pass
-    worlds = _WorldCache()
-
-    def send(message: tuple) -> None:
-        messages.send(message)
-
-    if warmup_scene:
-        try:
-            import workbench
-            from workbench.scenes.files import load_scene
-
-            scene = load_scene(warmup_scene)
-            workbench.plan(scene, time_limit=WARMUP_TIME_LIMIT, world=worlds.get(scene))
-        except Exception:  # a broken warm-up scene must not stop the worker
-            log.exception("worker warm-up failed")
-    send(("ready", slot, os.getpid()))
-    while True:
-        try:
-            task = tasks.recv()
-        except (EOFError, OSError):
-            return
-        if task is None:
-            return
-        job_id, run, params, scene_data, artefact_dir = task
-        state, result_text, error = "succeeded", None, None
-        context = None
-        try:
-            scene = None if scene_data is None else parse_scene(scene_data, source=f"of job {job_id}")
-            context = JobContext(job_id, params, scene, cancel, Path(artefact_dir), send, worlds)
-            result = run(context)
-            result_text = json.dumps(_to_json(result if result is not None else {}), allow_nan=False)
-            if cancel.is_set():
-                state = "cancelled"
-            elif context.last_progress.get("fraction") != 1.0:
-                context.progress(1.0, **{k: v for k, v in context.last_progress.items() if k != "fraction"})
-        except Exception as failure:
-            state = "cancelled" if cancel.is_set() else "failed"
-            error = f"{type(failure).__name__}: {failure}" if not isinstance(failure, (SceneError, JobError)) \
-                else str(failure)
-            log.debug("job %s failed:\n%s", job_id, traceback.format_exc())
-        send(("finished", slot, job_id, state, result_text, error))
-
-
-def _to_json(value):
-    """Numbers, strings, lists and dicts only (numpy arrays and scalars converted; NaN and
-    infinities become None, which JSON cannot carry)."""
-    if isinstance(value, dict):
-        return {str(k): _to_json(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_to_json(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _to_json(value.tolist())
-    if isinstance(value, np.generic):
-        return _to_json(value.item())
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, Enum):
-        return value.value
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return _to_json(dataclasses.asdict(value))
-    if isinstance(value, Path):
-        return str(value)
-    return value
-
-
-# ---------------------------------------------------------------------- validation
 def _format_params_error(kind: str, error: ValidationError) -> str:
     parts = []
     for item in error.errors():
@@ -282,7 +75,32 @@ def _format_params_error(kind: str, error: ValidationError) -> str:
     return f"invalid parameters for a {kind} job: " + "; ".join(parts)
 
 
-# ---------------------------------------------------------------------- the engine
+def builtin_robot_names() -> list[str]:
+    if not ROBOTS_DIR.is_dir():
+        return []
+    return sorted(p.name for p in ROBOTS_DIR.iterdir() if (p / f"{p.name}.urdf").is_file())
+
+
+@lru_cache(maxsize=16)
+def _describe_robot(name: str) -> dict:
+    from workbench.model.robot import Robot
+    from workbench.planning.space import ConfigurationSpace
+
+    robot = Robot.load(name)
+    space = ConfigurationSpace(robot)
+    return {
+        "name": robot.name, "dof": robot.dof, "default_group": robot.default_group,
+        "joints": [{"name": n, "lower": float(lo), "upper": float(hi), "weight": float(w)}
+                   for n, lo, hi, w in zip(robot.joint_names, robot.lower, robot.upper, space.weights)],
+        "groups": robot.groups, "presets": robot.presets,
+        "locked_joints": {k: float(v) for k, v in robot.locked_joints.items()},
+        "named_configurations": {name: dict(zip(robot.joint_names, map(float, q)))
+                                 for name, q in robot.named_configurations.items()},
+        "metric_unit_m": float(robot.metric_unit), "resolution": float(space.resolution),
+        "diagonal": float(space.diagonal()),
+    }
+
+
 @dataclass
 class _Slot:
     index: int
@@ -302,23 +120,32 @@ class Engine:
 
     def __init__(self, store: Store, max_concurrent_jobs: int | None = None, max_queued_jobs: int = 100,
                  warmup_scene: str | None = DEFAULT_SCENE, default_scene: str | None = DEFAULT_SCENE,
-                 worker_niceness: int = 19, start_method: str = "spawn", cancel_grace_s: float = 1.0):
+                 worker_niceness: int = 19, start_method: str = "spawn", cancel_grace_s: float = 1.0,
+                 kinds: Mapping[str, JobKind] | None = None, limits: Limits | None = None):
         self.store = store
+        self.kinds: dict[str, JobKind] = dict(builtin_kinds() if kinds is None else kinds)
+        self.limits = limits or Limits()
         self.max_concurrent_jobs = max(1, max_concurrent_jobs or os.cpu_count() or 1)
         self.max_queued_jobs = max(0, int(max_queued_jobs))
         self.warmup_scene = warmup_scene
         self.default_scene = default_scene
         self.worker_niceness = worker_niceness
         self.cancel_grace_s = cancel_grace_s
+        self.scene_roots = [SCENES_DIR, ROBOTS_DIR]
         self._context = multiprocessing.get_context(start_method)
         self._lock = threading.RLock()
         self._changed = threading.Condition(self._lock)
         self._queue: collections.deque[str] = collections.deque()
+        self._queued_by: dict[str, str | None] = {}
         self._slots: list[_Slot] = []
         self._pump: threading.Thread | None = None
         self._running = False
         self._started_at: float | None = None
         self._failed_starts = 0
+        self._subscribers: dict[int, tuple[EventCallback, str | None]] = {}
+        self._subscribers_lock = threading.Lock()
+        self._next_subscriber = 0
+        store.on_event = self._publish
 
     # ------------------------------------------------------------------ life cycle
     def start(self) -> "Engine":
@@ -341,6 +168,7 @@ class Engine:
             running = [slot.job_id for slot in self._slots if slot.job_id]
             queued = list(self._queue)
             self._queue.clear()
+            self._queued_by.clear()
             for slot in self._slots:
                 slot.cancel.set()
                 try:
@@ -349,8 +177,8 @@ class Engine:
                     pass
             self._changed.notify_all()
         for job_id in running + queued:
-            self.store.finish_job(job_id, "interrupted", error="the server stopped while the job was "
-                                  + ("running" if job_id in running else "queued"))
+            self._finish(job_id, JobState.INTERRUPTED, error="the server stopped while the job was "
+                         + ("running" if job_id in running else "queued"))
         if self._pump is not None:
             self._pump.join(timeout)
         deadline = time.monotonic() + timeout
@@ -369,13 +197,17 @@ class Engine:
     def __exit__(self, *exc) -> None:
         self.stop()
 
+    def register_kind(self, kind: JobKind) -> None:
+        self.kinds[kind.name] = kind
+
     def _spawn(self, index: int) -> _Slot:
         task_reader, task_writer = self._context.Pipe(duplex=False)
         message_reader, message_writer = self._context.Pipe(duplex=False)
         cancel = CancelFlag(self._context)
         process = self._context.Process(
-            target=_worker_main, name=f"workbench-worker-{index}", daemon=True,
-            args=(index, task_reader, message_writer, cancel, self.warmup_scene, self.worker_niceness))
+            target=worker_main, name=f"workbench-worker-{index}", daemon=True,
+            args=(index, task_reader, message_writer, cancel, self.warmup_scene, self.worker_niceness,
+                  self.limits.max_job_memory_mb, os.getpid()))
         process.start()
         task_reader.close()
         message_writer.close()
@@ -389,13 +221,54 @@ class Engine:
             except OSError:
                 pass
 
-    # ------------------------------------------------------------------ requests
-    def submit(self, kind: str, params: dict | None = None, scene: str | dict | Scene | None = None) -> dict:
+    # ------------------------------------------------------------------ events
+    def subscribe(self, callback: EventCallback, job_id: str | None = None) -> Callable[[], None]:
+        """Call ``callback(event)`` for every event recorded from now on (of one job, or of all
+        jobs), in index order per job; returns the function that unsubscribes. ``event`` is
+        ``{"job_id", "index", "type", "data", "progress"}`` (``progress``: the job's progress
+        after a ``progress`` event, else ``None``). Callbacks run on the thread that recorded
+        the event (mostly the engine's pump thread) while the store's write lock is held: they
+        must only enqueue. A callback that raises is logged and stays subscribed."""
+        with self._subscribers_lock:
+            token = self._next_subscriber
+            self._next_subscriber += 1
+            self._subscribers[token] = (callback, job_id)
+
+        def unsubscribe() -> None:
+            with self._subscribers_lock:
+                self._subscribers.pop(token, None)
+
+        return unsubscribe
+
+    def _publish(self, event: dict) -> None:
+        with self._subscribers_lock:
+            targets = [callback for callback, job_id in self._subscribers.values()
+                       if job_id is None or job_id == event["job_id"]]
+        for callback in targets:
+            try:
+                callback(event)
+            except Exception:
+                log.exception("an event subscriber failed")
+
+    def events(self, job_id: str, after: int = -1, limit: int = 1000) -> list[dict]:
+        """Recorded events with an index greater than ``after``, oldest first:
+        ``{"index", "type", "data", "time"}``."""
+        return self.store.events_since(job_id, after, limit)[0]
+
+    def events_since(self, job_id: str, after: int = -1, limit: int = 1000) -> tuple[list[dict], JobState, int]:
+        """(events after ``after``, the job's state, its event count) in one read."""
+        events, state, count = self.store.events_since(job_id, after, limit)
+        return events, JobState(state), count
+
+    # ------------------------------------------------------------------ jobs
+    def submit(self, kind: str, params: dict | None = None, scene: str | dict | Scene | None = None,
+               client: str | None = None) -> dict:
         """Queue a job; returns its record. ``scene``: a scene id (built-in or stored), a
-        scene as data, or a :class:`Scene`; default: the engine's default scene."""
-        job_kind = JOB_KINDS.get(kind)
+        scene as data, or a :class:`Scene`; default: the engine's default scene. ``client``
+        (an address) counts against ``limits.max_queued_per_client``."""
+        job_kind = self.kinds.get(kind)
         if job_kind is None:
-            raise JobRequestError(f"kind: unknown job kind {kind!r}; known: {sorted(JOB_KINDS)}")
+            raise JobRequestError(f"kind: unknown job kind {kind!r}; known: {sorted(self.kinds)}")
         params = {} if params is None else params
         if not isinstance(params, dict):
             raise JobRequestError("params: expected an object of parameters")
@@ -410,7 +283,7 @@ class Engine:
         resolved, scene_id = self._resolve_scene(scene, job_kind)
         if job_kind.check is not None:
             try:
-                job_kind.check(validated, resolved)
+                job_kind.check(validated, resolved, self.limits)
             except SceneError as error:
                 raise JobRequestError(str(error)) from None
         scene_data = None if resolved is None else resolved.model_dump(mode="json", exclude_none=True)
@@ -422,8 +295,14 @@ class Engine:
             if len(self._queue) >= self.max_queued_jobs:
                 raise QueueFullError(f"the job queue is full ({len(self._queue)} jobs waiting, "
                                      f"max_queued_jobs={self.max_queued_jobs}); retry when jobs have finished")
+            if client is not None:
+                waiting = sum(1 for owner in self._queued_by.values() if owner == client)
+                if waiting >= self.limits.max_queued_per_client:
+                    raise QueueFullError(f"you have {waiting} jobs waiting (limit max_queued_per_client="
+                                         f"{self.limits.max_queued_per_client}); retry when they have started")
             job = self.store.create_job(kind, validated.model_dump(mode="json"), scene_data, scene_id)
             self._queue.append(job["id"])
+            self._queued_by[job["id"]] = client
             self._dispatch()
             self._changed.notify_all()
         return self.store.get_job(job["id"])
@@ -441,19 +320,19 @@ class Engine:
             try:
                 resolved, scene_id = self.store.load_scene(scene), scene
             except NotFoundError:
-                raise NotFoundError(f"scene {scene!r} (field 'scene') not found; scenes: "
-                                    f"{[s['id'] for s in self.store.list_scenes()]}") from None
+                raise NotFoundError(f"scene {scene!r} (field 'scene') not found; see GET /api/scenes") from None
         elif isinstance(scene, dict):
             try:
-                resolved, scene_id = parse_scene(scene, source="in field 'scene'"), None
+                resolved, scene_id = self.validate_scene(scene, source="in field 'scene'"), None
             except SceneError as error:
                 raise JobRequestError(str(error)) from None
         else:
             raise JobRequestError("scene: expected a scene id or a scene object")
-        try:
-            check_scene(resolved)
-        except SceneError as error:
-            raise JobRequestError(f"scene: {error}") from None
+        if not isinstance(scene, dict):
+            try:
+                self._check_scene(resolved)
+            except SceneError as error:
+                raise JobRequestError(f"scene: {error}") from None
         return resolved, scene_id
 
     def cancel(self, job_id: str) -> dict:
@@ -464,14 +343,15 @@ class Engine:
                 raise JobStateError(f"job {job_id} has finished already ({state})")
             if job_id in self._queue:
                 self._queue.remove(job_id)
-                self.store.finish_job(job_id, "cancelled", error="cancelled before it started")
+                self._queued_by.pop(job_id, None)
+                self._finish(job_id, JobState.CANCELLED, error="cancelled before it started")
             else:
                 slot = next((s for s in self._slots if s.job_id == job_id), None)
                 if slot is not None and slot.cancel_requested is None:
                     slot.cancel.set()
                     slot.cancel_requested = time.monotonic()
                     if not slot.kind.cooperative_cancel:
-                        self._replace(slot, "cancelled", "cancelled (the worker was stopped)")
+                        self._replace(slot, JobState.CANCELLED, "cancelled (the worker was stopped)")
             self._changed.notify_all()
         return self.store.get_job(job_id)
 
@@ -479,12 +359,13 @@ class Engine:
         return self.store.get_job(job_id)
 
     def jobs(self, limit: int = 50, offset: int = 0, state: str | None = None, kind: str | None = None) -> list[dict]:
+        """Newest first."""
         return self.store.list_jobs(limit, offset, state, kind)
 
     def result(self, job_id: str) -> dict:
         """The result of a finished job; :class:`JobStateError` while it has none."""
         state = self.store.job_state(job_id)
-        if state in ACTIVE_STATES:
+        if state not in FINAL_STATES:
             raise JobStateError(f"job {job_id} is {state}; its result is there once it has finished")
         result = self.store.get_result(job_id)
         if result is None:
@@ -492,9 +373,12 @@ class Engine:
             raise JobStateError(f"job {job_id} is {state} and has no result" + (f": {error}" if error else ""))
         return result
 
-    def events(self, job_id: str, after: int = -1, limit: int = 1000) -> list[dict]:
-        self.store.job_state(job_id)  # NotFoundError for unknown jobs
-        return self.store.events(job_id, after, limit)
+    def artefact(self, job_id: str, name: str) -> tuple[Path, str]:
+        """(file, media type) of a job's artefact; :class:`NotFoundError` also when its file is gone."""
+        path, media_type = self.store.artefact(job_id, name)
+        if not path.is_file():
+            raise NotFoundError(f"the file of artefact {name!r} of job {job_id!r} is missing from the server's store")
+        return path, media_type
 
     def wait(self, job_id: str, timeout: float | None = None) -> dict:
         """Block until the job has finished (or ``timeout``); returns its record."""
@@ -509,6 +393,11 @@ class Engine:
                     return job
                 self._changed.wait(0.25 if remaining is None else min(remaining, 0.25))
 
+    def kind_descriptions(self) -> list[dict]:
+        """The kinds this engine runs, with the JSON Schema of their parameters."""
+        return [{"name": k.name, "description": k.description, "needs_scene": k.needs_scene,
+                 "params": k.params.model_json_schema()} for k in self.kinds.values()]
+
     def status(self) -> dict:
         with self._lock:
             return {
@@ -519,11 +408,73 @@ class Engine:
                 "jobs_queued": len(self._queue),
                 "max_concurrent_jobs": self.max_concurrent_jobs,
                 "max_queued_jobs": self.max_queued_jobs,
-                "kinds": sorted(JOB_KINDS),
+                "kinds": sorted(self.kinds),
                 "started_at": self._started_at,
+                "store": self.store.health(),
+                "limits": self.limits.model_dump(),
             }
 
+    # ------------------------------------------------------------------ scenes
+    def validate_scene(self, data: Any, source: str = "in the request body") -> Scene:
+        """A scene from data sent to the server: the schema (:class:`SceneError` names the
+        field), the server's limits and folders, then what needs the robot."""
+        scene = parse_scene(data, source=source)
+        self._check_scene(scene)
+        return scene
+
+    def _check_scene(self, scene: Scene) -> None:
+        from workbench.scenes.world import check_scene
+
+        check_references(scene, self.scene_roots, builtin_robot_names(), self.limits)
+        check_scene(scene)
+
+    def scenes(self, limit: int = 100, offset: int = 0) -> tuple[list[dict], int]:
+        """One page of scene summaries (built-in first, then the user's) and the total count."""
+        return self.store.list_scenes(limit, offset)
+
+    def scene(self, scene_id: str) -> dict:
+        """``{"id", "builtin", "scene", "created_at", "updated_at"}``; :class:`NotFoundError`."""
+        return self.store.get_scene(scene_id)
+
+    def load_scene(self, scene_id: str) -> Scene:
+        return self.store.load_scene(scene_id)
+
+    def create_scene(self, data: Any) -> dict:
+        """Store a new user scene (its ``name`` is its id)."""
+        return self.store.create_scene(self.validate_scene(data))
+
+    def put_scene(self, scene_id: str, data: Any) -> tuple[dict, bool]:
+        """Create or replace a user scene; returns (record, created)."""
+        return self.store.put_scene(scene_id, self.validate_scene(data))
+
+    def delete_scene(self, scene_id: str) -> None:
+        self.store.delete_scene(scene_id)
+
+    @staticmethod
+    def scene_schema() -> dict:
+        return scene_json_schema()
+
+    # ------------------------------------------------------------------ robots
+    @staticmethod
+    def robots() -> list[dict]:
+        """``{"name", "dof", "default_group"}`` of every built-in robot."""
+        return [{key: _describe_robot(name)[key] for key in ("name", "dof", "default_group")}
+                for name in builtin_robot_names()]
+
+    @staticmethod
+    def describe_robot(name: str) -> dict:
+        """Joints (limits, metric weights), groups, presets, named configurations of a robot."""
+        if name not in builtin_robot_names():
+            raise NotFoundError(f"robot {name!r} not found; built-in robots: {builtin_robot_names()}")
+        return _describe_robot(name)
+
     # ------------------------------------------------------------------ internals
+    def _finish(self, job_id: str, state: JobState, result_text: str | None = None, error: str | None = None) -> None:
+        try:
+            self.store.finish_job(job_id, state, result_text, error)
+        except StoreUnavailableError:
+            log.error("job %s ended %s but the store could not record it", job_id, state)
+
     def _dispatch(self) -> None:
         """Hand queued jobs to idle, ready workers (called with the lock held)."""
         for slot in self._slots:
@@ -532,12 +483,17 @@ class Engine:
             if not slot.ready or slot.job_id is not None or slot.retired:
                 continue
             job_id = self._queue.popleft()
-            if not self.store.set_running(job_id):
+            self._queued_by.pop(job_id, None)
+            try:
+                if not self.store.set_running(job_id):
+                    continue
+                kind_name, params, scene = self.store.job_input(job_id)
+            except StoreUnavailableError:
+                self._finish(job_id, JobState.FAILED, error="the server's store cannot be written")
                 continue
-            kind_name, params, scene = self.store.job_input(job_id)
-            kind = JOB_KINDS.get(kind_name)
+            kind = self.kinds.get(kind_name)
             if kind is None:
-                self.store.finish_job(job_id, "failed", error=f"job kind {kind_name!r} is no longer available")
+                self._finish(job_id, JobState.FAILED, error=f"job kind {kind_name!r} is no longer available")
                 continue
             slot.cancel.clear()
             slot.job_id, slot.kind, slot.cancel_requested = job_id, kind, None
@@ -545,16 +501,16 @@ class Engine:
                 slot.tasks.send((job_id, kind.run, params, scene, str(self.store.artefact_dir(job_id))))
             except (OSError, ValueError) as error:
                 slot.job_id = None
-                self.store.finish_job(job_id, "failed", error=f"could not start the job: {error}")
+                self._finish(job_id, JobState.FAILED, error=f"could not start the job: {error}")
 
-    def _replace(self, slot: _Slot, state: str, error: str) -> None:
+    def _replace(self, slot: _Slot, state: JobState, error: str) -> None:
         """Kill a worker, finish its job with ``state``, and start a fresh worker in its place
         (called with the lock held)."""
         slot.retired = True
         if slot.process.is_alive():
             slot.process.kill()
         if slot.job_id is not None:
-            self.store.finish_job(slot.job_id, state, error=error)
+            self._finish(slot.job_id, state, error=error)
         self._close(slot)
         if self._running:
             self._slots[self._slots.index(slot)] = self._spawn(slot.index)
@@ -566,10 +522,11 @@ class Engine:
         slot.retired = True
         self._close(slot)
         if slot.job_id is not None:
-            self.store.finish_job(slot.job_id, "failed", error=error)
+            self._finish(slot.job_id, JobState.FAILED, error=error)
         if all(s.retired for s in self._slots):
             while self._queue:
-                self.store.finish_job(self._queue.popleft(), "failed", error=error)
+                self._finish(self._queue.popleft(), JobState.FAILED, error=error)
+            self._queued_by.clear()
 
     def _pump_loop(self) -> None:
         while True:
@@ -594,19 +551,21 @@ class Engine:
 
     def _handle(self, slot: _Slot, message: tuple) -> None:
         kind = message[0]
-        store = self.store
-        if kind == "progress":
-            _, job_id, data = message
-            store.add_event(job_id, "progress", data, progress=data, running_only=True)
-        elif kind == "event":
-            _, job_id, event_type, data = message
-            store.add_event(job_id, event_type, data, running_only=True)
-        elif kind == "artefact":
-            _, job_id, name, media_type = message
-            store.add_artefact(job_id, name, media_type)
-        elif kind == "finished":
+        try:
+            if kind == "progress":
+                _, job_id, data = message
+                self.store.add_event(job_id, "progress", data, progress=data, running_only=True)
+            elif kind == "event":
+                _, job_id, event_type, data = message
+                self.store.add_event(job_id, event_type, data, running_only=True)
+            elif kind == "artefact":
+                _, job_id, name, media_type = message
+                self.store.add_artefact(job_id, name, media_type)
+        except StoreUnavailableError:
+            pass  # logged by the store; health reports it
+        if kind == "finished":
             _, _, job_id, state, result_text, error = message
-            store.finish_job(job_id, state, result_text, error)
+            self._finish(job_id, JobState(state), result_text, error)
             with self._lock:
                 if slot.job_id == job_id:
                     slot.job_id, slot.kind, slot.cancel_requested = None, None, None
@@ -633,14 +592,10 @@ class Engine:
                         self._give_up(slot, f"worker processes cannot start (exit code {slot.process.exitcode}); "
                                             "see the server log")
                         continue
-                    state = "cancelled" if slot.cancel_requested is not None else "failed"
+                    state = JobState.CANCELLED if slot.cancel_requested is not None else JobState.FAILED
                     self._replace(slot, state, f"the worker process exited unexpectedly (exit code {slot.process.exitcode})")
                     self._dispatch()
                 elif slot.cancel_requested is not None and time.monotonic() - slot.cancel_requested > self.cancel_grace_s:
-                    self._replace(slot, "cancelled", f"cancelled (the job did not stop within {self.cancel_grace_s:g} s; "
-                                                     "its worker was stopped)")
+                    self._replace(slot, JobState.CANCELLED, f"cancelled (the job did not stop within "
+                                  f"{self.cancel_grace_s:g} s; its worker was stopped)")
                     self._dispatch()
-
-
-# the built-in kinds register themselves with this module's registry
-import workbench.server.kinds  # noqa: E402, F401

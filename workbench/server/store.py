@@ -5,7 +5,10 @@ one folder of artefact files per job under the data directory (default
 ``~/.local/share/workbench``, or ``$WORKBENCH_DATA_DIR``). Each thread gets its own
 connection. Built-in scenes (``scenes/*.yaml``) are listed next to the user's but are
 read-only. Opening a store marks the jobs a previous server left ``queued`` or ``running``
-as ``interrupted``.
+as ``interrupted``. Every event is handed to ``store.on_event`` (the engine's fan-out) right
+after its transaction commits, under the write lock, so listeners see each job's events in
+index order. A write the file system refuses (read-only, full, vanished) raises
+:class:`StoreUnavailableError` with a plain message, logs it, and shows in :meth:`Store.health`.
 
 Example::
 
@@ -18,6 +21,7 @@ Example::
 from __future__ import annotations
 
 import json
+import logging
 import os
 import re
 import sqlite3
@@ -25,16 +29,18 @@ import threading
 import time
 import uuid
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
-from workbench.paths import SCENES_DIR
+from workbench.paths import SCENES_DIR, atomic_write
 from workbench.scenes.files import load_scene
 from workbench.scenes.schema import Scene, SceneError, parse_scene
+from workbench.server.jobs import FINAL_STATES, JobState
+
+log = logging.getLogger("workbench.server.store")
 
 SCHEMA_VERSION = 1
 DEFAULT_DATA_DIR = Path(os.environ.get("WORKBENCH_DATA_DIR", Path.home() / ".local" / "share" / "workbench"))
-FINAL_STATES = frozenset({"succeeded", "failed", "cancelled", "interrupted"})
-ACTIVE_STATES = frozenset({"queued", "running"})
+MAX_INDEX = 2**62  # event indices and offsets beyond this are clamped (SQLite integers are 64-bit)
 SCENE_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
 ARTEFACT_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,127}$")
 
@@ -68,6 +74,10 @@ class NotFoundError(StoreError, KeyError):
 
 class ConflictError(StoreError):
     """The resource exists already, is read-only, or is in the wrong state."""
+
+
+class StoreUnavailableError(StoreError):
+    """The database cannot be written (read-only, full or vanished file system)."""
 
 
 def _now() -> float:
@@ -105,6 +115,8 @@ class Store:
         self._connections_lock = threading.Lock()
         self._write_lock = threading.RLock()
         self._builtin_cache: dict[Path, tuple[int, Scene]] = {}
+        self.on_event: Callable[[dict], None] | None = None
+        self.write_error: str | None = None  # the last write the file system refused, until one succeeds
         with self._write_lock:
             db = self._connection()
             db.executescript(_SCHEMA)
@@ -131,7 +143,11 @@ class Store:
 
     def _db(self) -> "_Transaction":
         """A write transaction: ``with self._db() as db: ...``."""
-        return _Transaction(self._connection(), self._write_lock)
+        return _Transaction(self)
+
+    def health(self) -> dict:
+        """``{"writable": bool, "error": the last refused write or None}``."""
+        return {"writable": self.write_error is None, "error": self.write_error}
 
     def close(self) -> None:
         with self._connections_lock:
@@ -160,25 +176,33 @@ class Store:
             self._builtin_cache[path] = cached
         return cached[1]
 
-    def list_scenes(self) -> list[dict]:
-        """Built-in scenes first, then the user's, as summaries (no obstacles)."""
+    def list_scenes(self, limit: int = 100, offset: int = 0) -> tuple[list[dict], int]:
+        """One page of summaries (no bodies): built-in scenes first, then the user's by id;
+        and the number of scenes in all."""
+        builtin = self.builtin_scenes()
+        user_count = self._read().execute("SELECT COUNT(*) FROM scenes").fetchone()[0]
+        offset, limit = min(offset, MAX_INDEX), min(limit, MAX_INDEX)
         listed = []
-        for scene_id, path in self.builtin_scenes().items():
+        for scene_id, path in list(builtin.items())[offset:offset + limit]:
             try:
                 scene = self._builtin(path)
             except SceneError as error:
                 listed.append({"id": scene_id, "builtin": True, "name": scene_id, "error": str(error)})
                 continue
-            listed.append(self._scene_summary(scene_id, scene.model_dump(mode="json"), True, None, None))
-        for row in self._read().execute("SELECT * FROM scenes ORDER BY id"):
-            listed.append(self._scene_summary(row["id"], json.loads(row["data"]), False, row["created"], row["updated"]))
-        return listed
-
-    @staticmethod
-    def _scene_summary(scene_id: str, data: dict, builtin: bool, created, updated) -> dict:
-        return {"id": scene_id, "builtin": builtin, "name": data.get("name", scene_id),
-                "description": data.get("description", ""), "robot": data.get("robot", {}).get("urdf"),
-                "obstacles": len(data.get("obstacles", [])), "created_at": _iso(created), "updated_at": _iso(updated)}
+            listed.append({"id": scene_id, "builtin": True, "name": scene.name, "description": scene.description,
+                           "robot": scene.robot.urdf, "obstacles": len(scene.obstacles),
+                           "created_at": None, "updated_at": None})
+        remaining = limit - len(listed)
+        if remaining > 0:
+            rows = self._read().execute(
+                "SELECT id, json_extract(data, '$.name') AS name, json_extract(data, '$.description') AS description, "
+                "json_extract(data, '$.robot.urdf') AS robot, json_array_length(data, '$.obstacles') AS obstacles, "
+                "created, updated FROM scenes ORDER BY id LIMIT ? OFFSET ?",
+                (remaining, max(0, offset - len(builtin))))
+            listed += [{"id": r["id"], "builtin": False, "name": r["name"] or r["id"], "description": r["description"] or "",
+                        "robot": r["robot"], "obstacles": r["obstacles"] or 0, "created_at": _iso(r["created"]),
+                        "updated_at": _iso(r["updated"])} for r in rows]
+        return listed, len(builtin) + user_count
 
     def get_scene(self, scene_id: str) -> dict:
         """``{"id", "builtin", "scene": data, ...}``; raises :class:`NotFoundError`."""
@@ -248,8 +272,8 @@ class Store:
         with self._db() as db:
             db.execute("INSERT INTO jobs (id, kind, scene_id, scene, params, state, created) VALUES (?, ?, ?, ?, ?, ?, ?)",
                        (job_id, kind, scene_id, None if scene is None else json.dumps(scene), json.dumps(params),
-                        "queued", now))
-            self._insert_event(db, job_id, "state", {"state": "queued"}, now)
+                        JobState.QUEUED, now))
+            self._insert_event(db, job_id, "state", {"state": JobState.QUEUED}, now)
         return self.get_job(job_id)
 
     def get_job(self, job_id: str) -> dict:
@@ -306,10 +330,10 @@ class Store:
         """queued -> running; False if the job is no longer queued (cancelled meanwhile)."""
         now = _now()
         with self._db() as db:
-            changed = db.execute("UPDATE jobs SET state = 'running', started = ? WHERE id = ? AND state = 'queued'",
-                                 (now, job_id)).rowcount
+            changed = db.execute("UPDATE jobs SET state = ?, started = ? WHERE id = ? AND state = ?",
+                                 (JobState.RUNNING, now, job_id, JobState.QUEUED)).rowcount
             if changed:
-                self._insert_event(db, job_id, "state", {"state": "running"}, now)
+                self._insert_event(db, job_id, "state", {"state": JobState.RUNNING}, now)
         return bool(changed)
 
     def finish_job(self, job_id: str, state: str, result_json: str | None = None, error: str | None = None) -> bool:
@@ -320,10 +344,13 @@ class Store:
         now = _now()
         summary = summarise_result(json.loads(result_json)) if result_json else {}
         with self._db() as db:
+            # a job that did not succeed never shows all of its work done
             changed = db.execute(
-                "UPDATE jobs SET state = ?, result = ?, summary = ?, error = ?, finished = ? "
+                "UPDATE jobs SET state = ?, result = ?, summary = ?, error = ?, finished = ?, progress = CASE "
+                "WHEN ? != 'succeeded' AND json_extract(progress, '$.fraction') >= 1 "
+                "THEN json_set(progress, '$.fraction', 0.99) ELSE progress END "
                 "WHERE id = ? AND state IN ('queued', 'running')",
-                (state, result_json, json.dumps(summary), error, now, job_id)).rowcount
+                (state, result_json, json.dumps(summary), error, now, state, job_id)).rowcount
             if changed:
                 self._insert_event(db, job_id, "state", {"state": state, "error": error, "summary": summary}, now)
         return bool(changed)
@@ -332,7 +359,7 @@ class Store:
         """Every queued or running job becomes ``interrupted``; returns their ids."""
         ids = [row["id"] for row in self._read().execute("SELECT id FROM jobs WHERE state IN ('queued', 'running')")]
         for job_id in ids:
-            self.finish_job(job_id, "interrupted", error=reason)
+            self.finish_job(job_id, JobState.INTERRUPTED, error=reason)
         return ids
 
     def get_result(self, job_id: str) -> dict | None:
@@ -350,41 +377,39 @@ class Store:
         with self._db() as db:
             if running_only:
                 row = db.execute("SELECT state FROM jobs WHERE id = ?", (job_id,)).fetchone()
-                if row is None or row["state"] != "running":
+                if row is None or row["state"] != JobState.RUNNING:
                     return -1
             if progress is not None:
                 text = progress if isinstance(progress, str) else json.dumps(progress)
                 db.execute("UPDATE jobs SET progress = ? WHERE id = ?", (text, job_id))
-            return self._insert_event(db, job_id, event_type, data, _now())
+            return self._insert_event(db, job_id, event_type, data, _now(), progress)
 
-    @staticmethod
-    def _insert_event(db: sqlite3.Connection, job_id: str, event_type: str, data: Any, now: float) -> int:
+    def _insert_event(self, db: sqlite3.Connection, job_id: str, event_type: str, data: Any, now: float,
+                      progress: Any = None) -> int:
+        """Insert an event in the open transaction; it is published once that commits."""
         text = data if isinstance(data, str) else json.dumps(data, allow_nan=False)
         index = db.execute("SELECT events FROM jobs WHERE id = ?", (job_id,)).fetchone()[0]
         db.execute("INSERT INTO events VALUES (?, ?, ?, ?, ?)", (job_id, index, event_type, text, now))
         db.execute("UPDATE jobs SET events = ? WHERE id = ?", (index + 1, job_id))
+        if self.on_event is not None:
+            self._local.pending.append({"job_id": job_id, "index": index, "type": event_type,
+                                        "data": json.loads(text) if isinstance(data, str) else data,
+                                        "progress": progress})
         return index
 
-    def events(self, job_id: str, after: int = -1, limit: int = 1000) -> list[dict]:
-        """Events with index > ``after``, oldest first: ``{"index", "type", "data", "time"}``."""
-        rows = self._read().execute(
-            "SELECT idx, type, data, created FROM events WHERE job_id = ? AND idx > ? ORDER BY idx LIMIT ?",
-            (job_id, after, limit))
-        return [{"index": r["idx"], "type": r["type"], "data": json.loads(r["data"]), "time": r["created"]} for r in rows]
-
     def events_since(self, job_id: str, after: int = -1, limit: int = 1000) -> tuple[list[dict], str, int]:
-        """(events after ``after``, the job's state, its event count) in one read."""
+        """(events with index > ``after``, oldest first, as ``{"index", "type", "data",
+        "time"}``; the job's state; its event count) in one read."""
         db = self._read()
         row = db.execute("SELECT state, events FROM jobs WHERE id = ?", (job_id,)).fetchone()
         if row is None:
             raise NotFoundError(f"job {job_id!r} not found")
-        return self.events(job_id, after, limit), row["state"], row["events"]
-
-    def event_count(self, job_id: str) -> int:
-        row = self._read().execute("SELECT events FROM jobs WHERE id = ?", (job_id,)).fetchone()
-        if row is None:
-            raise NotFoundError(f"job {job_id!r} not found")
-        return row["events"]
+        rows = db.execute(
+            "SELECT idx, type, data, created FROM events WHERE job_id = ? AND idx > ? ORDER BY idx LIMIT ?",
+            (job_id, max(-1, min(after, MAX_INDEX)), max(0, min(limit, MAX_INDEX))))
+        events = [{"index": r["idx"], "type": r["type"], "data": json.loads(r["data"]), "time": r["created"]}
+                  for r in rows]
+        return events, row["state"], row["events"]
 
     # ------------------------------------------------------------------ artefacts
     def artefact_dir(self, job_id: str) -> Path:
@@ -400,12 +425,6 @@ class Store:
             db.execute("INSERT OR REPLACE INTO artefacts VALUES (?, ?, ?, ?, ?)", (job_id, name, media_type, size, _now()))
         return {"name": name, "media_type": media_type, "size": size}
 
-    def write_artefact(self, job_id: str, name: str, data: str | bytes,
-                       media_type: str = "application/octet-stream") -> dict:
-        path = self.artefact_dir(job_id) / name
-        write_atomically(path, data)
-        return self.add_artefact(job_id, name, media_type)
-
     def list_artefacts(self, job_id: str) -> list[dict]:
         rows = self._read().execute("SELECT name, media_type, size FROM artefacts WHERE job_id = ? ORDER BY name", (job_id,))
         return [{"name": r["name"], "media_type": r["media_type"], "size": r["size"]} for r in rows]
@@ -418,38 +437,62 @@ class Store:
         return self.artefact_dir(job_id) / name, row["media_type"]
 
 
-def write_atomically(path: Path, data: str | bytes) -> None:
-    """Temporary file in the same folder, then ``os.replace``: readers never see half a file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{threading.get_ident()}.tmp")
-    with open(tmp, "wb") as handle:
-        handle.write(data.encode() if isinstance(data, str) else data)
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(tmp, path)
-
-
 class _Transaction:
     """``with store._db() as db``: one write transaction under the store's write lock
     (SQLite allows one writer; the lock keeps this process's threads from retrying on
-    SQLITE_BUSY)."""
+    SQLITE_BUSY). Events inserted in it are published after the commit, still under the lock,
+    so that every listener sees them in order. A refused write becomes
+    :class:`StoreUnavailableError`."""
 
-    def __init__(self, db: sqlite3.Connection, lock: threading.RLock):
-        self._db = db
-        self._lock = lock
+    def __init__(self, store: Store):
+        self._store = store
+        self._db = store._connection()
 
     def __enter__(self) -> sqlite3.Connection:
-        self._lock.acquire()
+        self._store._write_lock.acquire()
+        self._store._local.pending = []
         try:
             self._db.execute("BEGIN IMMEDIATE")
-        except BaseException:
-            self._lock.release()
+        except BaseException as error:
+            self._store._write_lock.release()
+            self._refused(error)
             raise
         return self._db
 
     def __exit__(self, kind, value, traceback) -> None:
+        store = self._store
         try:
-            self._db.execute("COMMIT" if kind is None else "ROLLBACK")
+            try:
+                self._db.execute("COMMIT" if kind is None else "ROLLBACK")
+            except sqlite3.Error as error:
+                if kind is None:
+                    self._rollback()
+                    self._refused(error)
+                    raise
+            if kind is not None:
+                self._refused(value)
+                return
+            if store.write_error is not None:
+                log.warning("the store writes again")
+                store.write_error = None
+            for event in store._local.pending:
+                store.on_event(event)
         finally:
-            self._lock.release()
+            store._local.pending = []
+            store._write_lock.release()
+
+    def _rollback(self) -> None:
+        try:
+            self._db.execute("ROLLBACK")
+        except sqlite3.Error:
+            pass
+
+    def _refused(self, error: BaseException | None) -> None:
+        """Turn a refused write into :class:`StoreUnavailableError` (with a log line)."""
+        if isinstance(error, (sqlite3.OperationalError, sqlite3.DatabaseError)) and not isinstance(
+                error, sqlite3.IntegrityError):
+            message = f"the server cannot write its database ({error})"
+            if self._store.write_error != message:
+                log.error("store: %s", message)
+            self._store.write_error = message
+            raise StoreUnavailableError(message + "; see the server log") from None

@@ -1,35 +1,53 @@
-"""The FastAPI application: routers under ``/api``, the landing page at ``/``, JSON errors.
+"""The FastAPI application: routers under ``/api``, the landing page at ``/``, the API's own
+documentation at ``/docs`` (served from the ``swagger-ui-bundle`` package: it works offline),
+JSON errors.
 
-Every error answers ``{"detail": "<message naming the field or resource>"}``: 404 unknown
-robot, scene, job or artefact; 409 a built-in (read-only) scene, a name that exists, or a job
-in the wrong state (the result of an unfinished job); 422 invalid input (unknown job kind or
-parameters, an invalid scene); 503 a full job queue.
+Every error answers :class:`~workbench.server.api.errors.ErrorPublic` ``{"detail": "<message
+naming the field or resource>", "errors": [...] or null}``: 400 a Host header that does not
+name this server; 401 a missing access token; 403 a cross-site change; 404 unknown robot,
+scene, job or artefact; 409 a built-in (read-only) scene, a name that exists, or a job in the
+wrong state; 413 a body over the limit; 415 a body that is not JSON; 422 invalid input; 503 a
+full job queue or a store that cannot write. Messages never contain server paths.
 """
 
 from __future__ import annotations
 
+import logging
+import sqlite3
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import FileResponse, JSONResponse
+from fastapi.openapi.docs import get_swagger_ui_html
+from fastapi.responses import FileResponse, HTMLResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 from starlette.concurrency import run_in_threadpool
 
-from workbench.server.api.config import Settings
-from workbench.server.api.routes import health, jobs, robots, scenes
-from workbench.server.engine import Engine, JobRequestError, JobStateError, QueueFullError
-from workbench.paths import STATIC_DIR
 from workbench.model.robot import RobotModelError
-from workbench.scenes.schema import SceneError
-from workbench.server.store import ConflictError, NotFoundError, Store
+from workbench.paths import STATIC_DIR
+from workbench.scenes.schema import Scene, SceneError
+from workbench.server.access import TOKEN_COOKIE, Access
+from workbench.server.api.config import Settings
+from workbench.server.api.guard import RequestGuard
+from workbench.server.api.routes import health, jobs, robots, scenes
+from workbench.server.engine import Engine
+from workbench.server.kinds import builtin_kinds
+from workbench.server.jobs import JobKind, JobRequestError, JobStateError, QueueFullError
+from workbench.server.store import ConflictError, NotFoundError, Store, StoreUnavailableError
 
 __all__ = ["Settings", "create_app"]
 
+log = logging.getLogger("workbench.server.api")
 
-def create_app(settings: Settings | None = None) -> FastAPI:
-    """The app; its engine (worker processes) starts and stops with the app's lifespan."""
+
+def create_app(settings: Settings | None = None, extra_kinds: list[JobKind] = (),
+               gui_api_url: str | None = None) -> FastAPI:
+    """The app; its engine (worker processes) starts and stops with the app's lifespan.
+    ``extra_kinds``: job kinds to run besides the built-in ones. ``gui_api_url``: start the 3D
+    workbench (viser, on ``settings.gui_port``) with the engine, linking back to this URL.
+    Raises ``ValueError`` for a non-loopback ``settings.host`` without a token."""
     settings = settings or Settings()
+    access = Access.for_bind(settings.host, settings.token, tuple(settings.allowed_hosts))
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
@@ -37,12 +55,23 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         engine = Engine(store, max_concurrent_jobs=settings.max_concurrent_jobs,
                         max_queued_jobs=settings.max_queued_jobs,
                         warmup_scene=settings.default_scene if settings.warmup else None,
-                        default_scene=settings.default_scene, worker_niceness=settings.worker_niceness)
+                        default_scene=settings.default_scene, worker_niceness=settings.worker_niceness,
+                        limits=settings.limits)
+        for kind in extra_kinds:
+            engine.register_kind(kind)
         engine.start()
-        app.state.store, app.state.engine = store, engine
+        app.state.engine = engine
+        gui = None
         try:
+            if gui_api_url is not None:
+                from workbench.gui.app import WorkbenchGui
+
+                gui = WorkbenchGui(engine, settings.default_scene, settings.gui_host, settings.gui_port, gui_api_url)
+                await run_in_threadpool(gui.start)  # GuiPortError: the port is taken; startup fails
             yield
         finally:
+            if gui is not None:
+                await run_in_threadpool(gui.stop)
             await run_in_threadpool(engine.stop)
             store.close()
 
@@ -52,25 +81,75 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         version=_version(),
         lifespan=lifespan,
         openapi_url="/api/openapi.json",
-        docs_url="/docs",
+        docs_url=None,
     )
     app.state.settings = settings
+    app.state.access = access
+    app.state.kind_names = [*builtin_kinds(), *(k.name for k in extra_kinds)]
     for router in (health.router, robots.router, scenes.router, jobs.router):
         app.include_router(router, prefix="/api")
     _add_error_handlers(app)
+    app.add_middleware(RequestGuard, access=access, max_body_bytes=settings.limits.max_body_bytes)
+    _add_pages(app)
+    original_openapi = app.openapi  # FastAPI's generator, before the scene schema is put in
 
-    if STATIC_DIR.is_dir():
-        app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
+    def openapi() -> dict:
+        if app.openapi_schema is None:
+            app.openapi_schema = _typed(original_openapi(), app.state.kind_names)
+        return app.openapi_schema
 
-    @app.get("/", include_in_schema=False)
-    def landing_page():
-        return FileResponse(STATIC_DIR / "index.html")
-
+    app.openapi = openapi
     return app
 
 
+def _typed(schema: dict, kind_names: list[str]) -> dict:
+    """The OpenAPI document with the scene schema for scene bodies (the routes take them as
+    objects so that the engine's validation, with its messages, is the only one) and the job
+    kinds as an enumeration."""
+    components = schema["components"]["schemas"]
+    scene = Scene.model_json_schema(ref_template="#/components/schemas/{model}")
+    components.update(scene.pop("$defs", {}))
+    components["Scene"] = scene
+    reference = {"$ref": "#/components/schemas/Scene"}
+    for path, method in (("/api/scenes", "post"), ("/api/scenes/{scene_id}", "put")):
+        schema["paths"][path][method]["requestBody"]["content"]["application/json"]["schema"] = reference
+    job = components["JobCreate"]["properties"]
+    job["kind"]["enum"] = kind_names
+    job["scene"]["anyOf"] = [{"type": "string"}, reference, {"type": "null"}]
+    return schema
+
+
+def _add_pages(app: FastAPI) -> None:
+    if STATIC_DIR.is_dir():
+        app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
+    try:
+        import swagger_ui_bundle
+
+        app.mount("/docs-assets", StaticFiles(directory=swagger_ui_bundle.swagger_ui_path), name="docs-assets")
+    except ImportError:
+        swagger_ui_bundle = None
+
+    @app.get("/", include_in_schema=False)
+    def landing_page(request: Request):
+        page = FileResponse(STATIC_DIR / "index.html")
+        token = request.query_params.get("token")
+        if token and request.app.state.access.token:  # the guard checked it: remember it for the page's requests
+            page.set_cookie(TOKEN_COOKIE, token, httponly=True, samesite="strict")
+        return page
+
+    @app.get("/docs", include_in_schema=False)
+    def docs() -> HTMLResponse:
+        if swagger_ui_bundle is None:
+            return HTMLResponse("<p>Install swagger-ui-bundle for this page; the API is described at "
+                                "<a href='/api/openapi.json'>/api/openapi.json</a>.</p>")
+        return get_swagger_ui_html(openapi_url="/api/openapi.json", title="Planning Workbench API",
+                                   swagger_js_url="/docs-assets/swagger-ui-bundle.js",
+                                   swagger_css_url="/docs-assets/swagger-ui.css",
+                                   swagger_favicon_url="/docs-assets/favicon-32x32.png")
+
+
 def _error(status: int, detail: str, headers: dict | None = None) -> JSONResponse:
-    return JSONResponse({"detail": detail}, status_code=status, headers=headers)
+    return JSONResponse({"detail": detail, "errors": None}, status_code=status, headers=headers)
 
 
 def _add_error_handlers(app: FastAPI) -> None:
@@ -86,6 +165,12 @@ def _add_error_handlers(app: FastAPI) -> None:
     app.add_exception_handler(JobRequestError, handler(422))
     app.add_exception_handler(RobotModelError, handler(422))
     app.add_exception_handler(QueueFullError, handler(503, {"Retry-After": "1"}))
+    app.add_exception_handler(StoreUnavailableError, handler(503, {"Retry-After": "5"}))
+
+    @app.exception_handler(sqlite3.Error)
+    async def store_failed(request: Request, error: sqlite3.Error) -> JSONResponse:
+        log.error("store: %s", error)
+        return _error(503, f"the server's database failed ({error}); see the server log", {"Retry-After": "5"})
 
     @app.exception_handler(RequestValidationError)
     async def invalid_request(request: Request, error: RequestValidationError) -> JSONResponse:
@@ -98,9 +183,10 @@ def _add_error_handlers(app: FastAPI) -> None:
 
 
 def _plain(value):
-    """Validation error details without the exception objects pydantic may put in ``ctx``."""
+    """Validation error details without the exception objects pydantic may put in ``ctx``
+    (and without the submitted input, which can be large)."""
     if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
+        return {k: _plain(v) for k, v in value.items() if k not in ("input", "url")}
     if isinstance(value, (list, tuple)):
         return [_plain(v) for v in value]
     return value if isinstance(value, (str, int, float, bool, type(None))) else str(value)

@@ -1,4 +1,5 @@
-"""Server settings (pydantic-settings): arguments, else ``WORKBENCH_*`` environment variables."""
+"""Server settings (pydantic-settings): arguments, else ``WORKBENCH_*`` environment variables
+(limits: ``WORKBENCH_LIMITS__<NAME>``)."""
 
 from __future__ import annotations
 
@@ -9,18 +10,24 @@ from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from workbench.server.engine import DEFAULT_SCENE
+from workbench.server.limits import Limits
 from workbench.server.store import DEFAULT_DATA_DIR
 
 
 class Settings(BaseSettings):
     """``Settings(data_dir="/tmp/wb")``, or ``WORKBENCH_DATA_DIR=/tmp/wb`` in the environment."""
 
-    model_config = SettingsConfigDict(env_prefix="WORKBENCH_", extra="ignore")
+    model_config = SettingsConfigDict(env_prefix="WORKBENCH_", env_nested_delimiter="__", extra="ignore")
 
     data_dir: Path = Field(DEFAULT_DATA_DIR, description="database and artefacts")
+    host: str = Field("127.0.0.1", description="the address the server listens on (any but loopback needs a token)")
+    token: str | None = Field(None, min_length=16, description="access token; required unless host is loopback")
+    allowed_hosts: list[str] = Field(default_factory=list,
+                                     description="host names clients may use besides loopback ('*': any)")
     max_concurrent_jobs: int = Field(default_factory=lambda: os.cpu_count() or 1, ge=1,
                                      description="worker processes (default: one per core)")
     max_queued_jobs: int = Field(100, ge=0, description="waiting jobs before submissions are refused")
+    limits: Limits = Field(default_factory=Limits)
     default_scene: str = Field(DEFAULT_SCENE, description="scene of jobs that name none; the GUI's first scene")
     gui_host: str = "127.0.0.1"
     gui_port: int = Field(8080, ge=1, le=65535, description="where the 3D GUI (viser) listens")

@@ -1,14 +1,40 @@
-"""``GET /api/health``: the server, its engine, and whether the 3D GUI is up."""
+"""``GET /api/health``: the server, its engine and store, the limits it enforces, and whether
+the 3D GUI is up. Needs no token (container health checks)."""
 
 from __future__ import annotations
 
 import socket
+from typing import Any
 
 from fastapi import APIRouter
+from pydantic import BaseModel
 
 from workbench.server.api.deps import EngineDep, SettingsDep
+from workbench.server.api.errors import errors
+from workbench.server.limits import Limits
 
 router = APIRouter(prefix="/health", tags=["health"])
+
+
+class StoreHealth(BaseModel):
+    writable: bool
+    error: str | None
+
+
+class GuiHealth(BaseModel):
+    host: str
+    port: int
+    running: bool
+
+
+class HealthPublic(BaseModel):
+    status: str
+    engine: dict[str, Any]
+    store: StoreHealth
+    limits: Limits
+    token_required: bool
+    default_scene: str
+    gui: GuiHealth
 
 
 def _listening(host: str, port: int, timeout: float = 0.05) -> bool:
@@ -19,16 +45,20 @@ def _listening(host: str, port: int, timeout: float = 0.05) -> bool:
         return False
 
 
-@router.get("")
+@router.get("", response_model=HealthPublic, responses=errors())
 def read_health(engine: EngineDep, settings: SettingsDep) -> dict:
-    """``status`` is ``ok`` while the engine runs and has workers; ``gui.running`` tells
-    whether anything listens on the GUI's port."""
+    """``status`` is ``ok`` while the engine runs, has workers and its store can write, else
+    ``degraded``; ``gui.running`` tells whether anything listens on the GUI's port."""
     status = engine.status()
-    healthy = status["running"] and status["workers"] > 0
+    store = status.pop("store")
+    limits = status.pop("limits")
+    healthy = status["running"] and status["workers"] > 0 and store["writable"]
     return {
         "status": "ok" if healthy else "degraded",
         "engine": status,
-        "data_dir": str(engine.store.data_dir),
+        "store": store,
+        "limits": limits,
+        "token_required": settings.token is not None,
         "default_scene": settings.default_scene,
         "gui": {"host": settings.gui_host, "port": settings.gui_port,
                 "running": _listening(settings.gui_host, settings.gui_port)},

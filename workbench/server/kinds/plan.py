@@ -1,6 +1,5 @@
-"""The built-in job kinds: ``plan``, ``bench`` and ``analyse``, each a runner, a parameter
-model and a submission check (see :class:`workbench.server.engine.JobKind`). The runners execute
-in the engine's worker processes; they call the same functions as the CLI."""
+"""The ``plan`` job kind: plan a scene's problem or one of its tasks, as :func:`workbench.plan`
+does, with growth and progress events while the planner runs."""
 
 from __future__ import annotations
 
@@ -8,13 +7,14 @@ import dataclasses
 import json
 import math
 import time
-from typing import Literal
 
 import numpy as np
 from pydantic import Field, field_validator
 
-from workbench.server.engine import JobContext, JobKind, JobRequestError, _Params, register_kind
-from workbench.scenes.world import Scene, robot_of
+from workbench.scenes.schema import Scene
+from workbench.server.jobs import JobKind, JobRequestError, KindParams
+from workbench.server.limits import Limits
+from workbench.server.worker import JobContext
 
 
 class GrowthTracker:
@@ -71,14 +71,13 @@ class GrowthTracker:
         }
 
 
-# ---------------------------------------------------------------------- kind: plan
-class PlanParams(_Params):
+class PlanParams(KindParams):
     """Like :func:`workbench.plan`: settings left out come from the scene's ``planner`` section."""
 
     planner: str | None = Field(None, description="a name of workbench.planning.planners.PLANNERS")
     bidirectional: bool | None = None
-    seed: int | None = None
-    time_limit: float | None = Field(None, gt=0, le=3600, description="seconds")
+    seed: int | None = Field(None, ge=0, le=2**63 - 1)
+    time_limit: float | None = Field(None, gt=0, le=86400, description="seconds; default: the scene's")
     task: str | None = Field(None, description="one of the scene's named tasks")
     include_graph: bool = Field(False, description="put the planner's graph into the result (it is always an artefact)")
     growth_interval: float = Field(0.1, ge=0.02, le=10, description="seconds between growth batches")
@@ -93,7 +92,13 @@ class PlanParams(_Params):
         return name
 
 
-def _check_plan(params: PlanParams, scene: Scene | None) -> None:
+def check_plan(params: PlanParams, scene: Scene, limits: Limits) -> None:
+    """The task exists, the problem is complete, the time limit within the server's."""
+    time_limit = params.time_limit if params.time_limit is not None else scene.planner.time_limit
+    if time_limit > limits.max_time_limit_s:
+        field = "params.time_limit" if params.time_limit is not None else "scene.planner.time_limit"
+        raise JobRequestError(f"{field}: {time_limit:g} s exceeds this server's limit max_time_limit_s="
+                              f"{limits.max_time_limit_s:g}")
     if params.task is not None:
         if params.task not in [t.name for t in scene.tasks]:
             raise JobRequestError(f"params.task: scene {scene.name} has no task {params.task!r}; "
@@ -157,97 +162,5 @@ def run_plan(context: JobContext) -> dict:
     return data
 
 
-register_kind(JobKind("plan", run_plan, PlanParams, check=_check_plan,
-                      description="plan a scene's problem or task (workbench.plan)"))
-
-
-# ---------------------------------------------------------------------- kind: bench
-class BenchParams(_Params):
-    planners: list[str] = Field(default_factory=list,
-                                description="planner names, optionally ':bi'/':uni'; default: the scene's planner")
-    runs: int = Field(5, ge=1, le=1000)
-    seed: int = 0
-    time_limit: float | None = Field(None, gt=0, le=3600, description="seconds per run; default: the scene's")
-
-    @field_validator("planners")
-    @classmethod
-    def _known_planners(cls, names: list[str]) -> list[str]:
-        from workbench.bench.runs import PlannerChoice
-
-        for name in names:
-            PlannerChoice.parse(name)
-        return names
-
-
-def run_bench(context: JobContext) -> dict:
-    """:func:`workbench.bench.runs.run_benchmark` on the job's scene, in this worker (the engine
-    already spreads jobs over the cores); writes JSON, CSV and OMPL-log artefacts."""
-    from workbench.bench.runs import run_benchmark
-
-    params = BenchParams.model_validate(context.params)
-    planners = params.planners or [context.scene.planner.planner]
-    context.progress(0.0, runs=0, runs_total=params.runs * len(planners))
-    report = run_benchmark([context.scene], planners, runs=params.runs, seed=params.seed,
-                           time_limit=params.time_limit, workers=1, progress=False)
-    report.write_json(context.artefact_path("bench.json"))
-    context.add_artefact("bench.json", "application/json")
-    report.write_csv(context.artefact_path("bench.csv"))
-    context.add_artefact("bench.csv", "text/csv")
-    report.write_csv(context.artefact_path("bench_summary.csv"), summary=True)
-    context.add_artefact("bench_summary.csv", "text/csv")
-    for path in report.write_ompl_log(context.artefact_path("bench.log")):
-        context.add_artefact(path.name, "text/plain")
-    context.progress(1.0, runs=len(report.runs), runs_total=len(report.runs))
-    return report.to_dict()
-
-
-# ---------------------------------------------------------------------- kind: analyse
-
-
-class AnalyseParams(_Params):
-    """One analysis of :mod:`workbench.analysis.cspace` (SPEC §6) over a joint subset of the scene."""
-
-    analysis: Literal["diagonal", "free_ratio", "connectivity"] = "free_ratio"
-    active_joints: list[str] | str | None = Field(None, description="group or joint names; default: the scene's")
-    samples: int | None = Field(None, ge=1, le=10_000_000,
-                                description="default: 100000 (free_ratio), 1000 (connectivity)")
-    seed: int = 0
-    with_obstacles: bool = Field(True, description="free_ratio: False checks self-collision only")
-    confidence: float = Field(0.95, gt=0, lt=1, description="free_ratio: of the Wilson interval")
-    time_limit: float = Field(60.0, gt=0, le=3600, description="connectivity: seconds")
-
-
-def _check_analyse(params: AnalyseParams, scene: Scene | None) -> None:
-    if params.active_joints is not None:
-        try:
-            robot_of(scene).indices(params.active_joints)
-        except ValueError as error:
-            raise JobRequestError(f"params.active_joints: {error}") from None
-
-
-def run_analyse(context: JobContext) -> dict:
-    """The diagonal, the free ratio or the connectivity of the scene's C-space."""
-    import workbench.analysis.cspace as analysis
-
-    params = AnalyseParams.model_validate(context.params)
-    world = context.world()
-    context.progress(0.0, analysis=params.analysis)
-    if params.analysis == "diagonal":
-        report = analysis.diagonal_report(world, params.active_joints)
-    elif params.analysis == "free_ratio":
-        report = analysis.free_ratio(world, params.active_joints, samples=params.samples or 100_000,
-                                     seed=params.seed, with_obstacles=params.with_obstacles,
-                                     confidence=params.confidence)
-    else:
-        report = analysis.connectivity_report(world, params.active_joints, samples=params.samples or 1000,
-                                              seed=params.seed, time_limit=params.time_limit)
-    data = report.to_dict()
-    data["analysis"] = params.analysis
-    context.write_artefact(f"{params.analysis}.txt", report.format_table(), "text/plain")
-    return data
-
-
-register_kind(JobKind("bench", run_bench, BenchParams, cooperative_cancel=False,
-                      description="repeated seeded runs and statistics (workbench.bench.runs)"))
-register_kind(JobKind("analyse", run_analyse, AnalyseParams, check=_check_analyse, cooperative_cancel=False,
-                      description="C-space analysis: diagonal, free ratio, connectivity (workbench.analysis.cspace)"))
+PLAN = JobKind("plan", run_plan, PlanParams, check=check_plan,
+               description="plan a scene's problem or task (workbench.plan)")

@@ -1,0 +1,117 @@
+"""The checks every request passes before a route sees it (an ASGI middleware):
+
+1. the Host header names an allowed host (400), and the access token is presented (401);
+2. a state-changing request (POST, PUT, PATCH, DELETE) comes from this site: its ``Origin``,
+   if any, is this server (403), and a body it carries is JSON (415), so a form on another
+   site cannot submit, cancel or delete anything;
+3. the body is at most ``limits.max_body_bytes`` (413) and strict JSON: ``NaN``,
+   ``Infinity`` and ``-Infinity``, which Python's parser accepts, are refused (422).
+"""
+
+from __future__ import annotations
+
+import json
+from http.cookies import SimpleCookie
+from urllib.parse import parse_qs, urlsplit
+
+from workbench.server.access import TOKEN_COOKIE, Access, host_of
+
+STATE_CHANGING = frozenset({"POST", "PUT", "PATCH", "DELETE"})
+
+
+class RequestRefused(Exception):
+    def __init__(self, status: int, detail: str, headers: dict | None = None):
+        super().__init__(detail)
+        self.status, self.detail, self.headers = status, detail, headers or {}
+
+
+def _reject_constant(name: str):
+    raise ValueError(f"{name} is not a JSON number (numbers must be finite)")
+
+
+def check_strict_json(body: bytes) -> None:
+    """Raise :class:`RequestRefused` (422) unless ``body`` is strict JSON."""
+    try:
+        json.loads(body, parse_constant=_reject_constant)
+    except ValueError as error:
+        raise RequestRefused(422, f"body: invalid JSON: {error}") from None
+
+
+class RequestGuard:
+    """ASGI middleware applying the checks above to HTTP requests."""
+
+    def __init__(self, app, access: Access, max_body_bytes: int):
+        self.app = app
+        self.access = access
+        self.max_body_bytes = max_body_bytes
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        headers = {k.decode("latin-1").lower(): v.decode("latin-1") for k, v in scope["headers"]}
+        try:
+            self._check_headers(scope, headers)
+            if scope["method"] in STATE_CHANGING:
+                receive = await self._checked_body(receive, headers)
+        except RequestRefused as refused:
+            return await _answer(send, refused)
+        return await self.app(scope, receive, send)
+
+    def _check_headers(self, scope, headers: dict) -> None:
+        if not self.access.host_allowed(headers.get("host")):
+            raise RequestRefused(400, "the Host header does not name this server (allowed: "
+                                 + ", ".join(self.access.allowed_hosts) + "; see --allow-host)")
+        query = parse_qs(scope.get("query_string", b"").decode("latin-1"))
+        cookies = SimpleCookie(headers.get("cookie", ""))
+        cookie = cookies[TOKEN_COOKIE].value if TOKEN_COOKIE in cookies else None
+        if not self.access.request_allowed(scope["path"], headers.get("authorization"),
+                                           (query.get("token") or [None])[0], cookie):
+            raise RequestRefused(401, "this server needs its access token: send 'Authorization: Bearer <token>'",
+                                 {"WWW-Authenticate": "Bearer"})
+        if scope["method"] in STATE_CHANGING:
+            origin = headers.get("origin")
+            if origin is not None and (origin == "null" or host_of(urlsplit(origin).netloc) != host_of(headers["host"])):
+                raise RequestRefused(403, "cross-site requests may not change anything on this server")
+            media_type = headers.get("content-type", "").split(";")[0].strip().lower()
+            if media_type and media_type != "application/json":
+                raise RequestRefused(415, f"content type {media_type!r} is not accepted: send JSON (application/json)")
+
+    async def _checked_body(self, receive, headers: dict):
+        """Read the whole body (bounded), check it, and hand it on to the app."""
+        declared = headers.get("content-length")
+        if declared is not None and declared.isdigit() and int(declared) > self.max_body_bytes:
+            raise RequestRefused(413, f"the body is larger than this server's limit max_body_bytes={self.max_body_bytes}")
+        chunks, size, more = [], 0, True
+        while more:
+            message = await receive()
+            if message["type"] == "http.disconnect":
+                raise RequestRefused(400, "the client disconnected")
+            chunk = message.get("body", b"")
+            size += len(chunk)
+            if size > self.max_body_bytes:
+                raise RequestRefused(413, f"the body is larger than this server's limit max_body_bytes={self.max_body_bytes}")
+            chunks.append(chunk)
+            more = message.get("more_body", False)
+        body = b"".join(chunks)
+        if body.strip():
+            if not headers.get("content-type"):
+                raise RequestRefused(415, "a request body must be JSON: send 'Content-Type: application/json'")
+            check_strict_json(body)
+        delivered = False
+
+        async def replay():
+            nonlocal delivered
+            if delivered:
+                return await receive()
+            delivered = True
+            return {"type": "http.request", "body": body, "more_body": False}
+
+        return replay
+
+
+async def _answer(send, refused: RequestRefused) -> None:
+    body = json.dumps({"detail": refused.detail}).encode()
+    headers = [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode())]
+    headers += [(k.lower().encode(), v.encode()) for k, v in refused.headers.items()]
+    await send({"type": "http.response.start", "status": refused.status, "headers": headers})
+    await send({"type": "http.response.body", "body": body})

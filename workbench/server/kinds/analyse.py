@@ -1,0 +1,64 @@
+"""The ``analyse`` job kind: one C-space analysis of :mod:`workbench.analysis.cspace` (the
+diagonal, the free ratio, the connectivity) over a joint subset of the job's scene."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from workbench.scenes.schema import Scene
+from workbench.server.jobs import JobKind, JobRequestError, KindParams
+from workbench.server.limits import Limits
+from workbench.server.worker import JobContext
+
+
+class AnalyseParams(KindParams):
+    analysis: Literal["diagonal", "free_ratio", "connectivity"] = "free_ratio"
+    active_joints: list[str] | str | None = Field(None, description="group or joint names; default: the scene's")
+    samples: int | None = Field(None, ge=1, le=10_000_000,
+                                description="default: 100000 (free_ratio), 1000 (connectivity)")
+    seed: int = Field(0, ge=0, le=2**63 - 1)
+    with_obstacles: bool = Field(True, description="free_ratio: False checks self-collision only")
+    confidence: float = Field(0.95, gt=0, lt=1, description="free_ratio: of the Wilson interval")
+    time_limit: float = Field(60.0, gt=0, le=86400, description="connectivity: seconds")
+
+
+def check_analyse(params: AnalyseParams, scene: Scene, limits: Limits) -> None:
+    """The active joints exist; the time limit is within the server's."""
+    from workbench.scenes.world import robot_of
+
+    if params.analysis == "connectivity" and params.time_limit > limits.max_time_limit_s:
+        raise JobRequestError(f"params.time_limit: {params.time_limit:g} s exceeds this server's limit "
+                              f"max_time_limit_s={limits.max_time_limit_s:g}")
+    if params.active_joints is not None:
+        try:
+            robot_of(scene).indices(params.active_joints)
+        except ValueError as error:
+            raise JobRequestError(f"params.active_joints: {error}") from None
+
+
+def run_analyse(context: JobContext) -> dict:
+    """The diagonal, the free ratio or the connectivity of the scene's C-space."""
+    import workbench.analysis.cspace as analysis
+
+    params = AnalyseParams.model_validate(context.params)
+    world = context.world()
+    context.progress(0.0, analysis=params.analysis)
+    if params.analysis == "diagonal":
+        report = analysis.diagonal_report(world, params.active_joints)
+    elif params.analysis == "free_ratio":
+        report = analysis.free_ratio(world, params.active_joints, samples=params.samples or 100_000,
+                                     seed=params.seed, with_obstacles=params.with_obstacles,
+                                     confidence=params.confidence)
+    else:
+        report = analysis.connectivity_report(world, params.active_joints, samples=params.samples or 1000,
+                                              seed=params.seed, time_limit=params.time_limit)
+    data = report.to_dict()
+    data["analysis"] = params.analysis
+    context.write_artefact(f"{params.analysis}.txt", report.format_table(), "text/plain")
+    return data
+
+
+ANALYSE = JobKind("analyse", run_analyse, AnalyseParams, check=check_analyse, cooperative_cancel=False,
+                  description="C-space analysis: diagonal, free ratio, connectivity (workbench.analysis.cspace)")
