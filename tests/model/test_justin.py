@@ -1,4 +1,4 @@
-"""The Justin-like humanoid: joint numbering, presets and coupled joints (SPEC §8)."""
+"""The Justin-like humanoid: joint numbering, presets and coupled joints (docs/scenes.md#robots)."""
 
 from __future__ import annotations
 

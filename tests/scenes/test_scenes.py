@@ -1,4 +1,4 @@
-"""The scene files under scenes/ (SPEC §9, §10): every one loads, builds and is usable; bad
+"""The scene files under scenes/ (docs/scenes.md): every one loads, builds and is usable; bad
 scenes are rejected with the offending field named."""
 
 from __future__ import annotations

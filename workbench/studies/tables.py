@@ -2,7 +2,7 @@
 benchmark: ``python -m workbench.studies.tables [--samples 100000] [--seed 0] [--table 4.2]``.
 
 Each table prints our numbers beside the study's (where the study gives them). Our metric
-weights are physical (metres moved per joint unit, SPEC §1), so our diagonals are not the
+weights are physical (metres moved per joint unit, docs/algorithms.md#metric), so our diagonals are not the
 study's units; the free ratios are directly comparable.
 """
 
