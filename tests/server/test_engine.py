@@ -11,8 +11,7 @@ from tests.server.api_fixtures import SCENE, WAIT_S, blocked_scene, engine_kinds
 
 from workbench.server.engine import Engine
 from workbench.server.jobs import JobRequestError, JobStateError, QueueFullError
-from workbench.server.kinds.plan import GrowthTracker
-from workbench.planning.problem import PlannerGraph
+from workbench.server.kinds.plan import GrowthEvents
 from workbench.server.store import NotFoundError, Store
 
 
@@ -61,7 +60,9 @@ def test_plan_job_life_cycle_events_and_result(engine):
         assert batch["first"] == first and len(batch["vertices"]) == len(batch["component"])
         first += len(batch["vertices"])
     assert first == result["graph_vertices"] == growth[-1]["total_vertices"]
-    assert sum(len(b["edges"]) for b in growth) == result["graph_edges"]
+    # the stream also carries the edge that joined the trees, which graph() leaves out
+    assert sum(len(b["edges"]) for b in growth) == growth[-1]["total_edges"] >= result["graph_edges"]
+    assert all(len(b["parents"]) == len(b["vertices"]) for b in growth)
     assert engine.events(job["id"], after=2) == events[3:]
 
 
@@ -237,34 +238,37 @@ def test_store_scenes_builtin_read_only_and_user_crud(tmp_path):
     store.close()
 
 
-# ---------------------------------------------------------------------- growth batches
-def _tree_graph(start_tree: int, goal_tree: int) -> PlannerGraph:
-    """Two chains, as RDT's graph() lays them out: start tree first, then the goal tree."""
-    n = start_tree + goal_tree
-    vertices = np.arange(n, dtype=float)[:, None] * np.ones((1, 2))
-    vertices[start_tree:] += 1000  # goal tree vertices are recognisable
-    edges = [(i, i - 1) for i in range(1, start_tree)] + [(start_tree + i, start_tree + i - 1) for i in range(1, goal_tree)]
-    component = np.array([0] * start_tree + [1] * goal_tree)
-    return PlannerGraph(vertices, np.array(edges, dtype=np.int64).reshape(-1, 2), component)
+# ---------------------------------------------------------------------- growth events
+def _batch(first: int, count: int, parents: list[int], edges: list[tuple[int, int]], totals: tuple[int, int]):
+    from workbench.planning.planners.base import GrowthBatch
+
+    return GrowthBatch(first, np.arange(first, first + count, dtype=float)[:, None] * np.ones((1, 2)),
+                       np.zeros(count, dtype=np.int64), np.array(parents, dtype=np.int64),
+                       np.array(edges, dtype=np.int64).reshape(-1, 2), {"vertices": totals[0], "edges": totals[1]})
 
 
-def test_growth_batches_keep_vertex_ids_when_the_start_tree_grows():
-    tracker = GrowthTracker(trees=True)
-    first = tracker.batch(_tree_graph(2, 1))
-    assert first["first"] == 0 and len(first["vertices"]) == 3 and first["edges"] == [[0, 1]]
-    second = tracker.batch(_tree_graph(4, 2))  # positions of the goal tree shifted by 2
-    assert second["first"] == 3 and second["component"] == [0, 0, 1]
-    assert second["vertices"][2][0] == 1000 + 4 + 1  # the goal tree's second vertex
-    # new edges in stable ids: start tree 1-3 (new vertex 3 = position 2), 3-4, goal tree 2-5
-    assert sorted(map(tuple, second["edges"])) == [(1, 3), (2, 5), (3, 4)]
-    assert tracker.batch(_tree_graph(4, 2))["vertices"] == []
-    assert second["total_vertices"] == 6 and second["total_edges"] == 4
+def test_growth_events_gather_the_batches_since_the_last_event():
+    growth = GrowthEvents()
+    assert growth.take() is None
+    growth.add(_batch(0, 2, [-1, 0], [(0, 1)], (2, 1)))
+    growth.add(_batch(2, 1, [1], [(1, 2), (0, 2)], (3, 3)))
+    event = growth.take()
+    assert event["first"] == 0 and event["vertices"] == [[0, 0], [1, 1], [2, 2]]
+    assert event["parents"] == [-1, 0, 1] and event["component"] == [0, 0, 0]
+    assert event["edges"] == [[0, 1], [1, 2], [0, 2]] and (event["total_vertices"], event["total_edges"]) == (3, 3)
+    assert growth.take() is None
+    growth.add(_batch(3, 0, [], [(2, 3)], (3, 4)))  # an edge between old vertices only
+    assert growth.take() == {"first": 3, "vertices": [], "component": [], "parents": [], "edges": [[2, 3]],
+                             "total_vertices": 3, "total_edges": 4}
 
 
-def test_growth_batches_of_a_roadmap_report_new_edges_between_old_vertices():
-    tracker = GrowthTracker(trees=False)
-    vertices = np.zeros((3, 2))
-    tracker.batch(PlannerGraph(vertices, np.array([[0, 1]]), np.array([0, 0, 1])))
-    merged = tracker.batch(PlannerGraph(np.zeros((4, 2)), np.array([[0, 1], [1, 2], [2, 3]]), np.array([0, 0, 0, 0])))
-    assert merged["first"] == 3 and len(merged["vertices"]) == 1
-    assert sorted(map(tuple, merged["edges"])) == [(1, 2), (2, 3)]
+def test_importing_the_engine_does_not_load_the_geometry_stack():
+    """Workers build worlds; the server process validates scenes without building them."""
+    import json
+    import subprocess
+    import sys
+
+    code = ("import json, sys, workbench.server.engine, workbench.server.store; "
+            "print(json.dumps(sorted(m for m in ('fcl', 'numba', 'trimesh') if m in sys.modules)))")
+    loaded = json.loads(subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True).stdout)
+    assert loaded == []

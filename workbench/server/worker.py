@@ -66,6 +66,7 @@ class JobContext:
         self.cancel = cancel
         self.artefact_dir = artefact_dir
         self._send = send
+        self._send_lock = threading.Lock()  # runners may report from a second thread (a timer)
         self._worlds = worlds
         self.last_progress: dict = {}
 
@@ -86,11 +87,15 @@ class JobContext:
             fraction = round(min(max(float(fraction), 0.0), 0.99 if self.cancelled else 1.0), 4)
         data = {"fraction": fraction, **counters}
         self.last_progress = data
-        self._send(("progress", self.job_id, to_json(data)))
+        self._post(("progress", self.job_id, to_json(data)))
+
+    def _post(self, message: tuple) -> None:
+        with self._send_lock:
+            self._send(message)
 
     def emit(self, event_type: str, data: Any) -> None:
         """Append an event of any JSON-able data (readers see it in order)."""
-        self._send(("event", self.job_id, event_type, to_json(data)))
+        self._post(("event", self.job_id, event_type, to_json(data)))
 
     def artefact_path(self, name: str) -> Path:
         self.artefact_dir.mkdir(parents=True, exist_ok=True)
@@ -98,7 +103,7 @@ class JobContext:
 
     def add_artefact(self, name: str, media_type: str = "application/octet-stream") -> None:
         """Register a file that was written (atomically) to :meth:`artefact_path`."""
-        self._send(("artefact", self.job_id, name, media_type))
+        self._post(("artefact", self.job_id, name, media_type))
 
     def write_artefact(self, name: str, data: str | bytes, media_type: str = "application/octet-stream") -> Path:
         path = self.artefact_path(name)

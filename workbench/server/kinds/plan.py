@@ -1,74 +1,28 @@
 """The ``plan`` job kind: plan a scene's problem or one of its tasks, as :func:`workbench.plan`
-does, with growth and progress events while the planner runs."""
+does (one resolution path, :mod:`workbench.scenes.request`), with ``growth`` and ``progress``
+events while the planner runs.
+
+The planner's growth observer hands over batches of new vertices and edges as it adds them;
+the job gathers them and sends one ``growth`` event per ``growth_interval`` (default 0.1 s),
+so a reader sees the trees or the roadmap grow at a steady rate however fast the planner is.
+"""
 
 from __future__ import annotations
 
-import dataclasses
 import json
-import math
+import threading
 import time
+from typing import Any
 
 import numpy as np
 from pydantic import Field, field_validator
 
-from workbench.scenes.schema import Scene
+from workbench.planning.options import check_planner_name, check_sampler_name
+from workbench.scenes.request import PlanOverrides, check_plan_settings
+from workbench.scenes.schema import Scene, SceneError
 from workbench.server.jobs import JobKind, JobRequestError, KindParams
 from workbench.server.limits import Limits
 from workbench.server.worker import JobContext
-
-
-class GrowthTracker:
-    """New vertices and edges of a planner graph since the last batch.
-
-    Vertices get stable ids in the order they first appear, so batch ``k`` holds the vertices
-    ``first .. first + len(vertices) - 1``. Tree planners (component = tree id) append to
-    each tree, but ``PlannerGraph`` concatenates the trees, so positions shift as the start
-    tree grows: ids are kept per tree. Roadmaps append vertices (components may merge; a
-    vertex's component in a batch is the one it had then).
-    """
-
-    def __init__(self, trees: bool):
-        self.trees = trees
-        self.count = 0
-        self._tree_ids: dict[int, np.ndarray] = {}
-        self._edge_keys = np.empty(0, dtype=np.int64)
-
-    def batch(self, graph) -> dict:
-        vertices, edges, component = graph.vertices, np.asarray(graph.edges, dtype=np.int64), graph.component
-        first = self.count
-        if self.trees:
-            stable = np.empty(len(vertices), dtype=np.int64)
-            new = np.zeros(len(vertices), dtype=bool)
-            for tree in np.unique(component):
-                where = np.flatnonzero(component == tree)
-                known = self._tree_ids.get(int(tree), np.empty(0, dtype=np.int64))
-                fresh = np.arange(self.count, self.count + len(where) - len(known), dtype=np.int64)
-                self.count += len(fresh)
-                ids = np.concatenate([known, fresh])
-                self._tree_ids[int(tree)] = ids
-                stable[where] = ids
-                new[where[len(known):]] = True
-        else:
-            stable = np.arange(len(vertices), dtype=np.int64)
-            new = stable >= self.count
-            self.count = max(self.count, len(vertices))
-        order = np.argsort(stable[new], kind="stable")
-        if len(edges):
-            ends = np.sort(stable[edges], axis=1)
-            keys = ends[:, 0] * (1 << 31) + ends[:, 1]
-            fresh_edges = ~np.isin(keys, self._edge_keys)
-            new_edges = ends[fresh_edges]
-            self._edge_keys = np.union1d(self._edge_keys, keys[fresh_edges])
-        else:
-            new_edges = np.empty((0, 2), dtype=np.int64)
-        return {
-            "first": int(first),
-            "vertices": np.round(vertices[new][order], 6).tolist(),
-            "component": component[new][order].astype(int).tolist(),
-            "edges": new_edges.tolist(),
-            "total_vertices": int(self.count),
-            "total_edges": int(len(self._edge_keys)),
-        }
 
 
 class PlanParams(KindParams):
@@ -76,6 +30,8 @@ class PlanParams(KindParams):
 
     planner: str | None = Field(None, description="a name of workbench.planning.planners.PLANNERS")
     bidirectional: bool | None = None
+    sampler: str | None = Field(None, description="uniform, halton, ...; default: the scene's")
+    options: dict[str, Any] | None = Field(None, description="planner options, merged over the scene's")
     seed: int | None = Field(None, ge=0, le=2**63 - 1)
     time_limit: float | None = Field(None, gt=0, le=86400, description="seconds; default: the scene's")
     task: str | None = Field(None, description="one of the scene's named tasks")
@@ -85,80 +41,112 @@ class PlanParams(KindParams):
     @field_validator("planner")
     @classmethod
     def _known_planner(cls, name: str | None) -> str | None:
-        from workbench.planning.planners import PLANNERS
-
-        if name is not None and name not in PLANNERS:
-            raise ValueError(f"unknown planner {name!r}; known: {sorted(PLANNERS)}")
+        if name is not None:
+            check_planner_name(name)
         return name
+
+    @field_validator("sampler")
+    @classmethod
+    def _known_sampler(cls, name: str | None) -> str | None:
+        if name is not None:
+            check_sampler_name(name)
+        return name
+
+    def overrides(self) -> PlanOverrides:
+        return PlanOverrides(planner=self.planner, bidirectional=self.bidirectional, sampler=self.sampler,
+                             options=self.options, seed=self.seed, time_limit=self.time_limit, task=self.task)
 
 
 def check_plan(params: PlanParams, scene: Scene, limits: Limits) -> None:
-    """The task exists, the problem is complete, the time limit within the server's."""
+    """Every setting names something that exists (planner, sampler, options, task), the problem
+    is complete, and the time limit is within the server's."""
     time_limit = params.time_limit if params.time_limit is not None else scene.planner.time_limit
     if time_limit > limits.max_time_limit_s:
         field = "params.time_limit" if params.time_limit is not None else "scene.planner.time_limit"
         raise JobRequestError(f"{field}: {time_limit:g} s exceeds this server's limit max_time_limit_s="
                               f"{limits.max_time_limit_s:g}")
-    if params.task is not None:
-        if params.task not in [t.name for t in scene.tasks]:
-            raise JobRequestError(f"params.task: scene {scene.name} has no task {params.task!r}; "
-                                  f"tasks: {[t.name for t in scene.tasks]}")
-        return
-    if scene.start is None:
-        raise JobRequestError(f"scene: scene {scene.name} has no start configuration (give params.task?)")
-    if scene.goal is None and not scene.goal_set:
-        raise JobRequestError(f"scene: scene {scene.name} has neither goal nor goal_set")
+    tasks = [task.name for task in scene.tasks]
+    if params.task is not None and params.task not in tasks:
+        raise JobRequestError(f"params.task: scene {scene.name} has no task {params.task!r}; tasks: {tasks}")
+    try:
+        check_plan_settings(scene, params.overrides())
+    except SceneError as error:
+        raise JobRequestError(f"params: {error}") from None
+
+
+class GrowthEvents:
+    """Gathers a planner's growth batches into ``growth`` event data (thread-safe: the planner
+    adds, a timer takes)."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._batches: list = []
+        self.vertices = 0
+        self.edges = 0
+
+    def add(self, batch) -> None:
+        with self._lock:
+            self._batches.append(batch)
+            self.vertices, self.edges = batch.counters["vertices"], batch.counters["edges"]
+
+    def take(self) -> dict | None:
+        """The event data of everything added since the last call (``None``: nothing new)."""
+        with self._lock:
+            batches, self._batches = self._batches, []
+        if not batches:
+            return None
+        dof = batches[0].vertices.shape[1] if batches[0].vertices.ndim == 2 else 0
+        vertices = np.concatenate([b.vertices.reshape(-1, dof) for b in batches])
+        edges = np.concatenate([b.edges.reshape(-1, 2) for b in batches])
+        return {
+            "first": int(batches[0].first_vertex),
+            "vertices": np.round(vertices, 6).tolist(),
+            "component": np.concatenate([b.trees for b in batches]).astype(int).tolist(),
+            "parents": np.concatenate([b.parents for b in batches]).astype(int).tolist(),
+            "edges": edges.astype(int).tolist(),
+            "total_vertices": int(batches[-1].counters["vertices"]),
+            "total_edges": int(batches[-1].counters["edges"]),
+        }
 
 
 def run_plan(context: JobContext) -> dict:
-    """Plan the scene's problem (or task) as :func:`workbench.plan` does, sampling the
-    planner's graph every ``growth_interval`` seconds for progress and growth events."""
-    from workbench import problem_from_scene
-    from workbench.planning.planners import PLANNERS, TREE_PLANNERS
-    from workbench.planning.solve import solve
-    from workbench.planning.problem import Termination
+    """Plan the scene's problem (or task) as :func:`workbench.plan` does; a timer thread sends
+    the gathered growth and the progress every ``growth_interval`` seconds."""
+    from workbench.scenes.request import resolve_plan_request, run_plan_request
 
     params = PlanParams.model_validate(context.params)
     scene, world = context.scene, context.world()
-    settings = scene.planner
-    name = params.planner or settings.planner
-    bidirectional = settings.bidirectional if params.bidirectional is None else params.bidirectional
-    time_limit = params.time_limit if params.time_limit is not None else settings.time_limit
-    problem = problem_from_scene(world, params.task, params.seed if params.seed is not None else settings.seed)
-    planner_class = PLANNERS[name]
-    options = planner_class.Options()
-    if name in TREE_PLANNERS:
-        options = dataclasses.replace(options, bidirectional=bidirectional)
-    planner = planner_class(world.space, world.checker, options)
-    tracker = GrowthTracker(trees=name in TREE_PLANNERS)
+    request = resolve_plan_request(scene, params.overrides(), world)
+    growth = GrowthEvents()
     checks_before = world.checker.counter.configurations
     started = time.perf_counter()
-    last_sample = [-math.inf]
+    done = threading.Event()
 
-    def publish(graph, fraction: float) -> None:
-        batch = tracker.batch(graph)
-        if batch["vertices"] or batch["edges"]:
-            context.emit("growth", batch)
-        context.progress(fraction, nodes=batch["total_vertices"], edges=batch["total_edges"],
+    def publish(fraction: float) -> None:
+        data = growth.take()
+        if data is not None:
+            context.emit("growth", data)
+        context.progress(fraction, nodes=growth.vertices, edges=growth.edges,
                          checks=world.checker.counter.configurations - checks_before,
                          elapsed_s=round(time.perf_counter() - started, 4))
 
-    def sample() -> bool:
-        now = time.perf_counter()
-        if now - last_sample[0] >= params.growth_interval:
-            last_sample[0] = now
-            publish(planner.graph(), min((now - started) / time_limit, 0.99))
-        return False
+    def tick() -> None:
+        while not done.wait(params.growth_interval):
+            publish(min((time.perf_counter() - started) / request.time_limit, 0.99))
 
-    result = solve(world.space, world.checker, problem, planner, time_limit=time_limit, cancel=context.cancel,
-                   termination=Termination.when(sample, "progress sampling"))
-    result.joint_names = list(world.robot.joint_names)
+    timer = threading.Thread(target=tick, name="growth-events", daemon=True)
+    timer.start()
+    try:
+        result = run_plan_request(request, cancel=context.cancel, observer=growth.add)
+    finally:
+        done.set()
+        timer.join()
+    publish(1.0)
     if result.graph is not None:
-        publish(result.graph, 1.0)
         context.write_artefact("graph.json", json.dumps(result.graph.to_dict()), "application/json")
     data = result.to_dict(include_graph=params.include_graph)
-    data.update(scene=scene.name, task=params.task, time_limit=time_limit,
-                bidirectional=bidirectional if name in TREE_PLANNERS else None)
+    bidirectional = getattr(request.options, "bidirectional", None)
+    data.update(scene=scene.name, task=params.task, time_limit=request.time_limit, bidirectional=bidirectional)
     return data
 
 
