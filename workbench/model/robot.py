@@ -374,7 +374,8 @@ def _build_robot(urdf: yourdfpy.URDF, path: Path, meta: dict) -> Robot:
         joints[joint.name] = JointInfo(joint.name, joint.type, joint.parent, joint.child, origin, axis, lower, upper, mimic)
 
     links = _topological_links(urdf, path)
-    locked = {str(k): float(v) for k, v in (meta.get("locked_joints") or {}).items()}
+    locked = {str(k): groups_file_number(v, f"locked joint {k!r}", path, -1e3, 1e3)
+              for k, v in (meta.get("locked_joints") or {}).items()}
     for name in locked:
         if name not in joints:
             raise RobotModelError(f"locked joint {name!r} is not a joint of {path.name}")
@@ -399,8 +400,8 @@ def _build_robot(urdf: yourdfpy.URDF, path: Path, meta: dict) -> Robot:
         upper=np.array([joints[j].upper for j in planned]),
         shapes=_collision_shapes(urdf, path),
         locked_joints=locked,
-        metric_unit=float(meta.get("metric_unit", 0.01)),
-        resolution=float(meta.get("resolution", 1.0)),
+        metric_unit=groups_file_number(meta.get("metric_unit", 0.01), "metric_unit", path, 0.0, 1.0, above=True),
+        resolution=groups_file_number(meta.get("resolution", 1.0), "resolution", path, 0.0, 1e3, above=True),
     )
     _apply_groups(robot, meta, path)
     return robot
@@ -416,6 +417,8 @@ def _limits(joint, path: Path) -> tuple[float, float]:
             return -math.inf, math.inf
         raise RobotModelError(f"joint {joint.name!r} in {path.name} has no <limit lower upper>")
     lower, upper = float(joint.limit.lower), float(joint.limit.upper)
+    if not (math.isfinite(lower) and math.isfinite(upper)):
+        raise RobotModelError(f"joint {joint.name!r} in {path.name} has a limit that is not a finite number")
     if lower > upper:
         raise RobotModelError(f"joint {joint.name!r} in {path.name} has lower limit {lower} > upper limit {upper}")
     return lower, upper
@@ -590,11 +593,24 @@ def _apply_groups(robot: Robot, meta: dict, path: Path) -> None:
     for joint, weight in (meta.get("weights") or {}).items():
         if joint not in robot.joint_index:
             raise RobotModelError(f"weights of {path.name} name unknown joint {joint!r}")
-        if float(weight) < 0:
-            raise RobotModelError(f"weight of joint {joint!r} must not be negative")
-        robot.weight_overrides[joint] = float(weight)
+        robot.weight_overrides[joint] = groups_file_number(weight, f"weight of joint {joint!r}", path, 0.0, 1e3)
     for name, values in (meta.get("named_configurations") or {}).items():
-        robot.named_configurations[str(name)] = robot.configuration(values or {})
+        if not isinstance(values, dict):
+            raise RobotModelError(f"named configuration {name!r} in {path.name} must map joint names to values")
+        values = {joint: groups_file_number(value, f"named configuration {name!r}: joint {joint!r}", path, -1e3, 1e3)
+                  for joint, value in (values or {}).items()}
+        robot.named_configurations[str(name)] = robot.configuration(values)
+
+
+def groups_file_number(value, what: str, path: Path, low: float, high: float, above: bool = False) -> float:
+    """A number of a groups file or SRDF: finite and within [low, high] (``above``: greater
+    than ``low``). A NaN would pass every comparison later on, so it is refused here."""
+    number = value if isinstance(value, (int, float)) and not isinstance(value, bool) else math.nan
+    inside = math.isfinite(number) and (number > low if above else number >= low) and number <= high
+    if not inside:
+        bound = f"{'(' if above else '['}{low:g}, {high:g}]"
+        raise RobotModelError(f"{what} in {path.name} must be a finite number in {bound}, got {value!r}")
+    return float(number)
 
 
 def _known_group(robot: Robot, name: str, what: str) -> bool:
