@@ -5,12 +5,14 @@
    if any, is this server (403), and a body it carries is JSON (415), so a form on another
    site cannot submit, cancel or delete anything;
 3. the body is at most ``limits.max_body_bytes`` (413) and strict JSON: ``NaN``,
-   ``Infinity`` and ``-Infinity``, which Python's parser accepts, are refused (422).
+   ``Infinity``, ``-Infinity`` and numbers that overflow to infinity, which Python's parser
+   accepts, are refused (422).
 """
 
 from __future__ import annotations
 
 import json
+import math
 from http.cookies import SimpleCookie
 from urllib.parse import parse_qs, urlsplit
 
@@ -29,10 +31,17 @@ def _reject_constant(name: str):
     raise ValueError(f"{name} is not a JSON number (numbers must be finite)")
 
 
+def _finite_float(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):  # 1e999 overflows to infinity
+        raise ValueError(f"{text} is out of range (numbers must be finite)")
+    return value
+
+
 def check_strict_json(body: bytes) -> None:
     """Raise :class:`RequestRefused` (422) unless ``body`` is strict JSON."""
     try:
-        json.loads(body, parse_constant=_reject_constant)
+        json.loads(body, parse_constant=_reject_constant, parse_float=_finite_float)
     except ValueError as error:
         raise RequestRefused(422, f"body: invalid JSON: {error}") from None
 
