@@ -141,3 +141,33 @@ def test_scene_files_round_trip_the_bounded_numbers(tmp_path):
     for name in ("scene.yaml", "scene.json"):
         save_scene(scene, tmp_path / name)
         assert load_scene(tmp_path / name).model_dump() == scene.model_dump()
+
+
+@pytest.mark.parametrize("arguments, named", [
+    (["--time-limit", "inf"], "time_limit"),
+    (["--time-limit", "nan"], "time_limit"),
+    (["--time-limit", "-1"], "time_limit"),
+    (["--resolution", "nan"], "resolution"),
+    (["--resolution", "1e-5"], "resolution"),
+    (["--seed", "-5"], "seed"),
+])
+def test_command_line_overrides_are_bounded_like_the_scene(arguments, named, capsys):
+    assert main(["plan", "kr16_cell_pillar", *arguments]) == EXIT_ERROR
+    error = capsys.readouterr().err
+    assert named in error and "Traceback" not in error
+
+
+@pytest.mark.parametrize("limit", [INF, NAN, True, 0.0])
+def test_a_segment_time_limit_is_bounded_like_the_scene(limit):
+    from workbench.scenes.request import PlanOverrides, check_plan_settings
+
+    data = yaml.safe_load((SCENES_DIR / "justin_workshop.yaml").read_text())
+    task = data["tasks"][3]["name"]
+    data.setdefault("extensions", {})["task_segments"] = {task: [{"time_limit": 1.0}, {"time_limit": limit}]}
+    scene = parse_scene(data) if math.isfinite(limit) else None
+    if scene is None:  # the scene schema already refuses a non-finite number anywhere in extensions
+        with pytest.raises(SceneError, match="extensions"):
+            parse_scene(data)
+        return
+    with pytest.raises(SceneError, match=rf"task_segments\.{re.escape(task)}\.1\.time_limit"):
+        check_plan_settings(scene, PlanOverrides(task=task))

@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING
 
 from workbench.planning.options import (OPTIONS, TREE_PLANNERS, PlannerOptions, check_planner_name,
                                                  check_sampler_name, options_from_dict)
-from workbench.scenes.schema import Scene, SceneError
+from workbench.scenes.schema import Scene, SceneError, check_planner_numbers
 
 if TYPE_CHECKING:
     from workbench.planning.planners.base import GrowthObserver, Planner
@@ -97,8 +97,7 @@ def check_plan_settings(scene: Scene, overrides: PlanOverrides | None = None) ->
     _named("planner", check_planner_name, planner)
     _named("planner.sampler", check_sampler_name, overrides.sampler or settings.sampler)
     _named("options", lambda _: _options(scene, planner, overrides), None)
-    if overrides.time_limit is not None and not overrides.time_limit > 0:
-        raise SceneError(f"time_limit must be a positive number of seconds, got {overrides.time_limit}")
+    check_planner_numbers(time_limit=overrides.time_limit, seed=overrides.seed, resolution=overrides.resolution)
     if overrides.task is not None:
         task = _task(scene, overrides.task)
         for i, entry in enumerate(_segment_settings(scene, task.name, len(task.via) + 1)):
@@ -107,9 +106,7 @@ def check_plan_settings(scene: Scene, overrides: PlanOverrides | None = None) ->
             _named(f"{where}.planner", check_planner_name, seg_planner)
             _named(f"{where}.sampler", check_sampler_name, overrides.sampler or entry.get("sampler", settings.sampler))
             _named(f"{where}.options", lambda _: _options(scene, seg_planner, overrides, entry), None)
-            limit = entry.get("time_limit")
-            if limit is not None and not (isinstance(limit, (int, float)) and not isinstance(limit, bool) and limit > 0):
-                raise SceneError(f"{where}.time_limit must be a positive number of seconds, got {limit!r}")
+            check_planner_numbers(f"{where}.", time_limit=entry.get("time_limit"))
     elif scene.start is None:
         raise SceneError(f"scene {scene.name} has no start configuration (name a task?)")
     elif scene.goal is None and not scene.goal_set:

@@ -32,7 +32,7 @@ MAX_LENGTH = 1000.0           # m: sizes, radii, lengths
 MAX_ANGLE = 2 * math.pi       # rad: roll, pitch, yaw
 MAX_SCALE = 1000.0            # mesh scale factor
 MAX_JOINT_VALUE = 1000.0      # rad or m; the robot's joint limits are checked when it is known
-MAX_TIME_LIMIT = 3600.0       # s per plan
+MAX_TIME_LIMIT = 86400.0      # s per plan (a day); a server caps it lower
 MIN_RESOLUTION = 0.01         # metric units (1 cm each for the built-in robots): 0.1 mm
 MAX_RESOLUTION = 1000.0       # metric units
 MAX_PADDING = 1.0             # m
@@ -127,6 +127,18 @@ class PlannerSettings(_Strict):
     options: dict[str, Any] = Field(default_factory=dict, description="planner options; numbers finite")
 
     _options_finite = field_validator("options")(_finite_everywhere)
+
+
+def check_planner_numbers(where: str = "", **values) -> None:
+    """Check numbers that override a scene's planner settings (``time_limit``, ``seed``,
+    ``resolution``, ``padding``; ``None`` values are skipped) against the bounds of
+    :class:`PlannerSettings`. Raises :class:`SceneError` naming the setting."""
+    given = {name: value for name, value in values.items() if value is not None}
+    try:
+        PlannerSettings.model_validate(given)
+    except ValidationError as error:
+        lines = [f"{where}{'.'.join(str(p) for p in item['loc'])}: {item['msg']}" for item in error.errors()]
+        raise SceneError("; ".join(lines)) from None
 
 
 class TaskSpec(_Strict):
