@@ -171,3 +171,21 @@ def test_a_segment_time_limit_is_bounded_like_the_scene(limit):
         return
     with pytest.raises(SceneError, match=rf"task_segments\.{re.escape(task)}\.1\.time_limit"):
         check_plan_settings(scene, PlanOverrides(task=task))
+
+
+def test_a_scene_read_over_the_api_can_be_written_back(tmp_path):
+    """GET-then-PUT of a stored scene: what the API gives back is accepted again unchanged."""
+    from fastapi.testclient import TestClient
+
+    from workbench.server.api import Settings, create_app
+
+    settings = Settings(data_dir=tmp_path, max_concurrent_jobs=1, warmup=False, gui_port=1, worker_niceness=0,
+                        allowed_hosts=["testserver"])
+    data = {**kr16(), "name": "kr16_round_trip", "extensions": {"region": {"min": [0.1, -0.25, 1e-9], "n": 3}}}
+    data["obstacles"][0]["rpy"] = [schema.MAX_ANGLE, 0.0, -1e-300]
+    with TestClient(create_app(settings)) as client:
+        assert client.post("/api/scenes", json=data).status_code == 201
+        stored = client.get("/api/scenes/kr16_round_trip").json()["scene"]
+        assert client.put("/api/scenes/kr16_round_trip", json=stored).status_code == 200
+        assert client.get("/api/scenes/kr16_round_trip").json()["scene"] == stored
+        assert parse_scene(stored).model_dump() == parse_scene(data).model_dump()
