@@ -124,6 +124,15 @@ def cmd_schema(args) -> int:
 
 
 def cmd_bench(args) -> int:
+    if args.targets == ["world"]:
+        from workbench.bench.world import format_report, run_world_benchmark
+
+        report = run_world_benchmark(configurations=args.configurations, seed=args.seed)
+        if args.json:
+            _print_json(report)
+        else:
+            print(format_report(report))
+        return EXIT_OK
     if args.targets == ["checker"]:
         from workbench.bench.checker import format_report, run_checker_benchmark
 
@@ -268,7 +277,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "runs every (scene, planner) N times with seeds seed, seed+1, ... on all cores. "
                     "Planner names may end in :bi or :uni. 'workbench bench checker' measures the "
                     "collision checker against plain python-fcl.")
-    bench.add_argument("targets", nargs="+", help="scene names/files, 'checker', or 'load' (the API load test)")
+    bench.add_argument("targets", nargs="+", help="scene names/files, 'checker', 'world' (editing the collision world, voxels) or 'load' (the API load test)")
     bench.add_argument("--planner", action="append", help="planner (repeatable), default rdt-connect")
     bench.add_argument("--runs", type=int, default=20)
     bench.add_argument("--time-limit", type=float, help="seconds per run (default: the scene's)")

@@ -9,7 +9,9 @@ import yourdfpy
 
 from tests.conftest import boundary_configurations, random_boxes
 from tests.model.test_robot import write_mesh_gripper
-from workbench.collision.checker import CollisionChecker, Obstacle, ReferenceChecker, allowed_collisions
+from workbench.collision.acm import allowed_collisions
+from workbench.collision.checker import CollisionChecker, Obstacle
+from workbench.collision.reference import ReferenceChecker
 from workbench.model.robot import Robot
 
 

@@ -24,7 +24,8 @@ import time
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from workbench.collision.checker import CollisionChecker, Obstacle, ReferenceChecker
+from workbench.collision.checker import CollisionChecker, Obstacle
+from workbench.collision.reference import ReferenceChecker
 from workbench.model.robot import Robot
 
 CELL_LOW, CELL_HIGH = np.array([-1.0, -1.0, 0.0]), np.array([1.0, 1.0, 2.0])

@@ -21,7 +21,7 @@ import math
 import numba
 import numpy as np
 
-from workbench.model.robot import fk_links_into
+from workbench.model.kinematics import fk_links_into
 
 SWEPT_SPHERE, BOX, CYLINDER_BOUND, CYLINDER_CORE, NO_SHAPE = 0, 1, 2, 3, -1
 # A cylinder of radius r and half-length h is bounded by two shapes that contain it and
@@ -439,13 +439,124 @@ def classify_configuration(link_T, centres, prim_T, posed,
     return status, rows
 
 
+# Voxel occupancy (see workbench.collision.layers.VoxelLayer): states are bytes 0 unknown,
+# 1 free, 2 occupied; the coarse grid holds per 4x4x4 block the bits of what it contains, so
+# the search skips blocks with nothing that blocks the primitive at hand.
+VOXEL_OCCUPIED_BIT, VOXEL_UNKNOWN_BIT = 1, 2
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _aabb_extent(a, kind, param, prim_T, radius, axis):
+    """Half extent along world ``axis`` of the axis-aligned box around primitive a's outer
+    shape (posed in prim_T): exact for boxes and swept spheres, the capsule around a
+    cylinder for cylinders, the bounding sphere otherwise."""
+    if kind[a] == BOX:
+        return (abs(prim_T[a, axis, 0]) * param[a, 0] + abs(prim_T[a, axis, 1]) * param[a, 1]
+                + abs(prim_T[a, axis, 2]) * param[a, 2])
+    if kind[a] == SWEPT_SPHERE:
+        return abs(prim_T[a, axis, 2]) * param[a, 1] + param[a, 0]
+    if kind[a] == CYLINDER_BOUND:
+        return abs(prim_T[a, axis, 2]) * param[a, 2] + param[a, 0]
+    return radius[a]
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _voxel_range(centre, extent, grow, low, size, count):
+    """First and last voxel index along one axis that a primitive's box may touch."""
+    first = math.floor((centre - extent - grow - low) / size)
+    last = math.floor((centre + extent + grow - low) / size)
+    return max(first, 0), min(last, count - 1)
+
+
+@numba.njit(cache=True, _nrt=False, boundscheck=False, error_model="numpy")
+def classify_voxels(centres, prim_T, posed, prim_link, prim_local, link_T, kind, param, inner_kind, inner, exact,
+                    radius, voxel_prims, unknown_prims, states, coarse, geometry,
+                    vkind, vparam, vinner_kind, vinner, vexact, voxel_T, margin, status, record, rows):
+    """Fold the voxel pairs of one configuration into ``status`` (FREE or UNDECIDED so far).
+
+    Each blocking voxel near a primitive is an exact box (``vparam``: half side plus padding)
+    tested with the box kernels, after a point-box test of the primitive's bounding sphere;
+    it stops at the first HIT. Undecided pairs are recorded as (2, primitive, flat voxel
+    index); rows past the record's capacity are counted, not written.
+    """
+    nx, ny, nz = states.shape[0], states.shape[1], states.shape[2]
+    ox, oy, oz, size, block, half = geometry[0], geometry[1], geometry[2], geometry[3], int(geometry[4]), geometry[5]
+    grow = half - 0.5 * size + margin
+    for g in range(voxel_prims.shape[0]):
+        a = voxel_prims[g]
+        _ensure_pose(a, prim_link, prim_local, link_T, prim_T, posed)
+        cx, cy, cz = centres[0, a], centres[1, a], centres[2, a]
+        x0, x1 = _voxel_range(cx, _aabb_extent(a, kind, param, prim_T, radius, 0), grow, ox, size, nx)
+        y0, y1 = _voxel_range(cy, _aabb_extent(a, kind, param, prim_T, radius, 1), grow, oy, size, ny)
+        z0, z1 = _voxel_range(cz, _aabb_extent(a, kind, param, prim_T, radius, 2), grow, oz, size, nz)
+        if x0 > x1 or y0 > y1 or z0 > z1:
+            continue
+        unknown_blocks = unknown_prims[a]
+        mask = VOXEL_OCCUPIED_BIT | (VOXEL_UNKNOWN_BIT if unknown_blocks else 0)
+        reach = radius[a] + margin
+        for bx in range(x0 // block, x1 // block + 1):
+            for by in range(y0 // block, y1 // block + 1):
+                for bz in range(z0 // block, z1 // block + 1):
+                    if (coarse[bx, by, bz] & mask) == 0:
+                        continue
+                    for ix in range(max(x0, bx * block), min(x1, bx * block + block - 1) + 1):
+                        vx = ox + (ix + 0.5) * size
+                        ex = max(abs(cx - vx) - half, 0.0)
+                        for iy in range(max(y0, by * block), min(y1, by * block + block - 1) + 1):
+                            vy = oy + (iy + 0.5) * size
+                            ey = max(abs(cy - vy) - half, 0.0)
+                            for iz in range(max(z0, bz * block), min(z1, bz * block + block - 1) + 1):
+                                state = states[ix, iy, iz]
+                                if state != 2 and not (state == 0 and unknown_blocks):
+                                    continue
+                                vz = oz + (iz + 0.5) * size
+                                ez = max(abs(cz - vz) - half, 0.0)
+                                if ex * ex + ey * ey + ez * ez > reach * reach:
+                                    continue
+                                voxel_T[0, 0, 3], voxel_T[0, 1, 3], voxel_T[0, 2, 3] = vx, vy, vz
+                                result = classify_pair(kind, param, inner_kind, inner, exact, prim_T, a,
+                                                       vkind, vparam, vinner_kind, vinner, vexact, voxel_T, 0, margin)
+                                if result == HIT:
+                                    return HIT, rows
+                                if result == UNDECIDED:
+                                    if status == FREE:
+                                        status = UNDECIDED
+                                    if rows < record.shape[0]:
+                                        record[rows, 0], record[rows, 1] = 2, a
+                                        record[rows, 2] = (ix * ny + iy) * nz + iz
+                                    rows += 1
+    return status, rows
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _voxel_box(geometry):
+    """The kernel arrays of one voxel box (half side plus padding), posed in the returned frame."""
+    half = geometry[5]
+    vkind = np.full(1, BOX, dtype=np.int64)
+    vparam = np.full((1, 3), half)
+    vexact = np.ones(1, dtype=np.bool_)
+    voxel_T = np.zeros((1, 4, 4))
+    for i in range(4):
+        voxel_T[0, i, i] = 1.0
+    return vkind, vparam, vexact, voxel_T
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _finite_row(Q, n):
+    for j in range(Q.shape[1]):
+        if not math.isfinite(Q[n, j]):
+            return False
+    return True
+
+
 @numba.njit(cache=True, boundscheck=False, error_model="numpy")
-def classify_batch(Q, kinematics, robot, obstacles, world, self_pairs, margin, stop_at_first, out):
+def classify_batch(Q, kinematics, robot, obstacles, world, self_pairs, voxels, margin, stop_at_first, out):
     """Classify configurations in order into ``out``; returns how many were evaluated.
 
-    ``robot``/``obstacles``/``world``/``self_pairs`` are the tuples built by
-    :mod:`workbench.collision.checker`. With ``stop_at_first`` it stops after the first configuration
-    that is not FREE.
+    ``robot``/``obstacles``/``world``/``self_pairs``/``voxels`` are the tuples built by
+    :mod:`workbench.collision.checker`; ``voxels`` is None without a grid (numba then
+    compiles the voxel pass away). A configuration with a non-finite value is HIT (never
+    valid). With ``stop_at_first`` it stops after the first configuration that is not FREE.
     """
     base, parent, origin, axis, joint_type, source, multiplier, offset = kinematics
     prim_link, prim_local, kind, param, inner_kind, inner, exact, radius = robot
@@ -459,20 +570,32 @@ def classify_batch(Q, kinematics, robot, obstacles, world, self_pairs, margin, s
     posed = np.zeros(n_prims, dtype=np.bool_)
     no_record = np.empty((0, 3), dtype=np.int64)
     for n in range(Q.shape[0]):
-        fk_links_into(Q, n, base, parent, origin, axis, joint_type, source, multiplier, offset, link_T)
-        _pose_centres(prim_link, prim_local, link_T, centres, posed)
-        out[n], _ = classify_configuration(
-            link_T, centres, prim_T, posed, prim_link, prim_local, kind, param, inner_kind, inner, exact, radius,
-            okind, oparam, oinner_kind, oinner, oexact, obstacle_T,
-            world_prim, world_start, pair_obstacle, pair_sphere, self_index, self_reach2, margin, no_record)
+        if not _finite_row(Q, n):
+            out[n] = HIT
+        else:
+            fk_links_into(Q, n, base, parent, origin, axis, joint_type, source, multiplier, offset, link_T)
+            _pose_centres(prim_link, prim_local, link_T, centres, posed)
+            out[n], _ = classify_configuration(
+                link_T, centres, prim_T, posed, prim_link, prim_local, kind, param, inner_kind, inner, exact, radius,
+                okind, oparam, oinner_kind, oinner, oexact, obstacle_T,
+                world_prim, world_start, pair_obstacle, pair_sphere, self_index, self_reach2, margin, no_record)
+            if voxels is not None and out[n] != HIT:
+                states, coarse, geometry, unknown_prims, voxel_prims = voxels
+                vkind, vparam, vexact, voxel_T = _voxel_box(geometry)
+                out[n], _ = classify_voxels(
+                    centres, prim_T, posed, prim_link, prim_local, link_T, kind, param, inner_kind, inner, exact,
+                    radius, voxel_prims, unknown_prims, states, coarse, geometry,
+                    vkind, vparam, vkind, vparam, vexact, voxel_T, margin, out[n], no_record, 0)
         if stop_at_first and out[n] != FREE:
             return n + 1
     return Q.shape[0]
 
 
 @numba.njit(cache=True, error_model="numpy")
-def undecided_pairs(q, kinematics, robot, obstacles, world, self_pairs, margin):
-    """Status and undecided pair rows of configuration ``q``: only these go to the exact checker."""
+def undecided_pairs(q, kinematics, robot, obstacles, world, self_pairs, voxels, margin, voxel_capacity):
+    """Status, undecided pair rows of configuration ``q`` (only these go to the exact checker)
+    and the number of undecided voxel pairs (rows past ``voxel_capacity`` are left out: call
+    again with a larger capacity). ``voxels`` as for :func:`classify_batch`."""
     base, parent, origin, axis, joint_type, source, multiplier, offset = kinematics
     prim_link, prim_local, kind, param, inner_kind, inner, exact, radius = robot
     okind, oparam, oinner_kind, oinner, oexact, oradius, obstacle_T = obstacles
@@ -484,6 +607,8 @@ def undecided_pairs(q, kinematics, robot, obstacles, world, self_pairs, margin):
     centres = np.empty((3, n_prims))
     posed = np.zeros(n_prims, dtype=np.bool_)
     Q = q.reshape(1, -1)
+    if not _finite_row(Q, 0):
+        return HIT, np.empty((0, 3), dtype=np.int64), 0
     fk_links_into(Q, 0, base, parent, origin, axis, joint_type, source, multiplier, offset, link_T)
     _pose_centres(prim_link, prim_local, link_T, centres, posed)
     record = np.empty((self_index.shape[0] + pair_obstacle.shape[0] + 1, 3), dtype=np.int64)
@@ -491,7 +616,20 @@ def undecided_pairs(q, kinematics, robot, obstacles, world, self_pairs, margin):
         link_T, centres, prim_T, posed, prim_link, prim_local, kind, param, inner_kind, inner, exact, radius,
         okind, oparam, oinner_kind, oinner, oexact, obstacle_T,
         world_prim, world_start, pair_obstacle, pair_sphere, self_index, self_reach2, margin, record)
-    return status, record[:rows].copy()
+    voxel_rows = 0
+    voxel_record = np.empty((max(voxel_capacity, 1), 3), dtype=np.int64)
+    if voxels is not None and status != HIT:
+        states, coarse, geometry, unknown_prims, voxel_prims = voxels
+        vkind, vparam, vexact, voxel_T = _voxel_box(geometry)
+        status, voxel_rows = classify_voxels(
+            centres, prim_T, posed, prim_link, prim_local, link_T, kind, param, inner_kind, inner, exact,
+            radius, voxel_prims, unknown_prims, states, coarse, geometry,
+            vkind, vparam, vkind, vparam, vexact, voxel_T, margin, status, voxel_record, 0)
+    kept = min(voxel_rows, voxel_capacity)
+    out = np.empty((rows + kept, 3), dtype=np.int64)
+    out[:rows] = record[:rows]
+    out[rows:] = voxel_record[:kept]
+    return status, out, voxel_rows
 
 
 @numba.njit(cache=True, boundscheck=False, error_model="numpy")

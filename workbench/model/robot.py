@@ -30,54 +30,18 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 
-import numba
 import numpy as np
 import trimesh
 import yaml
 import yourdfpy
 
+from workbench.model.kinematics import KinematicArrays, KinematicsError, forward_kinematics, reference_fk
+from workbench.model.shapes import LinkShape, Shape
 from workbench.paths import ROBOTS_DIR
-
-FIXED, REVOLUTE, PRISMATIC = 0, 1, 2
 
 
 class RobotModelError(ValueError):
     """A robot description that cannot be loaded; the message names the offending part."""
-
-
-@dataclass(frozen=True, eq=False)
-class Shape:
-    """A collision primitive in its own frame: box (size), sphere (radius), cylinder and
-    capsule (radius, length, axis z), or mesh (vertices, faces)."""
-
-    kind: str
-    size: tuple[float, ...] = ()
-    radius: float = 0.0
-    length: float = 0.0
-    vertices: np.ndarray | None = None
-    faces: np.ndarray | None = None
-    source: str = ""
-
-    def bounding_radius(self) -> float:
-        """Radius of the smallest origin-centred sphere containing the shape."""
-        if self.kind == "box":
-            return 0.5 * float(np.linalg.norm(self.size))
-        if self.kind == "sphere":
-            return self.radius
-        if self.kind == "capsule":
-            return 0.5 * self.length + self.radius
-        if self.kind == "cylinder":
-            return math.hypot(self.radius, 0.5 * self.length)
-        return float(np.linalg.norm(self.vertices, axis=1).max())
-
-
-@dataclass(frozen=True, eq=False)
-class LinkShape:
-    """A shape attached to a link at a fixed pose (``origin``: 4x4 in the link frame)."""
-
-    link: str
-    shape: Shape
-    origin: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -115,6 +79,7 @@ class Robot:
     metric_unit: float = 0.01
     resolution: float = 1.0
     weight_overrides: dict[str, float] = field(default_factory=dict)
+    groups_path: Path | None = None        # the groups YAML or SRDF read, if any
 
     # ------------------------------------------------------------------ loading
     @classmethod
@@ -150,7 +115,9 @@ class Robot:
                     groups_path = candidate
                     break
         meta = _read_groups_file(Path(groups_path)) if groups_path else {}
-        return _build_robot(urdf, path, meta)
+        robot = _build_robot(urdf, path, meta)
+        robot.groups_path = Path(groups_path).resolve() if groups_path else None
+        return robot
 
     # ------------------------------------------------------------------ properties
     @property
@@ -166,8 +133,11 @@ class Robot:
         return {name: i for i, name in enumerate(self.links)}
 
     @cached_property
-    def kinematics(self) -> "KinematicArrays":
-        return KinematicArrays.from_robot(self)
+    def kinematics(self) -> KinematicArrays:
+        try:
+            return KinematicArrays.from_robot(self)
+        except KinematicsError as error:
+            raise RobotModelError(str(error)) from error
 
     def home(self) -> np.ndarray:
         """The zero configuration, clipped into the joint limits."""
@@ -202,147 +172,12 @@ class Robot:
         if Q.shape[1] != self.dof:
             raise ValueError(f"configurations have {Q.shape[1]} values, robot {self.name} has {self.dof} joints")
         base = np.eye(4) if base_pose is None else np.asarray(base_pose, dtype=np.float64)
-        k = self.kinematics
-        out = np.empty((Q.shape[0], len(self.links), 4, 4))
-        fk_batch(Q, base, k.parent, k.origin, k.axis, k.joint_type, k.source, k.multiplier, k.offset, out)
-        return out
+        return forward_kinematics(self.kinematics, Q, base)
 
     def fk_reference(self, q: np.ndarray, base_pose: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Plain-Python forward kinematics of one configuration, the reference for the tests."""
-        poses = {self.links[0]: np.eye(4) if base_pose is None else np.asarray(base_pose, dtype=float)}
-        k = self.kinematics
-        for i in range(1, len(self.links)):
-            value = k.offset[i] + (k.multiplier[i] * q[k.source[i]] if k.source[i] >= 0 else 0.0)
-            motion = np.eye(4)
-            if k.joint_type[i] == REVOLUTE:
-                motion[:3, :3] = _rotation(k.axis[i], value)
-            elif k.joint_type[i] == PRISMATIC:
-                motion[:3, 3] = k.axis[i] * value
-            poses[self.links[i]] = poses[self.links[k.parent[i]]] @ k.origin[i] @ motion
-        return poses
-
-
-@dataclass(frozen=True)
-class KinematicArrays:
-    """The tree as flat arrays, one entry per link (entry 0 is the root)."""
-
-    parent: np.ndarray
-    origin: np.ndarray
-    axis: np.ndarray
-    joint_type: np.ndarray
-    source: np.ndarray       # configuration index driving the joint, -1 for none
-    multiplier: np.ndarray
-    offset: np.ndarray       # joint value = offset + multiplier * q[source]
-
-    @classmethod
-    def from_robot(cls, robot: Robot) -> "KinematicArrays":
-        n = len(robot.links)
-        parent = np.full(n, -1, dtype=np.int64)
-        origin = np.tile(np.eye(4), (n, 1, 1))
-        axis = np.zeros((n, 3))
-        joint_type = np.zeros(n, dtype=np.int64)
-        source = np.full(n, -1, dtype=np.int64)
-        multiplier = np.zeros(n)
-        offset = np.zeros(n)
-        by_child = {j.child: j for j in robot.joints.values()}
-        for i, link in enumerate(robot.links[1:], start=1):
-            joint = by_child[link]
-            parent[i] = robot.link_index[joint.parent]
-            origin[i] = joint.origin
-            axis[i] = joint.axis
-            joint_type[i] = {"fixed": FIXED, "prismatic": PRISMATIC}.get(joint.type, REVOLUTE)
-            driver, scale, shift = resolve_driver(robot, joint.name)
-            if driver is None:
-                offset[i] = shift
-            else:
-                source[i], multiplier[i], offset[i] = robot.joint_index[driver], scale, shift
-        return cls(parent, origin, axis, joint_type, source, multiplier, offset)
-
-
-def resolve_driver(robot: Robot, name: str) -> tuple[str | None, float, float]:
-    """Follow mimic chains to a planned joint: value = shift + scale * q[driver]."""
-    scale, shift, seen = 1.0, 0.0, set()
-    while True:
-        if name in seen:
-            raise RobotModelError(f"mimic joints form a cycle through {name!r}")
-        seen.add(name)
-        joint = robot.joints[name]
-        if joint.type == "fixed":
-            return None, 0.0, 0.0
-        if name in robot.locked_joints:
-            return None, 0.0, shift + scale * robot.locked_joints[name]
-        if joint.mimic is None:
-            return name, scale, shift
-        source, multiplier, mimic_offset = joint.mimic
-        shift += scale * mimic_offset
-        scale *= multiplier
-        name = source
-
-
-def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
-    x, y, z = axis
-    c, s = math.cos(angle), math.sin(angle)
-    t = 1.0 - c
-    return np.array([
-        [t * x * x + c, t * x * y - s * z, t * x * z + s * y],
-        [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
-        [t * x * z - s * y, t * y * z + s * x, t * z * z + c],
-    ])
-
-
-@numba.njit(cache=True, boundscheck=False, error_model="numpy")
-def fk_links_into(Q, n, base, parent, origin, axis, joint_type, source, multiplier, offset, T):
-    """Link poses of configuration ``Q[n]`` into ``T`` (links, 4, 4).
-
-    Written with scalars and indices rather than array views: numba creates a view per slice,
-    which costs more than the arithmetic here.
-    """
-    for a in range(4):
-        for b in range(4):
-            T[0, a, b] = base[a, b]
-    for i in range(1, parent.shape[0]):
-        value = offset[i]
-        if source[i] >= 0:
-            value += multiplier[i] * Q[n, source[i]]
-        if joint_type[i] == REVOLUTE:
-            x, y, z = axis[i, 0], axis[i, 1], axis[i, 2]
-            c, s = math.cos(value), math.sin(value)
-            t = 1.0 - c
-            r00, r01, r02 = t * x * x + c, t * x * y - s * z, t * x * z + s * y
-            r10, r11, r12 = t * x * y + s * z, t * y * y + c, t * y * z - s * x
-            r20, r21, r22 = t * x * z - s * y, t * y * z + s * x, t * z * z + c
-            o00, o01, o02 = origin[i, 0, 0], origin[i, 0, 1], origin[i, 0, 2]
-            o10, o11, o12 = origin[i, 1, 0], origin[i, 1, 1], origin[i, 1, 2]
-            o20, o21, o22 = origin[i, 2, 0], origin[i, 2, 1], origin[i, 2, 2]
-            m00, m01, m02 = o00 * r00 + o01 * r10 + o02 * r20, o00 * r01 + o01 * r11 + o02 * r21, o00 * r02 + o01 * r12 + o02 * r22
-            m10, m11, m12 = o10 * r00 + o11 * r10 + o12 * r20, o10 * r01 + o11 * r11 + o12 * r21, o10 * r02 + o11 * r12 + o12 * r22
-            m20, m21, m22 = o20 * r00 + o21 * r10 + o22 * r20, o20 * r01 + o21 * r11 + o22 * r21, o20 * r02 + o21 * r12 + o22 * r22
-            m03, m13, m23 = origin[i, 0, 3], origin[i, 1, 3], origin[i, 2, 3]
-        else:
-            m00, m01, m02, m03 = origin[i, 0, 0], origin[i, 0, 1], origin[i, 0, 2], origin[i, 0, 3]
-            m10, m11, m12, m13 = origin[i, 1, 0], origin[i, 1, 1], origin[i, 1, 2], origin[i, 1, 3]
-            m20, m21, m22, m23 = origin[i, 2, 0], origin[i, 2, 1], origin[i, 2, 2], origin[i, 2, 3]
-            if joint_type[i] == PRISMATIC:
-                m03 += value * (m00 * axis[i, 0] + m01 * axis[i, 1] + m02 * axis[i, 2])
-                m13 += value * (m10 * axis[i, 0] + m11 * axis[i, 1] + m12 * axis[i, 2])
-                m23 += value * (m20 * axis[i, 0] + m21 * axis[i, 1] + m22 * axis[i, 2])
-        p = parent[i]
-        for a in range(3):
-            p0, p1, p2, p3 = T[p, a, 0], T[p, a, 1], T[p, a, 2], T[p, a, 3]
-            T[i, a, 0] = p0 * m00 + p1 * m10 + p2 * m20
-            T[i, a, 1] = p0 * m01 + p1 * m11 + p2 * m21
-            T[i, a, 2] = p0 * m02 + p1 * m12 + p2 * m22
-            T[i, a, 3] = p0 * m03 + p1 * m13 + p2 * m23 + p3
-        T[i, 3, 0] = 0.0
-        T[i, 3, 1] = 0.0
-        T[i, 3, 2] = 0.0
-        T[i, 3, 3] = 1.0
-
-
-@numba.njit(cache=True, boundscheck=False, error_model="numpy")
-def fk_batch(Q, base, parent, origin, axis, joint_type, source, multiplier, offset, out):
-    for n in range(Q.shape[0]):
-        fk_links_into(Q, n, base, parent, origin, axis, joint_type, source, multiplier, offset, out[n])
+        base = np.eye(4) if base_pose is None else np.asarray(base_pose, dtype=float)
+        return dict(zip(self.links, reference_fk(self.kinematics, q, base)))
 
 
 # ---------------------------------------------------------------------- URDF parsing helpers

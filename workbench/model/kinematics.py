@@ -1,0 +1,171 @@
+"""Forward kinematics of a kinematic tree: flat per-link arrays and a compiled kernel.
+
+The tree is flattened into arrays with one entry per link in topological order (entry 0 is
+the root), so one loop over the links computes every pose from its parent's: this is what
+the collision kernels call per configuration (:func:`fk_links_into`). Mimic joints and
+locked joints are resolved at flattening time (:func:`resolve_driver`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numba
+import numpy as np
+
+if TYPE_CHECKING:
+    from workbench.model.robot import Robot
+
+FIXED, REVOLUTE, PRISMATIC = 0, 1, 2
+
+
+class KinematicsError(ValueError):
+    """A kinematic structure that cannot be flattened (a mimic cycle)."""
+
+
+@dataclass(frozen=True)
+class KinematicArrays:
+    """The tree as flat arrays, one entry per link (entry 0 is the root)."""
+
+    parent: np.ndarray
+    origin: np.ndarray
+    axis: np.ndarray
+    joint_type: np.ndarray
+    source: np.ndarray       # configuration index driving the joint, -1 for none
+    multiplier: np.ndarray
+    offset: np.ndarray       # joint value = offset + multiplier * q[source]
+
+    @classmethod
+    def from_robot(cls, robot: Robot) -> "KinematicArrays":
+        n = len(robot.links)
+        parent = np.full(n, -1, dtype=np.int64)
+        origin = np.tile(np.eye(4), (n, 1, 1))
+        axis = np.zeros((n, 3))
+        joint_type = np.zeros(n, dtype=np.int64)
+        source = np.full(n, -1, dtype=np.int64)
+        multiplier = np.zeros(n)
+        offset = np.zeros(n)
+        by_child = {j.child: j for j in robot.joints.values()}
+        for i, link in enumerate(robot.links[1:], start=1):
+            joint = by_child[link]
+            parent[i] = robot.link_index[joint.parent]
+            origin[i] = joint.origin
+            axis[i] = joint.axis
+            joint_type[i] = {"fixed": FIXED, "prismatic": PRISMATIC}.get(joint.type, REVOLUTE)
+            driver, scale, shift = resolve_driver(robot, joint.name)
+            if driver is None:
+                offset[i] = shift
+            else:
+                source[i], multiplier[i], offset[i] = robot.joint_index[driver], scale, shift
+        return cls(parent, origin, axis, joint_type, source, multiplier, offset)
+
+
+def resolve_driver(robot: Robot, name: str) -> tuple[str | None, float, float]:
+    """Follow mimic chains to a planned joint: value = shift + scale * q[driver]."""
+    scale, shift, seen = 1.0, 0.0, set()
+    while True:
+        if name in seen:
+            raise KinematicsError(f"mimic joints form a cycle through {name!r}")
+        seen.add(name)
+        joint = robot.joints[name]
+        if joint.type == "fixed":
+            return None, 0.0, 0.0
+        if name in robot.locked_joints:
+            return None, 0.0, shift + scale * robot.locked_joints[name]
+        if joint.mimic is None:
+            return name, scale, shift
+        source, multiplier, mimic_offset = joint.mimic
+        shift += scale * mimic_offset
+        scale *= multiplier
+        name = source
+
+
+def rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    x, y, z = axis
+    c, s = math.cos(angle), math.sin(angle)
+    t = 1.0 - c
+    return np.array([
+        [t * x * x + c, t * x * y - s * z, t * x * z + s * y],
+        [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
+        [t * x * z - s * y, t * y * z + s * x, t * z * z + c],
+    ])
+
+
+@numba.njit(cache=True, boundscheck=False, error_model="numpy")
+def fk_links_into(Q, n, base, parent, origin, axis, joint_type, source, multiplier, offset, T):
+    """Link poses of configuration ``Q[n]`` into ``T`` (links, 4, 4).
+
+    Written with scalars and indices rather than array views: numba creates a view per slice,
+    which costs more than the arithmetic here.
+    """
+    for a in range(4):
+        for b in range(4):
+            T[0, a, b] = base[a, b]
+    for i in range(1, parent.shape[0]):
+        value = offset[i]
+        if source[i] >= 0:
+            value += multiplier[i] * Q[n, source[i]]
+        if joint_type[i] == REVOLUTE:
+            x, y, z = axis[i, 0], axis[i, 1], axis[i, 2]
+            c, s = math.cos(value), math.sin(value)
+            t = 1.0 - c
+            r00, r01, r02 = t * x * x + c, t * x * y - s * z, t * x * z + s * y
+            r10, r11, r12 = t * x * y + s * z, t * y * y + c, t * y * z - s * x
+            r20, r21, r22 = t * x * z - s * y, t * y * z + s * x, t * z * z + c
+            o00, o01, o02 = origin[i, 0, 0], origin[i, 0, 1], origin[i, 0, 2]
+            o10, o11, o12 = origin[i, 1, 0], origin[i, 1, 1], origin[i, 1, 2]
+            o20, o21, o22 = origin[i, 2, 0], origin[i, 2, 1], origin[i, 2, 2]
+            m00, m01, m02 = o00 * r00 + o01 * r10 + o02 * r20, o00 * r01 + o01 * r11 + o02 * r21, o00 * r02 + o01 * r12 + o02 * r22
+            m10, m11, m12 = o10 * r00 + o11 * r10 + o12 * r20, o10 * r01 + o11 * r11 + o12 * r21, o10 * r02 + o11 * r12 + o12 * r22
+            m20, m21, m22 = o20 * r00 + o21 * r10 + o22 * r20, o20 * r01 + o21 * r11 + o22 * r21, o20 * r02 + o21 * r12 + o22 * r22
+            m03, m13, m23 = origin[i, 0, 3], origin[i, 1, 3], origin[i, 2, 3]
+        else:
+            m00, m01, m02, m03 = origin[i, 0, 0], origin[i, 0, 1], origin[i, 0, 2], origin[i, 0, 3]
+            m10, m11, m12, m13 = origin[i, 1, 0], origin[i, 1, 1], origin[i, 1, 2], origin[i, 1, 3]
+            m20, m21, m22, m23 = origin[i, 2, 0], origin[i, 2, 1], origin[i, 2, 2], origin[i, 2, 3]
+            if joint_type[i] == PRISMATIC:
+                m03 += value * (m00 * axis[i, 0] + m01 * axis[i, 1] + m02 * axis[i, 2])
+                m13 += value * (m10 * axis[i, 0] + m11 * axis[i, 1] + m12 * axis[i, 2])
+                m23 += value * (m20 * axis[i, 0] + m21 * axis[i, 1] + m22 * axis[i, 2])
+        p = parent[i]
+        for a in range(3):
+            p0, p1, p2, p3 = T[p, a, 0], T[p, a, 1], T[p, a, 2], T[p, a, 3]
+            T[i, a, 0] = p0 * m00 + p1 * m10 + p2 * m20
+            T[i, a, 1] = p0 * m01 + p1 * m11 + p2 * m21
+            T[i, a, 2] = p0 * m02 + p1 * m12 + p2 * m22
+            T[i, a, 3] = p0 * m03 + p1 * m13 + p2 * m23 + p3
+        T[i, 3, 0] = 0.0
+        T[i, 3, 1] = 0.0
+        T[i, 3, 2] = 0.0
+        T[i, 3, 3] = 1.0
+
+
+@numba.njit(cache=True, boundscheck=False, error_model="numpy")
+def fk_batch(Q, base, parent, origin, axis, joint_type, source, multiplier, offset, out):
+    for n in range(Q.shape[0]):
+        fk_links_into(Q, n, base, parent, origin, axis, joint_type, source, multiplier, offset, out[n])
+
+
+def forward_kinematics(kinematics: KinematicArrays, Q: np.ndarray, base: np.ndarray) -> np.ndarray:
+    """Poses of every link for a batch of configurations: (N, dof) -> (N, links, 4, 4)."""
+    k = kinematics
+    out = np.empty((Q.shape[0], k.parent.shape[0], 4, 4))
+    fk_batch(Q, base, k.parent, k.origin, k.axis, k.joint_type, k.source, k.multiplier, k.offset, out)
+    return out
+
+
+def reference_fk(kinematics: KinematicArrays, q: np.ndarray, base: np.ndarray) -> list[np.ndarray]:
+    """Plain-Python poses of every link of one configuration, the tests' reference."""
+    k = kinematics
+    poses = [np.asarray(base, dtype=float)]
+    for i in range(1, k.parent.shape[0]):
+        value = k.offset[i] + (k.multiplier[i] * q[k.source[i]] if k.source[i] >= 0 else 0.0)
+        motion = np.eye(4)
+        if k.joint_type[i] == REVOLUTE:
+            motion[:3, :3] = rotation(k.axis[i], value)
+        elif k.joint_type[i] == PRISMATIC:
+            motion[:3, 3] = k.axis[i] * value
+        poses.append(poses[k.parent[i]] @ k.origin[i] @ motion)
+    return poses
