@@ -62,6 +62,23 @@ def run_stubborn(context: JobContext) -> dict:
     return {}
 
 
+class HogParams(KindParams):
+    megabytes: int = Field(2048, ge=1)
+
+
+def run_hog(context: JobContext) -> dict:
+    """Allocates (and touches) ``megabytes`` of memory, as a runaway planner would."""
+    import numpy as np
+
+    context.progress(0.1)
+    block = np.ones(context.params["megabytes"] << 17)  # 8-byte floats
+    return {"sum": float(block[::4096].sum()), "pid": os.getpid()}
+
+
+def run_pid(context: JobContext) -> dict:
+    return {"pid": os.getpid()}
+
+
 def run_crash(context: JobContext) -> dict:
     context.progress(0.1)
     os._exit(context.params["exit_code"])
@@ -72,6 +89,8 @@ TEST_KINDS = [
     JobKind("test-wait", run_wait, WaitParams, needs_scene=False),
     JobKind("test-stubborn", run_stubborn, WaitParams, needs_scene=False, cooperative_cancel=False),
     JobKind("test-crash", run_crash, CrashParams, needs_scene=False),
+    JobKind("test-hog", run_hog, HogParams, needs_scene=False),
+    JobKind("test-pid", run_pid, KindParams, needs_scene=False),
 ]
 
 
