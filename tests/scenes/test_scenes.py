@@ -234,7 +234,7 @@ def test_unknown_joint_is_named():
 def test_unknown_robot_is_named():
     data = base_scene()
     data["robot"] = {"urdf": "asimo"}
-    with pytest.raises(SceneError, match=r"robot: unknown robot 'asimo'"):
+    with pytest.raises(SceneError, match=r"robot\.urdf: unknown robot 'asimo'"):
         build_world(parse_scene(data))
 
 
@@ -257,3 +257,19 @@ def test_unknown_field_is_named():
     data["obstacle"] = []
     with pytest.raises(SceneError, match="obstacle"):
         parse_scene(data)
+
+
+@pytest.mark.parametrize("file, content, message", [
+    ("part.stl", None, "mesh file 'part.stl' not found"),
+    ("part.obj", b"v 0 0 0\nv 1 0 0\nf 1 2 7\n", "cannot read mesh file 'part.obj'"),
+    ("part.stl", b"\x00\x01 not a mesh \xff" * 10, "mesh file 'part.stl' holds no triangles"),
+    ("part.stl", b"solid empty\nendsolid empty\n", "mesh file 'part.stl' holds no triangles"),
+])
+def test_a_mesh_that_cannot_be_used_is_named(tmp_path, file, content, message):
+    """A clear error naming the obstacle and the file as the scene gives it (not a server path)."""
+    if content is not None:
+        (tmp_path / file).write_bytes(content)
+    data = base_scene()
+    data["obstacles"].append({"name": "part", "shape": "mesh", "mesh": file, "position": [3.0, 3.0, 0.5]})
+    with pytest.raises(SceneError, match=rf"obstacle 'part': ({message})"):
+        build_world(parse_scene(data, folder=tmp_path))

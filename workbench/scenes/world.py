@@ -78,15 +78,25 @@ def _joint_value(value, field_name: str) -> float:
     return float(value)
 
 
+def load_robot(scene: Scene) -> Robot:
+    """The scene's robot model, freshly loaded (a built-in name or a URDF path relative to
+    the scene's folder)."""
+    return _load_robot(scene.robot.urdf, str(scene.folder))
+
+
 @lru_cache(maxsize=16)
-def _robot(urdf: str, folder: str) -> Robot:
-    return Robot.from_urdf(Path(folder) / urdf) if urdf.endswith(".urdf") else Robot.load(urdf)
+def _cached_robot(urdf: str, folder: str) -> Robot:
+    return _load_robot(urdf, folder)
 
 
 def robot_of(scene: Scene) -> Robot:
     """The scene's robot model, loaded once per URDF (for validation; read-only use)."""
+    return _cached_robot(scene.robot.urdf, str(scene.folder))
+
+
+def _load_robot(urdf: str, folder: str) -> Robot:
     try:
-        return _robot(scene.robot.urdf, str(scene.folder))
+        return Robot.from_urdf(Path(folder) / urdf) if urdf.endswith(".urdf") else Robot.load(urdf)
     except RobotModelError as error:
         raise SceneError(f"robot.urdf: {error}") from None
 
@@ -118,21 +128,19 @@ def obstacle_from_spec(spec: ObstacleSpec, folder: Path) -> Obstacle:
     elif spec.shape == "mesh":
         path = (folder / spec.mesh) if not Path(spec.mesh).is_absolute() else Path(spec.mesh)
         if not path.is_file():
-            raise SceneError(f"obstacle {spec.name!r}: mesh file {path} not found")
-        mesh = trimesh.load(str(path), force="mesh")
-        shape = Shape("mesh", vertices=np.asarray(mesh.vertices) * spec.scale, faces=np.asarray(mesh.faces), source=str(path))
+            raise SceneError(f"obstacle {spec.name!r}: mesh file {spec.mesh!r} not found")
+        try:
+            mesh = trimesh.load(str(path), force="mesh")
+            vertices, faces = np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces)
+        except Exception as error:  # trimesh raises many kinds for a file it cannot read
+            raise SceneError(f"obstacle {spec.name!r}: cannot read mesh file {spec.mesh!r} "
+                             f"({type(error).__name__})") from None
+        if len(faces) == 0:
+            raise SceneError(f"obstacle {spec.name!r}: mesh file {spec.mesh!r} holds no triangles")
+        shape = Shape("mesh", vertices=vertices * spec.scale, faces=faces, source=str(path))
     else:
         shape = Shape(spec.shape, radius=spec.radius, length=spec.length or 0.0)
     return Obstacle(spec.name, shape, spec.pose())
-
-
-def load_robot(scene: Scene) -> Robot:
-    name = scene.robot.urdf
-    candidate = scene.folder / name
-    try:
-        return Robot.from_urdf(candidate) if name.endswith(".urdf") else Robot.load(name)
-    except RobotModelError as error:
-        raise SceneError(f"robot: {error}") from None
 
 
 def build_world(scene: Scene, obstacles: list[Obstacle] | None = None) -> World:
