@@ -51,9 +51,9 @@ def test_a_non_finite_box_size_is_an_error_from_the_cli(tmp_path, capsys, writte
 
 
 @pytest.mark.parametrize("field, place", [
-    (lambda d, v: d["obstacles"].__setitem__(0, {**d["obstacles"][0], "position": [0.0, v, 1.0]}), "obstacles.0.position.1"),
-    (lambda d, v: d["obstacles"].__setitem__(0, {**d["obstacles"][0], "rpy": [v, 0.0, 0.0]}), "obstacles.0.rpy.0"),
-    (lambda d, v: d["obstacles"].__setitem__(0, {**d["obstacles"][0], "size": [v, 1.0, 1.0]}), "obstacles.0.size.0"),
+    (lambda d, v: d["obstacles"][0].__setitem__("position", [0.0, v, 1.0]), "obstacles.0.position.1"),
+    (lambda d, v: d["obstacles"][0].__setitem__("rpy", [v, 0.0, 0.0]), "obstacles.0.rpy.0"),
+    (lambda d, v: d["obstacles"][0].__setitem__("size", [v, 1.0, 1.0]), "obstacles.0.size.0"),
     (lambda d, v: d["robot"].__setitem__("base_position", [v, 0.0, 0.0]), "robot.base_position.0"),
     (lambda d, v: d["robot"].__setitem__("base_rpy", [0.0, 0.0, v]), "robot.base_rpy.2"),
     (lambda d, v: d["planner"].__setitem__("time_limit", v), "planner.time_limit"),
@@ -102,7 +102,8 @@ def test_the_bounds_are_stated_in_the_json_schema():
     assert resolution["minimum"] == schema.MIN_RESOLUTION
     position = definitions["ObstacleSpec"]["properties"]["position"]
     assert position["items"]["maximum"] == schema.MAX_COORDINATE and position["minItems"] == 3
-    size = next(option for option in definitions["ObstacleSpec"]["properties"]["size"]["anyOf"] if option["type"] == "array")
+    size_options = definitions["ObstacleSpec"]["properties"]["size"]["anyOf"]
+    size = next(option for option in size_options if option["type"] == "array")
     assert size["items"]["exclusiveMinimum"] == 0 and size["items"]["maximum"] == schema.MAX_LENGTH
     assert definitions["RobotSpec"]["properties"]["base_rpy"]["items"]["maximum"] == pytest.approx(2 * math.pi)
 

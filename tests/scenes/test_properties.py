@@ -196,3 +196,24 @@ def test_configurations_from_python_are_checked_too(spec):
     else:
         with pytest.raises(SceneError, match="finite"):
             resolve_configuration(ROBOT, spec)
+
+
+OVERRIDES = {"time_limit": (0.0, False, schema.MAX_TIME_LIMIT),
+             "resolution": (schema.MIN_RESOLUTION, True, schema.MAX_RESOLUTION),
+             "padding": (0.0, True, schema.MAX_PADDING)}
+
+
+@PROPERTIES
+@given(name=st.sampled_from(sorted(OVERRIDES)),
+       value=any_float | st.integers(-10**6, 10**6) | st.booleans() | st.text(max_size=3))
+def test_an_override_is_accepted_exactly_when_the_scene_would_accept_it(name, value):
+    low, low_included, high = OVERRIDES[name]
+    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    inside = number and math.isfinite(value) and (value >= low if low_included else value > low) and value <= high
+    try:
+        schema.check_planner_numbers(**{name: value})
+    except SceneError as error:
+        assert not inside, f"{name}={value!r} refused: {error}"
+        assert str(error).startswith(name)
+        return
+    assert inside, f"{name}={value!r} accepted"

@@ -50,7 +50,8 @@ Angle = Annotated[FiniteFloat, Field(ge=-MAX_ANGLE, le=MAX_ANGLE)]
 JointValue = Annotated[FiniteFloat, Field(ge=-MAX_JOINT_VALUE, le=MAX_JOINT_VALUE)]
 Name = Annotated[str, Field(min_length=1, max_length=MAX_NAME_LENGTH)]
 Position = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]
-Orientation = Annotated[list[Angle], Field(min_length=3, max_length=3, description="roll, pitch, yaw (rad, fixed axes x, y, z)")]
+Orientation = Annotated[list[Angle], Field(min_length=3, max_length=3,
+                                           description="roll, pitch, yaw (rad, fixed axes x, y, z)")]
 ConfigurationSpec = dict[str, JointValue] | str | Annotated[list[JointValue], Field(max_length=MAX_CONFIGURATIONS)]
 
 
@@ -62,11 +63,8 @@ def non_finite_numbers(value: Any, where: str = "") -> list[str]:
     """Where in nested data (dicts, lists) a float is NaN or infinite."""
     if isinstance(value, float):
         return [] if math.isfinite(value) else [where or "(value)"]
-    if isinstance(value, dict):
-        return [place for key, item in value.items() for place in non_finite_numbers(item, f"{where}.{key}".lstrip("."))]
-    if isinstance(value, (list, tuple)):
-        return [place for i, item in enumerate(value) for place in non_finite_numbers(item, f"{where}.{i}".lstrip("."))]
-    return []
+    items = value.items() if isinstance(value, dict) else enumerate(value) if isinstance(value, (list, tuple)) else ()
+    return [place for key, item in items for place in non_finite_numbers(item, f"{where}.{key}" if where else str(key))]
 
 
 def _finite_everywhere(value: dict[str, Any]) -> dict[str, Any]:
@@ -206,7 +204,8 @@ def parse_scene(data: Any, source: str = "<data>", folder: Path | None = None) -
     if not isinstance(data, dict):
         raise SceneError(f"invalid scene {source}: expected a mapping at the top level")
     if "version" in data and data["version"] != SCENE_VERSION:
-        raise SceneError(f"invalid scene {source}: unsupported version {data['version']!r} (this workbench reads {SCENE_VERSION})")
+        raise SceneError(f"invalid scene {source}: unsupported version {data['version']!r} "
+                         f"(this workbench reads {SCENE_VERSION})")
     try:
         scene = Scene.model_validate(data)
     except ValidationError as error:
