@@ -1,4 +1,4 @@
-# KR16 hand-eye system: metric and groups (see workbench/robot.py for the format).
+# KR16 hand-eye system: metric and groups (see workbench/model/robot.py for the format).
 version: 1
 name: kr16
 metric_unit: 0.01          # one metric unit = 1 cm

@@ -1,4 +1,4 @@
-# 7-DoF LWR-III-like arm on a pedestal: metric and groups (see workbench/robot.py for the format).
+# 7-DoF LWR-III-like arm on a pedestal: metric and groups (see workbench/model/robot.py for the format).
 version: 1
 name: lwr
 metric_unit: 0.01          # one metric unit = 1 cm
