@@ -104,8 +104,8 @@ def create_app(settings: Settings | None = None, extra_kinds: list[JobKind] = ()
 
 def _typed(schema: dict, kind_names: list[str]) -> dict:
     """The OpenAPI document with the scene schema for scene bodies (the routes take them as
-    objects so that the engine's validation, with its messages, is the only one) and the job
-    kinds as an enumeration."""
+    objects so that the engine's validation, with its messages, is the only one), the job
+    kinds as an enumeration, and our error model for every 422."""
     components = schema["components"]["schemas"]
     scene = Scene.model_json_schema(ref_template="#/components/schemas/{model}")
     components.update(scene.pop("$defs", {}))
@@ -116,6 +116,14 @@ def _typed(schema: dict, kind_names: list[str]) -> dict:
     job = components["JobCreate"]["properties"]
     job["kind"]["enum"] = kind_names
     job["scene"]["anyOf"] = [{"type": "string"}, reference, {"type": "null"}]
+    # FastAPI documents request-validation errors with its own model; ours answer ErrorPublic
+    error = {"application/json": {"schema": {"$ref": "#/components/schemas/ErrorPublic"}}}
+    for operations in schema["paths"].values():
+        for operation in operations.values():
+            if "422" in operation.get("responses", {}):
+                operation["responses"]["422"]["content"] = error
+    for name in ("HTTPValidationError", "ValidationError"):
+        components.pop(name, None)
     return schema
 
 
