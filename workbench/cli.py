@@ -181,11 +181,13 @@ def _port(text: str) -> int:
 
 def cmd_serve(args) -> int:
     import socket
+    import sqlite3
 
     import uvicorn
 
     from workbench.server.access import Access
     from workbench.server.api import Settings, create_app
+    from workbench.server.store import Store
     from workbench.scenes.files import load_scene
 
     if args.scene:
@@ -195,6 +197,11 @@ def cmd_serve(args) -> int:
                  "allowed_hosts": args.allow_host}
     settings = Settings(**{key: value for key, value in overrides.items() if value is not None})
     Access.for_bind(settings.host, settings.token)  # ValueError: a non-loopback bind needs a token
+    try:
+        Store(settings.data_dir, mark_interrupted=False).close()
+    except (OSError, sqlite3.Error) as error:
+        print(f"error: cannot use the data directory {settings.data_dir}: {error}", file=sys.stderr)
+        return EXIT_ERROR
     # IPPROTO_TCP explicitly: asyncio sets TCP_NODELAY only on sockets that say so, and without
     # it small responses wait ~40 ms for delayed ACKs
     listener = socket.socket(socket.AF_INET6 if ":" in args.host else socket.AF_INET, socket.SOCK_STREAM,

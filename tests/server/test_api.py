@@ -291,3 +291,17 @@ def test_serve_refuses_a_port_in_use(tmp_path, capsys):
         port = taken.getsockname()[1]
         assert main(["serve", "--port", str(port), "--data-dir", str(tmp_path)]) == EXIT_ERROR
     assert f"cannot listen on 127.0.0.1:{port}" in capsys.readouterr().err
+
+
+def test_serve_refuses_an_unusable_data_dir_an_open_bind_without_token_and_a_bad_port(tmp_path, capsys):
+    from workbench.cli import EXIT_ERROR, main
+
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    assert main(["serve", "--data-dir", str(blocker / "data"), "--no-gui"]) == EXIT_ERROR
+    assert "cannot use the data directory" in capsys.readouterr().err
+    assert main(["serve", "--host", "0.0.0.0", "--data-dir", str(tmp_path), "--no-gui"]) == EXIT_ERROR
+    assert "needs an access token" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["serve", "--port", "99999"])
+    assert "not a port number" in capsys.readouterr().err
