@@ -124,6 +124,10 @@ def cmd_schema(args) -> int:
 
 
 def cmd_bench(args) -> int:
+    from workbench.exploration.commands import BENCH_TARGETS, bench_command
+
+    if args.targets[0] in BENCH_TARGETS:
+        return bench_command(args)
     if args.targets == ["world"]:
         from workbench.bench.world import format_report, run_world_benchmark
 
@@ -296,6 +300,10 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--seed", type=int, default=0)
     bench.add_argument("--json", action="store_true")
     bench.set_defaults(run=cmd_bench)
+
+    from workbench.exploration.commands import add_parsers as add_exploration_parsers
+
+    add_exploration_parsers(commands)
 
     serve = commands.add_parser("serve", help="the REST API and landing page (uvicorn)",
                                 description="Refuses to start if the port is taken. Settings not given here "

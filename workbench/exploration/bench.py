@@ -1,0 +1,126 @@
+"""The study's exploration experiments as benchmarks (medians over seeded runs).
+
+- :func:`bench_scan`: planning the meander scan of the KR16 cells (IK once per scene, then
+  the joins planned ``runs`` times per planner with seeds 0, 1, ...).
+- :func:`bench_viewpoints`: the time for ``count`` view-point candidates per method and
+  distance limit in the exploration cells (the initial map).
+- :func:`bench_explore`: exploration runs per method: known-C fraction per iteration.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+
+import numpy as np
+
+from workbench.exploration.loop import ExploreOptions, explore, prepare
+from workbench.exploration.scan import run_scan, scan_configurations
+from workbench.exploration.sensors import Sensor, sensor_pose
+from workbench.exploration.viewpoints import generate_candidates
+from workbench.exploration.mapped_world import METHODS
+from workbench.exploration.voxels import scene_map
+from workbench.scenes.files import load_scene
+from workbench.scenes.world import build_world
+
+SCAN_SCENES = ["kr16_cell_empty", "kr16_cell_pillar_scan", "kr16_cell_block"]
+SCAN_PLANNERS = ["rdt-classic", "rdt-visibility", "rdt-connect"]
+EXPLORE_SCENES = ["kr16_explore_open", "kr16_explore_narrow"]
+
+
+def _median(values) -> float:
+    values = [v for v in values if v is not None and not (isinstance(v, float) and math.isnan(v))]
+    return float(statistics.median(values)) if values else math.nan
+
+
+def bench_scan(scenes=None, planners=None, runs: int = 20, direct_first: bool = True,
+               sense: bool = False) -> list[dict]:
+    """One row per (scene, planner): medians of planning time, path length and checks over
+    ``runs`` seeds, the successful runs, and the skipped poses (IK is done once)."""
+    rows = []
+    for name in scenes or SCAN_SCENES:
+        world = build_world(load_scene(name))
+        start = world.configuration(world.scene.start)
+        trajectory = world.scene.extensions["scan_trajectory"]
+        joints = [world.robot.joint_names[i] for i in world.active_indices()]
+        began = time.perf_counter()
+        poses = scan_configurations(world, trajectory, start, joints)
+        ik_time = time.perf_counter() - began
+        sensing = None
+        if sense:
+            grid = scene_map(world.scene, world.checker.obstacles(), [])
+            sensor = Sensor()
+            def sensing(q):
+                pose = sensor_pose(world.robot, world.base_pose, q, sensor.link)
+                return {"changed": len(grid.integrate(sensor.observe(pose, world.checker.obstacles(), grid)))}
+        for planner in planners or SCAN_PLANNERS:
+            results = [run_scan(world, trajectory, planner=planner, seed=seed, direct_first=direct_first,
+                                configurations=poses, sense=sensing) for seed in range(runs)]
+            complete = [r for r in results if all(s.status == "success" for s in r.segments)]
+            rows.append({
+                "scene": name, "planner": planner, "runs": runs, "complete": len(complete),
+                "poses": len(poses), "skipped": sum(p.reason != "reachable" for p in poses),
+                "configurations": len(results[0].stops) + 2, "ik_time_s": ik_time,
+                "planning_time_median_s": _median([r.planning_time_s for r in results]),
+                "planning_time_max_s": max(r.planning_time_s for r in results),
+                "path_length_median": _median([r.path_length for r in complete]),
+                "checks_median": _median([r.collision_checks for r in results]),
+                "planned_segments": _median([sum(s.method != "direct" for s in r.segments) for r in results]),
+                "sensing_time_median_s": _median([r.sensing_time_s for r in results]) if sense else None,
+            })
+    return rows
+
+
+def bench_viewpoints(scenes=None, methods=None, limits=(math.inf, 50.0, 10.0), count: int = 100,
+                     runs: int = 5) -> list[dict]:
+    """One row per (scene, method, limit): median time and samples for ``count`` candidates
+    from the start in the initial map."""
+    rows = []
+    for name in scenes or EXPLORE_SCENES:
+        for method in methods or METHODS:
+            mapped = prepare(build_world(load_scene(name)), ExploreOptions(method=method))
+            for limit in ([math.inf] if method == "M0" else limits):
+                sets = [generate_candidates(mapped, method, count, mapped.start, np.random.default_rng(seed), limit)
+                        for seed in range(runs)]
+                rows.append({"scene": name, "method": method, "limit": None if math.isinf(limit) else limit,
+                             "runs": runs, "count": count,
+                             "found_median": _median([len(s.candidates) for s in sets]),
+                             "time_median_s": _median([s.time_s for s in sets]),
+                             "samples_median": _median([s.samples for s in sets])})
+    return rows
+
+
+def bench_explore(scenes=None, methods=None, runs: int = 5, iterations: int = 5, score: str = "mer") -> list[dict]:
+    """One row per (scene, method): median known fraction per iteration over ``runs`` seeds
+    and the median run time."""
+    rows = []
+    for name in scenes or EXPLORE_SCENES:
+        for method in methods or METHODS:
+            results = [explore(build_world(load_scene(name)), ExploreOptions(method=method, iterations=iterations,
+                                                                              seed=seed, score=score))
+                       for seed in range(runs)]
+            fractions = np.array([[r.known_fraction for r in result.iterations] for result in results])
+            rows.append({"scene": name, "method": method, "score": score, "runs": runs,
+                         "known_fraction_median": np.median(fractions, axis=0).tolist(),
+                         "time_median_s": _median([r.time_s for r in results]),
+                         "contacts_median": _median([sum(m.status == "contact" for m in r.motions) for r in results])})
+    return rows
+
+
+def format_rows(rows: list[dict]) -> str:
+    """A plain table of the rows (lists shown as percentages when they are fractions)."""
+    if not rows:
+        return "(no rows)"
+    columns = list(rows[0])
+
+    def cell(value):
+        if isinstance(value, list):
+            return " ".join(f"{100 * v:.0f}" for v in value)
+        if isinstance(value, float):
+            return "inf" if math.isinf(value) else f"{value:.4g}"
+        return "-" if value is None else str(value)
+
+    table = [columns] + [[cell(row[c]) for c in columns] for row in rows]
+    widths = [max(len(line[i]) for line in table) for i in range(len(columns))]
+    return "\n".join("  ".join(v.ljust(w) for v, w in zip(line, widths)) for line in table)

@@ -1,0 +1,140 @@
+"""The ``workbench scan``, ``workbench explore`` and ``workbench bench scan|viewpoints|explore``
+commands (registered by :mod:`workbench.cli`)."""
+
+from __future__ import annotations
+
+import math
+
+EXIT_OK, EXIT_INCOMPLETE = 0, 2
+BENCH_TARGETS = ("scan", "viewpoints", "explore")
+
+
+def add_parsers(commands) -> None:
+    scan = commands.add_parser(
+        "scan", help="plan a scene's scan trajectory (IK per pose, planned joins) and sense along it",
+        description="Exit codes: 0 every segment planned, 2 some segment could not be planned, 1 error.")
+    scan.add_argument("scene")
+    scan.add_argument("--planner", default="rdt-connect", help="planner for joins whose straight line is blocked")
+    scan.add_argument("--seed", type=int, default=0)
+    scan.add_argument("--segment-time-limit", type=float, default=2.0, help="seconds per join")
+    scan.add_argument("--always-plan", action="store_true", help="plan every join, even when the line is free")
+    scan.add_argument("--sensor", choices=["point", "ray", "bundle"], default="bundle")
+    scan.add_argument("--map", help="write the sensed voxel map to this .npz file")
+    scan.add_argument("--json", action="store_true")
+    scan.set_defaults(run=scan_command)
+
+    explore = commands.add_parser(
+        "explore", help="exploration loop: view-point candidates, next-best-view, scans, known C per iteration")
+    explore.add_argument("scene")
+    explore.add_argument("--method", default="M0", choices=["M0", "M1", "M2", "M3"])
+    explore.add_argument("--iterations", type=int, default=5)
+    explore.add_argument("--seed", type=int, default=0)
+    explore.add_argument("--score", default="mer", choices=["mer", "mpv"])
+    explore.add_argument("--candidates", type=int, default=200)
+    explore.add_argument("--visits", type=int, default=10)
+    explore.add_argument("--limit", type=float, help="M1-M3: distance limit, metric units (default none)")
+    explore.add_argument("--density", type=float, default=10.0, help="MER's Poisson density per cubic metre")
+    explore.add_argument("--sensor", choices=["point", "ray", "bundle"], default="bundle")
+    explore.add_argument("--voxel-size", type=float, default=0.05, help="metres")
+    explore.add_argument("--log-odds", action="store_true", help="probabilistic map update instead of the ideal one")
+    explore.add_argument("--map", help="write the final voxel map to this .npz file")
+    explore.add_argument("--json", action="store_true")
+    explore.set_defaults(run=explore_command)
+
+
+def _print_json(data) -> None:
+    from workbench.cli import _print_json as print_json
+
+    print_json(data)
+
+
+def _write_map(path: str | None, grid) -> None:
+    if path:
+        from workbench.paths import atomic_write
+
+        atomic_write(path, grid.to_bytes())
+
+
+def scan_command(args) -> int:
+    from workbench.exploration.sensors import Sensor, sensor_pose
+    from workbench.exploration.scan import run_scan
+    from workbench.exploration.voxels import scene_map
+    from workbench.scenes.files import load_scene
+    from workbench.scenes.world import build_world, obstacle_from_spec
+
+    world = build_world(load_scene(args.scene))
+    scene = world.scene
+    truth = world.checker.obstacles() + [obstacle_from_spec(o, scene.folder) for o in scene.hidden_obstacles]
+    grid = scene_map(scene, world.checker.obstacles(), truth[len(world.checker.obstacles()):])
+    sensor = Sensor(args.sensor)
+
+    def sense(q):
+        pose = sensor_pose(world.robot, world.base_pose, q, sensor.link)
+        return {"changed": int(len(grid.integrate(sensor.observe(pose, truth, grid))))}
+
+    result = run_scan(world, planner=args.planner, seed=args.seed, segment_time_limit=args.segment_time_limit,
+                      direct_first=not args.always_plan, sense=sense)
+    result.map_summary = grid.summary()
+    _write_map(args.map, grid)
+    data = result.to_dict()
+    complete = all(s.status == "success" for s in result.segments)
+    if args.json:
+        _print_json(data)
+    else:
+        planned = sum(s.method != "direct" for s in result.segments)
+        print(f"{scene.name}: {data['reached']} of {data['poses']} poses reached, {len(data['skipped'])} skipped; "
+              f"{len(result.segments)} joins ({planned} planned by {args.planner}, the rest straight lines) in "
+              f"{1000 * result.planning_time_s:.1f} ms, path length {result.path_length:.1f} units, "
+              f"{result.collision_checks} collision checks; IK {result.ik_time_s:.2f} s, "
+              f"sensing {1000 * result.sensing_time_s:.1f} ms")
+        for pose in data["skipped"]:
+            x, y, z = pose["position"]
+            print(f"  skipped pose {pose['index']:3d} at ({x:.3f}, {y:.3f}, {z:.3f}): {pose['reason']}")
+        failed = [s for s in result.segments if s.status != "success"]
+        for segment in failed:
+            print(f"  join {segment.source} -> {segment.target}: {segment.status}")
+        counts = grid.counts()
+        print(f"  map: {counts['free']} free, {counts['occupied']} occupied, {counts['unknown']} unknown voxels "
+              f"of {grid.voxel_size:g} m")
+    return EXIT_OK if complete else EXIT_INCOMPLETE
+
+
+def explore_command(args) -> int:
+    from workbench.exploration.loop import ExploreOptions, explore
+    from workbench.exploration.sensors import Sensor
+    from workbench.scenes.files import load_scene
+    from workbench.scenes.world import build_world
+
+    options = ExploreOptions(method=args.method, iterations=args.iterations, seed=args.seed, score=args.score,
+                             candidates=args.candidates, visits=args.visits, density=args.density,
+                             limit=math.inf if args.limit is None else args.limit, voxel_size=args.voxel_size,
+                             log_odds=args.log_odds, sensor=Sensor(args.sensor))
+    result = explore(build_world(load_scene(args.scene)), options)
+    _write_map(args.map, result.mapped.grid)
+    if args.json:
+        _print_json(result.to_dict())
+        return EXIT_OK
+    print(f"{result.scene}: {args.method} with {args.score.upper()}, {args.iterations} iterations, seed {args.seed}, "
+          f"{result.time_s:.1f} s")
+    print("iteration  known C  known volume  occupied  candidates (samples)  visited  time")
+    for r in result.iterations:
+        print(f"{r.iteration:9d}  {100 * r.known_fraction:6.1f}%  {r.known_volume_m3:9.3f} m3  {r.occupied_voxels:8d}  "
+              f"{r.candidates:10d} ({r.candidate_samples:7d})  {r.visited:7d}  {r.time_s:5.2f} s")
+    return EXIT_OK
+
+
+def bench_command(args) -> int:
+    from workbench.exploration.bench import bench_explore, bench_scan, bench_viewpoints, format_rows
+
+    target, scenes = args.targets[0], args.targets[1:] or None
+    if target == "scan":
+        rows = bench_scan(scenes, args.planner, runs=args.runs)
+    elif target == "viewpoints":
+        rows = bench_viewpoints(scenes, runs=args.runs)
+    else:
+        rows = bench_explore(scenes, runs=args.runs)
+    if args.json:
+        _print_json(rows)
+    else:
+        print(format_rows(rows))
+    return EXIT_OK
