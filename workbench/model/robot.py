@@ -4,7 +4,8 @@ Any URDF loads (revolute, continuous, prismatic, fixed and mimic joints; trees, 
 chains). The configuration vector holds the *planned* joints: actuated, not mimic, not locked.
 Its order is the URDF's joint order unless the groups file gives ``joint_order``.
 
-Groups file: ``<stem>.yaml`` next to the URDF (or ``<stem>.srdf``)::
+Groups file: ``<stem>.yaml`` next to the URDF, or ``<stem>.srdf`` as MoveIt writes it (see
+:mod:`workbench.model.srdf`)::
 
     version: 1
     metric_unit: 0.01          # metres per unit of the C-space metric
@@ -37,6 +38,7 @@ import yourdfpy
 
 from workbench.model.kinematics import KinematicArrays, KinematicsError, forward_kinematics, reference_fk
 from workbench.model.shapes import LinkShape, Shape
+from workbench.model.srdf import SrdfError, apply_srdf, passive_rest_values, read_srdf
 from workbench.paths import ROBOTS_DIR
 
 
@@ -80,6 +82,10 @@ class Robot:
     resolution: float = 1.0
     weight_overrides: dict[str, float] = field(default_factory=dict)
     groups_path: Path | None = None        # the groups YAML or SRDF read, if any
+    end_effectors: dict[str, dict[str, str]] = field(default_factory=dict)   # SRDF end effectors
+    tool_link: str | None = None           # the link IK and the GUI use as the tool (SRDF end effector)
+    virtual_joint: dict[str, str] | None = None
+    load_warnings: list[str] = field(default_factory=list)
 
     # ------------------------------------------------------------------ loading
     @classmethod
@@ -214,6 +220,11 @@ def _build_robot(urdf: yourdfpy.URDF, path: Path, meta: dict) -> Robot:
     for name in locked:
         if name not in joints:
             raise RobotModelError(f"locked joint {name!r} is not a joint of {path.name}")
+    if "srdf" in meta:   # passive joints are not planned: they rest at zero, clipped into their limits
+        try:
+            locked.update({k: v for k, v in passive_rest_values(meta["srdf"], joints).items() if k not in locked})
+        except SrdfError as error:
+            raise RobotModelError(str(error)) from error
     planned = [j.name for j in urdf.robot.joints if j.type != "fixed" and j.mimic is None and j.name not in locked]
     order = meta.get("joint_order")
     if order:
@@ -284,7 +295,8 @@ def _resolve_mesh(filename: str, urdf_path: Path, link: str) -> Path:
     """package://, file:// and relative mesh paths; a clear error names a missing mesh.
 
     ``package://pkg/rel`` is looked up in every folder above the URDF that is named ``pkg``
-    or contains ``pkg``, then in ``ROS_PACKAGE_PATH``.
+    or contains ``pkg``, then in ``ROS_PACKAGE_PATH``, then as any trailing part of ``rel``
+    below the URDF's folder (a robot copied out of its ROS package with its meshes).
     """
     tried: list[Path] = []
     if filename.startswith("package://"):
@@ -295,6 +307,8 @@ def _resolve_mesh(filename: str, urdf_path: Path, link: str) -> Path:
             if folder.name == package:
                 tried.append(folder / relative)
             tried.append(folder / package / relative)
+        parts = Path(relative).parts
+        tried += [urdf_path.parent.joinpath(*parts[i:]) for i in range(1, len(parts))]
     elif filename.startswith("file://"):
         tried.append(Path(filename[len("file://"):]))
     else:
@@ -375,7 +389,10 @@ def _read_groups_file(path: Path) -> dict:
     if not path.is_file():
         raise RobotModelError(f"groups file not found: {path}")
     if path.suffix.lower() == ".srdf":
-        return _read_srdf(path)
+        try:
+            return {"srdf": read_srdf(path)}
+        except SrdfError as error:
+            raise RobotModelError(str(error)) from error
     try:
         data = yaml.safe_load(path.read_text()) or {}
     except yaml.YAMLError as error:
@@ -387,23 +404,12 @@ def _read_groups_file(path: Path) -> dict:
     return data
 
 
-def _read_srdf(path: Path) -> dict:
-    try:
-        root = ElementTree.parse(path).getroot()
-    except ElementTree.ParseError as error:
-        raise RobotModelError(f"malformed SRDF {path.name}: {error}") from error
-    groups = {
-        group.get("name"): [joint.get("name") for joint in group.findall("joint")]
-        for group in root.findall("group")
-    }
-    allowed = [[d.get("link1"), d.get("link2")] for d in root.findall("disable_collisions")]
-    states = {}
-    for state in root.findall("group_state"):
-        states[state.get("name")] = {j.get("name"): float(j.get("value")) for j in state.findall("joint")}
-    return {"groups": groups, "allowed_collisions": allowed, "named_configurations": states}
-
-
 def _apply_groups(robot: Robot, meta: dict, path: Path) -> None:
+    if "srdf" in meta:
+        try:
+            robot.load_warnings.extend(apply_srdf(robot, meta["srdf"]))
+        except SrdfError as error:
+            raise RobotModelError(str(error)) from error
     for name, joints in (meta.get("groups") or {}).items():
         if not isinstance(joints, list):
             raise RobotModelError(f"group {name!r} in the groups file of {path.name} must be a list of joint names")
