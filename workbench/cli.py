@@ -116,6 +116,60 @@ def cmd_analyse(args) -> int:
     return EXIT_OK
 
 
+def cmd_roadmap(args) -> int:
+    from workbench.scenes.files import load_scene
+    from workbench.scenes.world import build_world
+    from workbench.tasks import roadmaps
+
+    if args.action == "info":
+        info = roadmaps.read_roadmap(args.target).info()
+        if args.json:
+            _print_json(info)
+        else:
+            print(f"{args.target}: {info['planner']} roadmap, {info['vertices']} vertices, {info['edges']} edges, "
+                  f"{info['components']} components, {info['samples']} samples, {len(info['active_joints'])} active "
+                  f"joints, built in {info['build_time_s']:.2f} s; keep-out {info['keep_out']}")
+            for note in info["notes"]:
+                print(f"  {note}")
+        return EXIT_OK
+    world = build_world(load_scene(args.target))
+    if args.action == "build":
+        keep_out, intermediate = roadmaps.scene_roadmap_settings(world)
+        active = world.active_indices(_joint_list(args.group)) if args.group else None
+        stored = roadmaps.build_roadmap(world, args.planner, active, keep_out=keep_out, intermediate=intermediate,
+                                        samples=args.samples, time_limit=args.time_limit or 600.0, seed=args.seed)
+        path = roadmaps.save_roadmap(stored, args.output or f"{world.scene.name}.roadmap.npz")
+        info = stored.info()
+        if args.json:
+            _print_json({**info, "path": str(path)})
+        else:
+            print(f"wrote {path}: {info['vertices']} vertices, {info['edges']} edges, {info['components']} components "
+                  f"in {info['build_time_s']:.2f} s")
+        return EXIT_OK
+    import workbench
+    from workbench.planning.problem import Status
+
+    if args.roadmap is None:
+        raise ValueError("roadmap query needs a roadmap file: workbench roadmap query SCENE ROADMAP")
+    stored = roadmaps.load_roadmap(args.roadmap, world, revalidate=args.revalidate)
+    problem = workbench.problem_from_scene(world, args.task, args.seed)
+    result = stored.query(world, problem.start, problem.goal if problem.goal is not None else problem.goals[0],
+                          time_limit=args.time_limit or 5.0, seed=args.seed)
+    data = result.to_dict()
+    if args.json:
+        _print_json({**data, "notes": stored.notes})
+    else:
+        print(f"{data['planner']} (stored roadmap): {data['status']} in {1000 * data['planning_time_s']:.2f} ms, "
+              f"path length {data['path_length']:.1f} units, {data['collision_checks']} collision checks")
+        for note in stored.notes:
+            print(f"  {note}")
+    return EXIT_OK if result.status is Status.SUCCESS else EXIT_NO_PATH
+
+
+def _joint_list(text: str):
+    return [name.strip() for name in text.split(",")] if "," in text else text
+
+
 def cmd_schema(args) -> int:
     from workbench.scenes.schema import scene_json_schema
 
@@ -175,6 +229,12 @@ def cmd_bench(args) -> int:
     if written and not args.json:
         print("wrote " + ", ".join(written))
     return EXIT_OK
+
+
+def _positive(text: str) -> int:
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive whole number")
+    return int(text)
 
 
 def _port(text: str) -> int:
@@ -278,6 +338,27 @@ def build_parser() -> argparse.ArgumentParser:
     analyse.add_argument("--json", action="store_true")
     analyse.set_defaults(run=cmd_analyse)
 
+    roadmap = commands.add_parser(
+        "roadmap", help="stored roadmaps of a scene's static obstacles: build, query, info",
+        description="build SCENE: a roadmap over the static obstacles, clear of the keep-out volumes and with the "
+                    "intermediate configurations of extensions.roadmap (and the tasks' via configurations), saved "
+                    "with a fingerprint. query SCENE ROADMAP: plan the scene's problem (or --task) on it; a roadmap "
+                    "whose fingerprint no longer matches is refused (--revalidate re-checks it against the changed "
+                    "obstacles). info ROADMAP: what a file holds.")
+    roadmap.add_argument("action", choices=["build", "query", "info"])
+    roadmap.add_argument("target", help="scene (build, query) or roadmap file (info)")
+    roadmap.add_argument("roadmap", nargs="?", help="roadmap file (query)")
+    roadmap.add_argument("--output", help="roadmap file to write (build; default SCENE.roadmap.npz)")
+    roadmap.add_argument("--planner", default="prm-visibility", choices=["prm-visibility", "prm-classic", "prm-star"])
+    roadmap.add_argument("--samples", type=int, default=2000, help="samples drawn while building")
+    roadmap.add_argument("--group", help="joint group or comma-separated joints (default: the scene's)")
+    roadmap.add_argument("--task", help="query: one of the scene's tasks")
+    roadmap.add_argument("--revalidate", action="store_true", help="query: re-check a stale roadmap")
+    roadmap.add_argument("--time-limit", type=float, help="seconds (build: default 600; query: default 5)")
+    roadmap.add_argument("--seed", type=int, default=0)
+    roadmap.add_argument("--json", action="store_true")
+    roadmap.set_defaults(run=cmd_roadmap)
+
     schema = commands.add_parser("schema", help="print a JSON Schema")
     schema.add_argument("what", choices=["scene"])
     schema.set_defaults(run=cmd_schema)
@@ -290,9 +371,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "collision checker against plain python-fcl.")
     bench.add_argument("targets", nargs="+", help="scene names/files, 'checker', 'world' (editing the collision world, voxels) or 'load' (the API load test)")
     bench.add_argument("--planner", action="append", help="planner (repeatable), default rdt-connect")
-    bench.add_argument("--runs", type=int, default=20)
+    bench.add_argument("--runs", type=_positive, default=20)
     bench.add_argument("--time-limit", type=float, help="seconds per run (default: the scene's)")
-    bench.add_argument("--workers", type=int, help="processes (default: all cores)")
+    bench.add_argument("--workers", type=_positive, help="processes (default: all cores)")
     bench.add_argument("--compare-ompl", action="store_true", help="also run OMPL's RRTConnect and PRM")
     bench.add_argument("--output", help="write STEM.json, STEM.csv, STEM.summary.csv and OMPL's STEM.log")
     bench.add_argument("--configurations", type=int, default=1000, help="batch size (checker)")
@@ -331,7 +412,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)
-    except (RobotModelError, SceneError, ValueError) as error:
+    except (RobotModelError, SceneError, ValueError, OSError) as error:  # OSError: an unwritable --output
         print(f"error: {error}", file=sys.stderr)
         return EXIT_ERROR
 

@@ -7,10 +7,11 @@ limit and statistics of the planner's own time (all problems, and those whose st
 is blocked), of the whole ``solve`` (shortcut and re-validation included), of path length and
 of collision checks. Times are planner times unless marked "solve".
 
-``--observer`` also plans every problem a second time with a growth observer subscribed (one
-that keeps every batch, as a viewer would), alternating the order, and reports the median
-planner time with and without it and the median of the per-problem ratios: the plans are
-identical, so the difference is the observer's cost.
+``--observer`` plans every problem :data:`OBSERVER_REPEATS` times without and as often with a
+growth observer subscribed (one that keeps every batch, as a viewer would), alternating, keeps
+each problem's fastest run of either kind (the least disturbed by the shared machine) and
+reports the median planner time with and without it and the median of the per-problem
+ratios: the plans are identical, so the difference is the observer's cost.
 """
 
 from __future__ import annotations
@@ -66,6 +67,9 @@ def _stats(values: list[float]) -> dict:
             "median": float(np.median(array)), "std": float(array.std())}
 
 
+OBSERVER_REPEATS = 5
+
+
 class _KeepBatches:
     """A subscriber that keeps what it is sent, like a viewer's queue."""
 
@@ -98,19 +102,20 @@ def run_planner_benchmark(planners=("rdt-connect",), bidirectional=(True,), prob
         for both_ways in (bidirectional if name in TREE_PLANNERS else (True,)):
             label = name if name not in TREE_PLANNERS else f"{name} {'bi' if both_ways else 'uni'}"
             runs, watched = [], []
-            for index, problem in enumerate(problem_set):
+            for problem in problem_set:
                 def run(subscriber=None):
                     return solve(space, checker, problem, name, bidirectional=both_ways, time_limit=time_limit,
                                  shortcut=shortcut, observer=subscriber)
 
                 if not observer:
                     runs.append(run())
-                elif index % 2:
-                    runs.append(run())
-                    watched.append(run(_KeepBatches()))
-                else:
-                    watched.append(run(_KeepBatches()))
-                    runs.append(run())
+                    continue
+                plain, seen = [], []
+                for _ in range(OBSERVER_REPEATS):
+                    plain.append(run())
+                    seen.append(run(_KeepBatches()))
+                runs.append(min(plain, key=lambda r: r.details["planner_time_s"]))
+                watched.append(min(seen, key=lambda r: r.details["planner_time_s"]))
             solved = [run for run in runs if run.solved]
             blocked = [run for run, free in zip(runs, straight_free) if not free]
             results[label] = {

@@ -91,59 +91,50 @@ class GrowthRecorder:
 
     def _reset(self) -> None:
         self._first = self.vertices_total
-        self._count = 0
-        self._vertices = np.empty((self.batch, self.dof))
-        self._trees = np.empty(self.batch, dtype=np.int64)
-        self._parents = np.empty(self.batch, dtype=np.int64)
-        self._samples = np.empty(self.batch, dtype=np.int64)
-        self._edges = np.empty((self.batch, 2), dtype=np.int64)
-        self._edge_count = 0
+        self._vertices: list[np.ndarray] = []
+        self._trees: list[int] = []
+        self._parents: list[int] = []
+        self._samples: list[int] = []
+        self._edges: list[int] = []  # flat: a0, b0, a1, b1, ...
 
-    def vertex(self, q: np.ndarray, tree: int, parent: int, samples: int) -> int:
-        """Record a new vertex; returns its global id."""
+    def vertex(self, q: np.ndarray, tree: int, parent: int, samples: Callable[[], int]) -> int:
+        """Record a new vertex (``q`` must not change afterwards; ``samples()``: the samples
+        drawn so far, asked only while observed); returns its global id."""
         vertex_id = self.vertices_total
         self.vertices_total += 1
-        if self.observer is not None:
-            k = self._count
-            self._vertices[k] = q
-            self._trees[k] = tree
-            self._parents[k] = parent
-            self._samples[k] = samples
-            self._count = k + 1
-            if parent >= 0:
-                self._add_edge(parent, vertex_id)
-            if self._count + self._edge_count >= self.batch or self._count == self.batch:
-                self.flush()
-        elif parent >= 0:
+        if parent >= 0:
             self.edges_total += 1
+        if self.observer is None:
+            return vertex_id
+        self._vertices.append(q)
+        self._trees.append(tree)
+        self._parents.append(parent)
+        self._samples.append(samples())
+        if parent >= 0:
+            self._edges += (parent, vertex_id)
+        if len(self._vertices) + len(self._edges) // 2 >= self.batch:
+            self.flush()
         return vertex_id
 
     def edge(self, a: int, b: int) -> None:
         """Record an edge between the global ids ``a`` and ``b`` (not a tree edge)."""
-        if self.observer is None:
-            self.edges_total += 1
-            return
-        self._add_edge(a, b)
-        if self._count + self._edge_count >= self.batch:
-            self.flush()
-
-    def _add_edge(self, a: int, b: int) -> None:
-        if self._edge_count == len(self._edges):
-            self._edges = np.concatenate([self._edges, np.empty_like(self._edges)])
-        self._edges[self._edge_count] = (a, b)
-        self._edge_count += 1
         self.edges_total += 1
+        if self.observer is None:
+            return
+        self._edges += (a, b)
+        if len(self._vertices) + len(self._edges) // 2 >= self.batch:
+            self.flush()
 
     def flush(self) -> None:
         """Hand the buffered additions to the observer (nothing without one or without news)."""
-        if self.observer is None or (self._count == 0 and self._edge_count == 0):
+        if self.observer is None or not (self._vertices or self._edges):
             return
-        k, m = self._count, self._edge_count
-        counters = {"vertices": self.vertices_total, "edges": self.edges_total,
-                    "elapsed_s": time.perf_counter() - self.started, **self.counters()}
-        batch = GrowthBatch(self._first, self._vertices[:k].copy(), self._trees[:k].copy(),
-                            self._parents[:k].copy(), self._edges[:m].copy(), counters, self._samples[:k].copy())
-        self._first = self.vertices_total
-        self._count = 0
-        self._edge_count = 0
+        counters = self.counters()
+        counters.update(vertices=self.vertices_total, edges=self.edges_total,
+                        elapsed_s=time.perf_counter() - self.started)
+        batch = GrowthBatch(self._first, np.array(self._vertices, dtype=float).reshape(-1, self.dof),
+                            np.array(self._trees, dtype=np.int64), np.array(self._parents, dtype=np.int64),
+                            np.array(self._edges, dtype=np.int64).reshape(-1, 2), counters,
+                            np.array(self._samples, dtype=np.int64))
+        self._reset()
         self.observer(batch)

@@ -76,7 +76,7 @@ class Roadmap:
         self.query.append(query)
         self.index.add(q)
         self.sets.add()
-        self.ids.append(self._recorder.vertex(q, n, -1, self._samples()))
+        self.ids.append(self._recorder.vertex(self.vertices[n], n, -1, self._samples))
         return n
 
     def add_edge(self, a: int, b: int, length: float) -> None:
@@ -139,6 +139,39 @@ class Roadmap:
                     came_from[u] = v
                     heapq.heappush(frontier, (candidate + float(heuristic[u]), u))
         return [], -1
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """The roadmap without its query vertices as plain arrays (neighbours in compressed
+        rows, in their insertion order, so a restored roadmap searches exactly alike)."""
+        if any(self.query):
+            raise ValueError("remove the query vertices first (clear_query)")
+        n = len(self)
+        counts = np.array([len(edges) for edges in self.neighbors], dtype=np.int64)
+        targets = np.array([u for edges in self.neighbors for u in edges], dtype=np.int64)
+        lengths = np.array([d for edges in self.neighbors for d in edges.values()], dtype=float)
+        return {"vertices": self.vertices[:n].copy(), "guard": np.asarray(self.guard, dtype=bool),
+                "offsets": np.concatenate([[0], np.cumsum(counts)]), "targets": targets, "lengths": lengths}
+
+    @classmethod
+    def from_arrays(cls, weights: np.ndarray, arrays: dict[str, np.ndarray]) -> "Roadmap":
+        """The roadmap :meth:`to_arrays` described."""
+        vertices = np.asarray(arrays["vertices"], dtype=float)
+        roadmap = cls(weights, vertices.shape[1])
+        roadmap.vertices = np.empty((max(256, 2 * len(vertices)), vertices.shape[1]))
+        roadmap.vertices[:len(vertices)] = vertices
+        offsets, targets, lengths = arrays["offsets"], arrays["targets"], arrays["lengths"]
+        roadmap.neighbors = [dict(zip(targets[offsets[v]:offsets[v + 1]].tolist(),
+                                      lengths[offsets[v]:offsets[v + 1]].tolist())) for v in range(len(vertices))]
+        roadmap.guard = [bool(g) for g in arrays["guard"]]
+        roadmap.query = [False] * len(vertices)
+        roadmap.ids = list(range(len(vertices)))
+        roadmap.index.add_batch(vertices)
+        roadmap.sets = UnionFind(len(vertices))
+        for a, edges in enumerate(roadmap.neighbors):
+            for b in edges:
+                if a < b:
+                    roadmap.sets.union(a, b)
+        return roadmap
 
     def edges(self) -> np.ndarray:
         pairs = [(a, b) for a, edges in enumerate(self.neighbors) for b in edges if a < b]
@@ -226,6 +259,32 @@ class PRM:
         while not self.building_complete and not termination:
             self._grow(termination, lambda: False)
         self.recorder.flush()
+
+    def add_configurations(self, configurations: np.ndarray, termination: Termination) -> list[int]:
+        """Add chosen configurations (e.g. a task's intermediate configurations) as permanent
+        roadmap vertices, connected by the planner's query rule; call after :meth:`construct`
+        or :meth:`adopt`. Configurations in collision are skipped. Returns the new vertices."""
+        self._start_run()
+        added = []
+        for q in np.atleast_2d(np.asarray(configurations, dtype=float)):
+            if termination or not self.checker.is_valid(q):
+                continue
+            vertex = self._connect_query(q, termination)
+            self.roadmap.query[vertex] = False
+            added.append(vertex)
+        self.recorder.flush()
+        return added
+
+    def adopt(self, roadmap: Roadmap, active_joints: np.ndarray, base: np.ndarray, samples_drawn: int,
+              seed: int = 0) -> None:
+        """Take over a roadmap built earlier (a stored one) for ``active_joints`` with the
+        inactive joints at ``base``'s values; later queries use it as if this planner had built it."""
+        self.clear()
+        roadmap._recorder, roadmap._samples = self.recorder, lambda: self.samples_drawn
+        self.roadmap = roadmap
+        self.recorder.vertices_total = max(self.recorder.vertices_total, max(roadmap.ids, default=-1) + 1)
+        self._prepare(np.asarray(active_joints, dtype=np.int64), np.asarray(base, dtype=float), seed)
+        self.samples_drawn = int(samples_drawn)
 
     # ------------------------------------------------------------------ query
     def solve(self, problem: Problem, termination: Termination) -> PlanResult:

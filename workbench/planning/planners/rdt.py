@@ -59,8 +59,8 @@ class Tree:
         self.parent.append(parent)
         self.root_of.append(n if parent < 0 else self.root_of[parent])
         self.index.add(q)
-        self.ids.append(self._recorder.vertex(q, self.tree_id, self.ids[parent] if parent >= 0 else -1,
-                                              self._samples()))
+        self.ids.append(self._recorder.vertex(self.vertices[n], self.tree_id, self.ids[parent] if parent >= 0 else -1,
+                                              self._samples))
         return n
 
     def nearest(self, q: np.ndarray) -> int:
@@ -108,6 +108,7 @@ class RDT:
         self.trees: list[Tree] = []
         self.iterations = 0
         self._streams: list[SampleStream] = []
+        self._distinct_streams: list[SampleStream] = []
         self._checks_before = 0
         self.recorder = GrowthRecorder(space.dof, self.options.observer_batch, self._counters)
 
@@ -137,7 +138,7 @@ class RDT:
     def _start_run(self, problem: Problem) -> None:
         self.trees = []
         self.iterations = 0
-        self._streams = []
+        self._streams = self._distinct_streams = []
         self._checks_before = self.checker.counter.configurations
         self.recorder.restart(self.observer)
 
@@ -147,8 +148,7 @@ class RDT:
         return tree
 
     def _samples_drawn(self) -> int:
-        unique = {id(stream): stream for stream in self._streams}
-        return sum(stream.drawn for stream in unique.values())
+        return sum(stream.drawn for stream in self._distinct_streams)
 
     def _counters(self) -> dict:
         return {"samples": self._samples_drawn(), "iterations": self.iterations,
@@ -161,10 +161,12 @@ class RDT:
         covers half of the first joint's range. A sampler object is shared by all trees."""
         batch = self.options.sample_batch
         if not isinstance(self.sampler, str):
-            stream = SampleStream(self.sampler, batch)
-            return [stream] * count
-        return [SampleStream(make_sampler(self.sampler, self.space, problem.active_joints, problem.start,
-                                          problem.seed + tree), batch) for tree in range(count)]
+            streams = [SampleStream(self.sampler, batch)] * count
+        else:
+            streams = [SampleStream(make_sampler(self.sampler, self.space, problem.active_joints, problem.start,
+                                                 problem.seed + tree), batch) for tree in range(count)]
+        self._distinct_streams = list({id(stream): stream for stream in streams}.values())
+        return streams
 
     # ------------------------------------------------------------------ the loop
     def solve(self, problem: Problem, termination: Termination) -> PlanResult:
