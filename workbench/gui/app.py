@@ -27,6 +27,7 @@ class GuiPortError(RuntimeError):
 def port_taken_message(host: str, port: int) -> str | None:
     """Why the 3D workbench cannot listen on ``host:port``, or None when it can."""
     with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as viser's own listener: TIME_WAIT is no conflict
         try:
             probe.bind((host, port))
         except OSError as error:
@@ -88,7 +89,7 @@ class WorkbenchGui:
         links = world.robot.fk(self.workspace.start[None, :], world.base_pose)[0, :, :3, 3]
         centre = links.mean(axis=0)
         self.server.initial_camera.look_at = tuple(centre)
-        self.server.initial_camera.position = tuple(centre + (-2.2, -2.6, 1.6))
+        self.server.initial_camera.position = tuple(centre + (-1.6, -2.0, 1.1))
 
     def stop(self) -> None:
         for panel in self.panels:

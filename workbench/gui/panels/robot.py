@@ -109,8 +109,7 @@ class RobotPanel(Panel):
 
     def _show_indicator(self) -> None:
         contacts = self.workspace.contacts()
-        mark = "🟢" if contacts.valid else "🔴"
-        self.indicator.content = f"{mark} **Shown pose:** {contacts.describe()}"
+        self.indicator.content = f"**Shown pose: {contacts.describe()}**"
 
     def _set(self, which: str, event) -> None:
         q = self.workspace.q

@@ -93,11 +93,11 @@ class ScenePanel(Panel):
             return
         self._guard(lambda: self.workspace.save_as(name), event, f"saved as {name}")
 
-    def _guard(self, action, event, done: str) -> bool:
+    def _guard(self, action, event, done: str, what: str = "") -> bool:
         try:
             action()
         except (EditError, ValueError, KeyError) as error:
-            self.report(str(error), error=True, event=event)
+            self.report(f"{what}: {error}" if what else str(error), error=True, event=event)
             self._show_selected()
             return False
         self.report(done)
@@ -209,7 +209,7 @@ class ScenePanel(Panel):
                 if obstacle["name"] == name:
                     change(obstacle)
 
-        return self._guard(lambda: self.workspace.edit(apply), event, f"changed {name}")
+        return self._guard(lambda: self.workspace.edit(apply), event, f"changed {name}", what=f"obstacle {name}")
 
     def _on_gizmo(self, event) -> None:
         if event.client is None or self.selected is None:

@@ -1,0 +1,96 @@
+"""A live ``workbench serve`` (API and 3D workbench on free loopback ports, its own data
+directory) and Debian's chromium driven by Playwright, for the browser tests of the GUI.
+Screenshots go to ``$WORKBENCH_TEST_ARTEFACTS/gui`` (default: pytest's temporary folder)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import httpx
+import pytest
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                  "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
+START_S = 120.0  # a cold start compiles the kernels (longer on a busy machine)
+
+
+def free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+class LiveServer:
+    """``workbench serve`` in a subprocess; ``url`` (API) and ``gui_url`` (3D workbench)."""
+
+    def __init__(self, data_dir: Path, scene: str = "kr16_cell_pillar"):
+        self.port, self.gui_port = free_port(), free_port()
+        self.url, self.gui_url = f"http://127.0.0.1:{self.port}", f"http://127.0.0.1:{self.gui_port}"
+        self.log = data_dir / "serve.log"
+        data_dir.mkdir(parents=True, exist_ok=True)
+        env = dict(os.environ, NUMBA_NUM_THREADS="1")
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "workbench.cli", "serve", "--port", str(self.port), "--gui-port", str(self.gui_port),
+             "--data-dir", str(data_dir / "data"), "--scene", scene, "--jobs", "1", "--log-level", "warning"],
+            stdout=self.log.open("w"), stderr=subprocess.STDOUT, env=env)
+
+    def wait_ready(self) -> None:
+        deadline = time.monotonic() + START_S
+        while time.monotonic() < deadline:
+            if self.process.poll() is not None:
+                raise RuntimeError(f"workbench serve exited ({self.process.returncode}):\n{self.log.read_text()}")
+            try:
+                health = httpx.get(self.url + "/api/health", timeout=2).json()
+                if health["gui"]["running"] and health["engine"]["workers_ready"] >= 1:
+                    return
+            except (httpx.HTTPError, KeyError, ValueError):
+                pass
+            time.sleep(0.5)
+        raise RuntimeError(f"workbench serve did not become ready in {START_S:g} s:\n{self.log.read_text()}")
+
+    def stop(self) -> None:
+        self.process.terminate()
+        try:
+            self.process.wait(15)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            self.process.wait(5)
+
+
+@pytest.fixture(scope="module")
+def live_server(tmp_path_factory):
+    server = LiveServer(tmp_path_factory.mktemp("serve"))
+    try:
+        server.wait_ready()
+        yield server
+    finally:
+        server.stop()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    if not shutil.which(CHROMIUM):
+        if os.environ.get("CI"):
+            pytest.fail("chromium is missing: .ci/run installs it (apt-get install chromium)")
+        pytest.skip("Debian's chromium is not installed (apt-get install chromium)")
+    playwright_api = pytest.importorskip("playwright.sync_api")
+    with playwright_api.sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_FLAGS)
+        yield browser
+        browser.close()
+
+
+@pytest.fixture(scope="module")
+def artefacts(tmp_path_factory) -> Path:
+    root = os.environ.get("WORKBENCH_TEST_ARTEFACTS")
+    folder = Path(root) / "gui" if root else tmp_path_factory.mktemp("gui-screenshots")
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
