@@ -182,6 +182,15 @@ def cmd_bench(args) -> int:
 
     if args.targets[0] in BENCH_TARGETS:
         return bench_command(args)
+    if args.targets[0] in ("presets", "subdivided", "grasp", "roadmap"):
+        from workbench.tasks.experiments import format_rows, run
+
+        rows = run(args.targets[0], runs=args.runs, time_limit=args.time_limit or 10.0)
+        if args.json:
+            _print_json(rows)
+        else:
+            print(format_rows(rows))
+        return EXIT_OK
     if args.targets == ["world"]:
         from workbench.bench.world import format_report, run_world_benchmark
 
@@ -369,7 +378,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "runs every (scene, planner) N times with seeds seed, seed+1, ... on all cores. "
                     "Planner names may end in :bi or :uni. 'workbench bench checker' measures the "
                     "collision checker against plain python-fcl.")
-    bench.add_argument("targets", nargs="+", help="scene names/files, 'checker', 'world' (editing the collision world, voxels) or 'load' (the API load test)")
+    bench.add_argument("targets", nargs="+", help="scene names/files, 'checker', 'world' (editing the collision world, voxels), 'load' (the API load test), "
+                            "or a task-planning experiment: presets, subdivided, grasp, roadmap")
     bench.add_argument("--planner", action="append", help="planner (repeatable), default rdt-connect")
     bench.add_argument("--runs", type=_positive, default=20)
     bench.add_argument("--time-limit", type=float, help="seconds per run (default: the scene's)")

@@ -155,13 +155,24 @@ class StoredRoadmap:
               shortcut: bool = True) -> PlanResult:
         """Connect start and goal to the roadmap and search it; the path is re-validated in the
         full world (movable obstacles included)."""
-        problem = Problem(start, goal, active_joints=self.active_joints, seed=seed)
+        return self.solve(world, Problem(start, goal, active_joints=self.active_joints, seed=seed), time_limit,
+                          shortcut=shortcut)
+
+    def solve(self, world, problem: Problem, time_limit: float | None = 1.0, cancel=None, observer=None,
+              shortcut: bool = True) -> PlanResult:
+        """Plan ``problem`` (a goal or a goal set) on this roadmap; its active joints and the
+        start's inactive joint values must be the roadmap's."""
+        if not np.array_equal(problem.active_joints, self.active_joints):
+            raise RoadmapError(f"the problem's active joints differ from the roadmap's "
+                               f"({self.fingerprint['active_joints']})")
         inactive = problem.inactive_joints
         if not np.allclose(problem.start[inactive], self.base[inactive], atol=1e-9):
             raise RoadmapError("the start differs from the roadmap's inactive joint values")
-        result = solve(world.space, world.checker, problem, self.planner_for(world), time_limit=time_limit,
+        planner = self.planner_for(world)
+        planner.observer = observer
+        result = solve(world.space, world.checker, problem, planner, time_limit=time_limit, cancel=cancel,
                        shortcut=shortcut)
-        result.details["roadmap"] = {"vertices": self.vertices, "edges": self.edges}
+        result.details["roadmap"] = {"vertices": self.vertices, "edges": self.edges, "notes": list(self.notes)}
         return result
 
 
