@@ -6,7 +6,7 @@ import pytest
 from workbench.collision.checker import Obstacle
 from workbench.exploration.raycast import SEEN_FREE, SEEN_OCCUPIED
 from workbench.exploration.voxels import FREE, OCCUPIED, UNKNOWN, LogOddsModel, VoxelMap, scene_map
-from workbench.scenes.world import load_scene
+from workbench.scenes.files import load_scene
 
 
 def test_fill_box_takes_voxels_whose_centre_is_inside():

@@ -5,6 +5,8 @@
 - :func:`bench_viewpoints`: the time for ``count`` view-point candidates per method and
   distance limit in the exploration cells (the initial map).
 - :func:`bench_explore`: exploration runs per method: known-C fraction per iteration.
+- :func:`bench_sensing`: one map update after a scan (sensing, fusion, the checkers' voxel
+  layers), per sensor model.
 """
 
 from __future__ import annotations
@@ -17,10 +19,9 @@ import numpy as np
 
 from workbench.exploration.loop import ExploreOptions, explore, prepare
 from workbench.exploration.scan import run_scan, scan_configurations
-from workbench.exploration.sensors import Sensor, sensor_pose
+from workbench.exploration.sensors import MapSensing, Sensor, sensor_pose
 from workbench.exploration.viewpoints import generate_candidates
 from workbench.exploration.mapped_world import METHODS
-from workbench.exploration.voxels import scene_map
 from workbench.scenes.files import load_scene
 from workbench.scenes.world import build_world
 
@@ -47,13 +48,7 @@ def bench_scan(scenes=None, planners=None, runs: int = 20, direct_first: bool = 
         began = time.perf_counter()
         poses = scan_configurations(world, trajectory, start, joints)
         ik_time = time.perf_counter() - began
-        sensing = None
-        if sense:
-            grid = scene_map(world.scene, world.checker.obstacles(), [])
-            sensor = Sensor()
-            def sensing(q):
-                pose = sensor_pose(world.robot, world.base_pose, q, sensor.link)
-                return {"changed": len(grid.integrate(sensor.observe(pose, world.checker.obstacles(), grid)))}
+        sensing = MapSensing(world) if sense else None
         for planner in planners or SCAN_PLANNERS:
             results = [run_scan(world, trajectory, planner=planner, seed=seed, direct_first=direct_first,
                                 configurations=poses, sense=sensing) for seed in range(runs)]
@@ -124,3 +119,35 @@ def format_rows(rows: list[dict]) -> str:
     table = [columns] + [[cell(row[c]) for c in columns] for row in rows]
     widths = [max(len(line[i]) for line in table) for i in range(len(columns))]
     return "\n".join("  ".join(v.ljust(w) for v, w in zip(line, widths)) for line in table)
+
+
+def bench_sensing(scenes=None, scans: int = 50, seed: int = 0) -> list[dict]:
+    """One row per (scene, sensor model): median milliseconds of one scan at random free
+    configurations: the measurement (ray casting), the fusion into the map, and handing the
+    new states to the four collision checkers of the planning worlds."""
+    rows = []
+    for name in scenes or EXPLORE_SCENES[:1]:
+        for model in ("point", "ray", "bundle"):
+            options = ExploreOptions(sensor=Sensor(model))
+            mapped = prepare(build_world(load_scene(name)), options)
+            candidates = generate_candidates(mapped, "M0", scans, mapped.start, np.random.default_rng(seed))
+            timings = []
+            for candidate in candidates.candidates:
+                pose = sensor_pose(mapped.world.robot, mapped.world.base_pose, candidate.configuration, options.sensor.link)
+                began = time.perf_counter()
+                observed = mapped.sensor.observe(pose, mapped.truth, mapped.grid)
+                sensed = time.perf_counter()
+                changed = mapped.grid.integrate(observed)
+                fused = time.perf_counter()
+                mapped.refresh()
+                done = time.perf_counter()
+                timings.append((sensed - began, fused - sensed, done - fused, done - began, len(changed)))
+            timings = np.array(timings)
+            rows.append({"scene": name, "sensor": model, "scans": len(timings),
+                         "sense_ms": 1000 * float(np.median(timings[:, 0])),
+                         "fuse_ms": 1000 * float(np.median(timings[:, 1])),
+                         "checkers_ms": 1000 * float(np.median(timings[:, 2])),
+                         "total_ms": 1000 * float(np.median(timings[:, 3])),
+                         "total_max_ms": 1000 * float(timings[:, 3].max()),
+                         "changed_voxels_median": float(np.median(timings[:, 4]))})
+    return rows

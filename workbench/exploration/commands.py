@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 EXIT_OK, EXIT_INCOMPLETE = 0, 2
-BENCH_TARGETS = ("scan", "viewpoints", "explore")
+BENCH_TARGETS = ("scan", "scan:plan-all", "viewpoints", "explore", "sensing")
 
 
 def add_parsers(commands) -> None:
@@ -56,22 +56,15 @@ def _write_map(path: str | None, grid) -> None:
 
 
 def scan_command(args) -> int:
-    from workbench.exploration.sensors import Sensor, sensor_pose
     from workbench.exploration.scan import run_scan
-    from workbench.exploration.voxels import scene_map
+    from workbench.exploration.sensors import MapSensing, Sensor
     from workbench.scenes.files import load_scene
-    from workbench.scenes.world import build_world, obstacle_from_spec
+    from workbench.scenes.world import build_world
 
     world = build_world(load_scene(args.scene))
     scene = world.scene
-    truth = world.checker.obstacles() + [obstacle_from_spec(o, scene.folder) for o in scene.hidden_obstacles]
-    grid = scene_map(scene, world.checker.obstacles(), truth[len(world.checker.obstacles()):])
-    sensor = Sensor(args.sensor)
-
-    def sense(q):
-        pose = sensor_pose(world.robot, world.base_pose, q, sensor.link)
-        return {"changed": int(len(grid.integrate(sensor.observe(pose, truth, grid))))}
-
+    sense = MapSensing(world, Sensor(args.sensor))
+    grid = sense.grid
     result = run_scan(world, planner=args.planner, seed=args.seed, segment_time_limit=args.segment_time_limit,
                       direct_first=not args.always_plan, sense=sense)
     result.map_summary = grid.summary()
@@ -124,11 +117,13 @@ def explore_command(args) -> int:
 
 
 def bench_command(args) -> int:
-    from workbench.exploration.bench import bench_explore, bench_scan, bench_viewpoints, format_rows
+    from workbench.exploration.bench import bench_explore, bench_scan, bench_sensing, bench_viewpoints, format_rows
 
     target, scenes = args.targets[0], args.targets[1:] or None
-    if target == "scan":
-        rows = bench_scan(scenes, args.planner, runs=args.runs)
+    if target in ("scan", "scan:plan-all"):
+        rows = bench_scan(scenes, args.planner, runs=args.runs, direct_first=target == "scan")
+    elif target == "sensing":
+        rows = bench_sensing(scenes)
     elif target == "viewpoints":
         rows = bench_viewpoints(scenes, runs=args.runs)
     else:

@@ -22,12 +22,11 @@ import numpy as np
 
 from workbench.exploration.mapped_world import METHODS, MappedWorld
 from workbench.exploration.nbv import DEFAULT_DENSITY, SCORES, score_candidates, scoring_sensor
-from workbench.exploration.sensors import Sensor
+from workbench.exploration.sensors import Sensor, hidden_obstacles
 from workbench.exploration.viewpoints import generate_candidates
 from workbench.exploration.voxels import DEFAULT_VOXEL_SIZE, OCCUPIED, LogOddsModel, scene_map
 from workbench.planning.problem import Problem, Status
 from workbench.planning.solve import solve
-from workbench.scenes.world import obstacle_from_spec
 
 
 @dataclass
@@ -123,8 +122,7 @@ def prepare(world, options: ExploreOptions) -> MappedWorld:
     """The scene's map (regions, static voxels, the robot's start volume cleared) and the
     planning worlds over it; the sensor senses known and hidden obstacles."""
     scene = world.scene
-    known = world.checker.obstacles()
-    hidden = [obstacle_from_spec(spec, scene.folder) for spec in scene.hidden_obstacles]
+    known, hidden = world.checker.obstacles(), hidden_obstacles(world)
     grid = scene_map(scene, known, hidden, options.voxel_size, LogOddsModel() if options.log_odds else None)
     mapped = MappedWorld(world, grid, known + hidden, options.sensor)
     if not mapped.checker(options.method).is_valid(mapped.start):
@@ -146,8 +144,9 @@ def known_sample(world, count: int, seed: int) -> np.ndarray:
 def explore(world, options: ExploreOptions | None = None, observer: ExploreObserver | None = None,
             cancel: threading.Event | None = None, keep_maps: bool = False) -> ExplorationResult:
     """Run the exploration loop on ``world`` (a scene with an exploration region and hidden
-    obstacles). ``observer`` gets events: ``iteration`` (the report), ``candidates`` (their
-    configurations and scores) and ``visit`` (path, changed voxel indices). ``keep_maps``
+    obstacles). ``observer`` gets events: ``map`` (the initial grid, once), ``iteration`` (the
+    report), ``candidates`` (their configurations and scores) and ``visit`` (path, changed
+    voxel indices and their new states). ``keep_maps``
     stores the planning map of every motion (for independent checks)."""
     options = options or ExploreOptions()
     started = time.perf_counter()
@@ -165,6 +164,7 @@ def explore(world, options: ExploreOptions | None = None, observer: ExploreObser
         return IterationReport(iteration, float(mapped.is_known(probe).mean()), grid.known_volume(),
                                int(np.count_nonzero(grid.states[~grid.static] == OCCUPIED)))
 
+    emit({"type": "map", "grid": mapped.grid})
     reports = [report(0)]
     emit({"type": "iteration", "data": reports[0].to_dict()})
     motions: list[Motion] = []

@@ -84,9 +84,10 @@ def wrist_sphere_robot(robot, base_pose: np.ndarray):
 class MappedWorld:
     """A scene's world whose collision checkers follow a voxel map.
 
-    ``world`` is the scene's world (its checker becomes the M0/M1 planning checker);
-    ``truth`` the obstacles the sensor senses (known and hidden). :meth:`refresh` hands the
-    map's current states to every checker (``update_voxels``: no fcl objects rebuilt).
+    ``world`` is the scene's world (left as it is: the map's checkers are new ones with its
+    obstacles and padding); ``truth`` the obstacles the sensor senses (known and hidden).
+    :meth:`refresh` hands the map's current states to every checker (``update_voxels``: no
+    fcl objects rebuilt).
     """
 
     def __init__(self, world, grid: VoxelMap, truth: list[Obstacle], sensor: Sensor, clear_start: bool = True):
@@ -97,9 +98,10 @@ class MappedWorld:
         self.start = world.configuration(world.scene.start if world.scene.start is not None else "home", "start")
         if clear_start:
             self.clear_body(self.start)
-        self.counter = world.checker.counter
+        self.counter = CheckCounter()
         obstacles = world.checker.obstacles()
         padding = world.checker.padding
+        self.planning = CollisionChecker(robot, obstacles, padding=padding, base_pose=base, counter=self.counter)
         self.known = CollisionChecker(robot, [], padding=0.0, self_collision=False, base_pose=base)
         # the simulation's contact stop: M2/M3 let the sensor head into unknown space, where a
         # hidden obstacle may be; a motion that would touch one is not executed
@@ -111,11 +113,11 @@ class MappedWorld:
                                        counter=CheckCounter())
         origin, size = grid.origin, grid.voxel_size
         planning, known = grid.planning_states(), self._known_states()
-        world.checker.set_voxels(origin, size, planning, None)
+        self.planning.set_voxels(origin, size, planning, None)
         self.sensor_may_enter.set_voxels(origin, size, planning, {"arm"})
         self.sphere.set_voxels(origin, size, planning, {"arm"})
         self.known.set_voxels(origin, size, known, None)
-        self.checkers = {"M0": world.checker, "M1": world.checker, "M2": self.sensor_may_enter,
+        self.checkers = {"M0": self.planning, "M1": self.planning, "M2": self.sensor_may_enter,
                          "M3": AllValid(self.sensor_may_enter, self.sphere)}
         self.local = {method: LocalPlanner(world.space, checker) for method, checker in self.checkers.items()}
 
@@ -132,7 +134,7 @@ class MappedWorld:
 
     def refresh(self) -> None:
         planning = self.grid.planning_states()
-        self.world.checker.update_voxels(planning)
+        self.planning.update_voxels(planning)
         self.sensor_may_enter.update_voxels(planning)
         self.sphere.update_voxels(planning)
         self.known.update_voxels(self._known_states())

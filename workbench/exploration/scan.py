@@ -150,6 +150,7 @@ class ScanResult:
     planning_time_s: float = 0.0
     sensing_time_s: float = 0.0
     map_summary: dict | None = None
+    cancelled: bool = False
 
     @property
     def skipped(self) -> list[PoseConfiguration]:
@@ -173,19 +174,21 @@ class ScanResult:
             "ik_time_s": self.ik_time_s, "planning_time_s": self.planning_time_s,
             "sensing_time_s": self.sensing_time_s,
             "segments": [s.to_dict() for s in self.segments],
-            "path": self.path.tolist(), "stops": self.stops, "map": self.map_summary,
+            "path": self.path.tolist(), "stops": self.stops, "map": self.map_summary, "cancelled": self.cancelled,
         }
 
 
 def scan_configurations(world, trajectory: dict, start: np.ndarray, joints=None, seed: int = 0,
-                        attempts: int = 8) -> list[PoseConfiguration]:
-    """IK of every pose of ``trajectory``, each from the last reachable configuration."""
+                        attempts: int = 8, cancel=None) -> list[PoseConfiguration]:
+    """IK of every pose of ``trajectory``, each from the last reachable configuration (up to
+    the pose at which ``cancel`` is set)."""
     view = trajectory.get("view_direction", (1.0, 0.0, 0.0))
     link = trajectory.get("sensor_link", "tool0")
     previous, outcomes = np.asarray(start, dtype=float), []
     for index, position in enumerate(scan_poses(trajectory)):
-        aimed = previous.copy()
-        outcome = pose_configuration(world, sensor_target(position, view, link), aimed, joints, index,
+        if cancel is not None and cancel.is_set():
+            break
+        outcome = pose_configuration(world, sensor_target(position, view, link), previous, joints, index,
                                      seed + index, attempts)
         if outcome.configuration is not None:
             previous = outcome.configuration
@@ -219,7 +222,7 @@ ScanObserver = Callable[[dict], None]
 def run_scan(world, trajectory: dict | None = None, start: np.ndarray | None = None, goal: np.ndarray | None = None,
              planner: str = DEFAULT_PLANNER, seed: int = 0, segment_time_limit: float = 2.0, direct_first: bool = True,
              sense=None, observer: ScanObserver | None = None, ik_attempts: int = 8,
-             configurations: list[PoseConfiguration] | None = None) -> ScanResult:
+             configurations: list[PoseConfiguration] | None = None, cancel=None) -> ScanResult:
     """Scan a trajectory: IK per pose, plan start -> reachable poses -> goal, sense at each pose.
 
     ``trajectory``, ``start`` and ``goal`` default to the scene's (``extensions.scan_trajectory``;
@@ -228,7 +231,7 @@ def run_scan(world, trajectory: dict | None = None, start: np.ndarray | None = N
     A pose whose segment cannot be planned within ``segment_time_limit`` is skipped with the
     reason ``no path``. ``configurations`` reuses IK results (the benchmark times planning
     alone). ``observer`` gets one event per pose: index, reason, configuration, and the
-    sensing result.
+    sensing result. A set ``cancel`` event stops after the current pose (no goal segment).
     """
     scene = world.scene
     if trajectory is None:
@@ -244,7 +247,7 @@ def run_scan(world, trajectory: dict | None = None, start: np.ndarray | None = N
     joints = [world.robot.joint_names[i] for i in active]
     ik_started = time.perf_counter()
     if configurations is None:
-        configurations = scan_configurations(world, trajectory, start, joints, seed, ik_attempts)
+        configurations = scan_configurations(world, trajectory, start, joints, seed, ik_attempts, cancel)
     ik_time = time.perf_counter() - ik_started
     poses = [PoseConfiguration(p.index, p.position, p.configuration, p.reason) for p in configurations]
     result = ScanResult(scene.name, planner, start[None, :].copy(), [], poses, ik_time_s=ik_time)
@@ -262,6 +265,9 @@ def run_scan(world, trajectory: dict | None = None, start: np.ndarray | None = N
         return report
 
     for pose in poses:
+        if cancel is not None and cancel.is_set():
+            result.cancelled = True
+            break
         if pose.configuration is not None:
             segment, path = join(world, current, pose.configuration, active, planner, seed + pose.index,
                                  segment_time_limit, direct_first)
@@ -281,7 +287,7 @@ def run_scan(world, trajectory: dict | None = None, start: np.ndarray | None = N
             event["sensed"] = measure(pose.configuration)
         if observer is not None:
             observer(event)
-    if goal is not None:
+    if goal is not None and not result.cancelled:
         segment, path = join(world, current, goal, active, planner, seed + len(poses), segment_time_limit, direct_first)
         segment.source, segment.target = waypoint, waypoint + 1
         result.segments.append(segment)

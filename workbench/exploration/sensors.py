@@ -21,7 +21,7 @@ import numpy as np
 
 from workbench.collision.checker import Obstacle
 from workbench.exploration.raycast import SEEN_FREE, SEEN_OCCUPIED, first_hits, observe_rays
-from workbench.exploration.voxels import VoxelMap, distance_to_obstacle
+from workbench.exploration.voxels import DEFAULT_VOXEL_SIZE, VoxelMap, distance_to_obstacle, scene_map
 
 SENSOR_MODELS = ("point", "ray", "bundle")
 
@@ -105,3 +105,28 @@ def scan(grid: VoxelMap, sensor: Sensor, pose: np.ndarray, truth: list[Obstacle]
     whose state changed."""
     return grid.integrate(sensor.observe(pose, truth, grid))
 
+
+
+def hidden_obstacles(world) -> list[Obstacle]:
+    """The scene's ground truth that the planner does not know (``hidden_obstacles``)."""
+    from workbench.scenes.world import obstacle_from_spec
+
+    return [obstacle_from_spec(spec, world.scene.folder) for spec in world.scene.hidden_obstacles]
+
+
+class MapSensing:
+    """Measuring into a voxel map at configurations of a world's robot: the sensor senses the
+    known and the hidden obstacles; the map starts as the scene's (see
+    :func:`~workbench.exploration.voxels.scene_map`). Calling it with a configuration scans
+    and returns ``{"changed": count}``; ``changed`` keeps the flat indices of the last scan."""
+
+    def __init__(self, world, sensor: Sensor | None = None, voxel_size: float = DEFAULT_VOXEL_SIZE):
+        known, hidden = world.checker.obstacles(), hidden_obstacles(world)
+        self.world, self.sensor, self.truth = world, sensor or Sensor(), known + hidden
+        self.grid = scene_map(world.scene, known, hidden, voxel_size)
+        self.changed = np.empty(0, dtype=np.int64)
+
+    def __call__(self, q: np.ndarray) -> dict:
+        pose = sensor_pose(self.world.robot, self.world.base_pose, q, self.sensor.link)
+        self.changed = scan(self.grid, self.sensor, pose, self.truth)
+        return {"changed": int(len(self.changed))}
