@@ -208,6 +208,9 @@ def test_failing_job_is_failed_and_the_server_keeps_serving(client):
     ({"kind": "plan", "params": {"planner": "rrt-magic"}}, 422, "unknown planner 'rrt-magic'"),
     ({"kind": "bench", "params": {"planners": ["prm-classic:uni"]}}, 422, "no unidirectional"),
     ({"kind": "plan", "scene": "atlantis"}, 404, "scene 'atlantis' (field 'scene') not found"),
+    ({"kind": "plan", "params": {"sampler": "sobol"}}, 422, "params.sampler: unknown sampler 'sobol'"),
+    ({"kind": "plan", "params": {"options": {"colour": 1}}}, 422, "colour"),
+    ({"kind": "plan", "params": {"seed": -5}}, 422, "params.seed: Input should be greater than or equal to 0"),
     ({"kind": "plan", "scene": {"name": "x"}}, 422, "robot: Field required"),
     ({"kind": "plan", "scene": 7}, 422, "body.scene"),
     ({"scene": SCENE}, 422, "body.kind: Field required"),
@@ -217,6 +220,17 @@ def test_invalid_job_requests(client, body, status, message):
     response = client.post("/api/jobs", json=body)
     assert response.status_code == status, response.text
     assert message in response.json()["detail"]
+
+
+def test_a_stored_scene_with_an_unknown_planner_is_refused_at_submission(client):
+    scene = blocked_scene()
+    scene["name"], scene["planner"] = "bogus_planner", {"planner": "bogus"}
+    stored = client.post("/api/scenes", json=scene)
+    if stored.status_code == 201:  # the schema may let the name through; submission must not
+        refused = client.post("/api/jobs", json={"kind": "plan", "scene": "bogus_planner"})
+        assert refused.status_code == 422 and "unknown planner 'bogus'" in refused.json()["detail"], refused.text
+    else:
+        assert stored.status_code == 422 and "bogus" in stored.json()["detail"]
 
 
 def test_unknown_jobs_are_404(client):

@@ -15,6 +15,7 @@ from hypothesis.errors import Unsatisfiable
 from tests.server.api_fixtures import SCENE, ThreadedServer, parse_sse, wait_for
 
 from workbench.server.api import Settings, create_app
+from workbench.server.kinds import builtin_kinds
 from workbench.server.limits import Limits
 
 CASES_PER_OPERATION = 20  # per operation and mode: 18 operations x 2 modes, ~700 cases in well under a minute
@@ -78,6 +79,6 @@ def test_docs_load_their_assets_from_this_server(live_server):
         assert "/docs-assets/swagger-ui-bundle.js" in page and "cdn" not in page.lower()
         assert http.get("/docs-assets/swagger-ui-bundle.js").status_code == 200
         document = http.get("/api/openapi.json").json()
-        assert document["components"]["schemas"]["JobCreate"]["properties"]["kind"]["enum"] == ["plan", "bench", "analyse"]
+        assert document["components"]["schemas"]["JobCreate"]["properties"]["kind"]["enum"] == list(builtin_kinds())
         assert "Scene" in document["components"]["schemas"]
         assert set(document["paths"]["/api/jobs/{job_id}/cancel"]["post"]["responses"]) >= {"202", "404", "409"}

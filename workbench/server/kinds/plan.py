@@ -15,7 +15,7 @@ import time
 from typing import Any
 
 import numpy as np
-from pydantic import Field, field_validator
+from pydantic import Field, ValidationInfo, field_validator
 
 from workbench.planning.options import check_planner_name, check_sampler_name
 from workbench.scenes.request import PlanOverrides, check_plan_settings
@@ -38,18 +38,11 @@ class PlanParams(KindParams):
     include_graph: bool = Field(False, description="put the planner's graph into the result (it is always an artefact)")
     growth_interval: float = Field(0.1, ge=0.02, le=10, description="seconds between growth batches")
 
-    @field_validator("planner")
+    @field_validator("planner", "sampler")
     @classmethod
-    def _known_planner(cls, name: str | None) -> str | None:
+    def _known_name(cls, name: str | None, info: ValidationInfo) -> str | None:
         if name is not None:
-            check_planner_name(name)
-        return name
-
-    @field_validator("sampler")
-    @classmethod
-    def _known_sampler(cls, name: str | None) -> str | None:
-        if name is not None:
-            check_sampler_name(name)
+            (check_planner_name if info.field_name == "planner" else check_sampler_name)(name)
         return name
 
     def overrides(self) -> PlanOverrides:
