@@ -66,6 +66,31 @@ def test_plan_job_life_cycle_events_and_result(engine):
     assert engine.events(job["id"], after=2) == events[3:]
 
 
+def test_subscribers_get_every_event_in_order_as_it_is_recorded(engine):
+    import queue
+
+    everything, only_this = queue.Queue(), queue.Queue()
+    stop_all = engine.subscribe(everything.put)
+    job = engine.submit("plan", {"time_limit": 2.0, "seed": 2, "growth_interval": 0.02}, SCENE)
+    stop_one = engine.subscribe(only_this.put, job["id"])
+    finished(engine, job["id"])
+    stop_all(), stop_one()
+    seen = [everything.get_nowait() for _ in range(everything.qsize())]
+    mine = [e for e in seen if e["job_id"] == job["id"]]
+    recorded = engine.events(job["id"])
+    assert [e["index"] for e in mine] == [e["index"] for e in recorded] == list(range(len(recorded)))
+    assert [(e["type"], e["data"]) for e in mine] == [(e["type"], e["data"]) for e in recorded]
+    assert all(set(e) == {"job_id", "index", "type", "data", "progress"} for e in mine)
+    assert all(e["progress"] == e["data"] for e in mine if e["type"] == "progress")
+    late = [only_this.get_nowait() for _ in range(only_this.qsize())]
+    assert late and all(e["job_id"] == job["id"] for e in late) and late[-1]["data"]["state"] == "succeeded"
+    growth = next(e["data"] for e in mine if e["type"] == "growth")
+    assert set(growth) == {"first", "vertices", "component", "parents", "edges", "total_vertices", "total_edges"}
+    engine.submit("test-wait", {"seconds": 0.01})  # after unsubscribing: nothing more arrives
+    time.sleep(0.2)
+    assert everything.empty() and only_this.empty()
+
+
 def test_plan_job_task_and_planner_parameters(engine):
     job = engine.submit("plan", {"planner": "prm-visibility", "time_limit": 2.0, "include_graph": True}, SCENE)
     result = engine.result(finished(engine, job["id"])["id"])
