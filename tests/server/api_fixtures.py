@@ -75,6 +75,11 @@ def run_hog(context: JobContext) -> dict:
     return {"sum": float(block[::4096].sum()), "pid": os.getpid()}
 
 
+def run_missing_file(context: JobContext) -> dict:
+    with open("/no/such/folder/of/the/server/file.txt"):
+        return {}
+
+
 def run_pid(context: JobContext) -> dict:
     return {"pid": os.getpid()}
 
@@ -91,6 +96,7 @@ TEST_KINDS = [
     JobKind("test-crash", run_crash, CrashParams, needs_scene=False),
     JobKind("test-hog", run_hog, HogParams, needs_scene=False),
     JobKind("test-pid", run_pid, KindParams, needs_scene=False),
+    JobKind("test-missing-file", run_missing_file, KindParams, needs_scene=False),
 ]
 
 

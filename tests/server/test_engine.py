@@ -176,6 +176,8 @@ def test_job_that_raises_fails_and_the_engine_keeps_serving(engine):
     not_a_mesh = finished(engine, engine.submit("plan", {"time_limit": 1.0}, scene)["id"])
     assert not_a_mesh["state"] == "failed" and not_a_mesh["error"]
     assert "/" not in not_a_mesh["error"], "the error names a server path"
+    missing = finished(engine, engine.submit("test-missing-file")["id"])
+    assert missing["state"] == "failed" and missing["error"] == "FileNotFoundError: No such file or directory"
     assert finished(engine, engine.submit("plan", {"time_limit": 2.0})["id"])["state"] == "succeeded"
 
 

@@ -209,6 +209,8 @@ def _warm_up(scene_name: str, worlds: WorldCache) -> None:
 def _error_message(failure: BaseException) -> str:
     if isinstance(failure, (SceneError, JobError)):
         return str(failure)
+    if isinstance(failure, OSError) and failure.strerror:  # without the file name: no server paths
+        return f"{type(failure).__name__}: {failure.strerror}"
     return f"{type(failure).__name__}: {failure}"
 
 
