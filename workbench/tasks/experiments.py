@@ -11,7 +11,7 @@
   from scratch.
 
 Every run is seeded (run i uses seed i); times are the whole request (planning, shortcut,
-re-validation) unless a column says "planner".
+re-validation) unless a column says "planner" (the planner alone, before shortcutting).
 """
 
 from __future__ import annotations
@@ -39,26 +39,35 @@ def _row(label: str, results: list, **extra) -> dict:
     return {"experiment": label, **extra, "runs": len(results), "successes": len(solved),
             "min_s": min(times), "max_s": max(times), "mean_s": statistics.fmean(times),
             "std_s": statistics.stdev(times) if len(times) > 1 else 0.0, "median_s": statistics.median(times),
+            "planner_mean_s": statistics.fmean(r.details.get("planner_time_s", r.planning_time_s) for r in results),
             "checks_mean": statistics.fmean(r.collision_checks for r in results),
             "length_mean": statistics.fmean(r.path_length for r in solved) if solved else None}
 
 
 def presets(runs: int = 20, time_limit: float = 10.0, planners=("rdt-connect", "rdt-visibility")) -> list[dict]:
-    """Task 1 with each of the robot's five presets. Joints a preset leaves out start where
-    the goal has them (they cannot move), so every preset solves the same reach."""
+    """Task 1 with each of the robot's five presets. Joints a preset leaves out cannot move,
+    so start and goal must agree on them: the start takes the goal's values of those joints
+    (the reach starts where the goal has them), or, where that start is in collision, the goal
+    takes the start's (``endpoints`` says which)."""
     scene = load_scene(WORKSHOP)
     world = build_world(scene)
     task = workbench.problem_from_scene(world, "1_deep_box")
     rows = []
     for preset in world.robot.presets:
         active = world.robot.indices(preset)
-        start = task.start.copy()
         inactive = np.setdiff1d(np.arange(world.robot.dof), active)
+        start, goal = task.start.copy(), task.goal.copy()
         start[inactive] = task.goal[inactive]
+        endpoints = "start takes the goal's inactive joints"
+        if not world.checker.is_valid(start):
+            start, goal = task.start.copy(), task.goal.copy()
+            goal[inactive] = task.start[inactive]
+            endpoints = "goal takes the start's inactive joints"
         for planner in planners:
-            results = [solve(world.space, world.checker, Problem(start, task.goal, active_joints=active, seed=seed),
+            results = [solve(world.space, world.checker, Problem(start, goal, active_joints=active, seed=seed),
                              planner, time_limit=time_limit) for seed in range(runs)]
-            rows.append(_row("presets", results, preset=preset, dof=len(active), planner=planner))
+            rows.append(_row("presets", results, preset=preset, dof=len(active), planner=planner,
+                             endpoints=endpoints, status=results[0].status.value if not results[0].solved else ""))
     return rows
 
 
@@ -128,31 +137,31 @@ def grasp(runs: int = 20, time_limit: float = 10.0) -> list[dict]:
     return rows
 
 
-def stored_roadmap(runs: int = 20, samples: int = 500, time_limit: float = 10.0) -> list[dict]:
-    """Build a PRM-visibility roadmap of the workshop's static obstacles seeded with the
-    tasks' start, via and goal configurations, save and load it, then plan task 1 on it and
-    from scratch with RDT-connect."""
+def stored_roadmap(runs: int = 20, samples: int = 1000, time_limit: float = 10.0,
+                   preset: str = "no_hands_left_arm") -> list[dict]:
+    """Build a PRM-visibility roadmap of the workshop's static obstacles over ``preset`` (the
+    joints task 1 moves: base, torso, right arm), seeded with task 1's start and goal, save
+    and load it; then plan task 1 on the loaded roadmap and from scratch with RDT-connect
+    over the same joints."""
     from workbench.tasks.roadmaps import build_roadmap, load_roadmap, save_roadmap
 
     scene = load_scene(WORKSHOP)
     world = build_world(scene)
     task = workbench.problem_from_scene(world, "1_deep_box")
-    same_base = [t for t in scene.tasks if _base_of(world, t) == _base_of(world, scene.tasks[0])]
-    intermediate = [world.configuration(c) for t in same_base for c in [t.start, *t.via, t.goal]]
+    active = world.robot.indices(preset)
     started = time.perf_counter()
-    stored = build_roadmap(world, "prm-visibility", task.active_joints, base=task.start, samples=samples,
-                           intermediate=np.array(intermediate), seed=0)
+    stored = build_roadmap(world, "prm-visibility", active, base=task.start, samples=samples,
+                           intermediate=np.array([task.start, task.goal]), seed=0, time_limit=600.0)
     with tempfile.TemporaryDirectory() as folder:
         path = save_roadmap(stored, Path(folder) / "workshop.npz")
         loaded = load_roadmap(path, world)
     build_s = time.perf_counter() - started
     on_roadmap = [loaded.query(world, task.start, task.goal, time_limit=time_limit, seed=seed) for seed in range(runs)]
-    scratch = [solve(world.space, world.checker, Problem(task.start, task.goal, active_joints=task.active_joints,
-                                                         seed=seed), "rdt-connect", time_limit=time_limit)
-               for seed in range(runs)]
-    return [_row("roadmap", on_roadmap, method=f"loaded roadmap ({loaded.vertices} vertices, built and saved in "
-                                               f"{build_s:.1f} s)"),
-            _row("roadmap", scratch, method="rdt-connect from scratch")]
+    scratch = [solve(world.space, world.checker, Problem(task.start, task.goal, active_joints=active, seed=seed),
+                     "rdt-connect", time_limit=time_limit) for seed in range(runs)]
+    label = f"loaded roadmap ({loaded.vertices} vertices, built and saved in {build_s:.1f} s)"
+    return [_row("roadmap", on_roadmap, method=label, preset=preset),
+            _row("roadmap", scratch, method="rdt-connect from scratch", preset=preset)]
 
 
 def _base_of(world, task) -> tuple:
@@ -173,11 +182,11 @@ def format_rows(rows: list[dict]) -> str:
     if not rows:
         return ""
     labels = [k for k in rows[0] if k not in _NUMBERS and k != "experiment"]
-    header = labels + ["success", "min ms", "max ms", "σ ms", "mean ms", "median ms", "checks"]
+    header = labels + ["success", "min ms", "max ms", "σ ms", "mean ms", "median ms", "planner mean ms", "checks"]
     lines = []
     for r in rows:
         lines.append([str(r[k]) for k in labels] + [f"{r['successes']}/{r['runs']}"] +
-                     [f"{1e3 * r[k]:.1f}" for k in ("min_s", "max_s", "std_s", "mean_s", "median_s")] +
+                     [f"{1e3 * r[k]:.1f}" for k in ("min_s", "max_s", "std_s", "mean_s", "median_s", "planner_mean_s")] +
                      [f"{r['checks_mean']:.0f}"])
     widths = [max(len(str(x)) for x in column) for column in zip(header, *lines)]
     out = ["  ".join(h.ljust(w) for h, w in zip(header, widths)), "  ".join("-" * w for w in widths)]
@@ -193,5 +202,6 @@ def format_rows(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
-_NUMBERS = {"runs", "successes", "min_s", "max_s", "mean_s", "std_s", "median_s", "checks_mean", "length_mean",
+_NUMBERS = {"runs", "successes", "min_s", "max_s", "mean_s", "std_s", "median_s", "planner_mean_s", "checks_mean",
+            "length_mean",
             "segment_mean_s", "goals_reached_mean", "goals_dropped"}

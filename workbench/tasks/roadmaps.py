@@ -25,6 +25,7 @@ import io
 import json
 import time
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -204,14 +205,16 @@ def build_roadmap(world, planner: str = "prm-visibility", active_joints: np.ndar
     builder = make_planner(planner, world.space, checker, options=options, sampler=sampler,
                            local_planner=LocalPlanner(world.space, checker))
     started = time.perf_counter()
-    termination = Termination.time(time_limit)
-    builder.construct(termination, active, base, seed)
     notes = []
     if intermediate is not None and len(intermediate):
-        added = builder.add_configurations(intermediate, termination)
+        # the intermediate configurations go in first (a construction of no samples sets the
+        # roadmap up for the joint subset), so the sampled vertices connect to them
+        builder.construct(Termination.iterations(0), active, base, seed)
+        added = builder.add_configurations(intermediate, Termination.time(time_limit))
         if len(added) < len(np.atleast_2d(intermediate)):
             notes.append(f"{len(np.atleast_2d(intermediate)) - len(added)} intermediate configurations were in "
-                         "collision (or out of time) and left out")
+                         "collision and left out")
+    builder.construct(Termination.time(max(time_limit - (time.perf_counter() - started), 1e-3)), active, base, seed)
     stored_options = {k: v for k, v in vars(builder.options).items() if k not in ("max_samples", "stable_samples")}
     return StoredRoadmap(planner, stored_options, active, base, builder.roadmap, builder.samples_drawn,
                          fingerprint(world, active, base, keep_out), keep_out, time.perf_counter() - started, notes)
@@ -225,16 +228,20 @@ def save_roadmap(stored: StoredRoadmap, path: str | Path) -> Path:
     header = {"format": ROADMAP_FORMAT, "version": ROADMAP_VERSION, "planner": stored.planner,
               "options": stored.options, "active_joints": stored.active_joints.tolist(),
               "base": stored.base.tolist(), "samples_drawn": stored.samples_drawn,
-              "fingerprint": stored.fingerprint, "build_time_s": stored.build_time_s, "notes": stored.notes,
-              "digest": _content_digest(arrays)}
+              "fingerprint": stored.fingerprint, "build_time_s": stored.build_time_s, "notes": stored.notes}
+    header["digest"] = _content_digest(header, arrays)
     buffer = io.BytesIO()
     np.savez_compressed(buffer, header=np.frombuffer(json.dumps(header).encode(), dtype=np.uint8), **arrays)
     atomic_write(path, buffer.getvalue())
     return path
 
 
-def _content_digest(arrays: dict[str, np.ndarray]) -> str:
-    return hashlib.sha256(b"".join(np.ascontiguousarray(arrays[k]).tobytes() for k in ARRAYS)).hexdigest()
+def _content_digest(header: dict, arrays: dict[str, np.ndarray]) -> str:
+    """SHA-256 over the header (without its digest) and every array."""
+    digest = hashlib.sha256(json.dumps({k: v for k, v in header.items() if k != "digest"}, sort_keys=True).encode())
+    for key in ARRAYS:
+        digest.update(np.ascontiguousarray(arrays[key]).tobytes())
+    return digest.hexdigest()
 
 
 def read_roadmap(path: str | Path) -> StoredRoadmap:
@@ -247,14 +254,14 @@ def read_roadmap(path: str | Path) -> StoredRoadmap:
             arrays = {k: data[k] for k in ARRAYS}
     except FileNotFoundError:
         raise RoadmapError(f"roadmap {path} not found") from None
-    except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError, json.JSONDecodeError) as error:
+    except (OSError, ValueError, KeyError, EOFError, NotImplementedError, zipfile.BadZipFile, zlib.error) as error:
         raise RoadmapError(f"roadmap {path} is damaged or incomplete ({type(error).__name__}: {error})") from None
     if header.get("format") != ROADMAP_FORMAT:
         raise RoadmapError(f"{path} is not a workbench roadmap")
     if header.get("version") != ROADMAP_VERSION:
         raise RoadmapError(f"roadmap {path} has version {header.get('version')!r}; this workbench reads "
                            f"{ROADMAP_VERSION}")
-    if header.get("digest") != _content_digest(arrays):
+    if header.get("digest") != _content_digest(header, arrays):
         raise RoadmapError(f"roadmap {path} is damaged: its content does not match its digest")
     weights = np.ones(arrays["vertices"].shape[1])
     return StoredRoadmap(header["planner"], header["options"], np.asarray(header["active_joints"], dtype=np.int64),

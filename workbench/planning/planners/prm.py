@@ -101,10 +101,15 @@ class Roadmap:
         self.neighbors = [{renumber[u]: d for u, d in old_neighbors[old].items() if u in renumber} for old in keep]
         self.guard = [old_guard[old] for old in keep]
         self.ids = [old_ids[old] for old in keep]
-        self.query = [False] * len(keep)
         self.index = NearestNeighbors(self.weights)
+        self._rebuild(vertices)
+
+    def _rebuild(self, vertices: np.ndarray) -> None:
+        """Query flags, the nearest-neighbour index and the components of the present
+        vertices and neighbours (after vertices were removed, or when restored)."""
+        self.query = [False] * len(vertices)
         self.index.add_batch(vertices)
-        self.sets = UnionFind(len(keep))
+        self.sets = UnionFind(len(vertices))
         for a, edges in enumerate(self.neighbors):
             for b in edges:
                 if a < b:
@@ -163,14 +168,8 @@ class Roadmap:
         roadmap.neighbors = [dict(zip(targets[offsets[v]:offsets[v + 1]].tolist(),
                                       lengths[offsets[v]:offsets[v + 1]].tolist())) for v in range(len(vertices))]
         roadmap.guard = [bool(g) for g in arrays["guard"]]
-        roadmap.query = [False] * len(vertices)
         roadmap.ids = list(range(len(vertices)))
-        roadmap.index.add_batch(vertices)
-        roadmap.sets = UnionFind(len(vertices))
-        for a, edges in enumerate(roadmap.neighbors):
-            for b in edges:
-                if a < b:
-                    roadmap.sets.union(a, b)
+        roadmap._rebuild(vertices)
         return roadmap
 
     def edges(self) -> np.ndarray:
