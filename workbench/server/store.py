@@ -31,7 +31,7 @@ import uuid
 from pathlib import Path
 from typing import Any, Callable
 
-from workbench.paths import SCENES_DIR, atomic_write
+from workbench.paths import SCENES_DIR
 from workbench.scenes.files import load_scene
 from workbench.scenes.schema import Scene, SceneError, parse_scene
 from workbench.server.jobs import FINAL_STATES, JobState

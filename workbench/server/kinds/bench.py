@@ -8,6 +8,7 @@ from pydantic import Field, field_validator
 
 from workbench.scenes.schema import Scene
 from workbench.server.jobs import JobKind, JobRequestError, KindParams
+from workbench.server.kinds.checks import check_time_limit
 from workbench.server.limits import Limits
 from workbench.server.worker import JobContext
 
@@ -35,11 +36,10 @@ def check_bench(params: BenchParams, scene: Scene, limits: Limits) -> None:
     if runs > limits.max_bench_runs:
         raise JobRequestError(f"params.runs: {runs} runs ({params.runs} x {max(1, len(params.planners))} planners) "
                               f"exceed this server's limit max_bench_runs={limits.max_bench_runs}")
-    time_limit = params.time_limit if params.time_limit is not None else scene.planner.time_limit
-    if time_limit > limits.max_time_limit_s:
-        field = "params.time_limit" if params.time_limit is not None else "scene.planner.time_limit"
-        raise JobRequestError(f"{field}: {time_limit:g} s per run exceeds this server's limit "
-                              f"max_time_limit_s={limits.max_time_limit_s:g}")
+    if params.time_limit is not None:
+        check_time_limit(params.time_limit, limits, "params.time_limit", " per run")
+    else:
+        check_time_limit(scene.planner.time_limit, limits, "scene.planner.time_limit", " per run")
 
 
 def run_bench(context: JobContext) -> dict:

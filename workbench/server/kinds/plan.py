@@ -21,6 +21,7 @@ from workbench.planning.options import check_planner_name, check_sampler_name
 from workbench.scenes.request import PlanOverrides, check_plan_settings
 from workbench.scenes.schema import Scene, SceneError
 from workbench.server.jobs import JobKind, JobRequestError, KindParams
+from workbench.server.kinds.checks import check_time_limit
 from workbench.server.limits import Limits
 from workbench.server.worker import JobContext
 
@@ -53,11 +54,10 @@ class PlanParams(KindParams):
 def check_plan(params: PlanParams, scene: Scene, limits: Limits) -> None:
     """Every setting names something that exists (planner, sampler, options, task), the problem
     is complete, and the time limit is within the server's."""
-    time_limit = params.time_limit if params.time_limit is not None else scene.planner.time_limit
-    if time_limit > limits.max_time_limit_s:
-        field = "params.time_limit" if params.time_limit is not None else "scene.planner.time_limit"
-        raise JobRequestError(f"{field}: {time_limit:g} s exceeds this server's limit max_time_limit_s="
-                              f"{limits.max_time_limit_s:g}")
+    if params.time_limit is not None:
+        check_time_limit(params.time_limit, limits, "params.time_limit")
+    else:
+        check_time_limit(scene.planner.time_limit, limits, "scene.planner.time_limit")
     tasks = [task.name for task in scene.tasks]
     if params.task is not None and params.task not in tasks:
         raise JobRequestError(f"params.task: scene {scene.name} has no task {params.task!r}; tasks: {tasks}")

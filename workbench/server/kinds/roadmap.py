@@ -9,7 +9,8 @@ from typing import Literal
 from pydantic import Field
 
 from workbench.scenes.schema import Scene
-from workbench.server.jobs import JobKind, JobRequestError, KindParams
+from workbench.server.jobs import JobKind, KindParams
+from workbench.server.kinds.checks import check_active_joints, check_time_limit
 from workbench.server.limits import Limits
 from workbench.server.worker import JobContext
 
@@ -24,16 +25,8 @@ class RoadmapParams(KindParams):
 
 def check_roadmap(params: RoadmapParams, scene: Scene, limits: Limits) -> None:
     """The time limit is within the server's; the active joints exist."""
-    from workbench.scenes.world import robot_of
-
-    if params.time_limit > limits.max_time_limit_s:
-        raise JobRequestError(f"params.time_limit: {params.time_limit:g} s exceeds this server's limit "
-                              f"max_time_limit_s={limits.max_time_limit_s:g}")
-    if params.active_joints is not None:
-        try:
-            robot_of(scene).indices(params.active_joints)
-        except ValueError as error:
-            raise JobRequestError(f"params.active_joints: {error}") from None
+    check_time_limit(params.time_limit, limits, "params.time_limit")
+    check_active_joints(scene, params.active_joints)
 
 
 def run_roadmap(context: JobContext) -> dict:
