@@ -17,8 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from workbench.collision import kernels as gk
-from workbench.collision.robot_layout import kinematics_arrays, robot_frames, self_pair_arrays
-from workbench.collision.shapes import kernel_arrays, kernel_shape
+from workbench.collision.robot_layout import kinematics_arrays, robot_primitives, self_pair_arrays
 from workbench.model.robot import Robot
 from workbench.paths import CACHE_DIR, atomic_write
 
@@ -95,7 +94,7 @@ def _sampled_reasons(robot: Robot, candidates: list[frozenset[str]], samples: in
         return {frozenset(pair): reason for *pair, reason in stored["pairs"]}
     except (OSError, ValueError, KeyError, TypeError):
         pass
-    shapes = [kernel_shape(s.shape) for s in robot.shapes]
+    prims = robot_primitives(robot, cover_meshes=False)   # one primitive per shape: pairs by shape index
     prim_pairs, owners = [], []
     for index, pair in enumerate(candidates):
         a, b = tuple(pair)
@@ -108,9 +107,9 @@ def _sampled_reasons(robot: Robot, candidates: list[frozenset[str]], samples: in
     counts = np.zeros((len(prim_pairs), 2), dtype=np.int64)
     rng = np.random.default_rng(seed)
     Q = rng.uniform(np.nan_to_num(robot.lower, neginf=-np.pi), np.nan_to_num(robot.upper, posinf=np.pi), (samples, robot.dof))
-    robot_arrays = (*robot_frames(robot, shapes), *kernel_arrays(shapes))
+    robot_arrays = prims.arrays()
     gk.self_pair_contacts(Q, kinematics_arrays(robot, np.eye(4)), robot_arrays,
-                          self_pair_arrays(prim_pairs_array, robot_arrays[-1], DEFAULT_MARGIN), DEFAULT_MARGIN, counts)
+                          self_pair_arrays(prim_pairs_array, robot_arrays[7], DEFAULT_MARGIN), DEFAULT_MARGIN, counts)
     touched = np.zeros(len(candidates), dtype=np.int64)
     hits = np.full(len(candidates), samples, dtype=np.int64)
     for (maybe, hit), owner in zip(counts, owners):

@@ -24,9 +24,8 @@ from workbench.collision import kernels as gk
 from workbench.collision.acm import DEFAULT_MARGIN, allowed_collisions, rigid_bodies
 from workbench.collision.layers import ObstacleLayers, RobotView, VoxelLayer
 from workbench.collision.obstacles import Obstacle, checked_pose
-from workbench.collision.robot_layout import (kinematics_arrays, reach_spheres, robot_frames,
-                                              self_pair_arrays)
-from workbench.collision.shapes import kernel_arrays, kernel_shape
+from workbench.collision.robot_layout import kinematics_arrays, reach_spheres, robot_primitives, self_pair_arrays
+from workbench.collision.shapes import kernel_arrays
 from workbench.model.robot import Robot
 from workbench.model.shapes import Shape
 
@@ -77,13 +76,16 @@ class CollisionChecker:
     ``obstacles`` form the ``static`` layer. ``classes`` limits which robot links (by
     collision class, see the groups file) are checked against obstacles and voxels, e.g.
     ``{"arm"}``. ``padding`` grows every obstacle and voxel (metres); ``base_pose`` places
-    the robot's root link. A configuration holding NaN or infinity is never valid.
+    the robot's root link. A configuration holding NaN or infinity is never valid. Robot
+    meshes are checked through a cover of convex pieces with surface witnesses
+    (:mod:`workbench.collision.mesh_cover`); ``mesh_cover=False`` bounds each by one box
+    instead (the comparison of the mesh benchmark).
     """
 
     def __init__(self, robot: Robot, obstacles: Iterable[Obstacle] = (), padding: float = 0.0,
                  self_collision: bool = True, classes: Collection[str] | None = None,
                  base_pose: np.ndarray | None = None, margin: float = DEFAULT_MARGIN,
-                 counter: CheckCounter | None = None):
+                 counter: CheckCounter | None = None, mesh_cover: bool = True):
         if not np.isfinite(padding) or padding < 0:
             raise ValueError(f"padding must be a finite number >= 0, got {padding}")
         if not np.isfinite(margin) or margin <= 0:
@@ -93,15 +95,16 @@ class CollisionChecker:
         self.classes = None if classes is None else set(classes)
         self.base_pose = checked_pose(np.eye(4) if base_pose is None else base_pose, "robot base pose")
         self.counter = CheckCounter() if counter is None else counter
-        self._prims = [kernel_shape(s.shape) for s in robot.shapes]
-        link_of, local = robot_frames(robot, self._prims)
-        self._shape_arrays = kernel_arrays(self._prims)
-        self._robot_arrays = (link_of, local, *self._shape_arrays)
+        self._prims = robot_primitives(robot, cover_meshes=mesh_cover)
+        self._robot_arrays = self._prims.arrays()
+        self._shape_arrays = kernel_arrays(self._prims.shapes)
         self._kinematics = kinematics_arrays(robot, self.base_pose)
         self._fcl_robot = [fcl.CollisionObject(fcl_geometry(s.shape), fcl.Transform()) for s in robot.shapes]
         self._shape_link_index = [robot.link_index[s.link] for s in robot.shapes]
-        self._prim_classes = [robot.collision_classes.get(s.link, "body") for s in robot.shapes]
-        self._world_prims = [i for i, c in enumerate(self._prim_classes) if self.classes is None or c in self.classes]
+        shape_classes = [robot.collision_classes.get(s.link, "body") for s in robot.shapes]
+        self._prim_classes = [shape_classes[i] for i in self._prims.shape_of]
+        self._world_shapes = [i for i, c in enumerate(shape_classes) if self.classes is None or c in self.classes]
+        self._world_prims = [p for p, i in enumerate(self._prims.shape_of) if i in set(self._world_shapes)]
         self.allowed = allowed_collisions(robot) if self_collision else {}
         pairs = []
         if self_collision:
@@ -109,7 +112,10 @@ class CollisionChecker:
                 a, b = robot.shapes[i].link, robot.shapes[j].link
                 if a != b and frozenset((a, b)) not in self.allowed:
                     pairs.append((i, j))
-        self._self_pairs = np.array(pairs, dtype=np.int64).reshape(-1, 2)
+        self._self_shape_pairs = np.array(pairs, dtype=np.int64).reshape(-1, 2)
+        of_shape = [np.flatnonzero(self._prims.shape_of == i) for i in range(len(robot.shapes))]
+        self._self_pairs = np.array([(pa, pb) for i, j in pairs for pa in of_shape[i] for pb in of_shape[j]],
+                                    dtype=np.int64).reshape(-1, 2)
         self._self_arrays = self_pair_arrays(self._self_pairs, self._shape_arrays[5], self.margin)
         self._layers = ObstacleLayers(self._robot_view(), self.padding)
         self._fcl_obstacles: dict[str, list] = {}
@@ -122,15 +128,16 @@ class CollisionChecker:
     def _robot_view(self) -> RobotView:
         world = np.array(self._world_prims, dtype=np.int64)
         centres, radii = reach_spheres(self.robot, self.base_pose, self._prims)
+        shape_of = self._prims.shape_of
         body = rigid_bodies(self.robot)
         root = body[self.robot.links[0]]
-        static_rows = np.array([row for row, p in enumerate(world) if body[self.robot.shapes[p].link] == root],
+        static_rows = np.array([row for row, p in enumerate(world) if body[self.robot.shapes[shape_of[p]].link] == root],
                                dtype=np.int64)
         link_of, local = self._robot_arrays[:2]
         link_T = self.robot.fk(self.robot.home()[None, :], self.base_pose)[0]
         static_T = np.ascontiguousarray(link_T[link_of] @ local).reshape(-1, 4, 4)
         return RobotView(world, centres[world].reshape(-1, 3), radii[world], static_rows, static_T,
-                         self._shape_arrays, self.margin)
+                         self._shape_arrays, self._prims.points, self.margin)
 
     # -- world editing
     def set_obstacles(self, obstacles: Iterable[Obstacle], layer: str = "static") -> None:
@@ -271,7 +278,9 @@ class CollisionChecker:
         def pose(shape: int) -> fcl.Transform:
             return transform(link_poses[self._shape_link_index[shape]] @ self.robot.shapes[shape].origin)
 
-        for kind, a, b in rows:
+        shape_of = self._prims.shape_of
+        queries = {(int(kind), int(shape_of[a]), int(shape_of[b]) if kind == 1 else int(b)) for kind, a, b in rows}
+        for kind, a, b in sorted(queries):
             self.counter.exact_pair_queries += 1
             robot_object = self._fcl_robot[a]
             robot_object.setTransform(pose(a))
@@ -294,24 +303,31 @@ class CollisionChecker:
     # -- introspection
     @property
     def self_pair_count(self) -> int:
-        return len(self._self_pairs)
+        """Robot shape pairs tested for self-collision."""
+        return len(self._self_shape_pairs)
 
     @property
-    def world_prims(self) -> list[int]:
-        """Robot primitives tested against obstacles and voxels (by collision class)."""
-        return list(self._world_prims)
+    def primitive_count(self) -> int:
+        """Kernel primitives of the robot (a mesh counts its cover pieces)."""
+        return len(self._prims.shapes)
+
+    @property
+    def world_shapes(self) -> list[int]:
+        """Robot shapes tested against obstacles and voxels (by collision class)."""
+        return list(self._world_shapes)
 
     @property
     def self_pairs(self) -> np.ndarray:
-        """Robot primitive pairs tested for self-collision, (n, 2)."""
-        return self._self_pairs.copy()
+        """Robot shape pairs tested for self-collision, (n, 2)."""
+        return self._self_shape_pairs.copy()
 
-    def unknown_blocked_prims(self) -> list[int]:
-        """World primitives that unknown voxels block (all of them without a grid)."""
+    def unknown_blocked_shapes(self) -> list[int]:
+        """World shapes that unknown voxels block (all of them without a grid)."""
         if self._voxels is None:
-            return self.world_prims
-        return [p for p in self._world_prims if self._voxels.unknown_prims[p]]
+            return self.world_shapes
+        blocked = {int(self._prims.shape_of[p]) for p in self._world_prims if self._voxels.unknown_prims[p]}
+        return sorted(blocked)
 
     def link_pairs_checked(self) -> list[tuple[str, str]]:
-        names = {(self.robot.shapes[i].link, self.robot.shapes[j].link) for i, j in self._self_pairs}
+        names = {(self.robot.shapes[i].link, self.robot.shapes[j].link) for i, j in self._self_shape_pairs}
         return sorted(names)

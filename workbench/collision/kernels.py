@@ -24,6 +24,11 @@ import numpy as np
 from workbench.model.kinematics import fk_links_into
 
 SWEPT_SPHERE, BOX, CYLINDER_BOUND, CYLINDER_CORE, NO_SHAPE = 0, 1, 2, 3, -1
+# An inner kind only: the primitive is one piece of the cover of a triangle mesh (see
+# workbench.collision.mesh_cover) and its witnesses are points on the mesh's surface, rows
+# inner[a, 0] .. inner[a, 0] + inner[a, 1] of ``points`` in the piece's frame. A surface point
+# inside a solid primitive proves contact, since fcl tests the mesh's triangles.
+WITNESS_POINTS = 4
 # A cylinder of radius r and half-length h is bounded by two shapes that contain it and
 # witnessed by two it contains; each pair is tested as swept sphere and as box:
 # CYLINDER_BOUND (outer; params (r, r, h)): capsule (r, h) and box (r, r, h). A lower bound on
@@ -282,16 +287,56 @@ def _exact_cylinder_pair(kind_a, exact_a, kind_b, exact_b):
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
+def _point_inside(x, y, z, kind, param, T, j, margin):
+    """Whether point (x, y, z) lies inside solid j by more than ``margin``: an exact box or
+    swept sphere, or the cylinder that a CYLINDER_BOUND bounds."""
+    dx, dy, dz = x - T[j, 0, 3], y - T[j, 1, 3], z - T[j, 2, 3]
+    lx = T[j, 0, 0] * dx + T[j, 1, 0] * dy + T[j, 2, 0] * dz
+    ly = T[j, 0, 1] * dx + T[j, 1, 1] * dy + T[j, 2, 1] * dz
+    lz = T[j, 0, 2] * dx + T[j, 1, 2] * dy + T[j, 2, 2] * dz
+    if kind == BOX:
+        return abs(lx) < param[j, 0] - margin and abs(ly) < param[j, 1] - margin and abs(lz) < param[j, 2] - margin
+    if kind == CYLINDER_BOUND:
+        return lx * lx + ly * ly < (param[j, 0] - margin) ** 2 and abs(lz) < param[j, 2] - margin
+    axial = max(abs(lz) - param[j, 1], 0.0)
+    return lx * lx + ly * ly + axial * axial < (param[j, 0] - margin) ** 2
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _witness_pair(Tw, w, first, count, points, kind, param, exact, T, j, margin):
+    """HIT when a witness point of cover piece w (posed in Tw) lies inside solid j, else
+    UNDECIDED (also when j is not a solid whose inside is known: a mesh bound, another cover)."""
+    if not (exact[j] or kind[j] == CYLINDER_BOUND):
+        return UNDECIDED
+    for i in range(first, first + count):
+        px, py, pz = points[i, 0], points[i, 1], points[i, 2]
+        x = Tw[w, 0, 0] * px + Tw[w, 0, 1] * py + Tw[w, 0, 2] * pz + Tw[w, 0, 3]
+        y = Tw[w, 1, 0] * px + Tw[w, 1, 1] * py + Tw[w, 1, 2] * pz + Tw[w, 1, 3]
+        z = Tw[w, 2, 0] * px + Tw[w, 2, 1] * py + Tw[w, 2, 2] * pz + Tw[w, 2, 3]
+        if _point_inside(x, y, z, kind[j], param, T, j, margin):
+            return HIT
+    return UNDECIDED
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def classify_pair(kind_a, param_a, inner_kind_a, inner_a, exact_a, Ta, a,
-                  kind_b, param_b, inner_kind_b, inner_b, exact_b, Tb, b, margin):
+                  kind_b, param_b, inner_kind_b, inner_b, exact_b, Tb, b, margin, points):
     """FREE, HIT or UNDECIDED for primitive a of one set and b of another (posed in Ta, Tb).
 
     A set is given by its outer kinds and parameters, inner kinds and parameters, and whether
-    the outer shape is exact.
+    the outer shape is exact; ``points`` holds the witness points of mesh cover pieces.
     """
     lo, hi = pair_bounds(kind_a[a], param_a, Ta, a, kind_b[b], param_b, Tb, b, margin)
     if lo > margin:
         return FREE
+    if inner_kind_a[a] == WITNESS_POINTS:
+        if inner_kind_b[b] == WITNESS_POINTS:
+            return UNDECIDED
+        return _witness_pair(Ta, a, int(inner_a[a, 0]), int(inner_a[a, 1]), points, kind_b, param_b, exact_b, Tb, b,
+                             margin)
+    if inner_kind_b[b] == WITNESS_POINTS:
+        return _witness_pair(Tb, b, int(inner_b[b, 0]), int(inner_b[b, 1]), points, kind_a, param_a, exact_a, Ta, a,
+                             margin)
     if (exact_a[a] and exact_b[b]) or _exact_cylinder_pair(kind_a[a], exact_a[a], kind_b[b], exact_b[b]):
         return HIT if hi < -margin else UNDECIDED
     if inner_kind_a[a] == NO_SHAPE or inner_kind_b[b] == NO_SHAPE:
@@ -347,7 +392,7 @@ def _ensure_pose(p, prim_link, prim_local, link_T, prim_T, posed):
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _world_pair(a, o, centres, prim_link, prim_local, link_T, prim_T, posed,
                 kind, param, inner_kind, inner, exact, radius,
-                okind, oparam, oinner_kind, oinner, oexact, obstacle_T, margin):
+                okind, oparam, oinner_kind, oinner, oexact, obstacle_T, margin, points):
     """Classify robot primitive a against obstacle o once their bounding spheres overlap."""
     # a's bounding sphere against the obstacle itself (box or cylinder): certified, needs only
     # a's centre, and much tighter than the obstacle's bounding sphere for walls and pillars
@@ -357,15 +402,16 @@ def _world_pair(a, o, centres, prim_link, prim_local, link_T, prim_T, posed,
             return FREE
     _ensure_pose(a, prim_link, prim_local, link_T, prim_T, posed)
     return classify_pair(kind, param, inner_kind, inner, exact, prim_T, a,
-                         okind, oparam, oinner_kind, oinner, oexact, obstacle_T, o, margin)
+                         okind, oparam, oinner_kind, oinner, oexact, obstacle_T, o, margin, points)
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _self_pair(a, b, prim_link, prim_local, link_T, prim_T, posed, kind, param, inner_kind, inner, exact, margin):
+def _self_pair(a, b, prim_link, prim_local, link_T, prim_T, posed, kind, param, inner_kind, inner, exact, margin,
+               points):
     _ensure_pose(a, prim_link, prim_local, link_T, prim_T, posed)
     _ensure_pose(b, prim_link, prim_local, link_T, prim_T, posed)
     return classify_pair(kind, param, inner_kind, inner, exact, prim_T, a,
-                         kind, param, inner_kind, inner, exact, prim_T, b, margin)
+                         kind, param, inner_kind, inner, exact, prim_T, b, margin, points)
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
@@ -396,7 +442,7 @@ def classify_configuration(link_T, centres, prim_T, posed,
                            prim_link, prim_local, kind, param, inner_kind, inner, exact, radius,
                            okind, oparam, oinner_kind, oinner, oexact, obstacle_T,
                            world_prim, world_start, pair_obstacle, pair_sphere,
-                           self_pairs, self_reach2, margin, record):
+                           self_pairs, self_reach2, margin, record, points):
     """Classify one configuration whose link poses are in ``link_T`` (centres already posed).
 
     With a non-empty ``record`` (int array), undecided pairs are written there as rows
@@ -411,7 +457,7 @@ def classify_configuration(link_T, centres, prim_T, posed,
         if not _close(centres, a, centres[0, b], centres[1, b], centres[2, b], self_reach2[s]):
             continue
         result = _self_pair(a, b, prim_link, prim_local, link_T, prim_T, posed, kind, param, inner_kind, inner,
-                            exact, margin)
+                            exact, margin, points)
         if result == HIT and not recording:
             return HIT, rows
         status, rows = _tally(result, status, record, rows, 1, a, b)
@@ -432,7 +478,7 @@ def classify_configuration(link_T, centres, prim_T, posed,
             o = pair_obstacle[w]
             result = _world_pair(a, o, centres, prim_link, prim_local, link_T, prim_T, posed, kind, param,
                                  inner_kind, inner, exact, radius, okind, oparam, oinner_kind, oinner, oexact,
-                                 obstacle_T, margin)
+                                 obstacle_T, margin, points)
             if result == HIT and not recording:
                 return HIT, rows
             status, rows = _tally(result, status, record, rows, 0, a, o)
@@ -471,7 +517,7 @@ def _voxel_range(centre, extent, grow, low, size, count):
 @numba.njit(cache=True, _nrt=False, boundscheck=False, error_model="numpy")
 def classify_voxels(centres, prim_T, posed, prim_link, prim_local, link_T, kind, param, inner_kind, inner, exact,
                     radius, voxel_prims, unknown_prims, states, coarse, geometry,
-                    vkind, vparam, vinner_kind, vinner, vexact, voxel_T, margin, status, record, rows):
+                    vkind, vparam, vinner_kind, vinner, vexact, voxel_T, margin, status, record, rows, points):
     """Fold the voxel pairs of one configuration into ``status`` (FREE or UNDECIDED so far).
 
     Each blocking voxel near a primitive is an exact box (``vparam``: half side plus padding)
@@ -514,8 +560,8 @@ def classify_voxels(centres, prim_T, posed, prim_link, prim_local, link_T, kind,
                                 if ex * ex + ey * ey + ez * ez > reach * reach:
                                     continue
                                 voxel_T[0, 0, 3], voxel_T[0, 1, 3], voxel_T[0, 2, 3] = vx, vy, vz
-                                result = classify_pair(kind, param, inner_kind, inner, exact, prim_T, a,
-                                                       vkind, vparam, vinner_kind, vinner, vexact, voxel_T, 0, margin)
+                                result = classify_pair(kind, param, inner_kind, inner, exact, prim_T, a, vkind, vparam,
+                                                       vinner_kind, vinner, vexact, voxel_T, 0, margin, points)
                                 if result == HIT:
                                     return HIT, rows
                                 if result == UNDECIDED:
@@ -559,7 +605,7 @@ def classify_batch(Q, kinematics, robot, obstacles, world, self_pairs, voxels, m
     valid). With ``stop_at_first`` it stops after the first configuration that is not FREE.
     """
     base, parent, origin, axis, joint_type, source, multiplier, offset = kinematics
-    prim_link, prim_local, kind, param, inner_kind, inner, exact, radius = robot
+    prim_link, prim_local, kind, param, inner_kind, inner, exact, radius, points = robot
     okind, oparam, oinner_kind, oinner, oexact, oradius, obstacle_T = obstacles
     world_prim, world_start, pair_obstacle, pair_sphere = world
     self_index, self_reach2 = self_pairs
@@ -578,14 +624,14 @@ def classify_batch(Q, kinematics, robot, obstacles, world, self_pairs, voxels, m
             out[n], _ = classify_configuration(
                 link_T, centres, prim_T, posed, prim_link, prim_local, kind, param, inner_kind, inner, exact, radius,
                 okind, oparam, oinner_kind, oinner, oexact, obstacle_T,
-                world_prim, world_start, pair_obstacle, pair_sphere, self_index, self_reach2, margin, no_record)
+                world_prim, world_start, pair_obstacle, pair_sphere, self_index, self_reach2, margin, no_record, points)
             if voxels is not None and out[n] != HIT:
                 states, coarse, geometry, unknown_prims, voxel_prims = voxels
                 vkind, vparam, vexact, voxel_T = _voxel_box(geometry)
                 out[n], _ = classify_voxels(
                     centres, prim_T, posed, prim_link, prim_local, link_T, kind, param, inner_kind, inner, exact,
                     radius, voxel_prims, unknown_prims, states, coarse, geometry,
-                    vkind, vparam, vkind, vparam, vexact, voxel_T, margin, out[n], no_record, 0)
+                    vkind, vparam, vkind, vparam, vexact, voxel_T, margin, out[n], no_record, 0, points)
         if stop_at_first and out[n] != FREE:
             return n + 1
     return Q.shape[0]
@@ -597,7 +643,7 @@ def undecided_pairs(q, kinematics, robot, obstacles, world, self_pairs, voxels, 
     and the number of undecided voxel pairs (rows past ``voxel_capacity`` are left out: call
     again with a larger capacity). ``voxels`` as for :func:`classify_batch`."""
     base, parent, origin, axis, joint_type, source, multiplier, offset = kinematics
-    prim_link, prim_local, kind, param, inner_kind, inner, exact, radius = robot
+    prim_link, prim_local, kind, param, inner_kind, inner, exact, radius, points = robot
     okind, oparam, oinner_kind, oinner, oexact, oradius, obstacle_T = obstacles
     world_prim, world_start, pair_obstacle, pair_sphere = world
     self_index, self_reach2 = self_pairs
@@ -615,7 +661,7 @@ def undecided_pairs(q, kinematics, robot, obstacles, world, self_pairs, voxels, 
     status, rows = classify_configuration(
         link_T, centres, prim_T, posed, prim_link, prim_local, kind, param, inner_kind, inner, exact, radius,
         okind, oparam, oinner_kind, oinner, oexact, obstacle_T,
-        world_prim, world_start, pair_obstacle, pair_sphere, self_index, self_reach2, margin, record)
+        world_prim, world_start, pair_obstacle, pair_sphere, self_index, self_reach2, margin, record, points)
     voxel_rows = 0
     voxel_record = np.empty((max(voxel_capacity, 1), 3), dtype=np.int64)
     if voxels is not None and status != HIT:
@@ -624,7 +670,7 @@ def undecided_pairs(q, kinematics, robot, obstacles, world, self_pairs, voxels, 
         status, voxel_rows = classify_voxels(
             centres, prim_T, posed, prim_link, prim_local, link_T, kind, param, inner_kind, inner, exact,
             radius, voxel_prims, unknown_prims, states, coarse, geometry,
-            vkind, vparam, vkind, vparam, vexact, voxel_T, margin, status, voxel_record, 0)
+            vkind, vparam, vkind, vparam, vexact, voxel_T, margin, status, voxel_record, 0, points)
     kept = min(voxel_rows, voxel_capacity)
     out = np.empty((rows + kept, 3), dtype=np.int64)
     out[:rows] = record[:rows]
@@ -638,7 +684,7 @@ def self_pair_contacts(Q, kinematics, robot, self_pairs, margin, counts):
     which it is not proven free (``counts[s, 0]``) and those in which it is proven in contact
     (``counts[s, 1]``)."""
     base, parent, origin, axis, joint_type, source, multiplier, offset = kinematics
-    prim_link, prim_local, kind, param, inner_kind, inner, exact, radius = robot
+    prim_link, prim_local, kind, param, inner_kind, inner, exact, radius, points = robot
     self_index, self_reach2 = self_pairs
     n_prims = prim_link.shape[0]
     link_T = np.empty((parent.shape[0], 4, 4))
@@ -653,7 +699,7 @@ def self_pair_contacts(Q, kinematics, robot, self_pairs, margin, counts):
             if not _close(centres, a, centres[0, b], centres[1, b], centres[2, b], self_reach2[s]):
                 continue
             result = _self_pair(a, b, prim_link, prim_local, link_T, prim_T, posed, kind, param, inner_kind, inner,
-                                exact, margin)
+                                exact, margin, points)
             if result != FREE:
                 counts[s, 0] += 1
             if result == HIT:

@@ -35,7 +35,7 @@ class RobotView:
     and ``reach_radii``: their reach spheres over all configurations (rows as world_prims);
     ``static_rows``: rows of primitives no joint moves, posed once in ``static_T`` (frames of
     all primitives at home); ``shapes``: the robot's kernel arrays (kind, param, inner kind,
-    inner, exact, radius)."""
+    inner, exact, radius); ``points``: the witness points of mesh cover pieces."""
 
     world_prims: np.ndarray
     reach_centres: np.ndarray
@@ -43,6 +43,7 @@ class RobotView:
     static_rows: np.ndarray
     static_T: np.ndarray
     shapes: tuple
+    points: np.ndarray
     margin: float
 
 
@@ -158,7 +159,7 @@ class ObstacleLayers:
         for row in v.static_rows:
             p = v.world_prims[row]
             for o in np.flatnonzero(column[row]):
-                if gk.classify_pair(*v.shapes[:5], v.static_T, p, *arrays[:5], T, o, v.margin) == gk.FREE:
+                if gk.classify_pair(*v.shapes[:5], v.static_T, p, *arrays[:5], T, o, v.margin, v.points) == gk.FREE:
                     column[row, o] = False
         return column
 

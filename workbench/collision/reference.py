@@ -31,7 +31,7 @@ class ReferenceChecker:
         self.robot = checker.robot
         self.base_pose = checker.base_pose
         self._objects = [fcl.CollisionObject(fcl_geometry(s.shape), fcl.Transform()) for s in self.robot.shapes]
-        world = checker.world_prims
+        world = checker.world_shapes
         self._world_objects = [self._objects[i] for i in world]
         obstacles = checker.obstacles()
         placed = [(fcl.CollisionObject(fcl_geometry(o.shape, checker.padding), transform(o.pose)), o) for o in obstacles]
@@ -44,7 +44,7 @@ class ReferenceChecker:
         voxels = checker.voxels
         if voxels is not None:
             box = Shape("box", size=(voxels.voxel_size,) * 3)
-            for state, prims in ((OCCUPIED, world), (UNKNOWN, checker.unknown_blocked_prims())):
+            for state, prims in ((OCCUPIED, world), (UNKNOWN, checker.unknown_blocked_shapes())):
                 boxes = [fcl.CollisionObject(fcl_geometry(box, checker.padding), fcl.Transform(centre))
                          for centre in voxels.blocking_centres(state)]
                 if boxes and prims:

@@ -3,11 +3,20 @@ its reach sphere over all configurations, and the self pairs' sphere-pass layout
 
 from __future__ import annotations
 
+import hashlib
+import io
+from dataclasses import dataclass
+from functools import lru_cache
+
 import numpy as np
 
-from workbench.collision.shapes import KernelShape
+from workbench.collision import kernels as gk
+from workbench.collision.mesh_cover import COVER_VERSION, CoverPiece, cover_mesh
+from workbench.collision.shapes import KernelShape, kernel_arrays, kernel_shape
 from workbench.model.kinematics import FIXED, PRISMATIC
 from workbench.model.robot import Robot
+from workbench.model.shapes import Shape
+from workbench.paths import CACHE_DIR, atomic_write
 
 
 def kinematics_arrays(robot: Robot, base_pose: np.ndarray) -> tuple:
@@ -19,11 +28,81 @@ def kinematics_arrays(robot: Robot, base_pose: np.ndarray) -> tuple:
         k.parent, k.origin, k.axis, k.joint_type, k.source, k.multiplier, k.offset)))
 
 
-def robot_frames(robot: Robot, shapes: list[KernelShape]) -> tuple[np.ndarray, np.ndarray]:
-    """Per primitive: the index of its link and its kernel frame in that link."""
-    link_of = np.array([robot.link_index[s.link] for s in robot.shapes], dtype=np.int64)
-    local = np.array([s.origin @ p.offset for s, p in zip(robot.shapes, shapes)]).reshape(-1, 4, 4)
-    return link_of, np.ascontiguousarray(local)
+@dataclass(frozen=True, eq=False)
+class RobotPrimitives:
+    """The robot's kernel primitives: one per primitive shape, one per cover piece of a mesh
+    (see :mod:`workbench.collision.mesh_cover`), with the robot shape each belongs to."""
+
+    shapes: list[KernelShape]
+    shape_of: np.ndarray     # primitive -> index into robot.shapes
+    link_of: np.ndarray      # primitive -> link index
+    local: np.ndarray        # primitive's kernel frame in its link, (n, 4, 4)
+    points: np.ndarray       # witness points of the cover pieces, (m, 3)
+
+    def arrays(self) -> tuple:
+        """(link, local frame, kind, param, inner kind, inner, exact, radius, points): the
+        robot tuple of the kernels."""
+        return (self.link_of, self.local, *kernel_arrays(self.shapes), self.points)
+
+
+def robot_primitives(robot: Robot, cover_meshes: bool = True) -> RobotPrimitives:
+    """Kernel primitives of every robot shape; meshes become cover pieces with witness
+    points (or, without ``cover_meshes``, one bounding box that proves nothing in contact)."""
+    shapes, shape_of, link_of, local, points = [], [], [], [], [np.zeros((0, 3))]
+    count = 0
+    for index, link_shape in enumerate(robot.shapes):
+        link = robot.link_index[link_shape.link]
+        if link_shape.shape.kind == "mesh" and cover_meshes:
+            for piece in _cover(link_shape.shape):
+                inner = np.array([count, len(piece.points), 0.0])
+                shapes.append(KernelShape(piece.kind, piece.param, gk.WITNESS_POINTS, inner, False, piece.radius,
+                                          piece.frame))
+                points.append(piece.points)
+                count += len(piece.points)
+                shape_of.append(index)
+                link_of.append(link)
+                local.append(link_shape.origin @ piece.frame)
+            continue
+        shape = kernel_shape(link_shape.shape)
+        shapes.append(shape)
+        shape_of.append(index)
+        link_of.append(link)
+        local.append(link_shape.origin @ shape.offset)
+    return RobotPrimitives(shapes, np.array(shape_of, dtype=np.int64), np.array(link_of, dtype=np.int64),
+                           np.ascontiguousarray(np.array(local).reshape(-1, 4, 4)),
+                           np.ascontiguousarray(np.concatenate(points)))
+
+
+@lru_cache(maxsize=256)
+def _cover_of(vertices: bytes, faces: bytes, shape: tuple) -> list[CoverPiece]:
+    """The cover of one mesh, from the disk cache (keyed by the mesh's bytes) when there."""
+    digest = hashlib.sha256(vertices + faces + f"{shape}:{COVER_VERSION}".encode()).hexdigest()[:20]
+    path = CACHE_DIR / "mesh_cover" / f"{digest}.npz"
+    try:
+        with np.load(path) as stored:
+            return [CoverPiece(int(stored[f"kind{i}"]), stored[f"param{i}"], stored[f"frame{i}"], stored[f"points{i}"])
+                    for i in range(int(stored["count"]))]
+    except (OSError, ValueError, KeyError):
+        pass
+    cover = cover_mesh(np.frombuffer(vertices).reshape(shape), np.frombuffer(faces, dtype=np.int64).reshape(-1, 3))
+    arrays = {"count": np.array(len(cover))}
+    for i, piece in enumerate(cover):
+        arrays.update({f"kind{i}": np.array(piece.kind), f"param{i}": piece.param, f"frame{i}": piece.frame,
+                       f"points{i}": piece.points})
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    try:
+        atomic_write(path, buffer.getvalue())
+    except OSError:
+        pass  # a read-only cache only costs the computation next time
+    return cover
+
+
+def _cover(shape: Shape) -> list[CoverPiece]:
+    """The cover of a mesh shape, computed once per distinct mesh."""
+    vertices = np.ascontiguousarray(shape.vertices, dtype=np.float64)
+    faces = np.ascontiguousarray(shape.faces, dtype=np.int64)
+    return _cover_of(vertices.tobytes(), faces.tobytes(), vertices.shape)
 
 
 def self_pair_arrays(pairs: np.ndarray, radius: np.ndarray, margin: float) -> tuple:
@@ -38,7 +117,7 @@ def shape_poses(robot: Robot, q: np.ndarray, base_pose: np.ndarray) -> list[np.n
     return [links[s.link] @ s.origin for s in robot.shapes]
 
 
-def reach_spheres(robot: Robot, base_pose: np.ndarray, shapes: list[KernelShape]) -> tuple[np.ndarray, np.ndarray]:
+def reach_spheres(robot: Robot, base_pose: np.ndarray, prims: RobotPrimitives) -> tuple[np.ndarray, np.ndarray]:
     """Per robot primitive, a fixed sphere (centres, radii) that contains it in every
     configuration, for dropping obstacles it can never reach.
 
@@ -57,15 +136,15 @@ def reach_spheres(robot: Robot, base_pose: np.ndarray, shapes: list[KernelShape]
             stroke = abs(k.multiplier[i]) * largest[k.source[i]] if k.source[i] >= 0 else 0.0
             travel[i] = abs(k.offset[i]) + stroke if np.isfinite(stroke) else np.inf
     centres, radii = [], []
-    for shape, local, prim in zip(robot.shapes, robot_frames(robot, shapes)[1], shapes):
-        link = robot.link_index[shape.link]
+    for first, local, prim in zip(prims.link_of, prims.local, prims.shapes):
+        link = int(first)
         reach = float(np.linalg.norm(local[:3, 3])) + prim.radius
         anchor = None
         while link > 0:
             if k.joint_type[link] != FIXED or k.source[link] >= 0:
                 anchor = link  # topmost moving joint so far
             link = k.parent[link]
-        link = robot.link_index[shape.link]
+        link = int(first)
         if anchor is None:
             centres.append(link_T[link] @ local[:, 3])
             radii.append(prim.radius)

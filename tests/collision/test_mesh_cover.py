@@ -1,0 +1,81 @@
+"""Mesh robots: the cover provably contains every triangle, its witnesses lie on the surface,
+and the filtered checker gives plain fcl's answers on random and near-contact samples."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.conftest import boundary_configurations, random_boxes
+from workbench.collision import kernels as gk
+from workbench.collision.checker import CollisionChecker, Obstacle
+from workbench.collision.mesh_cover import cover_mesh
+from workbench.collision.reference import ReferenceChecker
+from workbench.model.robot import Robot
+
+
+@pytest.fixture(scope="module")
+def panda() -> Robot:
+    return Robot.load("panda")
+
+
+def _inside(piece, points):
+    local = (points - piece.frame[:3, 3]) @ piece.frame[:3, :3]
+    if piece.kind == gk.BOX:
+        return (np.abs(local) <= piece.param).all(axis=1)
+    axial = np.maximum(np.abs(local[:, 2]) - piece.param[1], 0.0)
+    return local[:, 0] ** 2 + local[:, 1] ** 2 + axial ** 2 <= piece.param[0] ** 2
+
+
+def test_cover_contains_every_triangle_and_witnesses_lie_on_it(panda):
+    rng = np.random.default_rng(0)
+    for shape in (s.shape for s in panda.shapes if s.shape.kind == "mesh"):
+        cover = cover_mesh(shape.vertices, shape.faces)
+        triangles = shape.vertices[shape.faces]
+        weights = rng.dirichlet(np.ones(3), size=(len(triangles), 20))     # 20 points per triangle
+        points = np.einsum("tkc,tcd->tkd", weights, triangles).reshape(-1, 3)
+        points = np.concatenate([points, shape.vertices])
+        covered = np.zeros(len(points), dtype=bool)
+        for piece in cover:
+            covered |= _inside(piece, points)
+        assert covered.all()
+        distance = np.abs(np.asarray(__import__("trimesh").Trimesh(shape.vertices, shape.faces).nearest.on_surface(
+            np.concatenate([p.points @ p.frame[:3, :3].T + p.frame[:3, 3] for p in cover]))[1]))
+        assert distance.max() < 1e-9                                        # witnesses are surface points
+
+
+@pytest.mark.parametrize("padding", [0.0, 0.02])
+def test_mesh_robot_agrees_with_plain_fcl(panda, padding):
+    obstacles = random_boxes(25, seed=3, keep_out=0.3)
+    obstacles += [Obstacle.cylinder("post", 0.06, 1.2, (0.5, -0.3, 0.6)), Obstacle.sphere("ball", 0.1, (-0.4, 0.4, 0.9))]
+    checker = CollisionChecker(panda, obstacles, padding=padding)
+    reference = ReferenceChecker(checker)
+    rng = np.random.default_rng(4)
+    random = rng.uniform(panda.lower, panda.upper, (600, panda.dof))
+    near = boundary_configurations(reference.is_valid, panda.lower, panda.upper, 120, seed=5)
+    for Q in (random, near):
+        expected = reference.is_valid_batch(Q)
+        np.testing.assert_array_equal(checker.is_valid_batch(Q), expected)
+        assert 0.1 < expected.mean() < 0.95
+
+
+def test_self_collisions_of_mesh_links_agree_with_fcl(panda):
+    checker = CollisionChecker(panda, [])
+    reference = ReferenceChecker(checker)
+    random = np.random.default_rng(6).uniform(panda.lower, panda.upper, (800, panda.dof))
+    near = boundary_configurations(reference.is_valid, panda.lower, panda.upper, 60, seed=8)
+    for Q in (random, near):
+        expected = reference.is_valid_batch(Q)
+        np.testing.assert_array_equal(checker.is_valid_batch(Q), expected)
+        assert 0.02 < 1 - expected.mean()                                  # self contacts occur
+
+
+def test_cover_decides_more_than_one_bounding_box(panda):
+    obstacles = random_boxes(25, seed=3, keep_out=0.3)
+    Q = np.random.default_rng(7).uniform(panda.lower, panda.upper, (1000, panda.dof))
+    sent = {}
+    for cover in (True, False):
+        checker = CollisionChecker(panda, obstacles, mesh_cover=cover)
+        checker.is_valid_batch(Q)
+        sent[cover] = checker.counter.exact_configurations
+    assert sent[True] < 0.7 * sent[False]
