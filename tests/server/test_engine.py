@@ -108,6 +108,9 @@ def test_bench_job_writes_artefacts(engine):
     assert {"bench.json", "bench.csv", "bench_summary.csv", "bench.log"} <= names
     path, media_type = engine.artefact(job["id"], "bench.csv")
     assert media_type == "text/csv" and path.read_text().startswith("scene,planner")
+    path.unlink()  # a file lost from the store: a clear 404, not a 500
+    with pytest.raises(NotFoundError, match="the file of artefact 'bench.csv' .* is missing"):
+        engine.artefact(job["id"], "bench.csv")
 
 
 def test_analyse_job(engine):
