@@ -223,14 +223,15 @@ def run_scan(world, trajectory: dict | None = None, start: np.ndarray | None = N
              planner: str = DEFAULT_PLANNER, seed: int = 0, segment_time_limit: float = 2.0, direct_first: bool = True,
              sense=None, observer: ScanObserver | None = None, ik_attempts: int = 8,
              configurations: list[PoseConfiguration] | None = None, cancel=None) -> ScanResult:
-    """Scan a trajectory: IK per pose, plan start -> reachable poses -> goal, sense at each pose.
+    """Scan a trajectory: pose by pose, IK (from the last reached configuration), the join
+    planned from there, a scan; then the join to the goal.
 
     ``trajectory``, ``start`` and ``goal`` default to the scene's (``extensions.scan_trajectory``;
     without a goal the path ends at the last pose). ``sense(q)`` (optional) measures at a
     reached configuration and returns a dict for the observer (e.g. the voxels that changed).
     A pose whose segment cannot be planned within ``segment_time_limit`` is skipped with the
-    reason ``no path``. ``configurations`` reuses IK results (the benchmark times planning
-    alone). ``observer`` gets one event per pose: index, reason, configuration, and the
+    reason ``no path``. ``configurations`` (of :func:`scan_configurations`) reuses IK results
+    (the benchmark times planning alone). ``observer`` gets one event per pose: index, reason, configuration, and the
     sensing result. A set ``cancel`` event stops after the current pose (no goal segment).
     """
     scene = world.scene
@@ -245,12 +246,10 @@ def run_scan(world, trajectory: dict | None = None, start: np.ndarray | None = N
     if not world.checker.is_valid(start):
         raise ValueError(f"scan of {scene.name}: the start configuration is in collision")
     joints = [world.robot.joint_names[i] for i in active]
-    ik_started = time.perf_counter()
-    if configurations is None:
-        configurations = scan_configurations(world, trajectory, start, joints, seed, ik_attempts, cancel)
-    ik_time = time.perf_counter() - ik_started
-    poses = [PoseConfiguration(p.index, p.position, p.configuration, p.reason) for p in configurations]
-    result = ScanResult(scene.name, planner, start[None, :].copy(), [], poses, ik_time_s=ik_time)
+    positions = scan_poses(trajectory)
+    view = trajectory.get("view_direction", (1.0, 0.0, 0.0))
+    link = trajectory.get("sensor_link", "tool0")
+    result = ScanResult(scene.name, planner, start[None, :].copy(), [], [])
     pieces, current, waypoint = [start[None, :]], start, 0
     rows = 1
     sensing = 0.0
@@ -264,10 +263,19 @@ def run_scan(world, trajectory: dict | None = None, start: np.ndarray | None = N
         sensing += time.perf_counter() - began
         return report
 
-    for pose in poses:
+    for index, position in enumerate(positions):
         if cancel is not None and cancel.is_set():
             result.cancelled = True
             break
+        if configurations is not None:
+            given = configurations[index]
+            pose = PoseConfiguration(given.index, given.position, given.configuration, given.reason)
+        else:
+            began = time.perf_counter()
+            pose = pose_configuration(world, sensor_target(position, view, link), current, joints, index,
+                                      seed + index, ik_attempts)
+            result.ik_time_s += time.perf_counter() - began
+        result.poses.append(pose)
         if pose.configuration is not None:
             segment, path = join(world, current, pose.configuration, active, planner, seed + pose.index,
                                  segment_time_limit, direct_first)
@@ -288,7 +296,8 @@ def run_scan(world, trajectory: dict | None = None, start: np.ndarray | None = N
         if observer is not None:
             observer(event)
     if goal is not None and not result.cancelled:
-        segment, path = join(world, current, goal, active, planner, seed + len(poses), segment_time_limit, direct_first)
+        segment, path = join(world, current, goal, active, planner, seed + len(positions), segment_time_limit,
+                             direct_first)
         segment.source, segment.target = waypoint, waypoint + 1
         result.segments.append(segment)
         pieces.append(path[1:])

@@ -13,7 +13,8 @@ from workbench.gui.panels.robot import RobotPanel
 from workbench.gui.panels.joints import JointSubsetPanel
 from workbench.gui.panels.planning import PlanningPanel
 from workbench.gui.panels.analysis import AnalysisPanel
+from workbench.gui.panels.explore import ExplorePanel
 
-PANELS: list[type[Panel]] = [ScenePanel, RobotPanel, JointSubsetPanel, PlanningPanel, AnalysisPanel]
+PANELS: list[type[Panel]] = [ScenePanel, RobotPanel, JointSubsetPanel, PlanningPanel, AnalysisPanel, ExplorePanel]
 
 __all__ = ["PANELS", "Panel"]

@@ -79,12 +79,13 @@ def _poses(params: ScanParams, world):
 
 
 def map_event(grid) -> dict:
-    """A whole map as event data: the grid, and the flat indices of its free and occupied voxels."""
+    """A whole map as event data: the grid, and the flat indices of its free and occupied
+    voxels; static voxels (the known obstacles, drawn as themselves) are left out."""
     import numpy as np
 
-    flat = grid.states.reshape(-1)
+    flat, static = grid.states.reshape(-1), grid.static.reshape(-1)
     return {"origin": grid.origin.tolist(), "voxel_size": grid.voxel_size, "shape": list(grid.shape),
-            "free": np.flatnonzero(flat == 1).tolist(), "occupied": np.flatnonzero(flat == 2).tolist()}
+            "free": np.flatnonzero(flat == 1).tolist(), "occupied": np.flatnonzero((flat == 2) & ~static).tolist()}
 
 
 SCAN = JobKind("scan", run_scan_job, ScanParams, check=check_scan,
