@@ -30,7 +30,7 @@ def _inside(piece, points):
 def test_cover_contains_every_triangle_and_witnesses_lie_on_it(panda):
     rng = np.random.default_rng(0)
     for shape in (s.shape for s in panda.shapes if s.shape.kind == "mesh"):
-        cover = cover_mesh(shape.vertices, shape.faces)
+        cover = cover_mesh(shape.vertices, shape.faces).pieces
         triangles = shape.vertices[shape.faces]
         weights = rng.dirichlet(np.ones(3), size=(len(triangles), 20))     # 20 points per triangle
         points = np.einsum("tkc,tcd->tkd", weights, triangles).reshape(-1, 3)
@@ -57,6 +57,19 @@ def test_mesh_robot_agrees_with_plain_fcl(panda, padding):
         expected = reference.is_valid_batch(Q)
         np.testing.assert_array_equal(checker.is_valid_batch(Q), expected)
         assert 0.1 < expected.mean() < 0.95
+
+
+def test_inscribed_spheres_lie_inside_the_solid(panda):
+    import trimesh
+
+    for shape in (s.shape for s in panda.shapes if s.shape.kind == "mesh"):
+        spheres = cover_mesh(shape.vertices, shape.faces).spheres
+        mesh = trimesh.Trimesh(shape.vertices, shape.faces)
+        assert len(spheres) > 0 and mesh.contains(spheres[:, :3]).all()
+        _, distance, _ = trimesh.proximity.closest_point(mesh, spheres[:, :3])
+        assert (spheres[:, 3] < distance).all()                             # inside, clear of every triangle
+        reach = np.linalg.norm(shape.vertices[None] - spheres[:, None, :3], axis=2).max(axis=1)
+        assert (spheres[:, 4] >= reach).all()
 
 
 def test_self_collisions_of_mesh_links_agree_with_fcl(panda):

@@ -1,7 +1,9 @@
 """Collision-checker benchmark: the compiled filters plus python-fcl against plain python-fcl.
 
-Two scenes, each 30 randomly sized and oriented boxes in a 2 x 2 x 2 m cell (deterministic
-from the seed, kept clear of the robot's base column): the KR16 and the 7-DoF LWR-like arm.
+Three scenes, each 30 randomly sized and oriented boxes in a 2 x 2 x 2 m cell (deterministic
+from the seed, kept clear of the robot's base column): the KR16 and the 7-DoF LWR-like arm
+(primitives), and the Panda with its triangle-mesh links (mesh covers, see
+workbench.collision.mesh_cover).
 For each it measures, as medians over repeats,
 
 * single checks/s: ``CollisionChecker.is_valid`` in a Python loop,
@@ -30,7 +32,7 @@ from workbench.model.robot import Robot
 
 CELL_LOW, CELL_HIGH = np.array([-1.0, -1.0, 0.0]), np.array([1.0, 1.0, 2.0])
 # (robot, radius and height of the base column kept free of obstacles, metres)
-SCENES = {"kr16": ("kr16", 0.45, 1.0), "lwr": ("lwr", 0.25, 0.8)}
+SCENES = {"kr16": ("kr16", 0.45, 1.0), "lwr": ("lwr", 0.25, 0.8), "panda": ("panda", 0.3, 0.7)}
 OBSTACLES = 30
 BISECTION_STEPS = 30
 BOUNDARY_OFFSET = 1e-5  # joint units: near-contact samples sit ~10 µm off the boundary
@@ -121,7 +123,7 @@ def benchmark_scene(robot_name: str, column_radius: float, column_height: float,
     return {
         "robot": robot_name,
         "dof": robot.dof,
-        "primitives": len(robot.shapes),
+        "primitives": checker.primitive_count,
         "obstacles": len(obstacles),
         "self_pairs": checker.self_pair_count,
         "free_ratio": float(checker.is_valid_batch(Q).mean()),
@@ -141,7 +143,7 @@ def benchmark_scene(robot_name: str, column_radius: float, column_height: float,
 
 def run_checker_benchmark(configurations: int = 1000, repeats: int = 7, seed: int = 0,
                           agreement_samples: int = 2000, near_lines: int = 250) -> dict:
-    """Run both scenes; see the module docstring. Raises AssertionError on any disagreement."""
+    """Run the scenes; see the module docstring. Raises AssertionError on any disagreement."""
     scenes = [
         benchmark_scene(robot, radius, height, configurations, repeats, seed, agreement_samples, near_lines)
         for robot, radius, height in SCENES.values()

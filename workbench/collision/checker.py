@@ -104,7 +104,9 @@ class CollisionChecker:
         shape_classes = [robot.collision_classes.get(s.link, "body") for s in robot.shapes]
         self._prim_classes = [shape_classes[i] for i in self._prims.shape_of]
         self._world_shapes = [i for i, c in enumerate(shape_classes) if self.classes is None or c in self.classes]
-        self._world_prims = [p for p, i in enumerate(self._prims.shape_of) if i in set(self._world_shapes)]
+        tested = set(self._world_shapes)
+        self._world_prims = [p for p, i in enumerate(self._prims.shape_of)
+                             if i in tested and not self._prims.witness_only[p]]
         self.allowed = allowed_collisions(robot) if self_collision else {}
         pairs = []
         if self_collision:
@@ -114,8 +116,8 @@ class CollisionChecker:
                     pairs.append((i, j))
         self._self_shape_pairs = np.array(pairs, dtype=np.int64).reshape(-1, 2)
         of_shape = [np.flatnonzero(self._prims.shape_of == i) for i in range(len(robot.shapes))]
-        self._self_pairs = np.array([(pa, pb) for i, j in pairs for pa in of_shape[i] for pb in of_shape[j]],
-                                    dtype=np.int64).reshape(-1, 2)
+        self._self_pairs = np.array([(pa, pb) for i, j in pairs for pa in of_shape[i] for pb in of_shape[j]
+                                     if self._useful_self_pair(pa, pb)], dtype=np.int64).reshape(-1, 2)
         self._self_arrays = self_pair_arrays(self._self_pairs, self._shape_arrays[5], self.margin)
         self._layers = ObstacleLayers(self._robot_view(), self.padding)
         self._fcl_obstacles: dict[str, list] = {}
@@ -124,6 +126,15 @@ class CollisionChecker:
         self._voxel_arrays = None
         self._voxel_version = 0
         self.set_obstacles(list(obstacles))
+
+    def _useful_self_pair(self, a: int, b: int) -> bool:
+        """A witness-only primitive is tested only against mesh cover pieces (its use)."""
+        only, inner_kind = self._prims.witness_only, self._shape_arrays[2]
+        if only[a] and only[b]:
+            return False
+        if only[a] or only[b]:
+            return inner_kind[b if only[a] else a] == gk.WITNESS_POINTS
+        return True
 
     def _robot_view(self) -> RobotView:
         world = np.array(self._world_prims, dtype=np.int64)

@@ -29,6 +29,10 @@ SWEPT_SPHERE, BOX, CYLINDER_BOUND, CYLINDER_CORE, NO_SHAPE = 0, 1, 2, 3, -1
 # inner[a, 0] .. inner[a, 0] + inner[a, 1] of ``points`` in the piece's frame. A surface point
 # inside a solid primitive proves contact, since fcl tests the mesh's triangles.
 WITNESS_POINTS = 4
+# An inner kind only: a sphere inside a closed robot mesh's solid (outer: the sphere; inner[a, 0]:
+# the reach, the largest distance from its centre to the mesh's vertices). Witness-only: it
+# proves contact of another mesh link's cover piece (see _inscribed_pair), never "free".
+INSCRIBED = 5
 # A cylinder of radius r and half-length h is bounded by two shapes that contain it and
 # witnessed by two it contains; each pair is tested as swept sphere and as box:
 # CYLINDER_BOUND (outer; params (r, r, h)): capsule (r, h) and box (r, r, h). A lower bound on
@@ -319,6 +323,30 @@ def _witness_pair(Tw, w, first, count, points, kind, param, exact, T, j, margin)
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
+def _inscribed_pair(Tw, w, inner_w, points, Ts, j, radius, reach, margin):
+    """HIT when cover piece w (of mesh A, posed in Tw) has a witness point inside the sphere j
+    inside mesh B's solid and another one beyond B's reach (so outside B's solid): A's surface,
+    when it is one connected piece (inner_w[w, 2]), then passes from inside B to outside and
+    crosses B's surface, where fcl finds intersecting triangles. Otherwise FREE (no proof)."""
+    if inner_w[w, 2] < 0.5:
+        return FREE
+    inside, outside = False, False
+    cx, cy, cz = Ts[j, 0, 3], Ts[j, 1, 3], Ts[j, 2, 3]
+    deep, far = (radius - margin) ** 2, (reach + margin) ** 2
+    for i in range(int(inner_w[w, 0]), int(inner_w[w, 0]) + int(inner_w[w, 1])):
+        px, py, pz = points[i, 0], points[i, 1], points[i, 2]
+        x = Tw[w, 0, 0] * px + Tw[w, 0, 1] * py + Tw[w, 0, 2] * pz + Tw[w, 0, 3] - cx
+        y = Tw[w, 1, 0] * px + Tw[w, 1, 1] * py + Tw[w, 1, 2] * pz + Tw[w, 1, 3] - cy
+        z = Tw[w, 2, 0] * px + Tw[w, 2, 1] * py + Tw[w, 2, 2] * pz + Tw[w, 2, 3] - cz
+        d2 = x * x + y * y + z * z
+        inside = inside or d2 < deep
+        outside = outside or d2 > far
+        if inside and outside:
+            return HIT
+    return FREE
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def classify_pair(kind_a, param_a, inner_kind_a, inner_a, exact_a, Ta, a,
                   kind_b, param_b, inner_kind_b, inner_b, exact_b, Tb, b, margin, points):
     """FREE, HIT or UNDECIDED for primitive a of one set and b of another (posed in Ta, Tb).
@@ -328,6 +356,12 @@ def classify_pair(kind_a, param_a, inner_kind_a, inner_a, exact_a, Ta, a,
     """
     lo, hi = pair_bounds(kind_a[a], param_a, Ta, a, kind_b[b], param_b, Tb, b, margin)
     if lo > margin:
+        return FREE
+    if inner_kind_a[a] == INSCRIBED or inner_kind_b[b] == INSCRIBED:
+        if inner_kind_a[a] == WITNESS_POINTS:
+            return _inscribed_pair(Ta, a, inner_a, points, Tb, b, param_b[b, 0], inner_b[b, 0], margin)
+        if inner_kind_b[b] == WITNESS_POINTS:
+            return _inscribed_pair(Tb, b, inner_b, points, Ta, a, param_a[a, 0], inner_a[a, 0], margin)
         return FREE
     if inner_kind_a[a] == WITNESS_POINTS:
         if inner_kind_b[b] == WITNESS_POINTS:

@@ -8,9 +8,9 @@ box or a capsule. A convex shape that contains a triangle's three vertices conta
 triangle, so the union of the pieces contains every triangle: a configuration in which every
 piece is clear of an obstacle has the mesh clear of it (the bound that proves "free"). The
 witnesses are points on the surface (spread over the group's vertices and triangle
-centroids): fcl tests
-a mesh as its triangles, so a surface point inside a solid obstacle proves contact.
-Only the thin shell in between reaches fcl.
+centroids): fcl tests a mesh as its triangles, so a surface point inside a solid obstacle
+proves contact. Between two mesh links, spheres inside a closed mesh's solid witness contact
+(see ``kernels._inscribed_pair``). Only the thin shell in between reaches fcl.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import trimesh
 
 from workbench.collision import kernels as gk
 
-COVER_VERSION = 1     # bump when the construction changes: covers are cached on disk by mesh
+COVER_VERSION = 2     # bump when the construction changes: covers are cached on disk by mesh
 MAX_PIECES = 8
 PIECE_COST = 0.08     # relative excess volume one more piece must save to be worth its test
 WITNESSES = 48        # surface points per piece
@@ -172,8 +172,35 @@ def _clusters(centroids: np.ndarray, count: int, iterations: int = 20) -> np.nda
     return labels
 
 
+@dataclass(frozen=True, eq=False)
+class MeshCover:
+    """The cover pieces of a mesh; spheres inside its solid (rows centre x, y, z, radius, and
+    the reach: the largest distance from the centre to a vertex), only for a closed mesh; and
+    whether the surface is one connected piece."""
+
+    pieces: list[CoverPiece]
+    spheres: np.ndarray
+    connected: bool
+
+
+def inscribed_spheres(mesh: trimesh.Trimesh, candidates: np.ndarray, smallest: float) -> np.ndarray:
+    """Spheres inside a closed mesh's solid, one per candidate centre that lies inside it, of
+    radius just under the centre's exact distance to the triangles (at least ``smallest``).
+    They witness self-contact of mesh links: see :func:`workbench.collision.kernels._inscribed_pair`."""
+    if not mesh.is_watertight or len(candidates) == 0:
+        return np.zeros((0, 5))
+    inside = candidates[mesh.contains(candidates)]
+    if len(inside) == 0:
+        return np.zeros((0, 5))
+    _, distance, _ = trimesh.proximity.closest_point(mesh, inside)
+    radius = distance * (1.0 - 1e-6) - 1e-9
+    reach = np.linalg.norm(mesh.vertices[None, :, :] - inside[:, None, :], axis=2).max(axis=1) * (1.0 + 1e-9) + 1e-9
+    keep = radius >= smallest
+    return np.column_stack([inside[keep], radius[keep], reach[keep]])
+
+
 def cover_mesh(vertices: np.ndarray, faces: np.ndarray, max_pieces: int = MAX_PIECES,
-               witnesses: int = WITNESSES, seed: int = 0) -> list[CoverPiece]:
+               witnesses: int = WITNESSES, seed: int = 0) -> MeshCover:
     """Convex pieces whose union contains every triangle of the mesh, with up to
     ``witnesses`` surface points each.
 
@@ -205,4 +232,6 @@ def cover_mesh(vertices: np.ndarray, faces: np.ndarray, max_pieces: int = MAX_PI
         surface = np.concatenate([fine_vertices[np.unique(group)], fine_vertices[group].mean(axis=1)])
         points = _spread(surface[:: max(1, len(surface) // (20 * witnesses))], witnesses)
         cover.append(CoverPiece(kind, param, frame, np.ascontiguousarray((points - frame[:3, 3]) @ frame[:3, :3])))
-    return cover
+    candidates = np.array([piece.frame[:3, 3] for piece in cover] + [vertices.mean(axis=0)])
+    spheres = inscribed_spheres(mesh, candidates, smallest=0.02 * size)
+    return MeshCover(cover, spheres, mesh.body_count == 1)

@@ -11,7 +11,7 @@ from functools import lru_cache
 import numpy as np
 
 from workbench.collision import kernels as gk
-from workbench.collision.mesh_cover import COVER_VERSION, CoverPiece, cover_mesh
+from workbench.collision.mesh_cover import COVER_VERSION, CoverPiece, MeshCover, cover_mesh
 from workbench.collision.shapes import KernelShape, kernel_arrays, kernel_shape
 from workbench.model.kinematics import FIXED, PRISMATIC
 from workbench.model.robot import Robot
@@ -38,6 +38,7 @@ class RobotPrimitives:
     link_of: np.ndarray      # primitive -> link index
     local: np.ndarray        # primitive's kernel frame in its link, (n, 4, 4)
     points: np.ndarray       # witness points of the cover pieces, (m, 3)
+    witness_only: np.ndarray  # primitive proves contact only (spheres inside a mesh): no world pairs
 
     def arrays(self) -> tuple:
         """(link, local frame, kind, param, inner kind, inner, exact, radius, points): the
@@ -47,46 +48,56 @@ class RobotPrimitives:
 
 def robot_primitives(robot: Robot, cover_meshes: bool = True) -> RobotPrimitives:
     """Kernel primitives of every robot shape; meshes become cover pieces with witness
-    points (or, without ``cover_meshes``, one bounding box that proves nothing in contact)."""
-    shapes, shape_of, link_of, local, points = [], [], [], [], [np.zeros((0, 3))]
+    points plus witness-only spheres inside them (or, without ``cover_meshes``, one bounding
+    box that proves nothing in contact)."""
+    shapes, shape_of, link_of, local, points, witness_only = [], [], [], [], [np.zeros((0, 3))], []
     count = 0
-    for index, link_shape in enumerate(robot.shapes):
-        link = robot.link_index[link_shape.link]
-        if link_shape.shape.kind == "mesh" and cover_meshes:
-            for piece in _cover(link_shape.shape):
-                inner = np.array([count, len(piece.points), 0.0])
-                shapes.append(KernelShape(piece.kind, piece.param, gk.WITNESS_POINTS, inner, False, piece.radius,
-                                          piece.frame))
-                points.append(piece.points)
-                count += len(piece.points)
-                shape_of.append(index)
-                link_of.append(link)
-                local.append(link_shape.origin @ piece.frame)
-            continue
-        shape = kernel_shape(link_shape.shape)
+
+    def add(shape: KernelShape, index: int, link: int, frame: np.ndarray, only_witness: bool = False) -> None:
         shapes.append(shape)
         shape_of.append(index)
         link_of.append(link)
-        local.append(link_shape.origin @ shape.offset)
+        local.append(frame)
+        witness_only.append(only_witness)
+
+    for index, link_shape in enumerate(robot.shapes):
+        link = robot.link_index[link_shape.link]
+        if link_shape.shape.kind == "mesh" and cover_meshes:
+            cover = _cover(link_shape.shape)
+            for piece in cover.pieces:
+                inner = np.array([count, len(piece.points), float(cover.connected)])
+                add(KernelShape(piece.kind, piece.param, gk.WITNESS_POINTS, inner, False, piece.radius, piece.frame),
+                    index, link, link_shape.origin @ piece.frame)
+                points.append(piece.points)
+                count += len(piece.points)
+            for x, y, z, radius, reach in cover.spheres:
+                frame = np.eye(4)
+                frame[:3, 3] = (x, y, z)
+                add(KernelShape(gk.SWEPT_SPHERE, np.array([radius, 0.0, 0.0]), gk.INSCRIBED, np.array([reach, 0.0, 0.0]),
+                                False, radius, frame), index, link, link_shape.origin @ frame, only_witness=True)
+            continue
+        shape = kernel_shape(link_shape.shape)
+        add(shape, index, link, link_shape.origin @ shape.offset)
     return RobotPrimitives(shapes, np.array(shape_of, dtype=np.int64), np.array(link_of, dtype=np.int64),
                            np.ascontiguousarray(np.array(local).reshape(-1, 4, 4)),
-                           np.ascontiguousarray(np.concatenate(points)))
+                           np.ascontiguousarray(np.concatenate(points)), np.array(witness_only, dtype=bool))
 
 
 @lru_cache(maxsize=256)
-def _cover_of(vertices: bytes, faces: bytes, shape: tuple) -> list[CoverPiece]:
+def _cover_of(vertices: bytes, faces: bytes, shape: tuple) -> MeshCover:
     """The cover of one mesh, from the disk cache (keyed by the mesh's bytes) when there."""
     digest = hashlib.sha256(vertices + faces + f"{shape}:{COVER_VERSION}".encode()).hexdigest()[:20]
     path = CACHE_DIR / "mesh_cover" / f"{digest}.npz"
     try:
         with np.load(path) as stored:
-            return [CoverPiece(int(stored[f"kind{i}"]), stored[f"param{i}"], stored[f"frame{i}"], stored[f"points{i}"])
-                    for i in range(int(stored["count"]))]
+            pieces = [CoverPiece(int(stored[f"kind{i}"]), stored[f"param{i}"], stored[f"frame{i}"],
+                                 stored[f"points{i}"]) for i in range(int(stored["count"]))]
+            return MeshCover(pieces, stored["spheres"], bool(stored["connected"]))
     except (OSError, ValueError, KeyError):
         pass
     cover = cover_mesh(np.frombuffer(vertices).reshape(shape), np.frombuffer(faces, dtype=np.int64).reshape(-1, 3))
-    arrays = {"count": np.array(len(cover))}
-    for i, piece in enumerate(cover):
+    arrays = {"count": np.array(len(cover.pieces)), "spheres": cover.spheres, "connected": np.array(cover.connected)}
+    for i, piece in enumerate(cover.pieces):
         arrays.update({f"kind{i}": np.array(piece.kind), f"param{i}": piece.param, f"frame{i}": piece.frame,
                        f"points{i}": piece.points})
     buffer = io.BytesIO()
@@ -98,7 +109,7 @@ def _cover_of(vertices: bytes, faces: bytes, shape: tuple) -> list[CoverPiece]:
     return cover
 
 
-def _cover(shape: Shape) -> list[CoverPiece]:
+def _cover(shape: Shape) -> MeshCover:
     """The cover of a mesh shape, computed once per distinct mesh."""
     vertices = np.ascontiguousarray(shape.vertices, dtype=np.float64)
     faces = np.ascontiguousarray(shape.faces, dtype=np.int64)
