@@ -17,8 +17,10 @@ below the horizontal), palms facing down.  The arm bases are mounted at that sla
 real robot, so that a random arm motion rarely sweeps through the chest: with it a random
 no-hands configuration is free about 3/4 of the time, as in the study (76.5 %).  The slim
 chest, the finger widths (3 cm fingers 3.1 cm apart) and the opposed thumb follow the same
-measure: random hand configurations are mostly self-colliding (study: 0.744 % free for all
-43 joints).
+measure: random hand configurations are mostly self-colliding. One hand is free 22 % of the
+time, all 43 joints 3.6 % (the study: 0.744 %); the difference lies in the 1 mm clearance
+between neighbouring fingers and their abduction range, which the published dimensions give
+only roughly (docs/task_planning.md, "Table 4.2 fidelity").
 """
 
 import math

@@ -157,10 +157,13 @@ def stored_roadmap(runs: int = 20, samples: int = 1000, time_limit: float = 10.0
         loaded = load_roadmap(path, world)
     build_s = time.perf_counter() - started
     on_roadmap = [loaded.query(world, task.start, task.goal, time_limit=time_limit, seed=seed) for seed in range(runs)]
+    unshortened = [loaded.query(world, task.start, task.goal, time_limit=time_limit, seed=seed, shortcut=False)
+                   for seed in range(runs)]
     scratch = [solve(world.space, world.checker, Problem(task.start, task.goal, active_joints=active, seed=seed),
                      "rdt-connect", time_limit=time_limit) for seed in range(runs)]
     label = f"loaded roadmap ({loaded.vertices} vertices, built and saved in {build_s:.1f} s)"
     return [_row("roadmap", on_roadmap, method=label, preset=preset),
+            _row("roadmap", unshortened, method="the same, without shortcutting", preset=preset),
             _row("roadmap", scratch, method="rdt-connect from scratch", preset=preset)]
 
 

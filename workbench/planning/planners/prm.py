@@ -298,8 +298,8 @@ class PRM:
                                 message=endpoints.message)
         message = self._prepare(problem.active_joints, problem.start, problem.seed)
         self.clear_query()
-        self._start_vertex = self._connect_query(problem.start, termination)
-        self._goal_vertices = [self._connect_query(goal, termination) for goal in endpoints.goals]
+        self._start_vertex = self._join_query(problem.start, termination)
+        self._goal_vertices = [self._join_query(goal, termination) for goal in endpoints.goals]
 
         def solved() -> bool:
             start = self.roadmap.component(self._start_vertex)
@@ -322,6 +322,17 @@ class PRM:
         return self._result(problem, Status.SUCCESS, started, checks_before, samples_before, path, goal_index, notes)
 
     # ------------------------------------------------------------------ internals
+    def _join_query(self, q: np.ndarray, termination: Termination) -> int:
+        """A query vertex: tied to a roadmap vertex at the same configuration (a stored
+        roadmap's intermediate configuration, say) by a zero-length edge, else connected by
+        the planner's rule."""
+        same, distance = self.roadmap.index.nearest(q)
+        if same >= 0 and distance <= 1e-12 and not self.roadmap.query[same]:
+            vertex = self.roadmap.add_vertex(q, guard=True, query=True)
+            self.roadmap.add_edge(same, vertex, 0.0)
+            return vertex
+        return self._connect_query(q, termination)
+
     def _prepare(self, active_joints: np.ndarray, base: np.ndarray, seed: int) -> str:
         """Make the roadmap fit the joint subset (and inactive joint values); else start over."""
         inactive = np.setdiff1d(np.arange(self.space.dof), active_joints)
