@@ -221,7 +221,12 @@ def cmd_bench(args) -> int:
     from workbench.bench.runs import run_benchmark
 
     planners = args.planner or ["rdt-connect"]
-    report = run_benchmark(args.targets, planners, runs=args.runs, seed=args.seed, time_limit=args.time_limit,
+    targets = args.targets
+    if targets == ["panda"]:   # the mesh-robot benchmark: generated MoveIt-style Panda scenes
+        from workbench.bench.panda import panda_scenes
+
+        targets = panda_scenes(per_kind=5, seed=args.seed, time_limit=args.time_limit or 1.0)
+    report = run_benchmark(targets, planners, runs=args.runs, seed=args.seed, time_limit=args.time_limit,
                            workers=args.workers, progress=not args.json, compare_ompl=args.compare_ompl)
     if args.json:
         _print_json(report.to_dict())
@@ -378,7 +383,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "runs every (scene, planner) N times with seeds seed, seed+1, ... on all cores. "
                     "Planner names may end in :bi or :uni. 'workbench bench checker' measures the "
                     "collision checker against plain python-fcl.")
-    bench.add_argument("targets", nargs="+", help="scene names/files, 'checker', 'world' (editing the collision world, voxels), 'load' (the API load test), "
+    bench.add_argument("targets", nargs="+", help="scene names/files, 'checker', 'world' (editing the collision world, voxels), 'panda' "
+                            "(mesh robot among generated MoveIt-style scenes), 'load' (the API load test), "
                             "or a task-planning experiment: presets, subdivided, grasp, roadmap")
     bench.add_argument("--planner", action="append", help="planner (repeatable), default rdt-connect")
     bench.add_argument("--runs", type=_positive, default=20)

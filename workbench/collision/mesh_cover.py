@@ -23,10 +23,10 @@ import trimesh
 
 from workbench.collision import kernels as gk
 
-COVER_VERSION = 2     # bump when the construction changes: covers are cached on disk by mesh
+COVER_VERSION = 3     # bump when the construction changes: covers are cached on disk by mesh
 MAX_PIECES = 8
 PIECE_COST = 0.08     # relative excess volume one more piece must save to be worth its test
-WITNESSES = 48        # surface points per piece
+WITNESSES = 200       # surface points per piece
 SAMPLES = 20_000      # random points that measure how much space outside the mesh a cover takes
 _GROW = 1e-9          # metres: round-off guard on every radius and half extent
 
