@@ -6,7 +6,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from workbench.collision.checker import Obstacle
-from workbench.exploration.raycast import SEEN_FREE, SEEN_OCCUPIED, first_hits, observe_rays, visible_voxels
+from workbench.exploration.raycast import (SEEN_FREE, SEEN_OCCUPIED, first_hits, observe_rays, ray_intervals,
+                                         visible_voxels)
 from workbench.exploration.voxels import FREE, OCCUPIED, UNKNOWN, VoxelMap, distance_to_obstacle
 
 
@@ -111,3 +112,19 @@ def test_visible_voxels_stop_at_the_first_occupied_voxel():
     visible_voxels(np.zeros(3), 1.0, np.array(states.shape), states.reshape(-1), np.array([[0.5, 0.5, 0.5]]),
                    np.array([[1.0, 0.0, 0.0]]), 10.0, OCCUPIED, seen)
     assert seen.tolist() == [1, 1, 1, 1, 0, 0]
+
+
+def test_compiled_hits_equal_the_numpy_intervals():
+    rng = np.random.default_rng(7)
+    origins = rng.uniform(-0.5, 0.5, (300, 3))
+    directions = rng.normal(size=(300, 3)) + [1.5, 0, 0]
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    distance, which = first_hits(origins, directions, SHAPES, 2.0)
+    expected_distance, expected_which = np.full(300, 2.0), np.full(300, -1)
+    for index, obstacle in enumerate(SHAPES):
+        low, high = ray_intervals(obstacle, origins, directions)
+        entry = np.maximum(low, 0.0)
+        hit = (low <= high) & (high >= 0.0) & (entry < expected_distance)
+        expected_distance[hit], expected_which[hit] = entry[hit], index
+    assert np.allclose(distance, expected_distance) and np.array_equal(which, expected_which)
+    assert len(set(which.tolist())) == len(SHAPES) + 1   # every shape and a miss occur

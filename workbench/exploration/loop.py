@@ -124,7 +124,7 @@ def prepare(world, options: ExploreOptions) -> MappedWorld:
     scene = world.scene
     known, hidden = world.checker.obstacles(), hidden_obstacles(world)
     grid = scene_map(scene, known, hidden, options.voxel_size, LogOddsModel() if options.log_odds else None)
-    mapped = MappedWorld(world, grid, known + hidden, options.sensor)
+    mapped = MappedWorld(world, grid, known + hidden, options.sensor, methods=(options.method,))
     if not mapped.checker(options.method).is_valid(mapped.start):
         raise ValueError(f"exploration of {scene.name}: the start configuration is not free in the map "
                          f"({options.method} rules)")

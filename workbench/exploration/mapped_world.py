@@ -17,6 +17,7 @@ known space: it touches no unknown voxel. Space outside the map counts as known 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Collection
 
 import numpy as np
 
@@ -85,12 +86,17 @@ class MappedWorld:
     """A scene's world whose collision checkers follow a voxel map.
 
     ``world`` is the scene's world (left as it is: the map's checkers are new ones with its
-    obstacles and padding); ``truth`` the obstacles the sensor senses (known and hidden).
-    :meth:`refresh` hands the map's current states to every checker (``update_voxels``: no
+    obstacles and padding); ``truth`` the obstacles the sensor senses (known and hidden);
+    ``methods`` the view-point methods whose planning worlds are kept. :meth:`refresh` hands
+    the map's current states to those checkers and the known-C checker (``update_voxels``: no
     fcl objects rebuilt).
     """
 
-    def __init__(self, world, grid: VoxelMap, truth: list[Obstacle], sensor: Sensor, clear_start: bool = True):
+    def __init__(self, world, grid: VoxelMap, truth: list[Obstacle], sensor: Sensor, clear_start: bool = True,
+                 methods: Collection[str] = METHODS):
+        unknown = sorted(set(methods) - set(METHODS))
+        if unknown:
+            raise ValueError(f"unknown view-point method(s) {unknown}; known: {list(METHODS)}")
         self.world, self.grid, self.truth, self.sensor = world, grid, list(truth), sensor
         robot, base = world.robot, world.base_pose
         self.body = BodyPoints(robot, base, spacing=grid.voxel_size / 2)
@@ -99,26 +105,36 @@ class MappedWorld:
         if clear_start:
             self.clear_body(self.start)
         self.counter = CheckCounter()
-        obstacles = world.checker.obstacles()
-        padding = world.checker.padding
-        self.planning = CollisionChecker(robot, obstacles, padding=padding, base_pose=base, counter=self.counter)
+        obstacles, padding = world.checker.obstacles(), world.checker.padding
+        origin, size, planning = grid.origin, grid.voxel_size, grid.planning_states()
+
+        def follower(checker_robot, unknown_blocks, counter, self_collision=True):
+            checker = CollisionChecker(checker_robot, obstacles, padding=padding, self_collision=self_collision,
+                                       base_pose=base, counter=counter)
+            checker.set_voxels(origin, size, planning, unknown_blocks)
+            return checker
+
+        self._followers, self.checkers, self.wrist_radius = [], {}, None
+        if {"M0", "M1"} & set(methods):
+            planning_checker = follower(robot, None, self.counter)
+            self._followers.append(planning_checker)
+            self.checkers.update({m: planning_checker for m in ("M0", "M1") if m in methods})
+        if {"M2", "M3"} & set(methods):
+            sensor_may_enter = follower(robot, {"arm"}, self.counter)
+            self._followers.append(sensor_may_enter)
+            if "M2" in methods:
+                self.checkers["M2"] = sensor_may_enter
+            if "M3" in methods:
+                sphere_robot, self.wrist_radius = wrist_sphere_robot(robot, base)
+                sphere = follower(sphere_robot, {"arm"}, CheckCounter(), self_collision=False)
+                self._followers.append(sphere)
+                self.checkers["M3"] = AllValid(sensor_may_enter, sphere)
         self.known = CollisionChecker(robot, [], padding=0.0, self_collision=False, base_pose=base)
+        self.known.set_voxels(origin, size, self._known_states(), None)
         # the simulation's contact stop: M2/M3 let the sensor head into unknown space, where a
         # hidden obstacle may be; a motion that would touch one is not executed
         self.contact = CollisionChecker(robot, self.truth, padding=0.0, self_collision=False, base_pose=base,
                                         counter=CheckCounter())
-        self.sensor_may_enter = CollisionChecker(robot, obstacles, padding=padding, base_pose=base, counter=self.counter)
-        sphere_robot, self.wrist_radius = wrist_sphere_robot(robot, base)
-        self.sphere = CollisionChecker(sphere_robot, obstacles, padding=padding, self_collision=False, base_pose=base,
-                                       counter=CheckCounter())
-        origin, size = grid.origin, grid.voxel_size
-        planning, known = grid.planning_states(), self._known_states()
-        self.planning.set_voxels(origin, size, planning, None)
-        self.sensor_may_enter.set_voxels(origin, size, planning, {"arm"})
-        self.sphere.set_voxels(origin, size, planning, {"arm"})
-        self.known.set_voxels(origin, size, known, None)
-        self.checkers = {"M0": self.planning, "M1": self.planning, "M2": self.sensor_may_enter,
-                         "M3": AllValid(self.sensor_may_enter, self.sphere)}
         self.local = {method: LocalPlanner(world.space, checker) for method, checker in self.checkers.items()}
 
     def _known_states(self) -> np.ndarray:
@@ -134,14 +150,15 @@ class MappedWorld:
 
     def refresh(self) -> None:
         planning = self.grid.planning_states()
-        self.planning.update_voxels(planning)
-        self.sensor_may_enter.update_voxels(planning)
-        self.sphere.update_voxels(planning)
+        for checker in self._followers:
+            checker.update_voxels(planning)
         self.known.update_voxels(self._known_states())
 
     def checker(self, method: str):
         if method not in self.checkers:
-            raise ValueError(f"unknown view-point method {method!r}; known: {list(METHODS)}")
+            if method not in METHODS:
+                raise ValueError(f"unknown view-point method {method!r}; known: {list(METHODS)}")
+            raise ValueError(f"this map keeps the planning worlds of {sorted(self.checkers)} only, not {method}")
         return self.checkers[method]
 
     def sense(self, q: np.ndarray) -> np.ndarray:

@@ -97,23 +97,103 @@ def _mesh_intervals(shape, origins, directions):
     return low, high
 
 
+BOX, SPHERE, CYLINDER, CAPSULE = 0, 1, 2, 3
+_KINDS = {"box": BOX, "sphere": SPHERE, "cylinder": CYLINDER, "capsule": CAPSULE}
+
+
 def first_hits(origins: np.ndarray, directions: np.ndarray, obstacles: list[Obstacle],
                max_range: float) -> tuple[np.ndarray, np.ndarray]:
     """Distance along each unit ray to the first obstacle surface within ``max_range``
     (``max_range`` when none) and the obstacle's index (-1 when none). A ray starting inside
-    an obstacle hits it at distance 0."""
-    origins = np.atleast_2d(np.asarray(origins, dtype=float))
-    directions = np.atleast_2d(np.asarray(directions, dtype=float))
-    origins = np.broadcast_to(origins, directions.shape)
+    an obstacle hits it at distance 0. Primitives go to the compiled kernel, meshes to
+    :func:`ray_intervals`."""
+    directions = np.ascontiguousarray(np.atleast_2d(np.asarray(directions, dtype=float)))
+    origins = np.ascontiguousarray(np.broadcast_to(np.atleast_2d(np.asarray(origins, dtype=float)), directions.shape))
     distance = np.full(len(directions), float(max_range))
     which = np.full(len(directions), -1, dtype=np.int64)
+    primitives = [i for i, o in enumerate(obstacles) if o.shape.kind in _KINDS]
+    if primitives:
+        kinds = np.array([_KINDS[obstacles[i].shape.kind] for i in primitives], dtype=np.int64)
+        params = np.array([_parameters(obstacles[i].shape) for i in primitives], dtype=float).reshape(-1, 3)
+        poses = np.ascontiguousarray(np.array([obstacles[i].pose for i in primitives], dtype=float).reshape(-1, 4, 4))
+        _first_hits_kernel(origins, directions, kinds, params, poses, np.array(primitives, dtype=np.int64),
+                           distance, which)
     for index, obstacle in enumerate(obstacles):
+        if obstacle.shape.kind in _KINDS:
+            continue
         low, high = ray_intervals(obstacle, origins, directions)
         entry = np.maximum(low, 0.0)
         hit = (low <= high) & (high >= 0.0) & (entry < distance)
         distance[hit] = entry[hit]
         which[hit] = index
     return distance, which
+
+
+def _parameters(shape) -> tuple[float, float, float]:
+    if shape.kind == "box":
+        return tuple(0.5 * float(v) for v in shape.size)
+    return (float(shape.radius), 0.5 * float(shape.length), 0.0)
+
+
+@numba.njit(cache=True)
+def _slab_axis(o, d, half, low, high):
+    """(low, high) narrowed to where o + t d lies in [-half, half]."""
+    if d == 0.0:
+        if abs(o) > half:
+            return np.inf, -np.inf
+        return low, high
+    a, b = (-half - o) / d, (half - o) / d
+    return max(low, min(a, b)), min(high, max(a, b))
+
+
+@numba.njit(cache=True)
+def _quadratic_interval(a, b, c):
+    """Where a t^2 + 2 b t + c <= 0 (a >= 0); empty as (inf, -inf)."""
+    if a <= 1e-15:
+        return (-np.inf, np.inf) if c <= 0.0 else (np.inf, -np.inf)
+    disc = b * b - a * c
+    if disc < 0.0:
+        return np.inf, -np.inf
+    root = np.sqrt(disc)
+    return (-b - root) / a, (-b + root) / a
+
+
+@numba.njit(cache=True)
+def _first_hits_kernel(origins, directions, kinds, params, poses, labels, distance, which):
+    """The compiled :func:`first_hits` for boxes, spheres, cylinders and capsules: the same
+    intervals as :func:`ray_intervals`, in each obstacle's frame."""
+    for k in range(kinds.shape[0]):
+        R = poses[k]
+        h0, h1 = params[k, 0], params[k, 1]
+        for r in range(origins.shape[0]):
+            w0, w1, w2 = origins[r, 0] - R[0, 3], origins[r, 1] - R[1, 3], origins[r, 2] - R[2, 3]
+            v0, v1, v2 = directions[r, 0], directions[r, 1], directions[r, 2]
+            o0 = R[0, 0] * w0 + R[1, 0] * w1 + R[2, 0] * w2
+            o1 = R[0, 1] * w0 + R[1, 1] * w1 + R[2, 1] * w2
+            o2 = R[0, 2] * w0 + R[1, 2] * w1 + R[2, 2] * w2
+            d0 = R[0, 0] * v0 + R[1, 0] * v1 + R[2, 0] * v2
+            d1 = R[0, 1] * v0 + R[1, 1] * v1 + R[2, 1] * v2
+            d2 = R[0, 2] * v0 + R[1, 2] * v1 + R[2, 2] * v2
+            if kinds[k] == BOX:
+                low, high = _slab_axis(o0, d0, h0, -np.inf, np.inf)
+                low, high = _slab_axis(o1, d1, h1, low, high)
+                low, high = _slab_axis(o2, d2, params[k, 2], low, high)
+            elif kinds[k] == SPHERE:
+                low, high = _quadratic_interval(d0 * d0 + d1 * d1 + d2 * d2, o0 * d0 + o1 * d1 + o2 * d2,
+                                                o0 * o0 + o1 * o1 + o2 * o2 - h0 * h0)
+            else:   # the finite tube; a capsule adds its end spheres
+                low, high = _quadratic_interval(d0 * d0 + d1 * d1, o0 * d0 + o1 * d1, o0 * o0 + o1 * o1 - h0 * h0)
+                low, high = _slab_axis(o2, d2, h1, low, high)
+                if kinds[k] == CAPSULE:
+                    for end in (-h1, h1):
+                        p2 = o2 - end
+                        s_low, s_high = _quadratic_interval(d0 * d0 + d1 * d1 + d2 * d2, o0 * d0 + o1 * d1 + p2 * d2,
+                                                            o0 * o0 + o1 * o1 + p2 * p2 - h0 * h0)
+                        low, high = min(low, s_low), max(high, s_high)
+            entry = max(low, 0.0)
+            if low <= high and high >= 0.0 and entry < distance[r]:
+                distance[r] = entry
+                which[r] = labels[k]
 
 
 # ---------------------------------------------------------------------- voxel traversal
