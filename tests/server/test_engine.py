@@ -175,10 +175,13 @@ def test_job_that_raises_fails_and_the_engine_keeps_serving(engine):
     scene["obstacles"].append({"name": "part", "shape": "mesh", "mesh": "no/such/part.stl"})
     with pytest.raises(JobRequestError, match="obstacles.4.mesh: file 'no/such/part.stl' not found"):
         engine.submit("plan", {"time_limit": 1.0}, scene)
-    scene["obstacles"][-1]["mesh"] = f"{SCENE}.yaml"  # a file, but not a mesh: building the world fails
+    junk = engine.uploads.meshes_dir / "junk.stl"  # a file, but not a mesh: building the world fails
+    junk.parent.mkdir(parents=True, exist_ok=True)
+    junk.write_text("solid nothing here\n")
+    scene["obstacles"][-1]["mesh"] = "meshes/junk.stl"
     not_a_mesh = finished(engine, engine.submit("plan", {"time_limit": 1.0}, scene)["id"])
     assert not_a_mesh["state"] == "failed" and not_a_mesh["error"]
-    assert "/" not in not_a_mesh["error"], "the error names a server path"
+    assert str(engine.store.data_dir) not in not_a_mesh["error"] and "meshes/junk.stl" in not_a_mesh["error"]
     missing = finished(engine, engine.submit("test-missing-file")["id"])
     assert missing["state"] == "failed" and missing["error"] == "FileNotFoundError: No such file or directory"
     assert finished(engine, engine.submit("plan", {"time_limit": 2.0})["id"])["state"] == "succeeded"

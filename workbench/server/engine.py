@@ -57,7 +57,8 @@ from workbench.server.jobs import (
 from workbench.server.kinds import builtin_kinds
 from workbench.server.limits import Limits
 from workbench.server.references import check_references
-from workbench.server.store import NotFoundError, Store, StoreUnavailableError
+from workbench.server.store import ConflictError, NotFoundError, Store, StoreUnavailableError
+from workbench.server.uploads import Uploads
 from workbench.server.worker import CancelFlag, worker_main
 
 log = logging.getLogger("workbench.server.engine")
@@ -82,11 +83,13 @@ def builtin_robot_names() -> list[str]:
 
 
 @lru_cache(maxsize=16)
-def _describe_robot(name: str) -> dict:
+def _describe_robot(name_or_path: str, version: int = 0) -> dict:
+    """A robot's description (``version``: the uploaded file's time stamp, so a changed file is
+    described again)."""
     from workbench.model.robot import Robot
     from workbench.planning.space import ConfigurationSpace
 
-    robot = Robot.load(name)
+    robot = Robot.load(name_or_path)
     space = ConfigurationSpace(robot)
     return {
         "name": robot.name, "dof": robot.dof, "default_group": robot.default_group,
@@ -131,7 +134,9 @@ class Engine:
         self.default_scene = default_scene
         self.worker_niceness = worker_niceness
         self.cancel_grace_s = cancel_grace_s
-        self.scene_roots = [SCENES_DIR, ROBOTS_DIR]
+        self.uploads = Uploads(store.uploads_dir, self.limits)
+        self.scene_roots = [SCENES_DIR, ROBOTS_DIR, self.uploads.folder]
+        self._scene_folders: dict[str, Path] = {}  # job -> where its scene's relative paths start
         self._context = multiprocessing.get_context(start_method)
         self._lock = threading.RLock()
         self._changed = threading.Condition(self._lock)
@@ -301,6 +306,8 @@ class Engine:
                     raise QueueFullError(f"you have {waiting} jobs waiting (limit max_queued_per_client="
                                          f"{self.limits.max_queued_per_client}); retry when they have started")
             job = self.store.create_job(kind, validated.model_dump(mode="json"), scene_data, scene_id)
+            if resolved is not None:
+                self._scene_folders[job["id"]] = resolved.folder
             self._queue.append(job["id"])
             self._queued_by[job["id"]] = client
             self._dispatch()
@@ -418,7 +425,7 @@ class Engine:
     def validate_scene(self, data: Any, source: str = "in the request body") -> Scene:
         """A scene from data sent to the server: the schema (:class:`SceneError` names the
         field), the server's limits and folders, then what needs the robot."""
-        scene = parse_scene(data, source=source)
+        scene = parse_scene(data, source=source, folder=self.uploads.folder)
         self._check_scene(scene)
         return scene
 
@@ -454,19 +461,37 @@ class Engine:
     def scene_schema() -> dict:
         return scene_json_schema()
 
-    # ------------------------------------------------------------------ robots
-    @staticmethod
-    def robots() -> list[dict]:
-        """``{"name", "dof", "default_group"}`` of every built-in robot."""
-        return [{key: _describe_robot(name)[key] for key in ("name", "dof", "default_group")}
-                for name in builtin_robot_names()]
+    # ------------------------------------------------------------------ robots and meshes
+    def robots(self) -> list[dict]:
+        """``{"name", "dof", "default_group", "reference"}`` of every built-in and uploaded robot
+        (``reference``: what a scene's ``robot.urdf`` says to use it)."""
+        listed = [(name, name) for name in builtin_robot_names()]
+        listed += [(name, f"robots/{name}/{name}.urdf") for name in self.uploads.robots()]
+        return [{"name": name, "dof": self.describe_robot(name)["dof"],
+                 "default_group": self.describe_robot(name)["default_group"], "reference": reference}
+                for name, reference in listed]
 
-    @staticmethod
-    def describe_robot(name: str) -> dict:
+    def describe_robot(self, name: str) -> dict:
         """Joints (limits, metric weights), groups, presets, named configurations of a robot."""
-        if name not in builtin_robot_names():
-            raise NotFoundError(f"robot {name!r} not found; built-in robots: {builtin_robot_names()}")
-        return _describe_robot(name)
+        if name in builtin_robot_names():
+            return _describe_robot(name)
+        path = self.uploads.robot_path(name)
+        if path is None:
+            raise NotFoundError(f"robot {name!r} not found; robots: {builtin_robot_names() + self.uploads.robots()}")
+        return _describe_robot(str(path), path.stat().st_mtime_ns)
+
+    def upload_robot(self, name: str, urdf: str, files: dict[str, bytes]) -> dict:
+        """Keep an uploaded URDF with its mesh files (see :mod:`workbench.server.uploads`)."""
+        if self.uploads.robot_path(name) is not None:
+            raise ConflictError(f"robot {name!r} exists already")
+        return self.uploads.add_robot(name, urdf, files, builtin_robot_names())
+
+    def upload_mesh(self, name: str, data: bytes) -> dict:
+        """Keep an uploaded mesh file; scenes name it ``meshes/<name>``."""
+        return self.uploads.add_mesh(name, data)
+
+    def meshes(self) -> list[dict]:
+        return self.uploads.meshes()
 
     # ------------------------------------------------------------------ internals
     def _finish(self, job_id: str, state: JobState, result_text: str | None = None, error: str | None = None) -> None:
@@ -497,8 +522,9 @@ class Engine:
                 continue
             slot.cancel.clear()
             slot.job_id, slot.kind, slot.cancel_requested = job_id, kind, None
+            folder = str(self._scene_folders.pop(job_id, self.uploads.folder))
             try:
-                slot.tasks.send((job_id, kind.run, params, scene, str(self.store.artefact_dir(job_id))))
+                slot.tasks.send((job_id, kind.run, params, scene, folder, str(self.store.artefact_dir(job_id))))
             except (OSError, ValueError) as error:
                 slot.job_id = None
                 self._finish(job_id, JobState.FAILED, error=f"could not start the job: {error}")

@@ -108,6 +108,7 @@ class Store:
         self.data_dir.mkdir(parents=True, exist_ok=True)
         self.artefacts_dir = self.data_dir / "artefacts"
         self.artefacts_dir.mkdir(exist_ok=True)
+        self.uploads_dir = self.data_dir / "uploads"  # where user scenes' relative paths start
         self.path = self.data_dir / "workbench.sqlite3"
         self.builtin_scenes_dir = Path(builtin_scenes_dir)
         self._local = threading.local()
@@ -222,7 +223,7 @@ class Store:
         builtin = self.builtin_scenes().get(scene_id)
         if builtin is not None:
             return self._builtin(builtin)
-        return parse_scene(self.get_scene(scene_id)["scene"], source=f"scene {scene_id!r}")
+        return parse_scene(self.get_scene(scene_id)["scene"], source=f"scene {scene_id!r}", folder=self.uploads_dir)
 
     def _writable_scene_data(self, scene_id: str, scene: Scene) -> str:
         """The JSON to store for a user scene; built-in ids are read-only."""

@@ -242,10 +242,11 @@ def worker_main(slot: int, tasks, messages, cancel: CancelFlag, warmup_scene: st
             return
         if task is None:
             return
-        job_id, run, params, scene_data, artefact_dir = task
+        job_id, run, params, scene_data, scene_folder, artefact_dir = task
         state, result_text, error = JobState.SUCCEEDED, None, None
         try:
-            scene = None if scene_data is None else parse_scene(scene_data, source=f"of job {job_id}")
+            scene = None if scene_data is None else parse_scene(scene_data, source=f"of job {job_id}",
+                                                                folder=Path(scene_folder))
             context = JobContext(job_id, params, scene, cancel, Path(artefact_dir), messages.send, worlds)
             with budget:
                 result = to_json(run(context) or {})

@@ -29,7 +29,7 @@ from workbench.scenes.schema import Scene, SceneError
 from workbench.server.access import TOKEN_COOKIE, Access
 from workbench.server.api.config import Settings
 from workbench.server.api.guard import RequestGuard
-from workbench.server.api.routes import health, jobs, robots, scenes
+from workbench.server.api.routes import health, jobs, meshes, robots, scenes
 from workbench.server.engine import Engine
 from workbench.server.kinds import builtin_kinds
 from workbench.server.jobs import JobKind, JobRequestError, JobStateError, QueueFullError
@@ -86,7 +86,7 @@ def create_app(settings: Settings | None = None, extra_kinds: list[JobKind] = ()
     app.state.settings = settings
     app.state.access = access
     app.state.kind_names = [*builtin_kinds(), *(k.name for k in extra_kinds)]
-    for router in (health.router, robots.router, scenes.router, jobs.router):
+    for router in (health.router, robots.router, meshes.router, scenes.router, jobs.router):
         app.include_router(router, prefix="/api")
     _add_error_handlers(app)
     app.add_middleware(RequestGuard, access=access, max_body_bytes=settings.limits.max_body_bytes)

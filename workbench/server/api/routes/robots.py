@@ -1,12 +1,17 @@
-"""``/api/robots``: the built-in robots, their joints, limits, groups and named configurations."""
+"""``/api/robots``: the built-in and uploaded robots, their joints, limits, groups and named
+configurations; ``POST`` uploads a URDF with its mesh files (JSON, files base64-encoded)."""
 
 from __future__ import annotations
 
-from fastapi import APIRouter
-from pydantic import BaseModel
+import base64
+import binascii
+
+from fastapi import APIRouter, status
+from pydantic import BaseModel, ConfigDict, Field
 
 from workbench.server.api.deps import EngineDep
 from workbench.server.api.errors import errors
+from workbench.server.uploads import UploadError
 
 router = APIRouter(prefix="/robots", tags=["robots"])
 
@@ -22,6 +27,29 @@ class RobotSummary(BaseModel):
     name: str
     dof: int
     default_group: str | None
+    reference: str | None = Field(None, description="what a scene's robot.urdf says to use this robot")
+
+
+class RobotUpload(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    name: str = Field(..., description="the robot's name (1-64 letters, digits, '_', '-', '.')")
+    urdf: str = Field(..., description="the URDF text; meshes by relative paths among `files`")
+    files: dict[str, str] = Field(default_factory=dict, description="relative path -> base64 content (mesh files)")
+
+
+class RobotUploaded(BaseModel):
+    name: str
+    reference: str
+    dof: int
+
+
+def decoded(text: str, field: str) -> bytes:
+    """Base64 content of an upload; :class:`UploadError` (422) naming the field."""
+    try:
+        return base64.b64decode(text, validate=True)
+    except (binascii.Error, ValueError):
+        raise UploadError(f"{field}: not valid base64") from None
 
 
 class RobotPublic(RobotSummary):
@@ -38,6 +66,13 @@ class RobotPublic(RobotSummary):
 @router.get("", response_model=list[RobotSummary], responses=errors())
 def list_robots(engine: EngineDep) -> list[dict]:
     return engine.robots()
+
+
+@router.post("", response_model=RobotUploaded, status_code=status.HTTP_201_CREATED, responses=errors(409, changes=True))
+def upload_robot(robot: RobotUpload, engine: EngineDep) -> dict:
+    """Keep a URDF with its mesh files; scenes then name it by ``reference``."""
+    files = {path: decoded(text, f"files.{path}") for path, text in robot.files.items()}
+    return engine.upload_robot(robot.name, robot.urdf, files)
 
 
 @router.get("/{name}", response_model=RobotPublic, responses=errors(404))
