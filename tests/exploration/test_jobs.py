@@ -4,24 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from tests.server.api_fixtures import engine_kinds
+from tests.server.test_engine import engine  # noqa: F401  (the engine fixture: built-in kinds, one worker)
 
 from workbench.exploration.voxels import VoxelMap
-from workbench.server.engine import Engine
 from workbench.server.jobs import JobRequestError
-from workbench.server.store import Store
 
 JOB_WAIT_S = 300.0   # a fresh worker may compile the ray-casting and collision kernels first
-
-
-@pytest.fixture(scope="module")
-def engine(tmp_path_factory):
-    store = Store(tmp_path_factory.mktemp("exploration_jobs"))
-    engine = Engine(store, max_concurrent_jobs=1, max_queued_jobs=10, warmup_scene=None, worker_niceness=0,
-                    kinds=engine_kinds()).start()
-    yield engine
-    engine.stop()
-    store.close()
 
 
 def finished(engine, job_id):

@@ -263,28 +263,31 @@ def _walk(start, direction, t0, t1, dims, out):
 
 
 @numba.njit(cache=True)
+def _traverse(grid_origin, voxel_size, dims, origin, direction, length, out):
+    """The voxels a ray from ``origin`` (world, metres) crosses up to ``length`` metres, in
+    ``out`` as :func:`_walk` writes them (exit parameter in voxel units); their count."""
+    start = (origin - grid_origin) / voxel_size
+    t0, t1 = _enter_grid(start, direction, length / voxel_size, dims)
+    if t0 >= t1:
+        return 0
+    return _walk(start, direction, t0, t1, dims, out)
+
+
+@numba.njit(cache=True)
 def observe_rays(grid_origin, voxel_size, dims, origins, directions, lengths, hits, observed):
     """Mark what each ray saw in ``observed`` (flat, per voxel): the voxels it crossed up to
     ``lengths`` free, and the voxel at its end occupied when ``hits``. Occupied wins over
     free within one scan. Lengths in metres, unit directions."""
-    nx, ny, nz = dims[0], dims[1], dims[2]
-    out = np.empty((3 * (nx + ny + nz) + 8, 4))
-    start = np.empty(3)
+    ny, nz = dims[1], dims[2]
+    out = np.empty((3 * (dims[0] + ny + nz) + 8, 4))
     for r in range(origins.shape[0]):
-        for axis in range(3):
-            start[axis] = (origins[r, axis] - grid_origin[axis]) / voxel_size
-        length = lengths[r] / voxel_size
-        direction = directions[r]
-        end = length + 1e-9 if hits[r] else length
-        t0, t1 = _enter_grid(start, direction, end, dims)
-        if t0 >= t1:
-            continue
-        count = _walk(start, direction, t0, t1, dims, out)
+        # a hit walks a hair beyond the surface, into the voxel that holds it
+        length = lengths[r] + 1e-9 * voxel_size if hits[r] else lengths[r]
+        count = _traverse(grid_origin, voxel_size, dims, origins[r], directions[r], length, out)
+        end = length / voxel_size
         for c in range(count):
             flat = (int(out[c, 0]) * ny + int(out[c, 1])) * nz + int(out[c, 2])
-            value = SEEN_FREE
-            if hits[r] and out[c, 3] >= end:
-                value = SEEN_OCCUPIED
+            value = SEEN_OCCUPIED if hits[r] and out[c, 3] >= end else SEEN_FREE
             if value > observed[flat]:
                 observed[flat] = value
 
@@ -295,16 +298,10 @@ def visible_voxels(grid_origin, voxel_size, dims, states, origins, directions, m
     it crosses unknown and free voxels and stops in the first voxel whose state is
     ``blocking`` (occupied), which it sees too. The expected view of a sensor whose world is
     only the map (unknown treated as transparent): the visibility behind MPV and MER."""
-    nx, ny, nz = dims[0], dims[1], dims[2]
-    out = np.empty((3 * (nx + ny + nz) + 8, 4))
-    start = np.empty(3)
+    ny, nz = dims[1], dims[2]
+    out = np.empty((3 * (dims[0] + ny + nz) + 8, 4))
     for r in range(origins.shape[0]):
-        for axis in range(3):
-            start[axis] = (origins[r, axis] - grid_origin[axis]) / voxel_size
-        t0, t1 = _enter_grid(start, directions[r], max_range / voxel_size, dims)
-        if t0 >= t1:
-            continue
-        count = _walk(start, directions[r], t0, t1, dims, out)
+        count = _traverse(grid_origin, voxel_size, dims, origins[r], directions[r], max_range, out)
         for c in range(count):
             flat = (int(out[c, 0]) * ny + int(out[c, 1])) * nz + int(out[c, 2])
             seen[flat] = 1
