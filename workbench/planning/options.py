@@ -49,16 +49,24 @@ class RDTPRMOptions(PlannerOptions):
     qualities : one score per goal of the problem's goal set (higher is better); chooses the
         goal whose path is returned among the reached ones. Default: all equal, so the first
         goal reached (connect-break) or the one with the shortest path (connect-all).
+    goal_sampling : probability that a goal tree grows toward a configuration drawn near its
+        own goal (normal, per active joint) instead of the sampler's next sample: grasps sit
+        in narrow pockets beside the object, which uniform samples seldom lead out of.
+    goal_radius : standard deviation of those draws, as a fraction of each joint's range.
     sample_batch : samples drawn from the sampler per call.
     """
 
     mode: str = "connect-break"
     qualities: list[float] | None = None
+    goal_sampling: float = 0.5
+    goal_radius: float = 0.1
     sample_batch: int = 64
 
     def __post_init__(self) -> None:
         if self.mode not in RDTPRM_MODES:
             raise ValueError(f"rdtprm mode must be one of {list(RDTPRM_MODES)}, got {self.mode!r}")
+        if not 0.0 <= self.goal_sampling <= 1.0:
+            raise ValueError(f"rdtprm goal_sampling is a probability, got {self.goal_sampling!r}")
 
 
 RDTPRM_MODES = ("connect-break", "connect-all")

@@ -16,7 +16,9 @@ reported. Modes:
 
 The start tree and the goal trees not yet connected to the start take turns; after every
 extension, the nearest tree of the start's component and of the nearest other component try
-to reach the new vertex with the connect rule. The result's ``details["goals"]`` lists every
+to reach the new vertex with the connect rule. Grasps sit in narrow pockets beside the object,
+which a uniform sample seldom leads out of, so a goal tree grows half of the time toward a
+configuration drawn near its own goal (``goal_sampling``, ``goal_radius``). The result's ``details["goals"]`` lists every
 goal of the problem with its fate (:class:`GoalFate`).
 """
 
@@ -78,10 +80,12 @@ class RDTPRM(RDTConnect):
 
     name = "rdtprm"
     Options = RDTPRMOptions
+    _near_goal_samples = 0
 
     def solve(self, problem: Problem, termination: Termination) -> PlanResult:
         started = time.perf_counter()
         self._start_run(problem)
+        self._near_goal_samples = 0
         goals = problem.goals
         qualities = self._qualities(len(goals))
         endpoints = check_endpoints(problem, self.space, self.checker)
@@ -100,6 +104,7 @@ class RDTPRM(RDTConnect):
         self._connections: list[tuple[int, int, int, int]] = []  # (tree a, vertex a, tree b, vertex b)
         self._reached_at: dict[int, float] = {}
         self._first_goal = -1
+        self._rng = np.random.default_rng([problem.seed, 0x6F61])
         all_goals = self.options.mode == "connect-all"
 
         self._connect_directly(started)
@@ -109,7 +114,10 @@ class RDTPRM(RDTConnect):
             self.iterations += 1
             tree = self._next_tree(turn)
             turn += 1
-            target = self._streams[tree.tree_id].next()
+            if tree.tree_id > 0 and self._rng.random() < self.options.goal_sampling:
+                target = self._near_goal(tree, problem.active_joints)
+            else:
+                target = self._streams[tree.tree_id].next()
             if target is None:
                 continue
             new = self._extend(tree, target, termination)
@@ -144,6 +152,19 @@ class RDTPRM(RDTConnect):
         if len(given) != count:
             raise ValueError(f"rdtprm: {len(given)} goal qualities given for {count} goals")
         return [float(q) for q in given]
+
+    def _near_goal(self, tree: Tree, active: np.ndarray) -> np.ndarray:
+        """A configuration drawn around the tree's goal (normal per active joint, clipped to
+        the limits)."""
+        self._near_goal_samples += 1
+        q = tree.vertices[0].copy()
+        lower, upper = self.space.lower[active], self.space.upper[active]
+        q[active] = np.clip(q[active] + self._rng.normal(0.0, self.options.goal_radius, len(active)) * (upper - lower),
+                            lower, upper)
+        return q
+
+    def _samples_drawn(self) -> int:
+        return super()._samples_drawn() + self._near_goal_samples
 
     def _done(self, all_goals: bool) -> bool:
         if not all_goals:
