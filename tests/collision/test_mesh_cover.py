@@ -1,5 +1,6 @@
-"""Mesh robots: the cover provably contains every triangle, its witnesses lie on the surface,
-and the filtered checker gives plain fcl's answers on random and near-contact samples."""
+"""Mesh robots: the hull's support set bounds every vertex, witnesses lie on the surface,
+spheres lie inside, and the filtered checker gives plain fcl's answers on random and
+near-contact samples."""
 
 from __future__ import annotations
 
@@ -7,7 +8,6 @@ import numpy as np
 import pytest
 
 from tests.conftest import boundary_configurations, random_boxes
-from workbench.collision import kernels as gk
 from workbench.collision.checker import CollisionChecker, Obstacle
 from workbench.collision.mesh_cover import cover_mesh
 from workbench.collision.reference import ReferenceChecker
@@ -19,28 +19,17 @@ def panda() -> Robot:
     return Robot.load("panda")
 
 
-def _inside(piece, points):
-    local = (points - piece.frame[:3, 3]) @ piece.frame[:3, :3]
-    if piece.kind == gk.BOX:
-        return (np.abs(local) <= piece.param).all(axis=1)
-    axial = np.maximum(np.abs(local[:, 2]) - piece.param[1], 0.0)
-    return local[:, 0] ** 2 + local[:, 1] ** 2 + axial ** 2 <= piece.param[0] ** 2
+def test_hull_support_set_and_witnesses(panda):
+    import trimesh
 
-
-def test_cover_contains_every_triangle_and_witnesses_lie_on_it(panda):
-    rng = np.random.default_rng(0)
     for shape in (s.shape for s in panda.shapes if s.shape.kind == "mesh"):
-        cover = cover_mesh(shape.vertices, shape.faces).pieces
-        triangles = shape.vertices[shape.faces]
-        weights = rng.dirichlet(np.ones(3), size=(len(triangles), 20))     # 20 points per triangle
-        points = np.einsum("tkc,tcd->tkd", weights, triangles).reshape(-1, 3)
-        points = np.concatenate([points, shape.vertices])
-        covered = np.zeros(len(points), dtype=bool)
-        for piece in cover:
-            covered |= _inside(piece, points)
-        assert covered.all()
-        distance = np.abs(np.asarray(__import__("trimesh").Trimesh(shape.vertices, shape.faces).nearest.on_surface(
-            np.concatenate([p.points @ p.frame[:3, :3].T + p.frame[:3, 3] for p in cover]))[1]))
+        cover = cover_mesh(shape.vertices, shape.faces)
+        hull = cover.hull + cover.centre
+        # every vertex lies in the support set's hull: no direction sees a vertex beyond it
+        directions = np.random.default_rng(0).normal(size=(500, 3))
+        assert ((shape.vertices @ directions.T).max(axis=0) <= (hull @ directions.T).max(axis=0) + 1e-12).all()
+        mesh = trimesh.Trimesh(shape.vertices, shape.faces)
+        _, distance, _ = trimesh.proximity.closest_point(mesh, cover.points + cover.centre)
         assert distance.max() < 1e-9                                        # witnesses are surface points
 
 
@@ -63,7 +52,9 @@ def test_inscribed_spheres_lie_inside_the_solid(panda):
     import trimesh
 
     for shape in (s.shape for s in panda.shapes if s.shape.kind == "mesh"):
-        spheres = cover_mesh(shape.vertices, shape.faces).spheres
+        cover = cover_mesh(shape.vertices, shape.faces)
+        spheres = cover.spheres.copy()
+        spheres[:, :3] += cover.centre
         mesh = trimesh.Trimesh(shape.vertices, shape.faces)
         assert len(spheres) > 0 and mesh.contains(spheres[:, :3]).all()
         _, distance, _ = trimesh.proximity.closest_point(mesh, spheres[:, :3])
@@ -91,4 +82,4 @@ def test_cover_decides_more_than_one_bounding_box(panda):
         checker = CollisionChecker(panda, obstacles, mesh_cover=cover)
         checker.is_valid_batch(Q)
         sent[cover] = checker.counter.exact_configurations
-    assert sent[True] < 0.7 * sent[False]
+    assert sent[True] < 0.3 * sent[False]

@@ -77,7 +77,7 @@ class CollisionChecker:
     collision class, see the groups file) are checked against obstacles and voxels, e.g.
     ``{"arm"}``. ``padding`` grows every obstacle and voxel (metres); ``base_pose`` places
     the robot's root link. A configuration holding NaN or infinity is never valid. Robot
-    meshes are checked through a cover of convex pieces with surface witnesses
+    meshes are checked through their convex hull with surface witnesses
     (:mod:`workbench.collision.mesh_cover`); ``mesh_cover=False`` bounds each by one box
     instead (the comparison of the mesh benchmark).
     """
@@ -128,7 +128,7 @@ class CollisionChecker:
         self.set_obstacles(list(obstacles))
 
     def _useful_self_pair(self, a: int, b: int) -> bool:
-        """A witness-only primitive is tested only against mesh cover pieces (its use)."""
+        """A witness-only primitive is tested only against mesh hulls (its use)."""
         only, inner_kind = self._prims.witness_only, self._shape_arrays[2]
         if only[a] and only[b]:
             return False
@@ -319,7 +319,7 @@ class CollisionChecker:
 
     @property
     def primitive_count(self) -> int:
-        """Kernel primitives of the robot (a mesh counts its cover pieces)."""
+        """Kernel primitives of the robot (a mesh counts its hull and its inner spheres)."""
         return len(self._prims.shapes)
 
     @property

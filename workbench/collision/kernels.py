@@ -24,15 +24,20 @@ import numpy as np
 from workbench.model.kinematics import fk_links_into
 
 SWEPT_SPHERE, BOX, CYLINDER_BOUND, CYLINDER_CORE, NO_SHAPE = 0, 1, 2, 3, -1
-# An inner kind only: the primitive is one piece of the cover of a triangle mesh (see
-# workbench.collision.mesh_cover) and its witnesses are points on the mesh's surface, rows
-# inner[a, 0] .. inner[a, 0] + inner[a, 1] of ``points`` in the piece's frame. A surface point
-# inside a solid primitive proves contact, since fcl tests the mesh's triangles.
+# An inner kind only: the primitive is a triangle mesh's hull (see workbench.collision.mesh_cover)
+# and its witnesses are points on the mesh's surface, rows inner[a, 0] .. inner[a, 0] + inner[a, 1]
+# of ``points`` in the primitive's frame. A surface point inside a solid primitive proves
+# contact, since fcl tests the mesh's triangles.
 WITNESS_POINTS = 4
 # An inner kind only: a sphere inside a closed robot mesh's solid (outer: the sphere; inner[a, 0]:
 # the reach, the largest distance from its centre to the mesh's vertices). Witness-only: it
-# proves contact of another mesh link's cover piece (see _inscribed_pair), never "free".
+# proves contact of another mesh link's hull (see _inscribed_pair), never "free".
 INSCRIBED = 5
+# An outer kind of robot meshes: the convex hull of the points param[a, 0] .. + param[a, 1] of
+# ``points`` (in the primitive's frame). Only a lower bound on the distance is known
+# (_hull_separation), so it proves "free" and never "in contact" by itself.
+HULL = 6
+_HULL_ITERATIONS = 16
 # A cylinder of radius r and half-length h is bounded by two shapes that contain it and
 # witnessed by two it contains; each pair is tested as swept sphere and as box:
 # CYLINDER_BOUND (outer; params (r, r, h)): capsule (r, h) and box (r, r, h). A lower bound on
@@ -308,8 +313,8 @@ def _point_inside(x, y, z, kind, param, T, j, margin):
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _witness_pair(Tw, w, first, count, points, kind, param, exact, T, j, margin):
-    """HIT when a witness point of cover piece w (posed in Tw) lies inside solid j, else
-    UNDECIDED (also when j is not a solid whose inside is known: a mesh bound, another cover)."""
+    """HIT when a witness point of mesh w (posed in Tw) lies inside solid j, else
+    UNDECIDED (also when j is not a solid whose inside is known: a mesh bound, another mesh)."""
     if not (exact[j] or kind[j] == CYLINDER_BOUND):
         return UNDECIDED
     for i in range(first, first + count):
@@ -323,8 +328,78 @@ def _witness_pair(Tw, w, first, count, points, kind, param, exact, T, j, margin)
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
+def _support(kind, param, T, j, points, nx, ny, nz):
+    """The point of shape j (posed in T) farthest in direction n: hull, box, swept sphere or
+    the cylinder of a CYLINDER_BOUND (other kinds: their box of param)."""
+    cx, cy, cz = T[j, 0, 3], T[j, 1, 3], T[j, 2, 3]
+    if kind == HULL:
+        lx = T[j, 0, 0] * nx + T[j, 1, 0] * ny + T[j, 2, 0] * nz
+        ly = T[j, 0, 1] * nx + T[j, 1, 1] * ny + T[j, 2, 1] * nz
+        lz = T[j, 0, 2] * nx + T[j, 1, 2] * ny + T[j, 2, 2] * nz
+        first = int(param[j, 0])
+        best, chosen = -np.inf, first
+        for i in range(first, first + int(param[j, 1])):
+            value = points[i, 0] * lx + points[i, 1] * ly + points[i, 2] * lz
+            if value > best:
+                best, chosen = value, i
+        px, py, pz = points[chosen, 0], points[chosen, 1], points[chosen, 2]
+        return (cx + T[j, 0, 0] * px + T[j, 0, 1] * py + T[j, 0, 2] * pz,
+                cy + T[j, 1, 0] * px + T[j, 1, 1] * py + T[j, 1, 2] * pz,
+                cz + T[j, 2, 0] * px + T[j, 2, 1] * py + T[j, 2, 2] * pz)
+    if kind == SWEPT_SPHERE or kind == CYLINDER_BOUND:
+        h = param[j, 1] if kind == SWEPT_SPHERE else param[j, 2]
+        along = T[j, 0, 2] * nx + T[j, 1, 2] * ny + T[j, 2, 2] * nz
+        s = h if along >= 0.0 else -h
+        x, y, z = cx + s * T[j, 0, 2], cy + s * T[j, 1, 2], cz + s * T[j, 2, 2]
+        r = param[j, 0]
+        if kind == SWEPT_SPHERE:
+            return x + r * nx, y + r * ny, z + r * nz
+        px, py, pz = nx - along * T[j, 0, 2], ny - along * T[j, 1, 2], nz - along * T[j, 2, 2]
+        norm = math.sqrt(px * px + py * py + pz * pz)
+        if norm < 1e-12:
+            return x, y, z
+        return x + r * px / norm, y + r * py / norm, z + r * pz / norm
+    x, y, z = cx, cy, cz
+    for k in range(3):
+        s = param[j, k] if T[j, 0, k] * nx + T[j, 1, k] * ny + T[j, 2, k] * nz >= 0.0 else -param[j, k]
+        x, y, z = x + s * T[j, 0, k], y + s * T[j, 1, k], z + s * T[j, 2, k]
+    return x, y, z
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _hull_separation(kind_a, param_a, Ta, a, kind_b, param_b, Tb, b, points, margin):
+    """A certified lower bound on the distance between shapes a and b (one a HULL): Gilbert's
+    iteration (Frank-Wolfe on the Minkowski difference B - A) from the centres' difference;
+    every direction v gives the bound v·w/|v| with w the difference's support point against v
+    (Gilbert, "An iterative procedure for computing the minimum of a quadratic form on a
+    convex set", 1966; Gilbert, Johnson, Keerthi 1988). Stops once the bound exceeds
+    ``margin`` or the gap closes."""
+    vx, vy, vz = Tb[b, 0, 3] - Ta[a, 0, 3], Tb[b, 1, 3] - Ta[a, 1, 3], Tb[b, 2, 3] - Ta[a, 2, 3]
+    best = -np.inf
+    for _ in range(_HULL_ITERATIONS):
+        norm = math.sqrt(vx * vx + vy * vy + vz * vz)
+        if norm < 1e-12:
+            return best
+        nx, ny, nz = vx / norm, vy / norm, vz / norm
+        bx, by, bz = _support(kind_b, param_b, Tb, b, points, -nx, -ny, -nz)
+        ax, ay, az = _support(kind_a, param_a, Ta, a, points, nx, ny, nz)
+        wx, wy, wz = bx - ax, by - ay, bz - az
+        lower = nx * wx + ny * wy + nz * wz
+        best = max(best, lower)
+        if best > margin or norm - lower < 1e-7:
+            return best
+        dx, dy, dz = wx - vx, wy - vy, wz - vz
+        dd = dx * dx + dy * dy + dz * dz
+        if dd < 1e-24:
+            return best
+        t = min(max(-(vx * dx + vy * dy + vz * dz) / dd, 0.0), 1.0)
+        vx, vy, vz = vx + t * dx, vy + t * dy, vz + t * dz
+    return best
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _inscribed_pair(Tw, w, inner_w, points, Ts, j, radius, reach, margin):
-    """HIT when cover piece w (of mesh A, posed in Tw) has a witness point inside the sphere j
+    """HIT when mesh A (primitive w, posed in Tw) has a witness point inside the sphere j
     inside mesh B's solid and another one beyond B's reach (so outside B's solid): A's surface,
     when it is one connected piece (inner_w[w, 2]), then passes from inside B to outside and
     crosses B's surface, where fcl finds intersecting triangles. Otherwise FREE (no proof)."""
@@ -352,11 +427,16 @@ def classify_pair(kind_a, param_a, inner_kind_a, inner_a, exact_a, Ta, a,
     """FREE, HIT or UNDECIDED for primitive a of one set and b of another (posed in Ta, Tb).
 
     A set is given by its outer kinds and parameters, inner kinds and parameters, and whether
-    the outer shape is exact; ``points`` holds the witness points of mesh cover pieces.
+    the outer shape is exact; ``points`` holds the hull vertices and witness points of meshes.
     """
-    lo, hi = pair_bounds(kind_a[a], param_a, Ta, a, kind_b[b], param_b, Tb, b, margin)
-    if lo > margin:
-        return FREE
+    if kind_a[a] == HULL or kind_b[b] == HULL:
+        if _hull_separation(kind_a[a], param_a, Ta, a, kind_b[b], param_b, Tb, b, points, margin) > margin:
+            return FREE
+        hi = 0.0   # a hull has witness points: the pair is decided by them below
+    else:
+        lo, hi = pair_bounds(kind_a[a], param_a, Ta, a, kind_b[b], param_b, Tb, b, margin)
+        if lo > margin:
+            return FREE
     if inner_kind_a[a] == INSCRIBED or inner_kind_b[b] == INSCRIBED:
         if inner_kind_a[a] == WITNESS_POINTS:
             return _inscribed_pair(Ta, a, inner_a, points, Tb, b, param_b[b, 0], inner_b[b, 0], margin)

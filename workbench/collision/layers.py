@@ -35,7 +35,7 @@ class RobotView:
     and ``reach_radii``: their reach spheres over all configurations (rows as world_prims);
     ``static_rows``: rows of primitives no joint moves, posed once in ``static_T`` (frames of
     all primitives at home); ``shapes``: the robot's kernel arrays (kind, param, inner kind,
-    inner, exact, radius); ``points``: the witness points of mesh cover pieces."""
+    inner, exact, radius); ``points``: the hull vertices and witness points of meshes."""
 
     world_prims: np.ndarray
     reach_centres: np.ndarray

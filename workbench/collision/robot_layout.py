@@ -11,7 +11,7 @@ from functools import lru_cache
 import numpy as np
 
 from workbench.collision import kernels as gk
-from workbench.collision.mesh_cover import COVER_VERSION, CoverPiece, MeshCover, cover_mesh
+from workbench.collision.mesh_cover import COVER_VERSION, MeshCover, cover_mesh
 from workbench.collision.shapes import KernelShape, kernel_arrays, kernel_shape
 from workbench.model.kinematics import FIXED, PRISMATIC
 from workbench.model.robot import Robot
@@ -30,14 +30,15 @@ def kinematics_arrays(robot: Robot, base_pose: np.ndarray) -> tuple:
 
 @dataclass(frozen=True, eq=False)
 class RobotPrimitives:
-    """The robot's kernel primitives: one per primitive shape, one per cover piece of a mesh
-    (see :mod:`workbench.collision.mesh_cover`), with the robot shape each belongs to."""
+    """The robot's kernel primitives: one per shape (a mesh: its hull, see
+    :mod:`workbench.collision.mesh_cover`) plus witness-only spheres inside meshes, with the
+    robot shape each belongs to."""
 
     shapes: list[KernelShape]
     shape_of: np.ndarray     # primitive -> index into robot.shapes
     link_of: np.ndarray      # primitive -> link index
     local: np.ndarray        # primitive's kernel frame in its link, (n, 4, 4)
-    points: np.ndarray       # witness points of the cover pieces, (m, 3)
+    points: np.ndarray       # hull vertices and witness points of meshes, (m, 3)
     witness_only: np.ndarray  # primitive proves contact only (spheres inside a mesh): no world pairs
 
     def arrays(self) -> tuple:
@@ -47,8 +48,8 @@ class RobotPrimitives:
 
 
 def robot_primitives(robot: Robot, cover_meshes: bool = True) -> RobotPrimitives:
-    """Kernel primitives of every robot shape; meshes become cover pieces with witness
-    points plus witness-only spheres inside them (or, without ``cover_meshes``, one bounding
+    """Kernel primitives of every robot shape; a mesh becomes its hull with surface witness
+    points plus witness-only spheres inside it (or, without ``cover_meshes``, one bounding
     box that proves nothing in contact)."""
     shapes, shape_of, link_of, local, points, witness_only = [], [], [], [], [np.zeros((0, 3))], []
     count = 0
@@ -64,17 +65,19 @@ def robot_primitives(robot: Robot, cover_meshes: bool = True) -> RobotPrimitives
         link = robot.link_index[link_shape.link]
         if link_shape.shape.kind == "mesh" and cover_meshes:
             cover = _cover(link_shape.shape)
-            for piece in cover.pieces:
-                inner = np.array([count, len(piece.points), float(cover.connected)])
-                add(KernelShape(piece.kind, piece.param, gk.WITNESS_POINTS, inner, False, piece.radius, piece.frame),
-                    index, link, link_shape.origin @ piece.frame)
-                points.append(piece.points)
-                count += len(piece.points)
+            frame = np.eye(4)
+            frame[:3, 3] = cover.centre
+            hull = np.array([count, len(cover.hull), 0.0])
+            inner = np.array([count + len(cover.hull), len(cover.points), float(cover.connected)])
+            add(KernelShape(gk.HULL, hull, gk.WITNESS_POINTS, inner, False, cover.radius, frame),
+                index, link, link_shape.origin @ frame)
+            points += [cover.hull, cover.points]
+            count += len(cover.hull) + len(cover.points)
             for x, y, z, radius, reach in cover.spheres:
-                frame = np.eye(4)
-                frame[:3, 3] = (x, y, z)
+                centre = frame.copy()
+                centre[:3, 3] += (x, y, z)
                 add(KernelShape(gk.SWEPT_SPHERE, np.array([radius, 0.0, 0.0]), gk.INSCRIBED, np.array([reach, 0.0, 0.0]),
-                                False, radius, frame), index, link, link_shape.origin @ frame, only_witness=True)
+                                False, radius, centre), index, link, link_shape.origin @ centre, only_witness=True)
             continue
         shape = kernel_shape(link_shape.shape)
         add(shape, index, link, link_shape.origin @ shape.offset)
@@ -88,20 +91,15 @@ def _cover_of(vertices: bytes, faces: bytes, shape: tuple) -> MeshCover:
     """The cover of one mesh, from the disk cache (keyed by the mesh's bytes) when there."""
     digest = hashlib.sha256(vertices + faces + f"{shape}:{COVER_VERSION}".encode()).hexdigest()[:20]
     path = CACHE_DIR / "mesh_cover" / f"{digest}.npz"
+    fields = ("centre", "hull", "points", "spheres", "connected")
     try:
         with np.load(path) as stored:
-            pieces = [CoverPiece(int(stored[f"kind{i}"]), stored[f"param{i}"], stored[f"frame{i}"],
-                                 stored[f"points{i}"]) for i in range(int(stored["count"]))]
-            return MeshCover(pieces, stored["spheres"], bool(stored["connected"]))
+            return MeshCover(*(stored[name] for name in fields[:4]), bool(stored["connected"]))
     except (OSError, ValueError, KeyError):
         pass
     cover = cover_mesh(np.frombuffer(vertices).reshape(shape), np.frombuffer(faces, dtype=np.int64).reshape(-1, 3))
-    arrays = {"count": np.array(len(cover.pieces)), "spheres": cover.spheres, "connected": np.array(cover.connected)}
-    for i, piece in enumerate(cover.pieces):
-        arrays.update({f"kind{i}": np.array(piece.kind), f"param{i}": piece.param, f"frame{i}": piece.frame,
-                       f"points{i}": piece.points})
     buffer = io.BytesIO()
-    np.savez(buffer, **arrays)
+    np.savez(buffer, **{name: np.asarray(getattr(cover, name)) for name in fields})
     try:
         atomic_write(path, buffer.getvalue())
     except OSError:
