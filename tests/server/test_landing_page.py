@@ -1,34 +1,12 @@
 """The landing page in a real browser (Debian's chromium driven by Playwright): it shows the
-server's state and the recent jobs with their results."""
+server's state and the recent jobs with their results. (``browser``: tests/conftest.py.)"""
 
 from __future__ import annotations
 
-import os
-import shutil
-
 import httpx
-import pytest
 from tests.server.api_fixtures import SCENE, WAIT_S, ThreadedServer, wait_for
 
 from workbench.server.api import Settings, create_app
-
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                  "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
-
-
-@pytest.fixture(scope="module")
-def browser():
-    if not shutil.which(CHROMIUM):
-        if os.environ.get("CI"):
-            pytest.fail("chromium is missing: .ci/run installs it (apt-get install chromium)")
-        pytest.skip("Debian's chromium is not installed (apt-get install chromium)")
-    playwright_api = pytest.importorskip("playwright.sync_api")
-    with playwright_api.sync_playwright() as playwright:
-        browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_FLAGS)
-        yield browser
-        browser.close()
 
 
 def test_landing_page_lists_jobs_and_their_results(browser, tmp_path):
