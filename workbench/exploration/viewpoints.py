@@ -92,9 +92,17 @@ def generate_candidates(mapped: MappedWorld, method: str, count: int, root: np.n
             wanted = free
         else:
             wanted = ~free & ~mapped.is_known(Q)
-        for q in Q[wanted]:
-            distances = space.distance(np.array(nodes), q)
-            parent = int(np.argmin(distances))
+        samples = Q[wanted]
+        # nearest view point and the limit's one-check test for the whole batch, valid until
+        # a candidate joins the tree
+        parents, hopeful = _nearest_and_hopeful(space, checker, np.array(nodes), samples, method, limit)
+        tree_size = len(nodes)
+        for q, parent, hope in zip(samples, parents, hopeful):
+            if len(nodes) != tree_size:
+                parent, hope = _nearest_and_hopeful(space, checker, np.array(nodes), q[None, :], method, limit)
+                parent, hope = parent[0], hope[0]
+            if not hope:
+                continue
             if method == "M0":
                 if not local.check_motion(nodes[parent], q):
                     continue
@@ -103,10 +111,32 @@ def generate_candidates(mapped: MappedWorld, method: str, count: int, root: np.n
                 reached, fraction = local.farthest_free(nodes[parent], q)
                 if fraction <= 0.0 or fraction >= 1.0 or space.distance(reached, q) > limit:
                     continue
-            result.candidates.append(Candidate(reached, parent, q))
+            result.candidates.append(Candidate(reached, int(parent), q))
             nodes.append(reached)
             if len(result.candidates) == count:
                 break
     result.time_s = time.perf_counter() - started
     result.collision_checks = checker.counter.configurations - checks
     return result
+
+
+def _nearest_and_hopeful(space, checker, nodes: np.ndarray, samples: np.ndarray, method: str,
+                         limit: float) -> tuple[np.ndarray, np.ndarray]:
+    """For each sample its nearest node, and whether it can meet the distance limit.
+
+    A one-check test that rejects most samples a tight limit would reject anyway: the line
+    node -> q is checked at the points i/n (i = 1..n); its last free point lies within
+    ``limit`` of q only if it is point m or later, m = ceil(n (1 - limit / gap)), so point m
+    must be free."""
+    parents = np.argmin(space.distance(nodes[:, None, :], samples[None, :, :]), axis=0)
+    hopeful = np.ones(len(samples), dtype=bool)
+    if method == "M0" or math.isinf(limit) or len(samples) == 0:
+        return parents, hopeful
+    start = nodes[parents]
+    gap = space.distance(start, samples)
+    steps = np.maximum(1, np.ceil(gap / space.resolution - 1e-9))
+    first_possible = np.ceil(steps * (1.0 - limit / np.maximum(gap, 1e-300)) - 1e-9)
+    tested = (gap > limit) & (first_possible > 0)
+    points = start[tested] + (first_possible[tested] / steps[tested])[:, None] * (samples[tested] - start[tested])
+    hopeful[tested] = checker.is_valid_batch(points)
+    return parents, hopeful
