@@ -283,6 +283,12 @@ def test_real_server_life_cycle_and_restart_persistence(tmp_path):
 
         long_id = submit(http, params={"time_limit": 60.0}, scene=blocked_scene())
         running(http, long_id)
+        # a reader that goes away mid-stream leaves no subscription behind
+        engine = server.server.config.app.state.engine
+        with http.stream("GET", f"/api/jobs/{long_id}/events") as stream:
+            next(iter_sse(stream.iter_lines()))
+            assert len(engine._subscribers) == 1
+        wait_for(lambda: not engine._subscribers, timeout=10)
         result = http.get(f"/api/jobs/{done_id}/result").json()
 
     with ThreadedServer(create_app(settings, TEST_KINDS)) as server, httpx.Client(base_url=server.url, timeout=10) as http:
