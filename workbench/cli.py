@@ -191,19 +191,15 @@ def cmd_bench(args) -> int:
         else:
             print(format_rows(rows))
         return EXIT_OK
-    if args.targets == ["world"]:
-        from workbench.bench.world import format_report, run_world_benchmark
+    if args.targets in (["checker"], ["world"]):
+        if args.targets == ["checker"]:
+            from workbench.bench.checker import format_report, run_checker_benchmark
 
-        report = run_world_benchmark(configurations=args.configurations, seed=args.seed)
-        if args.json:
-            _print_json(report)
+            report = run_checker_benchmark(configurations=args.configurations, repeats=args.repeats, seed=args.seed)
         else:
-            print(format_report(report))
-        return EXIT_OK
-    if args.targets == ["checker"]:
-        from workbench.bench.checker import format_report, run_checker_benchmark
+            from workbench.bench.world import format_report, run_world_benchmark
 
-        report = run_checker_benchmark(configurations=args.configurations, repeats=args.repeats, seed=args.seed)
+            report = run_world_benchmark(configurations=args.configurations, seed=args.seed)
         if args.json:
             _print_json(report)
         else:

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 import yourdfpy
 
-from tests.conftest import boundary_configurations, random_boxes
+from tests.collision.agreement import assert_same_answers, random_and_near
+from tests.conftest import random_boxes
 from tests.model.test_robot import write_mesh_gripper
 from workbench.collision.acm import allowed_collisions
 from workbench.collision.checker import CollisionChecker, Obstacle
@@ -88,14 +89,9 @@ def test_matches_independent_yourdfpy_fcl_brute_force(kr16, cell, self_collision
 def test_matches_plain_fcl_on_random_and_near_contact_configurations(kr16, cell, self_collision, padding):
     checker = CollisionChecker(kr16, cell, self_collision=self_collision, padding=padding)
     reference = ReferenceChecker(checker)
-    rng = np.random.default_rng(5)
-    random = rng.uniform(kr16.lower, kr16.upper, (1000, kr16.dof))
-    near = boundary_configurations(reference.is_valid, kr16.lower, kr16.upper, 200, seed=9)
-    for Q in (random, near):
-        expected = reference.is_valid_batch(Q)
-        np.testing.assert_array_equal(checker.is_valid_batch(Q), expected)
-        np.testing.assert_array_equal([checker.is_valid(q) for q in Q[:50]], expected[:50])
-    assert 0.2 < reference.is_valid_batch(near).mean() < 0.8
+    random, near = random_and_near(reference, kr16, 1000, 200, seed=5, near_seed=9)
+    assert_same_answers(checker, reference, random, single=50)
+    assert 0.2 < assert_same_answers(checker, reference, near, single=50).mean() < 0.8
 
 
 def test_mesh_robot_and_mesh_obstacles_agree_with_fcl(tmp_path):
@@ -184,7 +180,5 @@ def test_cylinder_obstacles_agree_with_fcl(kr16, padding):
     obstacles.append(Obstacle.cylinder("disc", 0.3, 0.05, (-0.7, -0.3, 1.0)))
     checker = CollisionChecker(kr16, obstacles, padding=padding)
     reference = ReferenceChecker(checker)
-    random = np.random.default_rng(0).uniform(kr16.lower, kr16.upper, (1500, kr16.dof))
-    near = boundary_configurations(reference.is_valid, kr16.lower, kr16.upper, 200, seed=1)
-    for Q in (random, near):
-        np.testing.assert_array_equal(checker.is_valid_batch(Q), reference.is_valid_batch(Q))
+    for Q in random_and_near(reference, kr16, 1500, 200, seed=0, near_seed=1):
+        assert_same_answers(checker, reference, Q)

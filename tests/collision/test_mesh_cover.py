@@ -7,7 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.conftest import boundary_configurations, random_boxes
+from tests.collision.agreement import assert_same_answers, random_and_near
+from tests.conftest import random_boxes
 from workbench.collision.checker import CollisionChecker, Obstacle
 from workbench.collision.mesh_cover import cover_mesh
 from workbench.collision.reference import ReferenceChecker
@@ -39,13 +40,8 @@ def test_mesh_robot_agrees_with_plain_fcl(panda, padding):
     obstacles += [Obstacle.cylinder("post", 0.06, 1.2, (0.5, -0.3, 0.6)), Obstacle.sphere("ball", 0.1, (-0.4, 0.4, 0.9))]
     checker = CollisionChecker(panda, obstacles, padding=padding)
     reference = ReferenceChecker(checker)
-    rng = np.random.default_rng(4)
-    random = rng.uniform(panda.lower, panda.upper, (600, panda.dof))
-    near = boundary_configurations(reference.is_valid, panda.lower, panda.upper, 120, seed=5)
-    for Q in (random, near):
-        expected = reference.is_valid_batch(Q)
-        np.testing.assert_array_equal(checker.is_valid_batch(Q), expected)
-        assert 0.1 < expected.mean() < 0.95
+    for Q in random_and_near(reference, panda, 600, 120, seed=4, near_seed=5):
+        assert 0.1 < assert_same_answers(checker, reference, Q, single=20).mean() < 0.95
 
 
 def test_inscribed_spheres_lie_inside_the_solid(panda):
@@ -66,12 +62,8 @@ def test_inscribed_spheres_lie_inside_the_solid(panda):
 def test_self_collisions_of_mesh_links_agree_with_fcl(panda):
     checker = CollisionChecker(panda, [])
     reference = ReferenceChecker(checker)
-    random = np.random.default_rng(6).uniform(panda.lower, panda.upper, (800, panda.dof))
-    near = boundary_configurations(reference.is_valid, panda.lower, panda.upper, 60, seed=8)
-    for Q in (random, near):
-        expected = reference.is_valid_batch(Q)
-        np.testing.assert_array_equal(checker.is_valid_batch(Q), expected)
-        assert 0.02 < 1 - expected.mean()                                  # self contacts occur
+    for Q in random_and_near(reference, panda, 800, 60, seed=6, near_seed=8):
+        assert assert_same_answers(checker, reference, Q).mean() < 0.98          # self contacts occur
 
 
 def test_cover_decides_more_than_one_bounding_box(panda):

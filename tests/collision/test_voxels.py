@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.conftest import boundary_configurations
+from tests.collision.agreement import assert_same_answers, random_and_near
 from workbench.collision.checker import CollisionChecker, Obstacle
 from workbench.collision.layers import FREE_VOXEL, OCCUPIED, UNKNOWN
 from workbench.collision.reference import ReferenceChecker
@@ -54,14 +54,9 @@ def test_voxels_agree_with_explicit_boxes_and_fcl(kr16, unknown_blocks, padding)
     checker.set_voxels(ORIGIN, SIZE, states, unknown_blocks)
     reference = ReferenceChecker(checker)
     explicit = ExplicitBoxes(kr16, states, unknown_blocks, padding)
-    rng = np.random.default_rng(1)
-    random = rng.uniform(kr16.lower, kr16.upper, (400, kr16.dof))
-    near = boundary_configurations(reference.is_valid, kr16.lower, kr16.upper, 60, seed=2)
-    for Q in (random, near):
-        expected = reference.is_valid_batch(Q)
+    for Q in random_and_near(reference, kr16, 400, 60, seed=1, near_seed=2):
+        expected = assert_same_answers(checker, reference, Q, single=40)
         np.testing.assert_array_equal(explicit.is_valid_batch(Q), expected)
-        np.testing.assert_array_equal(checker.is_valid_batch(Q), expected)
-        np.testing.assert_array_equal([checker.is_valid(q) for q in Q[:40]], expected[:40])
         assert 0.1 < expected.mean() < 0.9
 
 

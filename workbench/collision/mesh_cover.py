@@ -75,19 +75,6 @@ def _spread(points: np.ndarray, count: int) -> np.ndarray:
     return points[chosen]
 
 
-def _spread(points: np.ndarray, count: int) -> np.ndarray:
-    """Up to ``count`` of ``points``, each next one the farthest from those chosen
-    (deterministic: starts at the first point)."""
-    if len(points) <= count:
-        return points
-    chosen = [0]
-    distance = np.linalg.norm(points - points[0], axis=1)
-    for _ in range(count - 1):
-        chosen.append(int(np.argmax(distance)))
-        distance = np.minimum(distance, np.linalg.norm(points - points[chosen[-1]], axis=1))
-    return points[chosen]
-
-
 def inscribed_spheres(mesh: trimesh.Trimesh, candidates: np.ndarray, smallest: float) -> np.ndarray:
     """Spheres inside a closed mesh's solid, one per candidate centre that lies inside it, of
     radius just under the centre's exact distance to the triangles (at least ``smallest``).
