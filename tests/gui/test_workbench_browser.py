@@ -127,7 +127,7 @@ def test_plan_grows_a_tree_and_shows_the_path(browser, live_server, artefacts):
     result = plan_and_wait(page, live_server)
     assert result["status"] == "success" and result["planner"] == "rdt-classic"
     assert 10 <= result["graph_vertices"] <= 2000
-    wait_text(page, "plan succeeded")
+    wait_text(page, "succeeded: success")
     page.wait_for_timeout(1500)
     pixels = canvas_pixels(page, artefacts / "02_tree_and_path.png")
     assert near(pixels, TREE_BLUE, 50).sum() > 50, "no start-tree pixels on the canvas"

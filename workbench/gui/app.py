@@ -69,9 +69,11 @@ class WorkbenchGui:
     def _build(self) -> None:
         server = self.server
         server.scene.set_up_direction("+z")
+        # shadows double the cost of every frame; a growing tree asks for ten frames a second
+        server.scene.configure_default_lights(enabled=True, cast_shadow=False)
         self._aim_camera()
         self.workspace.on("opened", self._aim_camera)
-        server.scene.add_grid("/floor", width=6.0, height=6.0, cell_size=0.25, section_size=1.0)
+        server.scene.add_grid("/floor", width=6.0, height=6.0, cell_size=0.25, section_size=1.0, shadow_opacity=0.0)
         server.gui.configure_theme(control_width="large", dark_mode=False)
         if self.api_url:
             server.gui.add_markdown(f"[API documentation]({self.api_url}/docs) · [server]({self.api_url}/)")

@@ -1,6 +1,7 @@
 """Plan tab: planner settings, Plan and Cancel, the tree(s) or roadmap growing live, counters,
 and the found path drawn and played back. The plan runs as an engine job on the open scene
-with the shown start, goal and joint subset; the GUI only draws its events."""
+with the shown start, goal and joint subset (or one of the scene's tasks); the GUI only draws
+its events."""
 
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ from workbench.server.jobs import JobError
 PLAYBACK_SECONDS = 4.0
 PLAYBACK_FPS = 30.0
 PATH_COLOUR = (220, 30, 30)
+SHOWN_PROBLEM = "shown start and goal"
 
 
 def path_positions(path: np.ndarray, samples: int) -> tuple[np.ndarray, np.ndarray]:
@@ -40,6 +42,7 @@ class PlanningPanel(Panel):
     def build(self) -> None:
         gui = self.server.gui
         settings = self.workspace.scene.planner
+        self.task = gui.add_dropdown("Problem", [SHOWN_PROBLEM], initial_value=SHOWN_PROBLEM)
         self.planner = gui.add_dropdown("Planner", list(PLANNER_NAMES), initial_value=settings.planner)
         self.sampler = gui.add_dropdown("Sampler", list(SAMPLER_NAMES), initial_value=settings.sampler)
         self.seed = gui.add_number("Seed", settings.seed, step=1)
@@ -81,6 +84,8 @@ class PlanningPanel(Panel):
         self.draw_link.options = list(robot.links)
         self.draw_link.value = tool_link(robot)
         settings = self.workspace.scene.planner
+        self.task.options = [SHOWN_PROBLEM] + [f"task {t.name}" for t in self.workspace.scene.tasks]
+        self.task.value = SHOWN_PROBLEM
         self.planner.value, self.sampler.value = settings.planner, settings.sampler
         self.seed.value, self.time_limit.value = settings.seed, settings.time_limit
         self.bidirectional.value = settings.bidirectional
@@ -109,9 +114,11 @@ class PlanningPanel(Panel):
                 return
             try:
                 data = self.problem_data()
-                job = self.engine.submit("plan", {"planner": self.planner.value, "seed": int(self.seed.value),
-                                                  "time_limit": float(self.time_limit.value),
-                                                  "bidirectional": bool(self.bidirectional.value)}, scene=data)
+                params = {key: data["planner"][key] for key in
+                          ("planner", "sampler", "options", "seed", "time_limit", "bidirectional")}
+                if self.task.value != SHOWN_PROBLEM:
+                    params["task"] = self.task.value.removeprefix("task ")
+                job = self.engine.submit("plan", params, scene=data)
             except (JobError, ValueError) as error:
                 self.report(str(error), error=True, event=event)
                 return
@@ -120,7 +127,7 @@ class PlanningPanel(Panel):
             self.drawing = GrowthDrawing(self.server.scene, world.robot, world.base_pose, self.draw_link.value)
             self.job_id = job["id"]
             self.plan_button.disabled, self.cancel_button.disabled = True, False
-            self.progress.value, self.progress.animated = 0.0, True
+            self.progress.value = 0.0
             self.report(f"job {job['id'][:8]} {job['state']}")
             self.follower = JobFollower(self.engine, job["id"], self._on_events, self._on_end)
 
@@ -162,7 +169,7 @@ class PlanningPanel(Panel):
             self.plan_button.disabled, self.cancel_button.disabled = False, True
             self.progress.animated = False
         if job["state"] != "succeeded":
-            self.report(f"plan {job['state']}" + (f": {job['error']}" if job.get("error") else ""),
+            self.report(f"plan {job['id'][:8]} {job['state']}" + (f": {job['error']}" if job.get("error") else ""),
                         error=job["state"] == "failed")
             return
         result = self.engine.result(job["id"])
@@ -173,7 +180,8 @@ class PlanningPanel(Panel):
             f"{result['path_length']:.1f} over {len(result['path'])} waypoints"
             + (f" · drawn {drawn.vertex_count} vertices, {drawn.edge_count} edges" if drawn else ""))
         self.progress.value = 100.0
-        self.report(f"plan succeeded: {result['status']}" + (f" ({result['message']})" if result.get("message") else ""))
+        self.report(f"plan {job['id'][:8]} succeeded: {result['status']}"
+                    + (f" ({result['message']})" if result.get("message") else ""))
         if result["path"]:
             self._show_path(np.asarray(result["path"], dtype=float))
 

@@ -1,0 +1,308 @@
+"""Benchmarks of the 3D workbench with a real browser (Debian's chromium via Playwright).
+
+``python -m workbench.gui.bench [--rounds 3] [--json]`` measures, in one process that runs
+the engine and the GUI as ``workbench serve`` does:
+
+* planning throughput (collision checks per second of planning) of plan jobs with one
+  browser watching the live growth versus headless (no browser connected), alternating
+  blocks of runs with the same seeds, on a KR16 problem without a solution (the
+  ``kr16_cell_pillar`` cell with a plate that stops axis 1, so the planner grows for its whole
+  time limit) and on Justin's ``justin_wall_1.0`` with PRM* set to improve its roadmap until
+  the time limit;
+* a large tree (20,000 edges or more) reaching the browser: how long after the job ended
+  the browser shows the final count (the chunks are sent before that text, in order);
+* the latency of a click while a job runs, measured in the browser: from ``Go to goal`` /
+  ``Go to start`` to the joint value changing in the page (a round trip through the server).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import socket
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                  "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
+BLOCKED = "bench_kr16_blocked"
+JUSTIN = "justin_wall_1.0"
+JUSTIN_OPTIONS = '{"improve_samples": null}'  # PRM* keeps improving its roadmap until the time limit
+
+# the value of joint A1 as the page shows it, and how long a click takes to change it
+_CLICK_LATENCY_JS = """
+async ([button, joint]) => {
+  const label = [...document.querySelectorAll('label')].find(l => l.textContent.trim() === joint);
+  let row = label;
+  while (row && !row.querySelector('input[inputmode=decimal]')) row = row.parentElement;
+  const input = row.querySelector('input[inputmode=decimal]');
+  const before = input.value;
+  const target = [...document.querySelectorAll('button')].find(b => b.textContent.trim() === button);
+  const started = performance.now();
+  target.click();
+  while (input.value === before) {
+    await new Promise(resolve => setTimeout(resolve, 1));
+    if (performance.now() - started > 10000) return -1;
+  }
+  return performance.now() - started;
+}
+"""
+
+
+def _process_tree() -> dict[str, list[int]]:
+    """This process, its engine workers and the browser's processes (Linux ``/proc``)."""
+    children: dict[int, list[int]] = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                parent = int(Path(f"/proc/{entry}/stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            children.setdefault(parent, []).append(int(entry))
+    groups = {"gui_process": [os.getpid()], "workers": [], "browser": []}
+    stack = list(children.get(os.getpid(), []))
+    while stack:
+        pid = stack.pop()
+        stack += children.get(pid, [])
+        try:
+            command = Path(f"/proc/{pid}/cmdline").read_bytes()
+        except OSError:
+            continue
+        if b"chrom" in command:
+            groups["browser"].append(pid)
+        elif b"multiprocessing" in command:
+            groups["workers"].append(pid)
+    return groups
+
+
+def cpu_seconds() -> dict[str, float]:
+    """CPU time used so far by the GUI process, the workers and the browser."""
+    ticks = os.sysconf("SC_CLK_TCK")
+    totals = {}
+    for group, pids in _process_tree().items():
+        total = 0.0
+        for pid in pids:
+            try:
+                fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+                total += (int(fields[11]) + int(fields[12])) / ticks
+            except (OSError, IndexError, ValueError):
+                pass
+        totals[group] = total
+    return totals
+
+
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def blocked_kr16(engine) -> dict:
+    """kr16_cell_pillar with a plate on the +x axis from 0.3 m out: link 1's shoulder has to
+    cross it to turn A1 from -1.5 to 1.3, and A1's limits forbid going round: no path."""
+    data = engine.scene("kr16_cell_pillar")["scene"]
+    data["name"] = BLOCKED
+    data["start"], data["goal"] = dict(data["start"], A1=-1.5), dict(data["goal"], A1=1.3)
+    data["obstacles"].append({"name": "stop", "shape": "box", "size": [1.7, 0.04, 3.0], "position": [1.15, 0.0, 1.5]})
+    return data
+
+
+class Bench:
+    def __init__(self, data_dir: Path):
+        from workbench.gui.app import WorkbenchGui
+        from workbench.server.engine import Engine
+        from workbench.server.store import Store
+
+        self.engine = Engine(Store(data_dir), max_concurrent_jobs=1).start()
+        if BLOCKED not in [s["id"] for s in self.engine.scenes(limit=10_000)[0]]:
+            self.engine.create_scene(blocked_kr16(self.engine))
+        self.gui = WorkbenchGui(self.engine, BLOCKED, port=_free_port()).start()
+        self.url = f"http://127.0.0.1:{self.gui.port}/"
+        self.plan_panel = next(p for p in self.gui.panels if p.title == "Plan")
+        deadline = time.monotonic() + 120
+        while self.engine.status()["workers_ready"] < 1 and time.monotonic() < deadline:
+            time.sleep(0.2)
+
+    def close(self) -> None:
+        self.gui.stop()
+        self.engine.stop()
+
+    # ------------------------------------------------------------------ set-up per problem
+    def open(self, scene: str, task: str | None, planner: str, time_limit: float, options: str = "{}") -> None:
+        workspace, panel = self.gui.workspace, self.plan_panel
+        if workspace.scene_id != scene:
+            workspace.open(scene)
+        panel.task.value = f"task {task}" if task else panel.task.options[0]
+        panel.planner.value = planner
+        panel.bidirectional.value = True
+        panel.time_limit.value = time_limit
+        panel.options.value = options
+
+    def headless(self, seed: int) -> dict:
+        """The plan job the panel would submit, submitted without any browser connected."""
+        panel = self.plan_panel
+        panel.seed.value = seed
+        data = panel.problem_data()
+        params = {key: data["planner"][key] for key in
+                  ("planner", "sampler", "options", "seed", "time_limit", "bidirectional")}
+        if panel.task.value.startswith("task "):
+            params["task"] = panel.task.value.removeprefix("task ")
+        job = self.engine.submit("plan", params, scene=data)
+        self.engine.wait(job["id"], timeout=600)
+        return self.engine.result(job["id"])
+
+    def watched(self, page, seed: int) -> dict:
+        """Click Plan in the browser and wait until the page shows the whole drawn graph."""
+        self.plan_panel.seed.value = seed
+        before = self.engine.jobs(limit=1)
+        page.get_by_role("tab", name="Plan").click()
+        page.get_by_role("button", name="Plan", exact=True).click()
+        deadline = time.monotonic() + 600
+        while time.monotonic() < deadline:
+            jobs = self.engine.jobs(limit=1)
+            if jobs and (not before or jobs[0]["id"] != before[0]["id"]):
+                break
+            time.sleep(0.05)
+        job = self.engine.wait(jobs[0]["id"], timeout=600)
+        result = self.engine.result(job["id"])
+        page.get_by_text(f"plan {job['id'][:8]} succeeded").first.wait_for(timeout=120_000)
+        return result
+
+
+def _rate(result: dict) -> float:
+    return result["collision_checks"] / max(result["planning_time_s"], 1e-9)
+
+
+def throughput(bench: Bench, browser, rounds: int, seeds: list[int]) -> dict:
+    """Checks per second, headless and watched, in alternating blocks with the same seeds;
+    also the CPU seconds the GUI process, the worker and the browser used per run."""
+    rates = {"headless": [], "watched": []}
+    per_worker_cpu = {"headless": [], "watched": []}
+    cpu = {"headless": [], "watched": []}
+    sizes = []
+
+    def record(mode: str, run) -> None:
+        before = cpu_seconds()
+        result = run()
+        used = {k: v - before[k] for k, v in cpu_seconds().items()}
+        rates[mode].append(_rate(result))
+        per_worker_cpu[mode].append(result["collision_checks"] / max(used["workers"], 1e-3))
+        cpu[mode].append(used)
+        sizes.append(result["graph_vertices"])
+
+    for _ in range(rounds):
+        for seed in seeds:
+            record("headless", lambda: bench.headless(seed))
+        page = browser.new_page(viewport={"width": 1400, "height": 850})
+        page.goto(bench.url)
+        page.get_by_role("tab", name="Plan").wait_for(timeout=60_000)
+        for seed in seeds:
+            record("watched", lambda: bench.watched(page, seed))
+        page.close()
+    headless, watched = statistics.median(rates["headless"]), statistics.median(rates["watched"])
+    cpu_headless, cpu_watched = statistics.median(per_worker_cpu["headless"]), statistics.median(per_worker_cpu["watched"])
+
+    def median_cpu(mode: str) -> dict:
+        return {group: round(statistics.median(u[group] for u in cpu[mode]), 2) for group in cpu[mode][0]}
+
+    return {"headless_checks_per_s": round(headless), "watched_checks_per_s": round(watched),
+            "drop": round(1.0 - watched / headless, 3),
+            "headless_checks_per_worker_cpu_s": round(cpu_headless), "watched_checks_per_worker_cpu_s": round(cpu_watched),
+            "drop_per_worker_cpu_s": round(1.0 - cpu_watched / cpu_headless, 3),
+            "cpu_s_per_run_headless": median_cpu("headless"), "cpu_s_per_run_watched": median_cpu("watched"),
+            "runs_each": len(rates["headless"]), "graph_vertices_median": statistics.median(sizes),
+            "all": {k: [round(v) for v in vs] for k, vs in rates.items()}}
+
+
+def large_tree(bench: Bench, browser, time_limit: float) -> dict:
+    """A tree of 20,000+ edges drawn in the browser (unidirectional RDT on the blocked KR16)."""
+    bench.open(BLOCKED, None, "rdt-classic", time_limit)
+    bench.plan_panel.bidirectional.value = False
+    page = browser.new_page(viewport={"width": 1400, "height": 850})
+    page.goto(bench.url)
+    page.get_by_role("tab", name="Plan").wait_for(timeout=60_000)
+    bench.plan_panel.seed.value = 0
+    page.get_by_role("tab", name="Plan").click()
+    page.get_by_role("button", name="Plan", exact=True).click()
+    time.sleep(0.5)
+    job_id = bench.engine.jobs(limit=1)[0]["id"]
+    job = bench.engine.wait(job_id, timeout=600)
+    ended = time.monotonic()
+    result = bench.engine.result(job_id)
+    drawing = bench.plan_panel.drawing
+    page.get_by_text(f"drawn {result['graph_vertices']} vertices, {drawing.edge_count} edges").first.wait_for(
+        timeout=120_000)
+    shown = time.monotonic() - ended
+    page.screenshot(path=str(Path(tempfile.gettempdir()) / "workbench_gui_bench_large_tree.png"))
+    page.close()
+    return {"job": job["state"], "vertices": result["graph_vertices"], "edges_drawn": drawing.edge_count,
+            "chunks": len(drawing._edge_chunks), "updates_sent": drawing.updates_sent,
+            "shown_after_job_end_s": round(shown, 3)}
+
+
+def click_latency(bench: Bench, browser, clicks: int, time_limit: float) -> dict:
+    """Milliseconds from a click to the page showing the server's answer, while a plan runs."""
+    bench.open(BLOCKED, None, "rdt-connect", time_limit)
+    page = browser.new_page(viewport={"width": 1400, "height": 850})
+    page.goto(bench.url)
+    page.get_by_role("tab", name="Plan").wait_for(timeout=60_000)
+    page.get_by_role("tab", name="Plan").click()
+    page.get_by_role("button", name="Plan", exact=True).click()
+    time.sleep(1.0)
+    page.get_by_role("tab", name="Robot").click()
+    page.wait_for_timeout(500)
+    latencies, running = [], []
+    for index in range(clicks):
+        button = "Go to goal" if index % 2 == 0 else "Go to start"
+        running.append(bench.plan_panel.job_id is not None)
+        latencies.append(page.evaluate(_CLICK_LATENCY_JS, [button, "A1"]))
+        page.wait_for_timeout(100)
+    page.close()
+    job_id = bench.engine.jobs(limit=1)[0]["id"]
+    if bench.engine.job(job_id)["state"] == "running":
+        bench.engine.cancel(job_id)
+    valid = [value for value in latencies if value >= 0]
+    return {"clicks": clicks, "while_running": sum(running), "median_ms": round(statistics.median(valid), 1),
+            "p90_ms": round(sorted(valid)[int(0.9 * (len(valid) - 1))], 1), "max_ms": round(max(valid), 1),
+            "timeouts": len(latencies) - len(valid)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m workbench.gui.bench", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--rounds", type=int, default=3, help="alternating headless/watched blocks per problem")
+    parser.add_argument("--time-limit", type=float, default=2.0, help="seconds per KR16 run (it has no solution)")
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    from playwright.sync_api import sync_playwright
+
+    report = {}
+    with tempfile.TemporaryDirectory() as data_dir, sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_FLAGS)
+        bench = Bench(Path(data_dir))
+        try:
+            bench.open(BLOCKED, None, "rdt-connect", args.time_limit)
+            report["kr16_blocked_rdt_connect"] = throughput(bench, browser, args.rounds, [0])
+            bench.open(JUSTIN, None, "prm-star", args.time_limit, JUSTIN_OPTIONS)
+            report["justin_wall_1.0_prm_star"] = throughput(bench, browser, args.rounds, [0])
+            report["large_tree"] = large_tree(bench, browser, max(8.0, 4 * args.time_limit))
+            report["click_latency"] = click_latency(bench, browser, 20, 30.0)
+        finally:
+            bench.close()
+            browser.close()
+    if args.json:
+        json.dump(report, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        for name, figures in report.items():
+            print(f"{name}: " + ", ".join(f"{k}={v}" for k, v in figures.items() if k != "all"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
