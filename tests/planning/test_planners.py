@@ -13,39 +13,17 @@ import time
 import numpy as np
 import pytest
 
-from workbench.collision.checker import CollisionChecker, Obstacle
-from workbench.collision.reference import ReferenceChecker
-from workbench.planning.local_planner import LocalPlanner
+from workbench.collision.checker import Obstacle
 from workbench.planning.nearest import NearestNeighbors
 from workbench.planning.planners import PLANNERS, TREE_PLANNERS, PRMOptions, PRMVisibility, RDTConnect
 from workbench.planning.shortcut import shortcut_path
 from workbench.planning.solve import solve
 from workbench.planning.problem import PlanResult, Problem, Status, Termination
 from workbench.model.robot import Robot
-from workbench.planning.space import ConfigurationSpace
-from .planar import PLANAR_URDF
+from .worlds import PLANAR_URDF, CheckedWorld as World
 
 
 ALL_VARIANTS = [(name, True) for name in PLANNERS] + [(name, False) for name in sorted(TREE_PLANNERS)]
-
-
-class World:
-    def __init__(self, robot: Robot, obstacles: list[Obstacle]):
-        self.robot = robot
-        self.space = ConfigurationSpace(robot)
-        self.checker = CollisionChecker(robot, obstacles, padding=self.space.padding)
-        self.local_planner = LocalPlanner(self.space, self.checker)
-        self.reference = ReferenceChecker(self.checker)
-
-    def assert_path_free(self, result: PlanResult, problem: Problem) -> None:
-        path = result.path
-        assert path.shape[1] == self.robot.dof and len(path) >= 2
-        np.testing.assert_allclose(path[0], problem.start, atol=1e-9)
-        assert np.any(np.all(np.abs(problem.goals - path[-1]) <= 1e-9, axis=1))
-        dense = self.local_planner.densify(path)
-        assert np.all(self.reference.is_valid_batch(dense)), "path collides (python-fcl reference check)"
-        assert np.all(self.space.contains(dense))
-        assert result.path_length == pytest.approx(float(np.sum(self.space.distance(path[:-1], path[1:]))))
 
 
 @pytest.fixture(scope="module")

@@ -87,7 +87,7 @@ def test_inactive_joints_never_change_and_paths_pass_the_reference_check(kr16):
     for fate in goal_fates(result):
         assert fate.fate is Fate.REACHED
         kr16.assert_free(fate.path, start, goals[fate.index])
-        assert np.all(kr16.local.densify(fate.path)[:, inactive] == start[inactive])
+        assert np.all(kr16.local_planner.densify(fate.path)[:, inactive] == start[inactive])
     assert np.all(result.path[:, inactive] == start[inactive])
 
 

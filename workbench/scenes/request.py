@@ -20,11 +20,11 @@ of ``planner``, ``sampler``, ``active_joints``, ``options``, ``time_limit`` (eac
 from __future__ import annotations
 
 import threading
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-from workbench.planning.options import (OPTIONS, TREE_PLANNERS, PlannerOptions, check_planner_name,
-                                                 check_sampler_name, options_from_dict)
+from workbench.planning.options import (TREE_PLANNERS, PlannerOptions, check_planner_name, check_sampler_name,
+                                        options_from_dict)
 from workbench.scenes.schema import Scene, SceneError, check_planner_numbers
 
 if TYPE_CHECKING:
@@ -168,7 +168,6 @@ def resolve_plan_request(scene: Scene, overrides: PlanOverrides | None = None,
     """The plan request for ``scene`` with ``overrides``: builds the world unless one is given
     (``overrides.resolution`` then must match it), resolves the problem (the scene's, or the
     task's) and the segments. Raises :class:`SceneError` naming a bad setting."""
-    from workbench.planning.problem import Problem
     from workbench.scenes.world import build_world
 
     overrides = overrides or PlanOverrides()
@@ -277,10 +276,5 @@ def run_plan_request(request: PlanRequest, cancel: threading.Event | None = None
     return result
 
 
-def with_overrides(overrides: PlanOverrides | None, **changes) -> PlanOverrides:
-    """``overrides`` with some fields replaced (for callers that add a seed or time limit)."""
-    return replace(overrides or PlanOverrides(), **changes)
-
-
-__all__ = ["OPTIONS", "PlanOverrides", "PlanRequest", "Segment", "check_plan_settings", "planner_for",
-           "resolve_plan_request", "run_plan_request", "scene_problem", "with_overrides"]
+__all__ = ["PlanOverrides", "PlanRequest", "Segment", "check_plan_settings", "planner_for", "resolve_plan_request",
+           "run_plan_request", "scene_problem"]

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 import workbench
-from workbench.planning.problem import Problem, Status
+from workbench.planning.problem import Problem
 from workbench.planning.solve import solve
 from workbench.scenes.files import load_scene
 from workbench.scenes.world import build_world
