@@ -100,3 +100,15 @@ def test_bad_options_are_named():
     mapped = prepare(fresh_world(), ExploreOptions())
     with pytest.raises(ValueError, match="limit"):
         generate_candidates(mapped, "M1", 1, mapped.start, np.random.default_rng(0), limit=0.0)
+
+
+def test_m3_sphere_holds_the_wrist_and_sensor_head_in_every_configuration():
+    mapped = prepare(fresh_world(), ExploreOptions(method="M3"))
+    world = mapped.world
+    wrist = BodyPoints(world.robot, world.base_pose, 0.02, {"link_5", "link_6", "sensor_head"})
+    rng = np.random.default_rng(8)
+    Q = rng.uniform(world.robot.lower, world.robot.upper, (50, world.robot.dof))
+    centres = world.robot.fk(Q, world.base_pose)[:, world.robot.link_index["link_5"], :3, 3]
+    reach = np.linalg.norm(wrist.world(Q) - centres[:, None, :], axis=2).max()
+    assert 0.3 < mapped.wrist_radius and reach <= mapped.wrist_radius + 1e-9
+    assert reach > mapped.wrist_radius - 0.03   # and it is not much larger than they need

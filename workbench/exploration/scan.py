@@ -179,15 +179,12 @@ class ScanResult:
 
 
 def scan_configurations(world, trajectory: dict, start: np.ndarray, joints=None, seed: int = 0,
-                        attempts: int = 8, cancel=None) -> list[PoseConfiguration]:
-    """IK of every pose of ``trajectory``, each from the last reachable configuration (up to
-    the pose at which ``cancel`` is set)."""
+                        attempts: int = 8) -> list[PoseConfiguration]:
+    """IK of every pose of ``trajectory``, each from the last reachable configuration."""
     view = trajectory.get("view_direction", (1.0, 0.0, 0.0))
     link = trajectory.get("sensor_link", "tool0")
     previous, outcomes = np.asarray(start, dtype=float), []
     for index, position in enumerate(scan_poses(trajectory)):
-        if cancel is not None and cancel.is_set():
-            break
         outcome = pose_configuration(world, sensor_target(position, view, link), previous, joints, index,
                                      seed + index, attempts)
         if outcome.configuration is not None:

@@ -92,12 +92,6 @@ class VoxelMap:
     def voxel_volume(self) -> float:
         return self.voxel_size ** 3
 
-    def copy(self) -> "VoxelMap":
-        other = VoxelMap(self.origin, self.voxel_size, self.states.copy(), self.static.copy())
-        other.log_odds_model = self.log_odds_model
-        other.log_odds = None if self.log_odds is None else self.log_odds.copy()
-        return other
-
     # ------------------------------------------------------------------ indexing
     def voxel_of(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Integer voxel indices (N, 3) of points (N, 3) and whether each lies in the grid."""
