@@ -122,6 +122,9 @@ def prepare(world, options: ExploreOptions) -> MappedWorld:
     """The scene's map (regions, static voxels, the robot's start volume cleared) and the
     planning worlds over it; the sensor senses known and hidden obstacles."""
     scene = world.scene
+    if "exploration" not in scene.extensions:
+        raise ValueError(f"scene {scene.name} has no exploration region (extensions.exploration): "
+                         "explore an exploration cell such as kr16_explore_open")
     known, hidden = world.checker.obstacles(), hidden_obstacles(world)
     grid = scene_map(scene, known, hidden, options.voxel_size, LogOddsModel() if options.log_odds else None)
     mapped = MappedWorld(world, grid, known + hidden, options.sensor, methods=(options.method,))
