@@ -129,3 +129,18 @@ def test_roadmap_cli_build_info_query(tmp_path, capsys):
     code = main(["roadmap", "query", scene, target])
     out = capsys.readouterr().out
     assert code in (0, 2) and ("success" in out or "no_path_in_roadmap" in out)
+
+
+def test_the_roadmaps_own_path_is_rechecked_against_obstacles_it_was_not_built_with(built, tmp_path):
+    _, world, stored, path = built
+    start, goal = world.configuration(START), world.configuration(GOAL)
+    plain = load_roadmap(path, world).query(world, start, goal, seed=1, shortcut=False)
+    assert plain.solved and plain.details["rechecked_against"] == ["part"]
+    assert np.all(ReferenceChecker(world.checker).is_valid_batch(world.local.densify(plain.path)))
+    # a movable obstacle dropped onto the roadmap's path is found
+    middle = plain.path[len(plain.path) // 2]
+    tool = world.robot.fk(middle[None, :], world.base_pose)[0][-1][:3, 3]
+    blocked = build_world(load_scene(scene_file(tmp_path)))
+    blocked.checker.add_obstacle(Obstacle.sphere("dropped", 0.15, tool), layer="movable")
+    result = load_roadmap(path, blocked).query(blocked, start, goal, seed=1, shortcut=False)
+    assert result.status is Status.INVALID_PATH and "dropped" in result.details["rechecked_against"]

@@ -163,7 +163,7 @@ def stored_roadmap(runs: int = 20, samples: int = 1000, time_limit: float = 10.0
                      "rdt-connect", time_limit=time_limit) for seed in range(runs)]
     label = f"loaded roadmap ({loaded.vertices} vertices, built and saved in {build_s:.1f} s)"
     return [_row("roadmap", on_roadmap, method=label, preset=preset),
-            _row("roadmap", unshortened, method="the same, without shortcutting", preset=preset),
+            _row("roadmap", unshortened, method="the same, the roadmap's own path (no shortcut)", preset=preset),
             _row("roadmap", scratch, method="rdt-connect from scratch", preset=preset)]
 
 

@@ -38,8 +38,8 @@ from workbench.planning.local_planner import LocalPlanner
 from workbench.planning.options import ROADMAP_PLANNERS
 from workbench.planning.planners import make_planner
 from workbench.planning.planners.prm import PRM, Roadmap
-from workbench.planning.problem import PlanResult, Problem, Termination
-from workbench.planning.solve import solve
+from workbench.planning.problem import PlanResult, Problem, Status, Termination
+from workbench.planning.solve import make_termination, solve
 
 ROADMAP_FORMAT = "workbench-roadmap"
 ROADMAP_VERSION = 1
@@ -154,8 +154,10 @@ class StoredRoadmap:
 
     def query(self, world, start: np.ndarray, goal: np.ndarray, time_limit: float = 1.0, seed: int = 0,
               shortcut: bool = True) -> PlanResult:
-        """Connect start and goal to the roadmap and search it; the path is re-validated in the
-        full world (movable obstacles included)."""
+        """Connect start and goal to the roadmap and search it. With ``shortcut`` the path is
+        shortcut and re-validated in the whole world, as every plan is; without, the
+        roadmap's path is returned, re-checked against the obstacles the roadmap was not
+        built with (see :meth:`_search`)."""
         return self.solve(world, Problem(start, goal, active_joints=self.active_joints, seed=seed), time_limit,
                           shortcut=shortcut)
 
@@ -171,9 +173,33 @@ class StoredRoadmap:
             raise RoadmapError("the start differs from the roadmap's inactive joint values")
         planner = self.planner_for(world)
         planner.observer = observer
-        result = solve(world.space, world.checker, problem, planner, time_limit=time_limit, cancel=cancel,
-                       shortcut=shortcut)
+        if shortcut:
+            result = solve(world.space, world.checker, problem, planner, time_limit=time_limit, cancel=cancel)
+        else:
+            result = self._search(world, problem, planner, time_limit, cancel)
         result.details["roadmap"] = {"vertices": self.vertices, "edges": self.edges, "notes": list(self.notes)}
+        return result
+
+    def _search(self, world, problem: Problem, planner: PRM, time_limit: float | None, cancel) -> PlanResult:
+        """The roadmap's own path, unshortened. Its roadmap edges were checked at the resolution
+        against the robot itself, the static obstacles and the keep-out volumes when the
+        roadmap was built (the fingerprint vouches that these are unchanged), the edges to
+        start and goal against the whole world just now; so it is re-checked only against the
+        obstacles the roadmap was not built with."""
+        started = time.perf_counter()
+        checks_before = world.checker.counter.configurations
+        result = planner.solve(problem, make_termination(time_limit, cancel))
+        result.details["planner_time_s"] = result.planning_time_s
+        others = [o for o in world.checker.obstacles() if o.name not in self.fingerprint["static_obstacles"]]
+        if result.solved and others:
+            checker = CollisionChecker(world.robot, others, padding=world.checker.padding, self_collision=False,
+                                       base_pose=world.base_pose, counter=world.checker.counter)
+            if not LocalPlanner(world.space, checker).path_is_valid(result.path):
+                result.status = Status.INVALID_PATH
+                result.message = "the roadmap's path collides with an obstacle it was not built with"
+        result.details["rechecked_against"] = sorted(o.name for o in others)
+        result.planning_time_s = time.perf_counter() - started
+        result.collision_checks = world.checker.counter.configurations - checks_before
         return result
 
 
