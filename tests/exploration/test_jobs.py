@@ -55,3 +55,14 @@ def test_bad_requests_are_named(engine):
         engine.submit("scan", {}, "kr16_explore_open")
     with pytest.raises(JobRequestError, match="planner"):
         engine.submit("scan", {"planner": "teleport"}, "kr16_cell_empty")
+
+
+def test_cancelling_an_exploration_stops_it(engine):
+    from tests.server.api_fixtures import wait_for
+
+    params = {"method": "M1", "iterations": 50, "limit": 10.0, "seed": 4}   # tight limit: slow candidates
+    job = engine.submit("explore", params, "kr16_explore_open")
+    wait_for(lambda: engine.job(job["id"])["state"] == "running", timeout=JOB_WAIT_S)
+    engine.cancel(job["id"])
+    done = engine.wait(job["id"], timeout=60)
+    assert done["state"] == "cancelled"

@@ -176,7 +176,8 @@ def explore(world, options: ExploreOptions | None = None, observer: ExploreObser
         if cancel is not None and cancel.is_set():
             break
         began = time.perf_counter()
-        candidates = generate_candidates(mapped, options.method, options.candidates, current, rng, options.limit)
+        candidates = generate_candidates(mapped, options.method, options.candidates, current, rng, options.limit,
+                                         cancel=cancel)
         scoring_began = time.perf_counter()
         Q = np.array([c.configuration for c in candidates.candidates]).reshape(-1, world.robot.dof)
         scores = score_candidates(mapped, Q, options.score, scorer, entropy_probe, options.density) if len(Q) else Q[:, 0]

@@ -67,9 +67,11 @@ class CandidateSet:
 
 
 def generate_candidates(mapped: MappedWorld, method: str, count: int, root: np.ndarray, rng: np.random.Generator,
-                        limit: float = math.inf, max_samples: int = 200_000, time_limit: float = 30.0) -> CandidateSet:
+                        limit: float = math.inf, max_samples: int = 200_000, time_limit: float = 30.0,
+                        cancel=None) -> CandidateSet:
     """Up to ``count`` reachable view-point candidates by ``method`` from ``root``; stops
-    early after ``max_samples`` random configurations or ``time_limit`` seconds."""
+    early after ``max_samples`` random configurations, ``time_limit`` seconds or when
+    ``cancel`` (an event) is set."""
     if method not in METHODS:
         raise ValueError(f"unknown view-point method {method!r}; known: {list(METHODS)}")
     if not limit > 0:
@@ -82,7 +84,7 @@ def generate_candidates(mapped: MappedWorld, method: str, count: int, root: np.n
     started, checks = time.perf_counter(), checker.counter.configurations
     nodes = [result.root]
     while len(result.candidates) < count and result.samples < max_samples:
-        if time.perf_counter() - started > time_limit:
+        if time.perf_counter() - started > time_limit or (cancel is not None and cancel.is_set()):
             break
         Q = np.repeat(result.root[None, :], BATCH, axis=0)
         Q[:, active] = rng.uniform(lower, upper, (BATCH, len(active)))
