@@ -5,7 +5,7 @@ import pytest
 
 from workbench.collision.checker import Obstacle
 from workbench.collision.reference import ReferenceChecker
-from workbench.exploration.scan import run_scan, scan_poses, scan_trajectory, sensor_target
+from workbench.exploration.scan import point_inside_own_body, run_scan, scan_poses, scan_trajectory, sensor_target
 from workbench.model.ik import solve_ik
 from workbench.scenes.files import load_scene
 from workbench.scenes.world import build_world
@@ -73,3 +73,9 @@ def test_scan_path_is_collision_free_and_passes_every_reached_pose(blocked_line)
     dense = world.local.densify(path)
     assert ReferenceChecker(world.checker).is_valid_batch(dense).all()
     assert result.path_length == pytest.approx(sum(s.length for s in result.segments))
+
+
+def test_sensor_point_inside_the_head_lets_obstacles_skip_ik():
+    robot = build_world(load_scene("kr16_cell_empty")).robot
+    assert point_inside_own_body(robot, "tool0", (0.0, 0.0, 0.0))      # the head's centre
+    assert not point_inside_own_body(robot, "tool0", (0.2, 0.0, 0.0))  # in front of the head

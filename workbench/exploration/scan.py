@@ -19,6 +19,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from workbench.collision.acm import rigid_bodies
+from workbench.collision.checker import Obstacle
+from workbench.exploration.voxels import distance_to_obstacle
 from workbench.model.ik import Target, solve_ik
 from workbench.planning.problem import Problem, Status, path_length
 from workbench.planning.solve import solve
@@ -99,11 +102,32 @@ class PoseConfiguration:
     reason: str
 
 
+def point_inside_own_body(robot, link: str, point) -> bool:
+    """Whether ``point`` (in ``link``'s frame) lies inside a collision shape rigidly attached
+    to ``link`` (the KR16's ``tool0`` is the centre of its sensor head's box)."""
+    bodies = rigid_bodies(robot)
+    home = robot.fk(robot.home()[None, :])[0]
+    frame = home[robot.link_index[link]]
+    world_point = (frame @ np.append(np.asarray(point, dtype=float), 1.0))[:3]
+    for shape in robot.shapes:
+        if bodies[shape.link] == bodies[link]:
+            placed = Obstacle("part", shape.shape, home[robot.link_index[shape.link]] @ shape.origin)
+            if distance_to_obstacle(placed, world_point[None, :])[0] == 0.0:
+                return True
+    return False
+
+
 def pose_configuration(world, target: Target, previous: np.ndarray, joints, index: int, seed: int,
                        attempts: int) -> PoseConfiguration:
     """IK for one pose from ``previous`` (free joints start there), telling apart poses out
     of reach and poses in collision: a solution that reaches the target with the right
-    facing but is rejected by the checker makes the pose ``in collision``."""
+    facing but is rejected by the checker makes the pose ``in collision``. So does, without
+    IK, a target point inside an obstacle when the point lies inside the robot's own body
+    (every configuration that puts it there collides)."""
+    position = np.asarray(target.position, dtype=float)
+    if point_inside_own_body(world.robot, target.link, target.point) and any(
+            distance_to_obstacle(o, position[None, :])[0] == 0.0 for o in world.checker.obstacles()):
+        return PoseConfiguration(index, position, None, "in collision")
     collided = []
 
     def is_valid(q: np.ndarray) -> bool:
@@ -113,7 +137,6 @@ def pose_configuration(world, target: Target, previous: np.ndarray, joints, inde
 
     result = solve_ik(world.robot, target, previous, joints, base_pose=world.base_pose, is_valid=is_valid,
                       seed=seed, attempts=attempts)
-    position = np.asarray(target.position, dtype=float)
     if result.ok:
         return PoseConfiguration(index, position, result.configuration, "reachable")
     return PoseConfiguration(index, position, None, "in collision" if collided else "out of reach")
