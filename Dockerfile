@@ -27,7 +27,7 @@ COPY workbench ./workbench
 COPY robots ./robots
 COPY scenes ./scenes
 COPY static ./static
-RUN python -m venv /opt/venv \
+RUN python3 -m venv /opt/venv \
     && pip install --no-cache-dir -e .
 
 USER 10001:10001
