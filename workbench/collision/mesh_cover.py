@@ -20,9 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
-COVER_VERSION = 4     # bump when the construction changes: covers are cached on disk by mesh
+COVER_VERSION = 5     # bump when the construction changes: covers are cached on disk by mesh
 WITNESSES = 256       # surface points per mesh
 SUPPORT_LIMIT = 512   # meshes with more vertices use their hull's vertices as the support set
+SPHERES = 1           # inscribed spheres kept per mesh (the largest): each one costs a self pair per other
+                      # mesh link on every configuration; one gave the best checks/s on the Panda
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,6 +114,7 @@ def cover_mesh(vertices: np.ndarray, faces: np.ndarray, witnesses: int = WITNESS
     extent = np.ptp((vertices - centre) @ vt[0])
     candidates = centre + np.outer([0.0, -0.3, 0.3, -0.15, 0.15], vt[0] * extent)
     spheres = inscribed_spheres(mesh, candidates, smallest=0.02 * size)
+    spheres = spheres[np.argsort(-spheres[:, 3], kind="stable")[:SPHERES]]
     spheres[:, :3] -= centre
     return MeshCover(centre, np.ascontiguousarray(_support_set(mesh) - centre), np.ascontiguousarray(points - centre),
                      spheres, mesh.body_count == 1)
