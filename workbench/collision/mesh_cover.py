@@ -20,11 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
-COVER_VERSION = 5     # bump when the construction changes: covers are cached on disk by mesh
+COVER_VERSION = 6     # bump when the construction changes: covers are cached on disk by mesh
 WITNESSES = 256       # surface points per mesh
 SUPPORT_LIMIT = 512   # meshes with more vertices use their hull's vertices as the support set
-SPHERES = 1           # inscribed spheres kept per mesh (the largest): each one costs a self pair per other
-                      # mesh link on every configuration; one gave the best checks/s on the Panda
+SPHERES = 5           # inscribed spheres kept per mesh (the largest): each costs a self pair per other mesh
+                      # link, each saves fcl queries (Panda, bench checker: 1 sphere 5.9 % to fcl, 5: 4.3 %)
 
 
 @dataclass(frozen=True, eq=False)
