@@ -1,6 +1,7 @@
 """Explore tab: scan trajectories and the exploration loop of the open scene as engine jobs
 (``scan``, ``explore``), drawn live: the voxel map as two point clouds (free, occupied —
-never one node per voxel), the trajectory's poses coloured by their IK outcome, the sensor
+never one node per voxel; free ones at the border of unknown space unless all are asked
+for), the trajectory's poses coloured by their IK outcome, the sensor
 frustum at the latest pose, the view-point candidates coloured by score, and the known-C
 fraction per iteration."""
 
@@ -31,6 +32,16 @@ def score_colours(scores: np.ndarray) -> np.ndarray:
     span = float(scores.max() - scores.min()) if len(scores) else 0.0
     t = (scores - scores.min()) / span if span > 0 else np.ones(len(scores))
     return np.stack([255 * t, 60 + 0 * t, 255 * (1 - t)], axis=1).astype(np.uint8)
+
+
+def frontier(states: np.ndarray) -> np.ndarray:
+    """Free voxels with an unknown face neighbour: the border of known-free space."""
+    unknown = np.pad(states == UNKNOWN, 1)
+    touching = np.zeros(states.shape, dtype=bool)
+    for axis in range(3):
+        for step in (-1, 1):
+            touching |= np.roll(unknown, step, axis=axis)[1:-1, 1:-1, 1:-1]
+    return (states == FREE) & touching
 
 
 def frustum_segments(pose: np.ndarray, sensor: Sensor, length: float = 0.4) -> np.ndarray:
@@ -74,6 +85,9 @@ class ExplorePanel(Panel):
             self.seed = gui.add_number("Seed", 0, min=0, step=1)
             self.explore_button = gui.add_button("Run exploration", icon="player-play", color="green")
             self.explore_button.on_click(self._on_explore)
+        self.all_free = gui.add_checkbox("Show all free voxels", False,
+                                         hint="off: only the free voxels at the border of unknown space")
+        self.all_free.on_update(lambda _: self._draw_voxels() if self.grid is not None else None)
         self.cancel_button = gui.add_button("Cancel", icon="player-stop", color="red", disabled=True)
         self.cancel_button.on_click(self._on_cancel)
         self.progress = gui.add_progress_bar(0.0, animated=False)
@@ -204,9 +218,11 @@ class ExplorePanel(Panel):
 
     def _draw_voxels(self) -> None:
         origin, size, shape, states = self.grid
-        for state, name, colour, point in ((FREE, "free", FREE_COLOUR, 0.35), (OCCUPIED, "occupied", OCCUPIED_COLOUR, 0.9)):
-            flat = np.flatnonzero(states == state)
-            centres = origin + (np.stack(np.unravel_index(flat, shape), axis=1) + 0.5) * size
+        grid = states.reshape(shape)
+        free = grid == FREE if self.all_free.value else frontier(grid)
+        for mask, name, colour, point in ((free, "free", FREE_COLOUR, 0.35),
+                                          (grid == OCCUPIED, "occupied", OCCUPIED_COLOUR, 0.9)):
+            centres = origin + (np.argwhere(mask) + 0.5) * size
             self.server.scene.add_point_cloud(f"/explore/voxels/{name}", centres.astype(np.float32), colour,
                                               point_size=point * size, point_shape="square")
 
@@ -224,7 +240,7 @@ class ExplorePanel(Panel):
         link = world.robot.link_index[Sensor().link]
         positions = world.robot.fk(Q, world.base_pose)[:, link, :3, 3]
         self.server.scene.add_point_cloud("/explore/candidates", positions.astype(np.float32), score_colours(scores),
-                                          point_size=0.05, point_shape="diamond")
+                                          point_size=0.03, point_shape="diamond")
 
     @staticmethod
     def _known_figure() -> go.Figure:
