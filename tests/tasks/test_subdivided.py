@@ -122,3 +122,14 @@ def test_cli_plans_the_chain_and_undivided(tmp_path, capsys):
     assert "start → via 1" in out and "via 1 → goal" in out
     assert main(["plan", path, "--task", "chain", "--no-via", "--seed", "2"]) == 0
     assert "via 1" not in capsys.readouterr().out
+
+
+def test_scene_tasks_lists_segments_for_a_viewer(tmp_path):
+    from workbench.tasks.subdivided import scene_tasks
+
+    world = build_world(load_scene(scene_file(tmp_path, segments=SEGMENTS)))
+    (task,) = scene_tasks(world)
+    assert task["name"] == "chain" and len(task["via"]) == 1
+    np.testing.assert_allclose(task["via"][0], world.configuration(VIA))
+    assert [s["planner"] for s in task["segments"]] == ["rdt-connect", "rdt-visibility"]
+    assert task["segments"][0]["active_joints"] == ["A1", "A2", "A3"]

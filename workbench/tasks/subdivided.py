@@ -126,3 +126,22 @@ def _report(segment, world, result: PlanResult | None) -> dict:
             "planner_time_s": result.details.get("planner_time_s", result.planning_time_s),
             "collision_checks": result.collision_checks, "samples": result.samples,
             "path_length": result.path_length, "waypoints": len(result.path), "message": result.message}
+
+
+def scene_tasks(world) -> list[dict]:
+    """The scene's tasks as a viewer lists them: name, description, start, goal, the
+    intermediate configurations (arrays) and each segment's planner, sampler and active joints."""
+    from workbench.scenes.request import PlanOverrides, resolve_plan_request
+
+    tasks = []
+    for task in world.scene.tasks:
+        request = resolve_plan_request(world.scene, PlanOverrides(task=task.name), world)
+        tasks.append({
+            "name": task.name, "description": task.description,
+            "start": request.problem.start, "goal": request.problem.goal,
+            "via": [segment.problem.goal for segment in request.segments[:-1]],
+            "segments": [{"name": s.name, "planner": s.planner, "sampler": s.sampler,
+                          "active_joints": [world.robot.joint_names[i] for i in s.problem.active_joints]}
+                         for s in request.segments],
+        })
+    return tasks
