@@ -25,7 +25,7 @@ from workbench.exploration.nbv import DEFAULT_DENSITY, SCORES, score_candidates,
 from workbench.exploration.sensors import Sensor, hidden_obstacles
 from workbench.exploration.viewpoints import generate_candidates
 from workbench.exploration.voxels import DEFAULT_VOXEL_SIZE, OCCUPIED, LogOddsModel, scene_map
-from workbench.planning.problem import Problem, Status
+from workbench.planning.problem import Problem, Status, Termination
 from workbench.planning.solve import solve
 
 
@@ -42,7 +42,7 @@ class ExploreOptions:
     entropy_samples: int = 300                # C-space sample of the MER density
     scoring_beams: tuple[int, int] | None = (16, 12)
     planner: str = "rdt-connect"
-    plan_time_limit: float = 1.0
+    plan_iterations: int = 20_000             # per visit; an iteration budget keeps runs deterministic under load
     voxel_size: float = DEFAULT_VOXEL_SIZE
     log_odds: bool = False
     seed: int = 0
@@ -53,7 +53,7 @@ class ExploreOptions:
             raise ValueError(f"unknown view-point method {self.method!r}; known: {list(METHODS)}")
         if self.score not in SCORES:
             raise ValueError(f"unknown view score {self.score!r}; known: {list(SCORES)}")
-        for name in ("iterations", "candidates", "visits", "known_samples", "entropy_samples"):
+        for name in ("iterations", "candidates", "visits", "known_samples", "entropy_samples", "plan_iterations"):
             if getattr(self, name) < (0 if name == "iterations" else 1):
                 raise ValueError(f"{name} must be a positive count, got {getattr(self, name)}")
 
@@ -194,7 +194,8 @@ def explore(world, options: ExploreOptions | None = None, observer: ExploreObser
             states = mapped.grid.planning_states() if keep_maps else None
             result = solve(world.space, checker, Problem(current, target, active_joints=active,
                                                          seed=options.seed + 1000 * iteration + int(index)),
-                           options.planner, time_limit=options.plan_time_limit)
+                           options.planner, time_limit=None, cancel=cancel,
+                           termination=Termination.iterations(options.plan_iterations))
             motion_time += time.perf_counter() - plan_began
             if result.status is not Status.SUCCESS:
                 motions.append(Motion(iteration, target, np.empty((0, len(current))), str(result.status),
