@@ -9,8 +9,8 @@ the engine and the GUI as ``workbench serve`` does:
   ``kr16_cell_pillar`` cell with a plate that stops axis 1, so the planner grows for its whole
   time limit) and on Justin's ``justin_wall_1.0`` with PRM* set to improve its roadmap until
   the time limit;
-* a large tree (20,000 edges or more) reaching the browser: how long after the job ended
-  the browser shows the final count (the chunks are sent before that text, in order);
+* a large tree (20,000 edges) reaching the browser: how long after the job ended the
+  browser shows the final count (the chunks are sent before that text, in order);
 * the latency of a click while a job runs, measured in the browser: from ``Go to goal`` /
   ``Go to start`` to the joint value changing in the page (a round trip through the server).
 """
@@ -18,6 +18,7 @@ the engine and the GUI as ``workbench serve`` does:
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import socket
@@ -32,6 +33,7 @@ CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
                   "--disable-background-networking", "--disable-component-update", "--disable-sync",
                   "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
 BLOCKED = "bench_kr16_blocked"
+VIEWPORT = {"width": 1400, "height": 850}
 JUSTIN = "justin_wall_1.0"
 JUSTIN_OPTIONS = '{"improve_samples": null}'  # PRM* keeps improving its roadmap until the time limit
 
@@ -199,7 +201,7 @@ def throughput(bench: Bench, browser, rounds: int, seeds: list[int]) -> dict:
     for _ in range(rounds):
         for seed in seeds:
             record("headless", lambda: bench.headless(seed))
-        page = browser.new_page(viewport={"width": 1400, "height": 850})
+        page = browser.new_page(viewport=dict(VIEWPORT))
         page.goto(bench.url)
         page.get_by_role("tab", name="Plan").wait_for(timeout=60_000)
         for seed in seeds:
@@ -220,36 +222,41 @@ def throughput(bench: Bench, browser, rounds: int, seeds: list[int]) -> dict:
             "all": {k: [round(v) for v in vs] for k, vs in rates.items()}}
 
 
-def large_tree(bench: Bench, browser, time_limit: float) -> dict:
-    """A tree of 20,000+ edges drawn in the browser (unidirectional RDT on the blocked KR16)."""
-    bench.open(BLOCKED, None, "rdt-classic", time_limit)
+def large_tree(bench: Bench, browser, edges: int = 20_000) -> dict:
+    """A tree of ``edges`` edges drawn in the browser: unidirectional RDT on the blocked KR16,
+    cancelled once the GUI has received that many edges; then how long until the page shows
+    the final count (its chunks were sent before it, in order)."""
+    bench.open(BLOCKED, None, "rdt-classic", 600.0)
     bench.plan_panel.bidirectional.value = False
-    page = browser.new_page(viewport={"width": 1400, "height": 850})
+    page = browser.new_page(viewport=dict(VIEWPORT))
     page.goto(bench.url)
     page.get_by_role("tab", name="Plan").wait_for(timeout=60_000)
     bench.plan_panel.seed.value = 0
     page.get_by_role("tab", name="Plan").click()
+    started = time.monotonic()
     page.get_by_role("button", name="Plan", exact=True).click()
-    time.sleep(0.5)
+    while bench.plan_panel.drawing is None or bench.plan_panel.drawing.edge_count < edges:
+        time.sleep(0.1)
+    grown = time.monotonic() - started
     job_id = bench.engine.jobs(limit=1)[0]["id"]
+    bench.engine.cancel(job_id)
     job = bench.engine.wait(job_id, timeout=600)
     ended = time.monotonic()
-    result = bench.engine.result(job_id)
     drawing = bench.plan_panel.drawing
-    page.get_by_text(f"drawn {result['graph_vertices']} vertices, {drawing.edge_count} edges").first.wait_for(
+    page.get_by_text(f"drawn {drawing.vertex_count} vertices, {drawing.edge_count} edges").first.wait_for(
         timeout=120_000)
     shown = time.monotonic() - ended
     page.screenshot(path=str(Path(tempfile.gettempdir()) / "workbench_gui_bench_large_tree.png"))
     page.close()
-    return {"job": job["state"], "vertices": result["graph_vertices"], "edges_drawn": drawing.edge_count,
-            "chunks": len(drawing._edge_chunks), "updates_sent": drawing.updates_sent,
-            "shown_after_job_end_s": round(shown, 3)}
+    return {"job": job["state"], "edges_drawn": drawing.edge_count, "vertices_drawn": drawing.vertex_count,
+            "edge_chunks": len(drawing._edge_chunks), "updates_sent": drawing.updates_sent,
+            "grown_in_s": round(grown, 1), "shown_after_job_end_s": round(shown, 3)}
 
 
 def click_latency(bench: Bench, browser, clicks: int, time_limit: float) -> dict:
     """Milliseconds from a click to the page showing the server's answer, while a plan runs."""
     bench.open(BLOCKED, None, "rdt-connect", time_limit)
-    page = browser.new_page(viewport={"width": 1400, "height": 850})
+    page = browser.new_page(viewport=dict(VIEWPORT))
     page.goto(bench.url)
     page.get_by_role("tab", name="Plan").wait_for(timeout=60_000)
     page.get_by_role("tab", name="Plan").click()
@@ -277,21 +284,32 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m workbench.gui.bench", description=__doc__.split("\n\n")[0])
     parser.add_argument("--rounds", type=int, default=3, help="alternating headless/watched blocks per problem")
     parser.add_argument("--time-limit", type=float, default=2.0, help="seconds per KR16 run (it has no solution)")
+    parser.add_argument("--only", choices=["throughput", "large_tree", "click_latency"], action="append",
+                        help="run only these parts (repeatable)")
+    parser.add_argument("--viewport", default="1400x850", help="browser window WIDTHxHEIGHT (software rendering: "
+                        "the frame time, and with it the click latency, grows with the window)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
+    width, height = (int(v) for v in args.viewport.split("x"))
+    VIEWPORT.update(width=width, height=height)
+    parts = set(args.only or ["throughput", "large_tree", "click_latency"])
     from playwright.sync_api import sync_playwright
 
     report = {}
     with tempfile.TemporaryDirectory() as data_dir, sync_playwright() as playwright:
         browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_FLAGS)
-        bench = Bench(Path(data_dir))
+        with contextlib.redirect_stdout(sys.stderr):  # viser's banner
+            bench = Bench(Path(data_dir))
         try:
-            bench.open(BLOCKED, None, "rdt-connect", args.time_limit)
-            report["kr16_blocked_rdt_connect"] = throughput(bench, browser, args.rounds, [0])
-            bench.open(JUSTIN, None, "prm-star", args.time_limit, JUSTIN_OPTIONS)
-            report["justin_wall_1.0_prm_star"] = throughput(bench, browser, args.rounds, [0])
-            report["large_tree"] = large_tree(bench, browser, max(8.0, 4 * args.time_limit))
-            report["click_latency"] = click_latency(bench, browser, 20, 30.0)
+            if "throughput" in parts:
+                bench.open(BLOCKED, None, "rdt-connect", args.time_limit)
+                report["kr16_blocked_rdt_connect"] = throughput(bench, browser, args.rounds, [0])
+                bench.open(JUSTIN, None, "prm-star", args.time_limit, JUSTIN_OPTIONS)
+                report["justin_wall_1.0_prm_star"] = throughput(bench, browser, args.rounds, [0])
+            if "large_tree" in parts:
+                report["large_tree"] = large_tree(bench, browser)
+            if "click_latency" in parts:
+                report["click_latency"] = click_latency(bench, browser, 20, 60.0)
         finally:
             bench.close()
             browser.close()

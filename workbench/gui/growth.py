@@ -4,7 +4,10 @@ Each vertex is drawn at the position of one link of the robot in that configurat
 study's way of showing a C-space graph in the workspace); each tree (or roadmap component at
 insertion) gets its own colour. Edges go into line-segment chunks and vertices into point
 clouds of at most ``chunk_edges`` / ``chunk_vertices`` elements: only the newest, still
-growing chunk is sent again on an update, the full ones stay as they are in the browser.
+growing chunk is sent again on an update, the full ones stay as they are in the browser. A
+browser that cannot keep up (software rendering, a slow link) is not flooded: while it has
+not taken the last update, new vertices wait (see :func:`client_backlog`), so a click's
+answer never queues behind seconds of growth.
 """
 
 from __future__ import annotations
@@ -12,6 +15,14 @@ from __future__ import annotations
 import numpy as np
 
 from workbench.model.robot import Robot
+
+def client_backlog(server) -> int:
+    """Messages the slowest browser has not taken from the server yet (viser's broadcast
+    buffer and its per-connection cursors); 0 without browsers."""
+    buffer = server._websock_server._broadcast_buffer
+    cursors = list(buffer.generator_cursors.values())
+    return max(0, buffer.message_counter - 1 - min(cursors)) if cursors else 0
+
 
 TREE_COLOURS = np.array([(40, 110, 230), (235, 120, 20), (30, 160, 80), (170, 60, 200),
                          (200, 40, 90), (0, 160, 170), (130, 110, 40), (90, 90, 90)], dtype=np.uint8)
@@ -42,7 +53,7 @@ class GrowthDrawing:
     """Vertices and edges of growth events, as chunked viser line segments and point clouds."""
 
     def __init__(self, scene, robot: Robot, base_pose: np.ndarray, link: str, root: str = "/plan/graph",
-                 chunk_edges: int = 5000, chunk_vertices: int = 5000, point_size: float = 0.012,
+                 chunk_edges: int = 2000, chunk_vertices: int = 2000, point_size: float = 0.012,
                  line_pixels: float = 1.5):
         self.scene, self.robot, self.base_pose, self.root = scene, robot, base_pose, root
         self.link = robot.link_index[link]

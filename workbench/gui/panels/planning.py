@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from workbench.gui.growth import GrowthDrawing
+from workbench.gui.growth import GrowthDrawing, client_backlog
 from workbench.gui.jobs import JobFollower
 from workbench.gui.panels.base import Panel
 from workbench.gui.robot_view import tool_link
@@ -22,6 +22,7 @@ PLAYBACK_SECONDS = 4.0
 PLAYBACK_FPS = 30.0
 PATH_COLOUR = (220, 30, 30)
 SHOWN_PROBLEM = "shown start and goal"
+MAX_BACKLOG = 8  # messages a browser may lag behind before growth updates wait for it
 
 
 def path_positions(path: np.ndarray, samples: int) -> tuple[np.ndarray, np.ndarray]:
@@ -149,7 +150,7 @@ class PlanningPanel(Panel):
                 drawing.add(event["data"])
             elif event["type"] == "progress":
                 counters = event["data"]
-        if drawing is not None:
+        if drawing is not None and client_backlog(self.server) <= MAX_BACKLOG:
             with self.server.atomic():
                 drawing.flush()
         if counters is not None:
@@ -168,7 +169,13 @@ class PlanningPanel(Panel):
             self.job_id, self.follower = None, None
             self.plan_button.disabled, self.cancel_button.disabled = False, True
             self.progress.animated = False
+        if self.drawing is not None:
+            with self.server.atomic():
+                self.drawing.flush()  # what waited for a slow browser
         if job["state"] != "succeeded":
+            if self.drawing is not None:
+                self.counters.content = (f"**{job['state']}** · drawn {self.drawing.vertex_count} vertices, "
+                                         f"{self.drawing.edge_count} edges")
             self.report(f"plan {job['id'][:8]} {job['state']}" + (f": {job['error']}" if job.get("error") else ""),
                         error=job["state"] == "failed")
             return
