@@ -1,11 +1,10 @@
 """A live ``workbench serve`` (API and 3D workbench on free loopback ports, its own data
-directory) and Debian's chromium driven by Playwright, for the browser tests of the GUI.
+directory) for the browser tests of the GUI (the ``browser`` fixture: ``tests/conftest.py``).
 Screenshots go to ``$WORKBENCH_TEST_ARTEFACTS/gui`` (default: pytest's temporary folder)."""
 
 from __future__ import annotations
 
 import os
-import shutil
 import socket
 import subprocess
 import sys
@@ -15,10 +14,6 @@ from pathlib import Path
 import httpx
 import pytest
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                  "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
 START_S = 120.0  # a cold start compiles the kernels (longer on a busy machine)
 
 
@@ -73,19 +68,6 @@ def live_server(tmp_path_factory):
         yield server
     finally:
         server.stop()
-
-
-@pytest.fixture(scope="module")
-def browser():
-    if not shutil.which(CHROMIUM):
-        if os.environ.get("CI"):
-            pytest.fail("chromium is missing: .ci/run installs it (apt-get install chromium)")
-        pytest.skip("Debian's chromium is not installed (apt-get install chromium)")
-    playwright_api = pytest.importorskip("playwright.sync_api")
-    with playwright_api.sync_playwright() as playwright:
-        browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_FLAGS)
-        yield browser
-        browser.close()
 
 
 @pytest.fixture(scope="module")

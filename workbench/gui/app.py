@@ -91,7 +91,7 @@ class WorkbenchGui:
         links = world.robot.fk(self.workspace.start[None, :], world.base_pose)[0, :, :3, 3]
         centre = links.mean(axis=0)
         self.server.initial_camera.look_at = tuple(centre)
-        self.server.initial_camera.position = tuple(centre + (-1.6, -2.0, 1.1))
+        self.server.initial_camera.position = tuple(centre + (-2.4, -3.0, 1.9))
 
     def stop(self) -> None:
         for panel in self.panels:

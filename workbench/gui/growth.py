@@ -53,7 +53,7 @@ class GrowthDrawing:
     """Vertices and edges of growth events, as chunked viser line segments and point clouds."""
 
     def __init__(self, scene, robot: Robot, base_pose: np.ndarray, link: str, root: str = "/plan/graph",
-                 chunk_edges: int = 2000, chunk_vertices: int = 2000, point_size: float = 0.012,
+                 chunk_edges: int = 2000, chunk_vertices: int = 2000, point_size: float = 0.008,
                  line_pixels: float = 1.5):
         self.scene, self.robot, self.base_pose, self.root = scene, robot, base_pose, root
         self.link = robot.link_index[link]

@@ -14,7 +14,11 @@ from workbench.gui.panels.joints import JointSubsetPanel
 from workbench.gui.panels.planning import PlanningPanel
 from workbench.gui.panels.analysis import AnalysisPanel
 from workbench.gui.panels.explore import ExplorePanel
+from workbench.gui.panels.grasps import GraspsPanel
+from workbench.gui.panels.tasks import TasksPanel
+from workbench.gui.panels.roadmaps import RoadmapsPanel
 
-PANELS: list[type[Panel]] = [ScenePanel, RobotPanel, JointSubsetPanel, PlanningPanel, AnalysisPanel, ExplorePanel]
+PANELS: list[type[Panel]] = [ScenePanel, RobotPanel, JointSubsetPanel, PlanningPanel, GraspsPanel, TasksPanel,
+                             RoadmapsPanel, AnalysisPanel, ExplorePanel]
 
 __all__ = ["PANELS", "Panel"]

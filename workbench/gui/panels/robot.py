@@ -32,6 +32,7 @@ class RobotPanel(Panel):
     def build(self) -> None:
         gui = self.server.gui
         self.view: RobotView | None = None
+        self._views = 0
         self.sliders: dict[str, object] = {}
         self.indicator = gui.add_markdown("")
         self.collision_toggle = gui.add_checkbox("Show collision geometry", False)
@@ -61,7 +62,8 @@ class RobotPanel(Panel):
         robot = world.robot
         if self.view is not None:
             self.view.remove()
-        self.view = RobotView(self.server.scene, robot, world.base_pose)
+        self._views += 1  # a fresh root: no node name is removed and added again
+        self.view = RobotView(self.server.scene, robot, world.base_pose, root=f"/robot_{self._views}")
         self.view.show_collision(self.collision_toggle.value)
         self.tool = tool_link(robot)
         self.named.options = ["(none)"] + sorted(robot.named_configurations)
@@ -130,8 +132,7 @@ class RobotPanel(Panel):
     def _place_gizmo(self) -> None:
         if not self.ik_enabled.value:
             if self._gizmo is not None:
-                self._gizmo.remove()
-                self._gizmo = None
+                self._gizmo.visible = False
             return
         pose = self.view.link_poses(self.workspace.q)[self.workspace.world.robot.link_index[self.tool]]
         wxyz, position = wxyz_position(pose)
@@ -141,6 +142,7 @@ class RobotPanel(Panel):
             self._gizmo.on_update(self._on_gizmo)
         else:
             self._gizmo.wxyz, self._gizmo.position = wxyz, position
+            self._gizmo.visible = True
 
     def _on_gizmo(self, event) -> None:
         if event.client is None:

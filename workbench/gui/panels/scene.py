@@ -166,8 +166,7 @@ class ScenePanel(Panel):
                 handle.disabled = spec is None
             if spec is None:
                 if self._gizmo is not None:
-                    self._gizmo.remove()
-                    self._gizmo = None
+                    self._gizmo.visible = False
                 return
             self.position.value = tuple(spec.position)
             self.rpy.value = tuple(spec.rpy)
@@ -185,18 +184,17 @@ class ScenePanel(Panel):
             self._updating = False
 
     def _place_gizmo(self, spec) -> None:
+        """One gizmo, moved to the selected obstacle (never re-created: a browser replaying the
+        scene must not meet a removed and a new node of the same name)."""
         wxyz = vtf.SO3.from_matrix(spec.pose()[:3, :3]).wxyz
-        if self._gizmo is None or self._gizmo_for != spec.name:
-            if self._gizmo is not None:
-                self._gizmo.remove()
+        if self._gizmo is None:
             self._gizmo = self.server.scene.add_transform_controls(
                 "/obstacle_gizmo", scale=0.35, depth_test=False, wxyz=wxyz, position=spec.position)
-            self._gizmo_for = spec.name
             self._gizmo.on_update(self._on_gizmo)
         elif not self._dragging:
             self._gizmo.wxyz, self._gizmo.position = wxyz, tuple(spec.position)
+        self._gizmo.visible = True
 
-    _gizmo_for = ""
     _dragging = False
     _updating = False
 
