@@ -1,0 +1,251 @@
+"""Grasps tab: the scene's goal set (every grasp of an object), ghosted; the shown pose added as
+a goal through the engine's validated scene edit; RDTPRM (planner ``rdtprm``, connect-all or
+connect-break) run as a plan job on the open scene; each goal coloured by its fate from the
+job's result, and the path to a reached goal played back."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+
+from workbench.gui.ghosts import GHOST_GREY, Ghosts
+from workbench.gui.growth import GrowthDrawing, client_backlog
+from workbench.gui.jobs import JobFollower
+from workbench.gui.panels.base import Panel
+from workbench.gui.panels.planning import MAX_BACKLOG
+from workbench.gui.playback import PathPlayer
+from workbench.gui.robot_view import tool_link
+from workbench.gui.state import EditError
+from workbench.server.jobs import JobError
+
+MODES = ("connect-break", "connect-all")
+FATE_COLOURS = {"reached": (30, 170, 60), "dropped": (215, 40, 40), "not_reached": (240, 170, 0)}
+FATE_WORDS = {"reached": "reached", "dropped": "dropped", "not_reached": "not reached"}
+NO_GOALS = "(no goals)"
+
+
+def goal_label(index: int, fate: dict | None) -> str:
+    if fate is None:
+        return f"goal {index}"
+    return f"goal {index}: {FATE_WORDS[fate['fate']]}"
+
+
+class GraspsPanel(Panel):
+    title = "Grasps"
+    icon = "hand-grab"
+
+    def build(self) -> None:
+        gui = self.server.gui
+        self.summary = gui.add_markdown("")
+        self.goal = gui.add_dropdown("Goal", [NO_GOALS], initial_value=NO_GOALS)
+        self.goal.on_update(self._on_goal)
+        self.add_button = gui.add_button("Add shown pose as goal", icon="plus")
+        self.add_button.on_click(self._on_add)
+        self.remove_button = gui.add_button("Remove goal", icon="trash", color="red")
+        self.remove_button.on_click(self._on_remove)
+        self.mode = gui.add_dropdown("Mode", list(MODES), initial_value=MODES[0])
+        self.seed = gui.add_number("Seed", 0, step=1)
+        self.time_limit = gui.add_number("Time limit (s)", 20.0, step=1.0)
+        self.run_button = gui.add_button("Run rdtprm", icon="player-play", color="green")
+        self.run_button.on_click(self._on_run)
+        self.cancel_button = gui.add_button("Cancel", icon="player-stop", color="red", disabled=True)
+        self.cancel_button.on_click(self._on_cancel)
+        self.progress = gui.add_progress_bar(0.0, animated=False)
+        self.counters = gui.add_markdown("")
+        self.add_status()
+        self.fates_text = gui.add_markdown("")
+        with gui.add_folder("Path to the chosen goal"):
+            self.player = PathPlayer(self, "/grasps/path", "Play path to goal")
+        self.ghosts = Ghosts(self.server.scene, "/grasps/goals")
+        self.fates: dict[int, dict] = {}
+        self.job_id: str | None = None
+        self.follower: JobFollower | None = None
+        self.drawing: GrowthDrawing | None = None
+        self._lock = threading.RLock()
+        self.workspace.on("opened", self._on_opened)
+        self.workspace.on("scene", self._on_scene)
+        self._on_opened()
+
+    def close(self) -> None:
+        self.player.close()
+        if self.follower is not None:
+            self.follower.stop()
+
+    # ------------------------------------------------------------------ the goal set
+    def goals(self) -> np.ndarray:
+        """The scene's goal set as configurations (n, dof)."""
+        world = self.workspace.world
+        specs = self.workspace.scene.goal_set or []
+        return np.array([world.configuration(g, f"goal_set.{i}") for i, g in enumerate(specs)]).reshape(
+            -1, world.robot.dof)
+
+    def _on_opened(self) -> None:
+        self.time_limit.value = min(float(self.workspace.scene.planner.time_limit), 20.0)
+        self.seed.value = self.workspace.scene.planner.seed
+        self._on_scene()
+
+    def _on_scene(self) -> None:
+        if self.job_id is None:
+            self._forget_result()
+        self._draw_goals()
+
+    def _forget_result(self) -> None:
+        self.fates = {}
+        self.fates_text.content = ""
+        self.player.clear()
+        if self.drawing is not None:
+            self.drawing.clear()
+            self.drawing = None
+
+    def _draw_goals(self) -> None:
+        goals = self.goals()
+        robot = self.workspace.world.robot
+        colours = np.array([FATE_COLOURS[self.fates[i]["fate"]] if i in self.fates else GHOST_GREY
+                            for i in range(len(goals))], dtype=np.uint8).reshape(-1, 3)
+        self.ghosts.show(robot, self.workspace.world.base_pose, goals, tool_link(robot), colours)
+        labels = [goal_label(i, self.fates.get(i)) for i in range(len(goals))] or [NO_GOALS]
+        chosen = self.goal.value if self.goal.value in labels else labels[0]
+        self.goal.options = labels
+        self.goal.value = chosen
+        self.summary.content = f"{len(goals)} goal(s) in scene {self.workspace.scene.name}"
+        self.remove_button.disabled = not len(goals)
+
+    def _chosen(self) -> int | None:
+        value = self.goal.value
+        return None if value == NO_GOALS else int(value.split(":")[0].removeprefix("goal "))
+
+    def _on_goal(self, event) -> None:
+        if event.client is None:
+            return
+        index = self._chosen()
+        if index is None:
+            return
+        fate = self.fates.get(index)
+        if fate is not None and fate["path"]:
+            self.player.show(np.asarray(fate["path"], dtype=float), tool_link(self.workspace.world.robot))
+        else:
+            self.player.clear()
+            self.workspace.set_pose(self.goals()[index])
+        if fate is not None and fate["fate"] == "dropped":
+            self.report(f"goal {index} was dropped: {fate['reason']}")
+
+    def _on_add(self, event) -> None:
+        names = self.workspace.world.robot.joint_names
+        pose = dict(zip(names, map(float, self.workspace.q)))
+
+        def add(data: dict) -> None:
+            data["goal_set"] = list(data.get("goal_set") or []) + [pose]
+
+        self._edit(add, event, f"goal {len(self.goals())} added (the shown pose)")
+
+    def _on_remove(self, event) -> None:
+        index = self._chosen()
+        if index is None:
+            return
+
+        def remove(data: dict) -> None:
+            goals = list(data.get("goal_set") or [])
+            del goals[index]
+            data["goal_set"] = goals or None
+            if data["goal_set"] is None:
+                del data["goal_set"]
+
+        self._edit(remove, event, f"goal {index} removed")
+
+    def _edit(self, change, event, done: str) -> None:
+        if self.job_id is not None:
+            self.report("rdtprm is running: cancel it first", error=True, event=event)
+            return
+        try:
+            self.workspace.edit(change)
+        except EditError as error:
+            self.report(str(error), error=True, event=event)
+            return
+        self.report(done)
+
+    # ------------------------------------------------------------------ running rdtprm
+    def _on_run(self, event) -> None:
+        with self._lock:
+            if self.job_id is not None:
+                self.report("rdtprm is running: cancel it first", error=True, event=event)
+                return
+            if not len(self.goals()):
+                self.report("the scene has no goal set: add the shown pose as a goal first", error=True, event=event)
+                return
+            params = {"planner": "rdtprm", "options": {"mode": self.mode.value}, "seed": int(self.seed.value),
+                      "time_limit": float(self.time_limit.value)}
+            try:
+                job = self.engine.submit("plan", params, scene=self.workspace.problem_data())
+            except (JobError, ValueError) as error:
+                self.report(str(error), error=True, event=event)
+                return
+            self._forget_result()
+            self._draw_goals()
+            world = self.workspace.world
+            self.drawing = GrowthDrawing(self.server.scene, world.robot, world.base_pose, tool_link(world.robot),
+                                         root="/grasps/graph")
+            self.job_id = job["id"]
+            self.run_button.disabled, self.cancel_button.disabled = True, False
+            self.progress.value = 0.0
+            self.report(f"rdtprm {self.mode.value}: job {job['id'][:8]} {job['state']}")
+            self.follower = JobFollower(self.engine, job["id"], self._on_events, self._on_end)
+
+    def _on_cancel(self, event) -> None:
+        if self.job_id is not None:
+            try:
+                self.engine.cancel(self.job_id)
+            except JobError as error:
+                self.report(str(error), error=True, event=event)
+
+    def _on_events(self, events: list[dict]) -> None:
+        progress = None
+        for event in events:
+            if event["type"] == "growth" and self.drawing is not None:
+                self.drawing.add(event["data"])
+            elif event["type"] == "progress":
+                progress = event["data"]
+        if self.drawing is not None and client_backlog(self.server) <= MAX_BACKLOG:
+            with self.server.atomic():
+                self.drawing.flush()
+        if progress is not None:
+            if progress.get("fraction") is not None:
+                self.progress.value = 100.0 * progress["fraction"]
+            self.counters.content = (f"vertices {progress.get('nodes', 0)} · collision checks "
+                                     f"{progress.get('checks', 0)} · {progress.get('elapsed_s', 0):.2f} s")
+
+    def _on_end(self, job: dict) -> None:
+        with self._lock:
+            self.job_id, self.follower = None, None
+            self.run_button.disabled, self.cancel_button.disabled = False, True
+        if self.drawing is not None:
+            with self.server.atomic():
+                self.drawing.flush()
+        if job["state"] != "succeeded":
+            self.report(f"rdtprm {job['id'][:8]} {job['state']}" + (f": {job['error']}" if job.get("error") else ""),
+                        error=job["state"] == "failed")
+            return
+        result = self.engine.result(job["id"])
+        self.progress.value = 100.0
+        self.fates = {goal["index"]: goal for goal in result["details"].get("goals", [])}
+        self._draw_goals()
+        self.fates_text.content = self._fate_table()
+        chosen = result["goal_index"]
+        self.counters.content = (f"**{result['status']}** in {result['planning_time_s']:.3f} s · "
+                                 f"{result['collision_checks']} collision checks · chosen goal "
+                                 f"{chosen if chosen >= 0 else 'none'}")
+        self.report(f"rdtprm {job['id'][:8]} succeeded: {result['status']}"
+                    + (f" ({result['message']})" if result.get("message") else ""))
+        if chosen >= 0 and result["path"]:
+            self.goal.value = goal_label(chosen, self.fates.get(chosen))
+            self.player.show(np.asarray(result["path"], dtype=float), tool_link(self.workspace.world.robot))
+
+    def _fate_table(self) -> str:
+        counts = {fate: sum(g["fate"] == fate for g in self.fates.values()) for fate in FATE_WORDS}
+        rows = ["| goal | fate | quality | reached after | why |", "| ---: | --- | ---: | ---: | --- |"]
+        for index in sorted(self.fates):
+            goal = self.fates[index]
+            after = "" if goal["reached_after_s"] is None else f"{goal['reached_after_s']:.3f} s"
+            rows.append(f"| {index} | {FATE_WORDS[goal['fate']]} | {goal['quality']:g} | {after} | {goal['reason']} |")
+        head = " · ".join(f"{counts[fate]} {word}" for fate, word in FATE_WORDS.items())
+        return f"**Fates:** {head} (green reached, red dropped, amber not reached)\n\n" + "\n".join(rows)
