@@ -183,7 +183,7 @@ def cmd_bench(args) -> int:
     if args.targets[0] in BENCH_TARGETS:
         return bench_command(args)
     if args.targets[0] in ("presets", "subdivided", "grasp", "roadmap"):
-        from workbench.tasks.experiments import format_rows, run
+        from workbench.studies.experiments import format_rows, run
 
         rows = run(args.targets[0], runs=args.runs, time_limit=args.time_limit or 10.0)
         if args.json:

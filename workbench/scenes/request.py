@@ -2,8 +2,8 @@
 
 The library call :func:`workbench.plan`, the command ``workbench plan``, the benchmarks and the
 server's ``plan`` job all go through :func:`resolve_plan_request` and then
-:func:`run_plan_request` (or build planners with :func:`planner_for`, which calls the one
-factory :func:`workbench.planning.planners.make_planner`).
+:func:`run_plan_request` (or build planners with :func:`workbench.scenes.segments.planner_for`,
+which calls the one factory :func:`workbench.planning.planners.make_planner`).
 
 Every setting is honoured or rejected: :func:`check_plan_settings` names an unknown planner,
 sampler, planner option, task or segment setting, without loading the robot or the geometry
@@ -12,7 +12,7 @@ stack (a server can call it when a job is submitted).
 A scene's ``planner`` section gives the defaults; ``PlanOverrides`` replace single fields
 (``options`` are merged over the scene's). A task with intermediate configurations (``via``)
 becomes a chain of segments, start → via 1 → ... → goal, planned one after the other
-(:mod:`workbench.tasks.subdivided`); ``use_via=False`` plans it undivided. Per-segment
+(:mod:`workbench.scenes.segments`); ``use_via=False`` plans it undivided. Per-segment
 settings come from ``extensions.task_segments.<task>``: a list with one mapping per segment
 of ``planner``, ``sampler``, ``active_joints``, ``options``, ``time_limit`` (each optional).
 """
@@ -28,7 +28,7 @@ from workbench.planning.options import (TREE_PLANNERS, PlannerOptions, check_pla
 from workbench.scenes.schema import Scene, SceneError, check_planner_numbers
 
 if TYPE_CHECKING:
-    from workbench.planning.planners.base import GrowthObserver, Planner
+    from workbench.planning.planners.base import GrowthObserver
     from workbench.planning.problem import PlanResult, Problem
     from workbench.scenes.world import World
 
@@ -245,24 +245,15 @@ def _task_segments(request: PlanRequest, overrides: PlanOverrides) -> list[Segme
 
 
 # ---------------------------------------------------------------------- running
-def planner_for(segment: Segment | PlanRequest, world: "World", observer: "GrowthObserver | None" = None) -> "Planner":
-    """The planner a segment (or an undivided request) asks for, from the one factory."""
-    from workbench.planning.planners import make_planner
-
-    return make_planner(segment.planner, world.space, world.checker, options=segment.options,
-                        sampler=segment.sampler, observer=observer, local_planner=world.local)
-
-
 def run_plan_request(request: PlanRequest, cancel: threading.Event | None = None,
                      observer: "GrowthObserver | None" = None, shortcut: bool = True) -> "PlanResult":
     """Plan a resolved request: one ``solve`` for an undivided problem, the chain of segments
-    otherwise (:func:`workbench.tasks.subdivided.plan_segments`). The result's path is
+    otherwise (:func:`workbench.scenes.segments.plan_segments`). The result's path is
     collision-free at the resolution (re-validated)."""
     from workbench.planning.solve import solve
+    from workbench.scenes.segments import plan_segments, planner_for
 
     if request.divided:
-        from workbench.tasks.subdivided import plan_segments
-
         result = plan_segments(request, cancel=cancel, observer=observer, shortcut=shortcut)
     else:
         segment = request.segments[0]
@@ -276,5 +267,5 @@ def run_plan_request(request: PlanRequest, cancel: threading.Event | None = None
     return result
 
 
-__all__ = ["PlanOverrides", "PlanRequest", "Segment", "check_plan_settings", "planner_for", "resolve_plan_request",
+__all__ = ["PlanOverrides", "PlanRequest", "Segment", "check_plan_settings", "resolve_plan_request",
            "run_plan_request", "scene_problem"]
