@@ -291,6 +291,11 @@ class Engine:
                 job_kind.check(validated, resolved, self.limits)
             except SceneError as error:
                 raise JobRequestError(str(error)) from None
+        for job_id, name in (job_kind.inputs(validated) if job_kind.inputs is not None else ()):
+            try:
+                self.artefact(job_id, name)
+            except NotFoundError as error:
+                raise JobRequestError(f"params: {error}") from None
         scene_data = None if resolved is None else resolved.model_dump(mode="json", exclude_none=True)
         with self._lock:
             if not self._running:

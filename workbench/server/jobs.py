@@ -70,4 +70,7 @@ class JobKind:
     check: Callable | None = None
     needs_scene: bool = True
     cooperative_cancel: bool = True  # False: cancelling kills and replaces the worker
+    # artefacts of earlier jobs the job reads, ``inputs(params) -> [(job_id, name)]``: the engine
+    # refuses the submission when one is missing, the worker finds them with context.input_path
+    inputs: Callable | None = None
     description: str = ""

@@ -97,6 +97,10 @@ class JobContext:
         """Append an event of any JSON-able data (readers see it in order)."""
         self._post(("event", self.job_id, event_type, to_json(data)))
 
+    def input_path(self, job_id: str, name: str) -> Path:
+        """An artefact of an earlier job that this job reads (checked at submission)."""
+        return self.artefact_dir.parent / job_id / name
+
     def artefact_path(self, name: str) -> Path:
         self.artefact_dir.mkdir(parents=True, exist_ok=True)
         return self.artefact_dir / name

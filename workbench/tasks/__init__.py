@@ -4,3 +4,5 @@ configurations (:mod:`~workbench.tasks.subdivided`; the chain is planned by
 (:mod:`workbench.planning.planners.rdtprm`) and stored roadmaps of the invariant scene
 (:mod:`~workbench.tasks.roadmaps`, run as jobs by :mod:`~workbench.tasks.jobs`); the study's
 experiments are in :mod:`workbench.studies.experiments`. See docs/task_planning.md."""
+
+ROADMAP_FILE = "roadmap.npz"  # a roadmap job's artefact, which plan jobs may name

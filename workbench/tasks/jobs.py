@@ -12,10 +12,8 @@ from pathlib import Path
 
 from workbench.planning.problem import PlanResult
 from workbench.scenes.request import PlanRequest
-from workbench.tasks.roadmaps import (RoadmapError, build_roadmap, load_roadmap, save_roadmap,
-                                      scene_roadmap_settings)
-
-ROADMAP_FILE = "roadmap.npz"
+from workbench.tasks import ROADMAP_FILE
+from workbench.tasks.roadmaps import RoadmapError, build_roadmap, load_roadmap, save_roadmap, scene_roadmap_settings
 
 
 def build_roadmap_job(world, artefact_dir: Path, planner: str = "prm-visibility", samples: int = 2000,

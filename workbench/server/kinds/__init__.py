@@ -1,5 +1,5 @@
-"""The built-in job kinds, one module each: ``plan``, ``bench``, ``analyse``, ``scan``,
-``explore``. An engine runs the kinds it is given (:func:`builtin_kinds` unless told otherwise)."""
+"""The built-in job kinds, one module each: ``plan``, ``bench``, ``analyse``, ``roadmap``,
+``scan``, ``explore``. An engine runs the kinds it is given (:func:`builtin_kinds` unless told otherwise)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,9 @@ from workbench.server.kinds.analyse import ANALYSE
 from workbench.server.kinds.bench import BENCH
 from workbench.server.kinds.explore import EXPLORE
 from workbench.server.kinds.plan import PLAN
+from workbench.server.kinds.roadmap import ROADMAP
 from workbench.server.kinds.scan import SCAN
 
 
 def builtin_kinds() -> dict[str, JobKind]:
-    return {kind.name: kind for kind in (PLAN, BENCH, ANALYSE, SCAN, EXPLORE)}
+    return {kind.name: kind for kind in (PLAN, BENCH, ANALYSE, ROADMAP, SCAN, EXPLORE)}

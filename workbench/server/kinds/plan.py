@@ -24,6 +24,7 @@ from workbench.server.jobs import JobKind, JobRequestError, KindParams
 from workbench.server.kinds.checks import check_time_limit
 from workbench.server.limits import Limits
 from workbench.server.worker import JobContext
+from workbench.tasks import ROADMAP_FILE
 
 
 class PlanParams(KindParams):
@@ -38,6 +39,10 @@ class PlanParams(KindParams):
     task: str | None = Field(None, description="one of the scene's named tasks")
     include_graph: bool = Field(False, description="put the planner's graph into the result (it is always an artefact)")
     growth_interval: float = Field(0.1, ge=0.02, le=10, description="seconds between growth batches")
+    roadmap: str | None = Field(None, pattern=r"^[0-9a-f]{8,64}$",
+                                description="id of a finished roadmap job: plan on its stored roadmap")
+    revalidate: bool = Field(False, description="with roadmap: re-check a stale roadmap against what changed "
+                                                "instead of refusing it")
 
     @field_validator("planner", "sampler")
     @classmethod
@@ -54,6 +59,8 @@ class PlanParams(KindParams):
 def check_plan(params: PlanParams, scene: Scene, limits: Limits) -> None:
     """Every setting names something that exists (planner, sampler, options, task), the problem
     is complete, and the time limit is within the server's."""
+    if params.roadmap is not None and params.task is not None:
+        raise JobRequestError("params.roadmap: a stored roadmap answers the scene's start and goal, not a task")
     if params.time_limit is not None:
         check_time_limit(params.time_limit, limits, "params.time_limit")
     else:
@@ -130,7 +137,13 @@ def run_plan(context: JobContext) -> dict:
     timer = threading.Thread(target=tick, name="growth-events", daemon=True)
     timer.start()
     try:
-        result = run_plan_request(request, cancel=context.cancel, observer=growth.add)
+        if params.roadmap is None:
+            result = run_plan_request(request, cancel=context.cancel, observer=growth.add)
+        else:
+            from workbench.tasks.jobs import plan_on_roadmap
+
+            result = plan_on_roadmap(request, context.input_path(params.roadmap, ROADMAP_FILE), params.revalidate,
+                                     cancel=context.cancel, observer=growth.add)
     finally:
         done.set()
         timer.join()
@@ -143,5 +156,9 @@ def run_plan(context: JobContext) -> dict:
     return data
 
 
-PLAN = JobKind("plan", run_plan, PlanParams, check=check_plan,
+def plan_inputs(params: PlanParams) -> list[tuple[str, str]]:
+    return [] if params.roadmap is None else [(params.roadmap, ROADMAP_FILE)]
+
+
+PLAN = JobKind("plan", run_plan, PlanParams, check=check_plan, inputs=plan_inputs,
                description="plan a scene's problem or task (workbench.plan)")
