@@ -14,7 +14,7 @@ from pathlib import Path
 import httpx
 import pytest
 
-START_S = 120.0  # a cold start compiles the kernels (longer on a busy machine)
+START_S = 240.0  # a cold start compiles the kernels and warms a worker up (longer on a busy machine)
 
 
 def free_port() -> int:

@@ -146,20 +146,22 @@ def test_moving_an_obstacle_is_saved_and_seen_by_a_second_page(browser, live_ser
     wait_text(page, f"saved as {COPY}")
     assert scene_data(live_server, COPY)["name"] == COPY
     choose(page, "Obstacle", "pillar")
+    second = open_gui(browser, live_server, width=800, height=500)  # already open when the edit happens
+    tab(second, "Scene")
     x, y, _ = (row_inputs(page, "Position").nth(i) for i in range(3))
-    type_into(x, "0.7")
     type_into(y, "-0.45")
     wait_text(page, "changed pillar")
-    pillar = next(o for o in scene_data(live_server, COPY)["obstacles"] if o["name"] == "pillar")
-    assert pillar["position"][:2] == pytest.approx([0.7, -0.45])
-    second = open_gui(browser, live_server)
-    tab(second, "Scene")
     started = time.monotonic()
+    type_into(x, "0.7")
     second.wait_for_function(
         "() => [...document.querySelectorAll('input')].some(i => i.value === '0.7')", timeout=5000)
-    assert time.monotonic() - started < 5.0
+    propagated = time.monotonic() - started
+    pillar = next(o for o in scene_data(live_server, COPY)["obstacles"] if o["name"] == "pillar")
+    assert pillar["position"][:2] == pytest.approx([0.7, -0.45])
     second.screenshot(path=str(artefacts / "03_second_page.png"))
     page.screenshot(path=str(artefacts / "03_moved_pillar.png"))
+    (artefacts / "03_propagation_s.txt").write_text(f"{propagated:.3f}\n")
+    assert propagated < 2.0, f"the second page saw the move after {propagated:.2f} s"
     second.close()
     page.close()
 
