@@ -143,20 +143,20 @@ def test_every_module_belongs_to_a_layer():
 
 def test_each_package_imports_only_layers_below_it():
     wrong = []
-    for name in MODULES:
+    for name, path in MODULES.items():
         for target, line in imports_of(name):
             source_unit, target_unit = unit(name), unit(target)
             if source_unit == target_unit or (name, target) in EXCEPTIONS:
                 continue
             if RANKS[target_unit] >= RANKS[source_unit]:
-                wrong.append(f"{MODULES[name].relative_to(PACKAGE.parent)}:{line} {source_unit} -> {target}")
+                wrong.append(f"{path.relative_to(PACKAGE.parent)}:{line} {source_unit} -> {target}")
     assert wrong == []
 
 
 def test_the_listed_exceptions_still_exist():
     # An exception that is gone must leave the list, so the list stays the truth.
     present = {(name, target) for name in MODULES for target, _ in imports_of(name)}
-    assert sorted(EXCEPTIONS - present) == []
+    assert sorted(EXCEPTIONS - present) == [], "gone: remove it from EXCEPTIONS (and docs/architecture.md)"
 
 
 def test_no_cycles_between_packages():
@@ -172,7 +172,7 @@ def test_no_cycles_between_modules():
     graph = {name: {target for target, _ in imports_of(name, runtime_only=True)} for name in MODULES}
     cycles = [frozenset(c) for c in _strongly_connected(graph)]
     assert sorted(map(sorted, set(cycles) - MODULE_CYCLES)) == []
-    assert sorted(map(sorted, MODULE_CYCLES - set(cycles))) == []
+    assert sorted(map(sorted, MODULE_CYCLES - set(cycles))) == [], "gone: remove it from MODULE_CYCLES"
 
 
 @pytest.mark.parametrize("source, expected", [

@@ -42,7 +42,8 @@ def cmd_info(args) -> int:
     print(f"{info['name']}: {info['dof']} planned joints, diagonal {info['diagonal']:.1f} units "
           f"({info['checks_to_cross_diagonal']} checks at resolution {info['resolution']:g})")
     for joint in info["joints"]:
-        print(f"  {joint['name']:<22} [{joint['lower']:+8.3f}, {joint['upper']:+8.3f}]  weight {joint['weight_m']:.3f} m")
+        print(f"  {joint['name']:<22} [{joint['lower']:+8.3f}, {joint['upper']:+8.3f}]  "
+              f"weight {joint['weight_m']:.3f} m")
     for name, joints in info["groups"].items():
         print(f"  group {name}: {len(joints)} joints")
     return EXIT_OK
@@ -81,11 +82,13 @@ def cmd_plan(args) -> int:
         if result.message:
             print(f"  {result.message}")
         for segment in result.details.get("segments", []):
-            print(f"  {segment['name']:<16} {segment['planner']:<15} {segment['dof']:>2} joints  {segment['status']:<10} "
-                  f"{1000 * segment['planning_time_s']:8.1f} ms {segment['collision_checks']:>8} checks")
+            print(f"  {segment['name']:<16} {segment['planner']:<15} {segment['dof']:>2} joints  "
+                  f"{segment['status']:<10} {1000 * segment['planning_time_s']:8.1f} ms "
+                  f"{segment['collision_checks']:>8} checks")
         for goal in result.details.get("goals", []):
             length = "" if goal["path_length"] is None else f", path {goal['path_length']:.1f}"
-            print(f"  goal {goal['index']:>2}: {goal['fate']}{' (' + goal['reason'] + ')' if goal['reason'] else ''}{length}")
+            reason = f" ({goal['reason']})" if goal["reason"] else ""
+            print(f"  goal {goal['index']:>2}: {goal['fate']}{reason}{length}")
     if result.status is Status.SUCCESS:
         return EXIT_OK
     if result.status in (Status.INVALID_START, Status.INVALID_GOAL):
@@ -177,6 +180,21 @@ def cmd_schema(args) -> int:
     return EXIT_OK
 
 
+def cmd_import(args) -> int:
+    from pathlib import Path
+
+    from workbench.scenes.moveit import import_moveit
+
+    imported = import_moveit(args.scene, args.request, robot=args.robot, root_link=args.root_link,
+                             mesh_prefix=Path(args.output).stem)
+    for warning in imported.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
+    scene = imported.save(args.output)
+    print(f"{args.output}: {len(scene.obstacles)} obstacles, robot {scene.robot.urdf}, "
+          f"{len(imported.meshes)} mesh files, {len(imported.warnings)} warnings")
+    return EXIT_OK
+
+
 def cmd_bench(args) -> int:
     from workbench.exploration.commands import BENCH_TARGETS, bench_command
 
@@ -259,10 +277,10 @@ def cmd_serve(args) -> int:
 
     import uvicorn
 
+    from workbench.scenes.files import load_scene
     from workbench.server.access import Access
     from workbench.server.api import Settings, create_app
     from workbench.server.store import Store
-    from workbench.scenes.files import load_scene
 
     if args.scene:
         load_scene(args.scene)  # a SceneError names the scene before anything starts
@@ -306,7 +324,8 @@ def cmd_serve(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="workbench", description="Planning Workbench: sampling-based motion planning, headless.")
+    parser = argparse.ArgumentParser(prog="workbench",
+                                     description="Planning Workbench: sampling-based motion planning, headless.")
     commands = parser.add_subparsers(dest="command", required=True)
 
     info = commands.add_parser("info", help="joints, limits, metric weights and groups of a robot")
@@ -319,8 +338,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Exit codes: 0 path found, 2 no path found (timeout, no path, cancelled), "
                     "3 invalid start or goal, 1 error (bad input).")
     plan.add_argument("scene", help="scene file or built-in scene name")
-    plan.add_argument("--planner", help="rdt-classic, rdt-visibility, rdt-connect, rdtprm, prm-classic, prm-visibility, "
-                                        "prm-star")
+    plan.add_argument("--planner", help="rdt-classic, rdt-visibility, rdt-connect, rdtprm, prm-classic, "
+                                        "prm-visibility, prm-star")
     direction = plan.add_mutually_exclusive_group()
     direction.add_argument("--bidirectional", dest="bidirectional", action="store_true", default=None)
     direction.add_argument("--unidirectional", dest="bidirectional", action="store_false")
@@ -373,13 +392,26 @@ def build_parser() -> argparse.ArgumentParser:
     schema.add_argument("what", choices=["scene"])
     schema.set_defaults(run=cmd_schema)
 
+    importer = commands.add_parser(
+        "import", help="import a scene from another tool: moveit (PlanningScene YAML/JSON or .scene text)",
+        description="Unsupported parts (attached objects, octomaps, path constraints, unknown frames) are "
+                    "named in warnings on stderr. Mesh parts are written as OBJ files next to the output.")
+    importer.add_argument("format", choices=["moveit"])
+    importer.add_argument("scene", help="moveit_msgs/PlanningScene as YAML or JSON, or a .scene file")
+    importer.add_argument("--request", help="moveit_msgs/MotionPlanRequest (YAML/JSON): start state, joint goals")
+    importer.add_argument("--robot", help="workbench robot (default: the scene's robot_model_name)")
+    importer.add_argument("--root-link", help="a further name of the planning frame (besides world)")
+    importer.add_argument("-o", "--output", required=True, help="scene file to write (.yaml or .json)")
+    importer.set_defaults(run=cmd_import)
+
     bench = commands.add_parser(
         "bench", help="benchmarks: planners over scenes, or 'checker' for the collision checker",
         description="workbench bench SCENE... --planner A --planner B --runs 20 --seed 0 [--output STEM] "
                     "runs every (scene, planner) N times with seeds seed, seed+1, ... on all cores. "
                     "Planner names may end in :bi or :uni. 'workbench bench checker' measures the "
                     "collision checker against plain python-fcl.")
-    bench.add_argument("targets", nargs="+", help="scene names/files, 'checker', 'world' (editing the collision world, voxels), 'panda' "
+    bench.add_argument("targets", nargs="+",
+                       help="scene names/files, 'checker', 'world' (editing the collision world, voxels), 'panda' "
                             "(mesh robot among generated MoveIt-style scenes), 'load' (the API load test), "
                             "or a task-planning experiment: presets, subdivided, grasp, roadmap")
     bench.add_argument("--planner", action="append", help="planner (repeatable), default rdt-connect")

@@ -132,7 +132,7 @@ def test_ompl_checks_motions_at_least_as_densely_as_we_do(motion_check):
         return True
 
     ompl = OmplSetup(world, problem, motion_check)
-    setup, space, validator = ompl.simple_setup(counting)
+    setup, space, _validator = ompl.simple_setup(counting)
     si = setup.getSpaceInformation()
     si.setup()  # computes the longest valid segment from the resolution, as solve's setup() does
     rng = np.random.default_rng(0)

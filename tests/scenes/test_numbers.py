@@ -5,9 +5,9 @@ collision checking off (the NaN box of issue 12 planned straight through a KR16)
 from __future__ import annotations
 
 import copy
-import re
 import json
 import math
+import re
 
 import pytest
 import yaml

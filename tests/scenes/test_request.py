@@ -10,8 +10,8 @@ import workbench
 from workbench.planning.problem import Termination
 from workbench.scenes.files import load_scene
 from workbench.scenes.request import PlanOverrides, check_plan_settings, resolve_plan_request
-from workbench.scenes.segments import planner_for
 from workbench.scenes.schema import SceneError
+from workbench.scenes.segments import planner_for
 
 SCENE = "kr16_cell_pillar"
 

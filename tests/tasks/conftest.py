@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import pytest
+from planning.worlds import PLANAR_URDF, CheckedWorld
 
 from workbench.collision.obstacles import Obstacle
 from workbench.model.robot import Robot
-from planning.worlds import PLANAR_URDF, CheckedWorld
-
 
 
 @pytest.fixture(scope="session")

@@ -47,7 +47,7 @@ def built(tmp_path_factory):
 
 
 def test_saved_and_loaded_roadmap_answers_the_same_query_with_the_same_path(built):
-    folder, world, stored, path = built
+    _, world, stored, path = built
     start, goal = world.configuration(START), world.configuration(GOAL)
     direct = stored.query(world, start, goal, seed=1)
     assert direct.solved, direct.message
@@ -83,7 +83,7 @@ def test_a_stale_roadmap_is_detected(built, tmp_path):
 
 
 def test_a_stale_roadmap_is_revalidated_against_only_what_changed(built, tmp_path):
-    _, world, stored, path = built
+    _, _, stored, path = built
     wall = [{"name": "new_wall", "shape": "box", "size": [0.05, 2.0, 2.0], "position": [-0.8, 0.0, 1.0]}]
     changed = build_world(load_scene(scene_file(tmp_path, extra=wall)))
     loaded = load_roadmap(path, changed, revalidate=True)
@@ -132,7 +132,7 @@ def test_roadmap_cli_build_info_query(tmp_path, capsys):
 
 
 def test_the_roadmaps_own_path_is_rechecked_against_obstacles_it_was_not_built_with(built, tmp_path):
-    _, world, stored, path = built
+    _, world, _, path = built
     start, goal = world.configuration(START), world.configuration(GOAL)
     plain = load_roadmap(path, world).query(world, start, goal, seed=1, shortcut=False)
     assert plain.solved and plain.details["rechecked_against"] == ["part"]

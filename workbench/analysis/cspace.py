@@ -19,8 +19,8 @@ from scipy.stats import norm
 
 from workbench.collision.checker import CollisionChecker
 from workbench.planning.planners import GrowthBatch, make_planner
-from workbench.planning.union_find import UnionFind
 from workbench.planning.problem import Termination
+from workbench.planning.union_find import UnionFind
 from workbench.scenes.world import World
 
 
@@ -101,9 +101,9 @@ class DiagonalReport:
                 "checks_to_cross": self.checks_to_cross, "spans": self.spans}
 
     def format_table(self) -> str:
-        lines = [f"{self.robot}, {self.dof} active joints: diagonal {self.diagonal:.1f} units "
-                 f"({self.diagonal * self.metric_unit:.2f} m), {self.checks_to_cross} checks to cross it "
-                 f"at resolution {self.resolution:g}",
+        lines = [(f"{self.robot}, {self.dof} active joints: diagonal {self.diagonal:.1f} units "
+                  f"({self.diagonal * self.metric_unit:.2f} m), {self.checks_to_cross} checks to cross it "
+                  f"at resolution {self.resolution:g}"),
                  f"  {'joint':<22} {'span (units)':>12} {'share':>7}"]
         for name, span in sorted(self.spans.items(), key=lambda item: -item[1]):
             share = span / self.diagonal if self.diagonal else 0.0
@@ -303,10 +303,10 @@ class ConnectivityReport:
                 "lifetimes": self.lifetime_summary(), "findings": self.findings}
 
     def format_table(self, rows: int = 10) -> str:
-        lines = [f"{self.robot}, {len(self.active_joints)} active joints: PRM-visibility over {self.samples} samples "
-                 f"({self.free_samples} free) in {self.seconds:.1f} s",
-                 f"  roadmap {self.roadmap_vertices} vertices ({self.guards} guards, {self.connectors} connectors), "
-                 f"{self.components} components; {self.discarded_share:.1%} of free samples discarded",
+        lines = [(f"{self.robot}, {len(self.active_joints)} active joints: PRM-visibility over {self.samples} "
+                  f"samples ({self.free_samples} free) in {self.seconds:.1f} s"),
+                 (f"  roadmap {self.roadmap_vertices} vertices ({self.guards} guards, {self.connectors} connectors), "
+                  f"{self.components} components; {self.discarded_share:.1%} of free samples discarded"),
                  f"  {'samples':>8} {'vertices':>9} {'components':>11}"]
         for s, v, c in _thin(self.curve, rows):
             lines.append(f"  {s:8d} {v:9d} {c:11d}")

@@ -52,7 +52,7 @@ from __future__ import annotations
 import math
 import statistics
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -194,7 +194,7 @@ class OmplSetup:
         """One OMPL run: a record with the same fields as a benchmark run."""
         if planner not in OMPL_PLANNERS:
             raise ValueError(f"unknown OMPL planner {planner!r}; known: {OMPL_PLANNERS}")
-        setup, _, validator = self.simple_setup()  # the validator stays referenced until we return
+        setup, _, _validator = self.simple_setup()  # the validator stays referenced until we return
         si = setup.getSpaceInformation()
         setup.setPlanner(getattr(self.og, planner)(si))
         setup.setup()

@@ -22,11 +22,11 @@ import time
 import numpy as np
 
 from workbench.collision.checker import CollisionChecker, Obstacle
+from workbench.model.robot import Robot
 from workbench.planning.local_planner import LocalPlanner
 from workbench.planning.planners import PLANNERS, TREE_PLANNERS
-from workbench.planning.solve import solve
 from workbench.planning.problem import Problem
-from workbench.model.robot import Robot
+from workbench.planning.solve import solve
 from workbench.planning.space import ConfigurationSpace
 
 
@@ -103,7 +103,7 @@ def run_planner_benchmark(planners=("rdt-connect",), bidirectional=(True,), prob
             label = name if name not in TREE_PLANNERS else f"{name} {'bi' if both_ways else 'uni'}"
             runs, watched = [], []
             for problem in problem_set:
-                def run(subscriber=None):
+                def run(subscriber=None, problem=problem, name=name, both_ways=both_ways):
                     return solve(space, checker, problem, name, bidirectional=both_ways, time_limit=time_limit,
                                  shortcut=shortcut, observer=subscriber)
 
@@ -143,16 +143,17 @@ def run_planner_benchmark(planners=("rdt-connect",), bidirectional=(True,), prob
 
 def format_table(report: dict) -> str:
     setup = report["setup"]
-    lines = [f"KR16, {setup['obstacles']} boxes, {setup['problems']} connected problems "
-             f"({setup['straight_line_free']} with a free straight line), limit {setup['time_limit_s']:g} s, "
-             f"seed {setup['seed']}",
-             f"{'planner':<20} {'success':>8} {'median ms':>10} {'mean ms':>9} {'max ms':>9} "
-             f"{'blocked med':>11} {'solve med ms':>12} {'length':>8} {'checks':>8}"]
+    lines = [(f"KR16, {setup['obstacles']} boxes, {setup['problems']} connected problems "
+              f"({setup['straight_line_free']} with a free straight line), limit {setup['time_limit_s']:g} s, "
+              f"seed {setup['seed']}"),
+             (f"{'planner':<20} {'success':>8} {'median ms':>10} {'mean ms':>9} {'max ms':>9} "
+              f"{'blocked med':>11} {'solve med ms':>12} {'length':>8} {'checks':>8}")]
     for label, r in report["results"].items():
         lines.append(
             f"{label:<20} {100 * r['success_rate']:>7.1f}% {1e3 * r['planner_time_s']['median']:>10.2f} "
             f"{1e3 * r['planner_time_s']['mean']:>9.2f} {1e3 * r['planner_time_s']['max']:>9.1f} "
-            f"{1e3 * r['planner_time_blocked_s']['median']:>11.2f} {1e3 * r['total_time_s']['median']:>12.2f} {r['path_length']['median']:>8.0f} "
+            f"{1e3 * r['planner_time_blocked_s']['median']:>11.2f} {1e3 * r['total_time_s']['median']:>12.2f} "
+            f"{r['path_length']['median']:>8.0f} "
             f"{r['collision_checks']['median']:>8.0f}")
     watched = {label: r["observer"] for label, r in report["results"].items() if "observer" in r}
     if watched:

@@ -69,7 +69,7 @@ class PlannerChoice:
     bidirectional: bool | None = None
 
     @classmethod
-    def parse(cls, text: str) -> "PlannerChoice":
+    def parse(cls, text: str) -> PlannerChoice:
         """``"rdt-connect"``, ``"rdt-connect:bi"`` or ``"rdt-connect:uni"``."""
         name, _, suffix = text.strip().partition(":")
         directions = {"": None, "bi": True, "uni": False}
@@ -101,7 +101,7 @@ class Statistics:
     median: float | None = None
 
     @classmethod
-    def of(cls, values) -> "Statistics":
+    def of(cls, values) -> Statistics:
         values = [float(v) for v in values]
         if not values:
             return cls(0)
@@ -128,7 +128,7 @@ class Summary:
         return self.successes / self.runs if self.runs else 0.0
 
     @classmethod
-    def of(cls, scene: str, planner: str, runs: list[dict]) -> "Summary":
+    def of(cls, scene: str, planner: str, runs: list[dict]) -> Summary:
         solved = [r for r in runs if r["solved"]]
         return cls(scene, planner, len(runs), len(solved),
                    Statistics.of(r["time_s"] for r in runs),
@@ -175,7 +175,8 @@ class BenchmarkReport:
     # -- human table
     def format_table(self) -> str:
         """Times in ms: median, mean ± std, min–max of the whole request, median of the planner
-        alone (before shortcutting); medians of path length (metric units), checks and samples. With an OMPL comparison, a second table of median times and ratios."""
+        alone (before shortcutting); medians of path length (metric units), checks and samples. With an
+        OMPL comparison, a second table of median times and ratios."""
         header = ("scene", "planner", "success", "median ms", "mean ± std ms", "min–max ms",
                   "planner ms", "length", "checks", "samples")
         rows = []
@@ -183,8 +184,8 @@ class BenchmarkReport:
             t = s.time_s
             rows.append((s.scene, s.planner, f"{s.successes}/{s.runs}", _ms(t.median),
                          f"{_ms(t.mean)} ± {_ms(t.std)}", f"{_ms(t.min)}–{_ms(t.max)}",
-                         _ms(s.planner_time_s.median), _number(s.path_length.median), _number(s.collision_checks.median),
-                         _number(s.samples.median)))
+                         _ms(s.planner_time_s.median), _number(s.path_length.median),
+                         _number(s.collision_checks.median), _number(s.samples.median)))
         text = _table(header, rows)
         if self.ompl:
             header = ("scene", "planner", "success", "median ms", "median checks", "time / ours", "checks / ours")
@@ -271,15 +272,16 @@ class BenchmarkReport:
             "status|" + "|".join(OMPL_STATUS_NAMES),
             f"{len(planners)} planners",
         ]
-        properties = [("time", "REAL"), ("planner time", "REAL"), ("solved", "BOOLEAN"), ("status", "ENUM"), ("solution length", "REAL"),
-                      ("collision checks", "INTEGER"), ("samples", "INTEGER"), ("iterations", "INTEGER"),
-                      ("graph states", "INTEGER"), ("seed", "INTEGER")]
+        properties = [("time", "REAL"), ("planner time", "REAL"), ("solved", "BOOLEAN"), ("status", "ENUM"),
+                      ("solution length", "REAL"), ("collision checks", "INTEGER"), ("samples", "INTEGER"),
+                      ("iterations", "INTEGER"), ("graph states", "INTEGER"), ("seed", "INTEGER")]
         for name, runs in planners:
             lines += [name, "0 common properties", f"{len(properties)} properties for each run"]
             lines += [f"{key} {kind}" for key, kind in properties]
             lines.append(f"{len(runs)} runs")
             for r in runs:
-                values = [repr(float(r["time_s"])), repr(float(r.get("planner_time_s", r["time_s"]))), str(int(r["solved"])), str(_OMPL_STATUS.get(r["status"], 0)),
+                values = [repr(float(r["time_s"])), repr(float(r.get("planner_time_s", r["time_s"]))),
+                          str(int(r["solved"])), str(_OMPL_STATUS.get(r["status"], 0)),
                           repr(float(r["path_length"])) if r["solved"] else "nan", str(int(r["collision_checks"])),
                           str(int(r["samples"])), str(int(r["iterations"])), str(int(r["graph_vertices"])),
                           str(int(r["seed"]))]

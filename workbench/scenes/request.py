@@ -21,10 +21,16 @@ from __future__ import annotations
 
 import threading
 from dataclasses import dataclass, field
+from functools import partial
 from typing import TYPE_CHECKING
 
-from workbench.planning.options import (TREE_PLANNERS, PlannerOptions, check_planner_name, check_sampler_name,
-                                        options_from_dict)
+from workbench.planning.options import (
+    TREE_PLANNERS,
+    PlannerOptions,
+    check_planner_name,
+    check_sampler_name,
+    options_from_dict,
+)
 from workbench.scenes.schema import Scene, SceneError, check_planner_numbers
 
 if TYPE_CHECKING:
@@ -56,7 +62,7 @@ class Segment:
     """One leg of a plan: its problem and the planner settings that apply to it."""
 
     name: str
-    problem: "Problem"
+    problem: Problem
     planner: str
     options: PlannerOptions
     sampler: str
@@ -69,8 +75,8 @@ class PlanRequest:
     (one for an undivided problem)."""
 
     scene: Scene
-    world: "World"
-    problem: "Problem"
+    world: World
+    problem: Problem
     planner: str
     options: PlannerOptions
     sampler: str
@@ -105,7 +111,7 @@ def check_plan_settings(scene: Scene, overrides: PlanOverrides | None = None) ->
             seg_planner = overrides.planner or entry.get("planner", settings.planner)
             _named(f"{where}.planner", check_planner_name, seg_planner)
             _named(f"{where}.sampler", check_sampler_name, overrides.sampler or entry.get("sampler", settings.sampler))
-            _named(f"{where}.options", lambda _: _options(scene, seg_planner, overrides, entry), None)
+            _named(f"{where}.options", partial(_options, scene, overrides=overrides, segment=entry), seg_planner)
             check_planner_numbers(f"{where}.", time_limit=entry.get("time_limit"))
     elif scene.start is None:
         raise SceneError(f"scene {scene.name} has no start configuration (name a task?)")
@@ -164,7 +170,7 @@ def _segment_settings(scene: Scene, task: str, count: int) -> list[dict]:
 
 # ---------------------------------------------------------------------- resolving
 def resolve_plan_request(scene: Scene, overrides: PlanOverrides | None = None,
-                         world: "World | None" = None) -> PlanRequest:
+                         world: World | None = None) -> PlanRequest:
     """The plan request for ``scene`` with ``overrides``: builds the world unless one is given
     (``overrides.resolution`` then must match it), resolves the problem (the scene's, or the
     task's) and the segments. Raises :class:`SceneError` naming a bad setting."""
@@ -195,7 +201,7 @@ def resolve_plan_request(scene: Scene, overrides: PlanOverrides | None = None,
     return request
 
 
-def scene_problem(world: "World", task: str | None = None, seed: int | None = None) -> "Problem":
+def scene_problem(world: World, task: str | None = None, seed: int | None = None) -> Problem:
     """The scene's planning problem (start to goal or goal set), or a named task's (start to
     goal, undivided), for ``world``."""
     from workbench.planning.problem import Problem
@@ -246,7 +252,7 @@ def _task_segments(request: PlanRequest, overrides: PlanOverrides) -> list[Segme
 
 # ---------------------------------------------------------------------- running
 def run_plan_request(request: PlanRequest, cancel: threading.Event | None = None,
-                     observer: "GrowthObserver | None" = None, shortcut: bool = True) -> "PlanResult":
+                     observer: GrowthObserver | None = None, shortcut: bool = True) -> PlanResult:
     """Plan a resolved request: one ``solve`` for an undivided problem, the chain of segments
     otherwise (:func:`workbench.scenes.segments.plan_segments`). The result's path is
     collision-free at the resolution (re-validated)."""

@@ -92,7 +92,7 @@ class ObstacleSpec(_Strict):
     static: bool = Field(True, description="part of the invariant scene (stored roadmaps)")
 
     @model_validator(mode="after")
-    def _fields_of_shape(self) -> "ObstacleSpec":
+    def _fields_of_shape(self) -> ObstacleSpec:
         needed = {"box": ["size"], "sphere": ["radius"], "cylinder": ["radius", "length"],
                   "capsule": ["radius", "length"], "mesh": ["mesh"]}[self.shape]
         missing = [name for name in needed if getattr(self, name) is None]
@@ -172,7 +172,7 @@ class Scene(_Strict):
     _extensions_finite = field_validator("extensions")(_finite_everywhere)
 
     @model_validator(mode="after")
-    def _unique_names(self) -> "Scene":
+    def _unique_names(self) -> Scene:
         counts = Counter(o.name for o in self.obstacles + self.hidden_obstacles)
         repeated = sorted(name for name, count in counts.items() if count > 1)
         if repeated:

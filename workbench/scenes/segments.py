@@ -25,7 +25,7 @@ if TYPE_CHECKING:
     from workbench.scenes.world import World
 
 
-def planner_for(segment: "Segment | PlanRequest", world: "World", observer: GrowthObserver | None = None) -> "Planner":
+def planner_for(segment: Segment | PlanRequest, world: World, observer: GrowthObserver | None = None) -> Planner:
     """The planner a segment (or an undivided request) asks for, from the one factory."""
     from workbench.planning.planners import make_planner
 
@@ -47,7 +47,7 @@ def _offset_observer(observer: GrowthObserver | None, offset: list[int], segment
     return forward
 
 
-def plan_segments(request: "PlanRequest", cancel: threading.Event | None = None,
+def plan_segments(request: PlanRequest, cancel: threading.Event | None = None,
                   observer: GrowthObserver | None = None, shortcut: bool = True) -> PlanResult:
     """Plan the request's segments in order and concatenate their paths.
 
@@ -107,7 +107,7 @@ def plan_segments(request: "PlanRequest", cancel: threading.Event | None = None,
                  "planner_time_s": sum(r["planner_time_s"] for r in reports)})
 
 
-def _report(segment: "Segment", world: "World", result: PlanResult | None) -> dict:
+def _report(segment: Segment, world: World, result: PlanResult | None) -> dict:
     joints = [world.robot.joint_names[i] for i in segment.problem.active_joints]
     entry = {"name": segment.name, "planner": segment.planner, "sampler": segment.sampler,
              "active_joints": joints, "dof": len(joints)}

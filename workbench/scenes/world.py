@@ -132,7 +132,7 @@ def obstacle_from_spec(spec: ObstacleSpec, folder: Path) -> Obstacle:
         try:
             mesh = trimesh.load(str(path), force="mesh")
             vertices, faces = np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces)
-        except Exception as error:  # trimesh raises many kinds for a file it cannot read
+        except Exception as error:  # noqa: BLE001 - trimesh raises many kinds for a file it cannot read
             raise SceneError(f"obstacle {spec.name!r}: cannot read mesh file {spec.mesh!r} "
                              f"({type(error).__name__})") from None
         if len(faces) == 0:

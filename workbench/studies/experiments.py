@@ -189,7 +189,7 @@ def format_rows(rows: list[dict]) -> str:
     lines = []
     for r in rows:
         lines.append([str(r[k]) for k in labels] + [f"{r['successes']}/{r['runs']}"] +
-                     [f"{1e3 * r[k]:.1f}" for k in ("min_s", "max_s", "std_s", "mean_s", "median_s", "planner_mean_s")] +
+                     [f"{1e3 * r[k]:.1f}" for k in TIME_COLUMNS] +
                      [f"{r['checks_mean']:.0f}"])
     widths = [max(len(str(x)) for x in column) for column in zip(header, *lines)]
     out = ["  ".join(h.ljust(w) for h, w in zip(header, widths)), "  ".join("-" * w for w in widths)]
@@ -205,6 +205,7 @@ def format_rows(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
+TIME_COLUMNS = ("min_s", "max_s", "std_s", "mean_s", "median_s", "planner_mean_s")
 _NUMBERS = {"runs", "successes", "min_s", "max_s", "mean_s", "std_s", "median_s", "planner_mean_s", "checks_mean",
             "length_mean",
             "segment_mean_s", "goals_reached_mean", "goals_dropped"}

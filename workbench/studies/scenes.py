@@ -22,9 +22,9 @@ import yaml
 
 from workbench.exploration.scan import scan_poses, scan_trajectory
 from workbench.exploration.scan import sensor_target as kr16_sensor_target
-from workbench.paths import SCENES_DIR, atomic_write
 from workbench.model.ik import Target, solve_ik
 from workbench.model.robot import Robot
+from workbench.paths import SCENES_DIR, atomic_write
 from workbench.scenes.schema import parse_scene
 from workbench.scenes.world import World, build_world
 
@@ -139,7 +139,8 @@ def kr16_scenes() -> list[tuple[dict, str]]:
     pillar = cylinder("pillar", 0.06, 2.0, (SENSOR_PLANE_X + 0.05, 0.35, 1.0))
     block = box("block", (0.6, 1.0, 2.0), (CELL_MAX[0] - 0.3, -0.5, 1.0))
     return [
-        (kr16_cell("kr16_cell_empty", "KR16 hand-eye cell, 2 x 2 x 2 m, no obstacle; meander scan of the front wall.", []),
+        (kr16_cell("kr16_cell_empty", "KR16 hand-eye cell, 2 x 2 x 2 m, no obstacle; meander scan of the "
+                   "front wall.", []),
          "KR16 cell without obstacles."),
         (kr16_cell("kr16_cell_pillar_scan", "KR16 cell with a pillar in front of the robot, standing in the scan "
                    "plane: it blocks a narrow part of every scan line.", [pillar]),
@@ -156,7 +157,7 @@ def exploration_cell(name: str, known_free: tuple, description: str) -> dict:
     operator), same outer extents."""
     outer_min = (CELL_MIN[0], CELL_MIN[1] - 0.5, 0.0)
     outer_max = (CELL_MAX[0] + 0.5, CELL_MAX[1] + 0.5, CELL_MAX[2] + 0.5)
-    (kx0, ky0, kz0), (kx1, ky1, kz1) = known_free
+    (_, ky0, kz0), (kx1, ky1, kz1) = known_free
     unknown = [  # a partition of outer box minus known box (minus the front opening)
         {"name": "unknown_back", "min": [kx1, ky0, kz0], "max": [outer_max[0], ky1, kz1]},
         {"name": "unknown_left", "min": [outer_min[0], ky1, kz0], "max": [outer_max[0], outer_max[1], kz1]},
@@ -194,7 +195,8 @@ def exploration_scenes() -> list[tuple[dict, str]]:
                           "Exploration: the 2 x 2 x 2 m cell is known-free, surrounded by 0.5 m unknown zones."),
          "KR16 exploration cell, open variant."),
         (exploration_cell("kr16_explore_narrow", narrow,
-                          "Exploration: known-free region 1 x 2 x 2 m, shifted 0.1 m left; same outer unknown extents."),
+                          "Exploration: known-free region 1 x 2 x 2 m, shifted 0.1 m left; same outer unknown "
+                          "extents."),
          "KR16 exploration cell, narrow variant."),
     ]
 
@@ -238,9 +240,11 @@ def justin_abstract_scenes() -> list[tuple[dict, str]]:
     lower = box("plate_lower", plate_size, (*plate_centre, plate_z - 0.5))
     return [
         (empty, "Justin abstract scene: empty."),
-        (justin_abstract("justin_wall_0.5", "A vertical wall behind Justin, 0.5 m from the robot's centre.", [wall(0.5)]),
+        (justin_abstract("justin_wall_0.5", "A vertical wall behind Justin, 0.5 m from the robot's centre.",
+                         [wall(0.5)]),
          "Justin abstract scene: wall 0.5 m from the robot centre."),
-        (justin_abstract("justin_wall_1.0", "A vertical wall behind Justin, 1.0 m from the robot's centre.", [wall(1.0)]),
+        (justin_abstract("justin_wall_1.0", "A vertical wall behind Justin, 1.0 m from the robot's centre.",
+                         [wall(1.0)]),
          "Justin abstract scene: wall 1.0 m from the robot centre."),
         (justin_abstract("justin_plate", "A horizontal plate in front of Justin at shoulder height, just above the "
                          "stretched right arm of the goal.", [upper]),
@@ -276,7 +280,8 @@ TABLE_TOP = 0.80
 
 def table(name: str, x: tuple, y: tuple, top: float = TABLE_TOP, slab: float = 0.04, leg: float = 0.05) -> list[dict]:
     """A table top with four legs, over the floor rectangle x, y."""
-    parts = [box(f"{name}_top", (x[1] - x[0], y[1] - y[0], slab), ((x[0] + x[1]) / 2, (y[0] + y[1]) / 2, top - slab / 2))]
+    centre = ((x[0] + x[1]) / 2, (y[0] + y[1]) / 2, top - slab / 2)
+    parts = [box(f"{name}_top", (x[1] - x[0], y[1] - y[0], slab), centre)]
     height = top - slab
     for i, (lx, ly) in enumerate([(x[0], y[0]), (x[0], y[1]), (x[1], y[0]), (x[1], y[1])]):
         cx = lx + leg / 2 if lx == x[0] else lx - leg / 2
@@ -432,7 +437,8 @@ def _blocked(data: dict, extra: list[dict], goals: list[np.ndarray]) -> set[int]
     return {i for i, q in enumerate(goals) if not world.checker.is_valid(q)}
 
 
-def _place(data: dict, goals, fixed: list[dict], already: set[int], want: int, candidates) -> tuple[list[dict], set[int]]:
+def _place(data: dict, goals, fixed: list[dict], already: set[int], want: int,
+           candidates) -> tuple[list[dict], set[int]]:
     """The first candidate screwdriver placement that blocks ``want`` more grasps (else the
     closest count), so the variants block about as many grasps as the study's."""
     best = None
@@ -484,7 +490,8 @@ def grasp_scenes() -> list[tuple[dict, str]]:
                  f"{len(blocked_one)} grasps.", one, blocked_one),
          "Justin grasp set with one screwdriver beside the cylinder."),
         (variant("justin_grasp_two_screwdrivers", f"The cylinder with a screwdriver beside it and a second one in "
-                 f"front: {len(blocked_one)} + {len(blocked_two)} grasps blocked.", one + two, blocked_one | blocked_two),
+                 f"front: {len(blocked_one)} + {len(blocked_two)} grasps blocked.", one + two,
+                 blocked_one | blocked_two),
          "Justin grasp set with a second screwdriver in front."),
     ]
 

@@ -1,0 +1,481 @@
+"""MoveIt planning scenes in: a ``moveit_msgs/PlanningScene`` (YAML or JSON, as ``ros2 topic
+echo`` or ``rosbag`` dumps write it), MoveIt's ``.scene`` text format, and a
+``moveit_msgs/MotionPlanRequest``'s start state and joint-goal constraints, turned into a
+workbench scene document (validated by :func:`workbench.scenes.schema.parse_scene`).
+
+MoveIt places each collision object at its ``pose`` in its header frame, and each primitive or
+mesh at its own pose relative to the object; here every part becomes one obstacle at the
+composed pose. Frames other than the planning frame (empty, ``world`` or the robot's root link)
+are refused with a warning, since the importer cannot know where they are. Parts the workbench
+cannot represent (attached objects, octomaps, planes, path constraints, ...) are named in
+warnings, never dropped silently; cones are refused with an error.
+
+Like :mod:`workbench.scenes.schema`, this module never imports the geometry stack.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from workbench.paths import atomic_write
+from workbench.scenes.files import scene_to_yaml
+from workbench.scenes.schema import Scene, SceneError, parse_scene
+
+WORLD_FRAMES = {"", "world", "/world"}
+PRIMITIVE_TYPES = {1: "box", 2: "sphere", 3: "cylinder", 4: "cone"}
+OPERATIONS = {0: "add", 1: "remove", 2: "append", 3: "move"}
+
+
+@dataclass
+class ImportedScene:
+    """A scene document, the warnings of the import, and the mesh parts to write next to it
+    (file name -> vertices (N, 3), triangles (M, 3))."""
+
+    scene: dict
+    warnings: list[str] = field(default_factory=list)
+    meshes: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+
+    def validated(self, folder: Path | None = None) -> Scene:
+        return parse_scene(self.scene, source=f"imported {self.scene.get('name', 'scene')!r}", folder=folder)
+
+    def save(self, path: str | Path) -> Scene:
+        """Write the scene (YAML, or JSON for ``.json``) and its meshes (OBJ, same folder)."""
+        path = Path(path)
+        scene = self.validated(path.resolve().parent)
+        for name, (vertices, triangles) in self.meshes.items():
+            atomic_write(path.parent / name, _obj_text(vertices, triangles))
+        text = json.dumps(scene.model_dump(mode="json", exclude_none=True), indent=2) if path.suffix == ".json" \
+            else scene_to_yaml(scene)
+        atomic_write(path, text)
+        return scene
+
+
+# ----------------------------------------------------------------------------- entry points
+def import_moveit(scene_path: str | Path, request_path: str | Path | None = None, robot: str | None = None,
+                  root_link: str | None = None, mesh_prefix: str | None = None) -> ImportedScene:
+    """Read a planning scene file (``.scene`` text, or YAML/JSON message) and optionally a
+    motion-plan request file. ``robot`` names the workbench robot (default: the message's
+    ``robot_model_name``); ``root_link`` is a further name of the planning frame;
+    ``mesh_prefix`` starts the names of written mesh files (default: the scene file's stem)."""
+    scene_path = Path(scene_path)
+    text = _read(scene_path)
+    prefix = mesh_prefix or scene_path.stem
+    frames = WORLD_FRAMES | ({root_link} if root_link else set())
+    if scene_path.suffix == ".scene":
+        imported = scene_from_text(text, robot, prefix)
+    else:
+        imported = scene_from_message(_parse_document(text, scene_path), robot, frames, prefix)
+    if request_path is not None:
+        request_path = Path(request_path)
+        apply_request(imported, _parse_document(_read(request_path), request_path))
+    imported.validated()
+    return imported
+
+
+def scene_from_message(message: Any, robot: str | None = None, frames: set[str] = WORLD_FRAMES,
+                       mesh_prefix: str = "scene") -> ImportedScene:
+    """A ``moveit_msgs/PlanningScene`` (parsed YAML/JSON) as a workbench scene."""
+    message = _mapping(message, "planning scene")
+    warnings: list[str] = []
+    robot = robot or message.get("robot_model_name") or None
+    if not robot:
+        raise SceneError("planning scene: no robot_model_name; name the workbench robot (--robot)")
+    name = str(message.get("name") or "moveit_scene")
+    imported = ImportedScene({"version": 1, "name": name, "robot": {"urdf": str(robot)}, "obstacles": []}, warnings)
+    frame_poses = {frame: np.eye(4) for frame in frames} | _fixed_frames(message, warnings)
+    world = _mapping(message.get("world") or {}, "world")
+    for index, item in enumerate(_sequence(world.get("collision_objects"), "world.collision_objects")):
+        _add_object(imported, _mapping(item, f"world.collision_objects[{index}]"), frame_poses, mesh_prefix)
+    octomap = world.get("octomap") or {}
+    if isinstance(octomap, dict) and (octomap.get("octomap") or {}).get("data"):
+        warnings.append("world.octomap: octomaps are not imported (give voxels to the exploration instead)")
+    state = _mapping(message.get("robot_state") or {}, "robot_state")
+    for index, item in enumerate(_sequence(state.get("attached_collision_objects"), "robot_state.attached_collision_objects")):
+        item = _mapping(item, f"robot_state.attached_collision_objects[{index}]")
+        obj_id = (item.get("object") or {}).get("id", f"#{index}")
+        warnings.append(f"attached object {obj_id!r} on link {item.get('link_name', '?')!r}: attached objects are not imported")
+    start = _joint_state(state.get("joint_state"), "robot_state.joint_state", warnings)
+    if start:
+        imported.scene["start"] = start
+    for key, what in (("allowed_collision_matrix", "the allowed-collision matrix (the robot's groups file decides)"),
+                      ("link_padding", "link padding"), ("link_scale", "link scaling"),
+                      ("object_colors", "object colours")):
+        value = message.get(key)
+        if value and (not isinstance(value, dict) or any(value.values())):
+            warnings.append(f"{key}: {what} is not imported")
+    if message.get("is_diff"):
+        warnings.append("is_diff: the scene is a difference; it was imported as a whole scene")
+    return imported
+
+
+def scene_from_text(text: str, robot: str | None, mesh_prefix: str = "scene") -> ImportedScene:
+    """MoveIt's ``.scene`` text format (both the format with object poses, MoveIt 1.1 and
+    later, and the older one without)."""
+    if not robot:
+        raise SceneError(".scene file: the format names no robot; name the workbench robot (--robot)")
+    lines = [line.strip() for line in text.splitlines()]
+    reader = _Lines(lines)
+    name = reader.next("scene name").rstrip("+").strip() or "moveit_scene"
+    imported = ImportedScene({"version": 1, "name": name, "robot": {"urdf": robot}, "obstacles": []})
+    new_format = None   # as MoveIt decides: the line after the first object's name holds spaces
+    while not reader.done():
+        line = reader.next("object")
+        if line == ".":
+            break
+        if not line.startswith("*"):
+            raise SceneError(f".scene line {reader.index}: expected '* object name', got {line!r}")
+        obj_id = line[1:].strip()
+        if new_format is None:
+            new_format = " " in reader.peek()
+        object_pose = _text_pose(reader, obj_id) if new_format else np.eye(4)
+        count = reader.integer(f"object {obj_id!r}: number of shapes")
+        parts = []
+        for index in range(count):
+            kind = reader.next(f"object {obj_id!r}: shape type").lower()
+            where = f"object {obj_id!r} shape {index}"
+            if kind == "box":
+                part = {"shape": "box", "size": reader.numbers(3, f"{where}: box size")}
+            elif kind == "sphere":
+                part = {"shape": "sphere", "radius": reader.numbers(1, f"{where}: sphere radius")[0]}
+            elif kind == "cylinder":
+                radius, length = reader.numbers(2, f"{where}: cylinder radius and length")
+                part = {"shape": "cylinder", "radius": radius, "length": length}
+            elif kind == "cone":
+                raise SceneError(f"{where}: cones are not supported by the workbench's collision checker; "
+                                 "replace it by a cylinder or a mesh")
+            elif kind == "mesh":
+                vertices_count, triangles_count = reader.integers(2, f"{where}: mesh counts")
+                vertices = np.array([reader.numbers(3, f"{where}: vertex") for _ in range(vertices_count)]).reshape(-1, 3)
+                triangles = np.array([reader.integers(3, f"{where}: triangle") for _ in range(triangles_count)]).reshape(-1, 3)
+                part = {"shape": "mesh", "mesh_data": _checked_mesh(vertices, triangles, where)}
+            elif kind == "plane":
+                reader.numbers(4, f"{where}: plane coefficients")
+                part = None
+                imported.warnings.append(f"{where}: planes are not imported (infinite half-spaces)")
+            else:
+                raise SceneError(f".scene line {reader.index}: {where}: unknown shape type {kind!r}")
+            pose = object_pose @ _text_pose(reader, obj_id)
+            reader.numbers(4, f"{where}: colour")
+            if part is not None:
+                parts.append((part, pose))
+        if new_format:
+            subframes = reader.integer(f"object {obj_id!r}: number of subframes")
+            for _ in range(subframes):
+                reader.next("subframe name")
+                _text_pose(reader, obj_id)
+            if subframes:
+                imported.warnings.append(f"object {obj_id!r}: {subframes} subframe(s) not imported")
+        _add_parts(imported, obj_id, parts, mesh_prefix)
+    return imported
+
+
+def apply_request(imported: ImportedScene, request: Any) -> None:
+    """A ``moveit_msgs/MotionPlanRequest`` (or a MoveGroup goal holding one as ``request``):
+    its start state, joint-goal constraints (several: a goal set), group, planning time."""
+    request = _mapping(request, "motion plan request")
+    if "request" in request and isinstance(request["request"], dict):
+        request = request["request"]
+    scene, warnings = imported.scene, imported.warnings
+    state = _mapping(request.get("start_state") or {}, "start_state")
+    start = _joint_state(state.get("joint_state"), "start_state.joint_state", warnings)
+    if start:
+        scene["start"] = {**scene.get("start", {}), **start}
+    if _sequence(state.get("attached_collision_objects"), "start_state.attached_collision_objects"):
+        warnings.append("start_state.attached_collision_objects: attached objects are not imported")
+    goals = []
+    for index, constraints in enumerate(_sequence(request.get("goal_constraints"), "goal_constraints")):
+        constraints = _mapping(constraints, f"goal_constraints[{index}]")
+        goal = {}
+        for k, item in enumerate(_sequence(constraints.get("joint_constraints"), f"goal_constraints[{index}].joint_constraints")):
+            item = _mapping(item, f"goal_constraints[{index}].joint_constraints[{k}]")
+            if "joint_name" not in item or "position" not in item:
+                raise SceneError(f"goal_constraints[{index}].joint_constraints[{k}]: needs joint_name and position")
+            goal[str(item["joint_name"])] = _number(item["position"], f"joint constraint {item['joint_name']!r} position")
+            if item.get("tolerance_above") or item.get("tolerance_below"):
+                warnings.append(f"goal_constraints[{index}]: joint {item['joint_name']!r} tolerances are not imported "
+                                "(the goal is the exact position)")
+        for key in ("position_constraints", "orientation_constraints", "visibility_constraints"):
+            if constraints.get(key):
+                warnings.append(f"goal_constraints[{index}].{key}: only joint goals are imported")
+        if goal:
+            goals.append(goal)
+    if len(goals) == 1:
+        scene["goal"] = goals[0]
+    elif goals:
+        scene["goal_set"] = goals
+    path_constraints = request.get("path_constraints") or {}
+    if isinstance(path_constraints, dict) and any(path_constraints.get(k) for k in path_constraints if k != "name"):
+        warnings.append("path_constraints: path constraints are not imported")
+    if request.get("trajectory_constraints") and (request["trajectory_constraints"] or {}).get("constraints"):
+        warnings.append("trajectory_constraints: trajectory constraints are not imported")
+    if request.get("group_name"):
+        scene["active_joints"] = str(request["group_name"])
+    if request.get("allowed_planning_time"):
+        scene["planner"] = {**scene.get("planner", {}),
+                            "time_limit": _number(request["allowed_planning_time"], "allowed_planning_time")}
+    if request.get("planner_id"):
+        warnings.append(f"planner_id {request['planner_id']!r}: MoveIt planner names are not mapped; "
+                        "the scene uses the workbench's default planner")
+
+
+# ----------------------------------------------------------------------------- objects
+def _add_object(imported: ImportedScene, item: dict, frame_poses: dict[str, np.ndarray], mesh_prefix: str) -> None:
+    obj_id = str(item.get("id") or "")
+    if not obj_id:
+        raise SceneError("collision object without an id")
+    operation = item.get("operation", 0)
+    operation = OPERATIONS.get(operation, operation) if not isinstance(operation, str) else operation.lower()
+    if operation != "add":
+        imported.warnings.append(f"object {obj_id!r}: operation {operation!r} is not applied (only ADD objects are imported)")
+        return
+    frame = str((item.get("header") or {}).get("frame_id", "") or "")
+    if frame not in frame_poses:
+        imported.warnings.append(f"object {obj_id!r}: unknown frame {frame!r} (planning frame: world or the robot's "
+                                 "root link); the object was not imported")
+        return
+    object_pose = _pose(item.get("pose"), f"object {obj_id!r} pose", imported.warnings) \
+        if item.get("pose") is not None else np.eye(4)
+    frame_pose = frame_poses[frame]
+    parts = []
+    primitives = _sequence(item.get("primitives"), f"object {obj_id!r} primitives")
+    primitive_poses = _sequence(item.get("primitive_poses"), f"object {obj_id!r} primitive_poses")
+    if len(primitive_poses) != len(primitives):
+        raise SceneError(f"object {obj_id!r}: {len(primitives)} primitives but {len(primitive_poses)} primitive_poses")
+    for index, (primitive, pose) in enumerate(zip(primitives, primitive_poses)):
+        where = f"object {obj_id!r} primitive {index}"
+        parts.append((_primitive(_mapping(primitive, where), where),
+                      frame_pose @ object_pose @ _pose(pose, f"{where} pose", imported.warnings)))
+    meshes = _sequence(item.get("meshes"), f"object {obj_id!r} meshes")
+    mesh_poses = _sequence(item.get("mesh_poses"), f"object {obj_id!r} mesh_poses")
+    if len(mesh_poses) != len(meshes):
+        raise SceneError(f"object {obj_id!r}: {len(meshes)} meshes but {len(mesh_poses)} mesh_poses")
+    for index, (mesh, pose) in enumerate(zip(meshes, mesh_poses)):
+        where = f"object {obj_id!r} mesh {index}"
+        mesh = _mapping(mesh, where)
+        vertices = np.array([[_number(v.get(k), f"{where} vertex") for k in "xyz"]
+                             for v in _sequence(mesh.get("vertices"), f"{where} vertices")]).reshape(-1, 3)
+        triangles = np.array([_mapping(t, f"{where} triangle").get("vertex_indices")
+                              for t in _sequence(mesh.get("triangles"), f"{where} triangles")]).reshape(-1, 3)
+        parts.append(({"shape": "mesh", "mesh_data": _checked_mesh(vertices, triangles, where)},
+                      frame_pose @ object_pose @ _pose(pose, f"{where} pose", imported.warnings)))
+    if item.get("planes"):
+        imported.warnings.append(f"object {obj_id!r}: {len(item['planes'])} plane(s) not imported (infinite half-spaces)")
+    if item.get("subframe_names"):
+        imported.warnings.append(f"object {obj_id!r}: subframes {list(item['subframe_names'])} not imported")
+    if not parts and not item.get("planes"):
+        imported.warnings.append(f"object {obj_id!r}: no primitives or meshes; nothing imported")
+    _add_parts(imported, obj_id, parts, mesh_prefix)
+
+
+def _fixed_frames(message: dict, warnings: list[str]) -> dict[str, np.ndarray]:
+    """The frames of ``fixed_frame_transforms`` given relative to the planning frame."""
+    named = {}
+    for index, item in enumerate(_sequence(message.get("fixed_frame_transforms"), "fixed_frame_transforms")):
+        item = _mapping(item, f"fixed_frame_transforms[{index}]")
+        parent = str((item.get("header") or {}).get("frame_id", "") or "")
+        child = str(item.get("child_frame_id") or "")
+        if parent not in WORLD_FRAMES or not child:
+            warnings.append(f"fixed_frame_transforms[{index}]: {child!r} in {parent!r} is not relative to the "
+                            "planning frame; not used")
+            continue
+        transform = _mapping(item.get("transform") or {}, f"fixed_frame_transforms[{index}].transform")
+        pose = {"position": transform.get("translation") or {}, "orientation": transform.get("rotation") or {}}
+        named[child] = _pose(pose, f"fixed frame {child!r}", warnings)
+    return named
+
+
+def _primitive(primitive: dict, where: str) -> dict:
+    kind = primitive.get("type")
+    kind = PRIMITIVE_TYPES.get(kind, kind) if not isinstance(kind, str) else kind.lower()
+    dims = [_number(d, f"{where} dimensions") for d in _sequence(primitive.get("dimensions"), f"{where} dimensions")]
+    needed = {"box": 3, "sphere": 1, "cylinder": 2, "cone": 2}
+    if kind not in needed:
+        raise SceneError(f"{where}: unknown primitive type {primitive.get('type')!r} (BOX=1, SPHERE=2, CYLINDER=3)")
+    if kind == "cone":
+        raise SceneError(f"{where}: cones are not supported by the workbench's collision checker; "
+                         "replace it by a cylinder or a mesh")
+    if len(dims) < needed[kind]:
+        raise SceneError(f"{where}: a {kind} needs {needed[kind]} dimensions, got {len(dims)}")
+    if kind == "box":
+        return {"shape": "box", "size": dims[:3]}
+    if kind == "sphere":
+        return {"shape": "sphere", "radius": dims[0]}
+    return {"shape": "cylinder", "length": dims[0], "radius": dims[1]}   # CYLINDER_HEIGHT = 0, CYLINDER_RADIUS = 1
+
+
+def _add_parts(imported: ImportedScene, obj_id: str, parts: list[tuple[dict, np.ndarray]], mesh_prefix: str) -> None:
+    for index, (part, pose) in enumerate(parts):
+        name = obj_id if len(parts) == 1 else f"{obj_id}/{index}"
+        part = dict(part)
+        if "mesh_data" in part:
+            file_name = f"{mesh_prefix}_{_file_safe(name)}.obj"
+            imported.meshes[file_name] = part.pop("mesh_data")
+            part["mesh"] = file_name
+        position, rpy = pose_to_position_rpy(pose)
+        imported.scene["obstacles"].append({"name": name, **part, "position": position, "rpy": rpy})
+
+
+def _checked_mesh(vertices: np.ndarray, triangles: np.ndarray, where: str) -> tuple[np.ndarray, np.ndarray]:
+    if len(triangles) == 0:
+        raise SceneError(f"{where}: a mesh without triangles")
+    if not np.all(np.isfinite(vertices)):
+        raise SceneError(f"{where}: mesh vertices must be finite numbers")
+    triangles = np.asarray(triangles)
+    if not np.issubdtype(triangles.dtype, np.integer) or triangles.min() < 0 or triangles.max() >= len(vertices):
+        raise SceneError(f"{where}: triangle vertex indices must be integers in 0..{len(vertices) - 1}")
+    return vertices.astype(float), triangles.astype(np.int64)
+
+
+# ----------------------------------------------------------------------------- poses
+def pose_to_position_rpy(pose: np.ndarray) -> tuple[list[float], list[float]]:
+    """Position and roll-pitch-yaw (fixed axes x, y, z, as
+    :func:`~workbench.scenes.schema.pose_matrix` reads them) of a 4x4 pose."""
+    R = pose[:3, :3]
+    pitch = math.asin(max(-1.0, min(1.0, -R[2, 0])))
+    if math.cos(pitch) > 1e-9:
+        roll, yaw = math.atan2(R[2, 1], R[2, 2]), math.atan2(R[1, 0], R[0, 0])
+    else:  # gimbal lock: only roll - yaw (or roll + yaw) is determined; put it all in roll
+        roll, yaw = math.atan2(-R[1, 2], R[1, 1]), 0.0
+    return [float(v) for v in pose[:3, 3]], [roll, pitch, yaw]
+
+
+def quaternion_matrix(x: float, y: float, z: float, w: float) -> np.ndarray:
+    """Rotation matrix of a unit quaternion (x, y, z, w), ROS order."""
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def _pose(message: Any, where: str, warnings: list[str]) -> np.ndarray:
+    message = _mapping(message, where)
+    position = _mapping(message.get("position") or {}, f"{where}.position")
+    orientation = _mapping(message.get("orientation") or {}, f"{where}.orientation")
+    pose = np.eye(4)
+    pose[:3, 3] = [_number(position.get(k, 0.0), f"{where}.position.{k}") for k in "xyz"]
+    quaternion = np.array([_number(orientation.get(k, 1.0 if k == "w" else 0.0), f"{where}.orientation.{k}")
+                           for k in "xyzw"])
+    norm = float(np.linalg.norm(quaternion))
+    if norm < 1e-9:
+        warnings.append(f"{where}: empty quaternion taken as no rotation (as MoveIt does)")
+        return pose
+    pose[:3, :3] = quaternion_matrix(*(quaternion / norm))
+    return pose
+
+
+def _text_pose(reader: "_Lines", obj_id: str) -> np.ndarray:
+    pose = np.eye(4)
+    pose[:3, 3] = reader.numbers(3, f"object {obj_id!r}: position")
+    quaternion = np.array(reader.numbers(4, f"object {obj_id!r}: orientation (x y z w)"))
+    norm = float(np.linalg.norm(quaternion))
+    if norm < 1e-9:
+        raise SceneError(f".scene line {reader.index}: object {obj_id!r}: orientation is not a rotation (all zero)")
+    pose[:3, :3] = quaternion_matrix(*(quaternion / norm))
+    return pose
+
+
+def _joint_state(message: Any, where: str, warnings: list[str]) -> dict[str, float]:
+    if not message:
+        return {}
+    message = _mapping(message, where)
+    names = [str(n) for n in _sequence(message.get("name"), f"{where}.name")]
+    positions = [_number(p, f"{where}.position") for p in _sequence(message.get("position"), f"{where}.position")]
+    if len(names) != len(positions):
+        raise SceneError(f"{where}: {len(names)} names but {len(positions)} positions")
+    if message.get("velocity") or message.get("effort"):
+        warnings.append(f"{where}: velocities and efforts are not imported")
+    return dict(zip(names, positions))
+
+
+# ----------------------------------------------------------------------------- reading
+class _Lines:
+    def __init__(self, lines: list[str]):
+        self.lines = lines
+        self.index = 0
+
+    def done(self) -> bool:
+        while self.index < len(self.lines) and not self.lines[self.index]:
+            self.index += 1
+        return self.index >= len(self.lines)
+
+    def peek(self) -> str:
+        return "" if self.done() else self.lines[self.index]
+
+    def next(self, what: str) -> str:
+        if self.done():
+            raise SceneError(f".scene file ends early: expected {what}")
+        self.index += 1
+        return self.lines[self.index - 1]
+
+    def numbers(self, count: int, what: str) -> list[float]:
+        line = self.next(what)
+        try:
+            values = [float(v) for v in line.split()]
+        except ValueError:
+            values = []
+        if len(values) != count or not all(math.isfinite(v) for v in values):
+            raise SceneError(f".scene line {self.index}: {what}: expected {count} finite numbers, got {line!r}")
+        return values
+
+    def integers(self, count: int, what: str) -> list[int]:
+        line = self.next(what)
+        values = line.split()
+        if len(values) != count or not all(v.isdigit() for v in values):
+            raise SceneError(f".scene line {self.index}: {what}: expected {count} indices, got {line!r}")
+        return [int(v) for v in values]
+
+    def integer(self, what: str) -> int:
+        line = self.next(what)
+        if not line.isdigit():
+            raise SceneError(f".scene line {self.index}: {what}: expected a count, got {line!r}")
+        return int(line)
+
+
+def _read(path: Path) -> str:
+    try:
+        return path.read_text()
+    except (OSError, UnicodeDecodeError) as error:
+        raise SceneError(f"cannot read {path}: {error}") from error
+
+
+def _parse_document(text: str, path: Path) -> Any:
+    try:
+        return json.loads(text) if path.suffix == ".json" else yaml.safe_load(text)
+    except (ValueError, yaml.YAMLError) as error:
+        raise SceneError(f"cannot parse {path.name}: {error}") from error
+
+
+def _mapping(value: Any, where: str) -> dict:
+    if not isinstance(value, dict):
+        raise SceneError(f"{where}: expected a mapping, got {type(value).__name__}")
+    return value
+
+
+def _sequence(value: Any, where: str) -> list:
+    if value is None:
+        return []
+    if not isinstance(value, (list, tuple)):
+        raise SceneError(f"{where}: expected a list, got {type(value).__name__}")
+    return list(value)
+
+
+def _number(value: Any, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise SceneError(f"{where}: expected a finite number, got {value!r}")
+    return float(value)
+
+
+def _file_safe(name: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_" else "_" for c in name)
+
+
+def _obj_text(vertices: np.ndarray, triangles: np.ndarray) -> str:
+    lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in vertices]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in triangles]
+    return "\n".join(lines) + "\n"
