@@ -7,8 +7,8 @@ import pytest
 
 from workbench.collision.checker import CollisionChecker, Obstacle
 from workbench.model.robot import Robot
-from workbench.planning.planners import OPTIONS, PLANNERS, GrowthBatch, make_planner
 from workbench.planning.options import SAMPLER_NAMES
+from workbench.planning.planners import OPTIONS, PLANNERS, GrowthBatch, make_planner
 from workbench.planning.problem import Problem, Termination
 from workbench.planning.sampling import SAMPLERS, HaltonSampler
 from workbench.planning.space import ConfigurationSpace

@@ -14,14 +14,15 @@ import numpy as np
 import pytest
 
 from workbench.collision.checker import Obstacle
+from workbench.model.robot import Robot
 from workbench.planning.nearest import NearestNeighbors
 from workbench.planning.planners import PLANNERS, TREE_PLANNERS, PRMOptions, PRMVisibility, RDTConnect
+from workbench.planning.problem import PlanResult, Problem, Status, Termination
 from workbench.planning.shortcut import shortcut_path
 from workbench.planning.solve import solve
-from workbench.planning.problem import PlanResult, Problem, Status, Termination
-from workbench.model.robot import Robot
-from .worlds import PLANAR_URDF, CheckedWorld as World
 
+from .worlds import PLANAR_URDF
+from .worlds import CheckedWorld as World
 
 ALL_VARIANTS = [(name, True) for name in PLANNERS] + [(name, False) for name in sorted(TREE_PLANNERS)]
 
@@ -168,8 +169,8 @@ def test_cancel_stops_within_100_ms(planar_walled, name, bidirectional):
 def test_halton_runs_are_identical(kr16, name):
     def run() -> PlanResult:
         options = None
-        return solve(kr16.space, kr16.checker, kr16_problem(kr16.robot), planner=name, options=options, sampler="halton",
-                     time_limit=None, termination=Termination.iterations(5000))
+        return solve(kr16.space, kr16.checker, kr16_problem(kr16.robot), planner=name, options=options,
+                     sampler="halton", time_limit=None, termination=Termination.iterations(5000))
 
     first, second = run(), run()
     assert first.status is Status.SUCCESS

@@ -13,7 +13,8 @@ PLANAR_URDF = """<?xml version="1.0"?>
 <robot name="planar2">
   <link name="base"><collision><origin xyz="0 0 -0.3"/><geometry><sphere radius="0.05"/></geometry></collision></link>
   <link name="upper">
-    <collision><origin xyz="0.5 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.05" length="1.0"/></geometry></collision>
+    <collision><origin xyz="0.5 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.05" length="1.0"/></geometry></collision>
     <collision><origin xyz="0 0 0"/><geometry><sphere radius="0.05"/></geometry></collision>
     <collision><origin xyz="1.0 0 0"/><geometry><sphere radius="0.05"/></geometry></collision>
   </link>

@@ -9,6 +9,7 @@ start because it needs the first collision along the line. Both stop at the firs
 from __future__ import annotations
 
 from functools import lru_cache
+from itertools import pairwise
 
 import numpy as np
 
@@ -62,7 +63,7 @@ class LocalPlanner:
         """The path with every segment interpolated at the resolution (for display, execution
         and re-validation)."""
         path = np.atleast_2d(np.asarray(path, dtype=float))
-        pieces = [path[:1]] + [self.space.line(a, b) for a, b in zip(path[:-1], path[1:])]
+        pieces = [path[:1]] + [self.space.line(a, b) for a, b in pairwise(path)]
         return np.concatenate(pieces)
 
     def path_is_valid(self, path: np.ndarray) -> bool:

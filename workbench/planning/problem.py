@@ -16,9 +16,9 @@ from __future__ import annotations
 import math
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Callable
 
 import numpy as np
 
@@ -167,17 +167,17 @@ class Termination:
 
     # -- helpers
     @classmethod
-    def never(cls) -> "Termination":
+    def never(cls) -> Termination:
         return cls(lambda: False, "never", Status.NO_PATH)
 
     @classmethod
-    def time(cls, seconds: float) -> "Termination":
+    def time(cls, seconds: float) -> Termination:
         """Stop ``seconds`` after now."""
         deadline = time.perf_counter() + float(seconds)
         return cls(lambda: time.perf_counter() >= deadline, f"time limit {seconds:g} s", Status.TIMEOUT)
 
     @classmethod
-    def iterations(cls, count: int) -> "Termination":
+    def iterations(cls, count: int) -> Termination:
         """Stop after ``count`` planner iterations. Planners call :meth:`step` once per
         iteration (one sample drawn), so this is an iteration and sample limit."""
         done = [0]
@@ -186,20 +186,20 @@ class Termination:
         return termination
 
     @classmethod
-    def cancelled_by(cls, event: threading.Event) -> "Termination":
+    def cancelled_by(cls, event: threading.Event) -> Termination:
         """Stop once ``event`` is set (from any thread)."""
         return cls(event.is_set, "cancelled", Status.CANCELLED)
 
     @classmethod
     def when(cls, predicate: Callable[[], bool], reason: str = "condition met",
-             status: Status = Status.NO_PATH) -> "Termination":
+             status: Status = Status.NO_PATH) -> Termination:
         return cls(predicate, reason, status)
 
     # -- composition
-    def __or__(self, other: "Termination") -> "Termination":
+    def __or__(self, other: Termination) -> Termination:
         return _composite(self, other, any_of=True)
 
-    def __and__(self, other: "Termination") -> "Termination":
+    def __and__(self, other: Termination) -> Termination:
         return _composite(self, other, any_of=False)
 
     # -- evaluation
@@ -233,7 +233,7 @@ class Termination:
         """The status a planner reports when this termination stopped it."""
         return self._leaf()._status if self._fired is not None else self._status
 
-    def _leaf(self) -> "Termination":
+    def _leaf(self) -> Termination:
         node = self
         while node._fired is not None and node._fired is not node:
             node = node._fired
@@ -278,7 +278,7 @@ class PlannerGraph:
     component: np.ndarray
 
     @classmethod
-    def empty(cls, dof: int) -> "PlannerGraph":
+    def empty(cls, dof: int) -> PlannerGraph:
         return cls(np.empty((0, dof)), np.empty((0, 2), dtype=np.int64), np.empty(0, dtype=np.int64))
 
     def __len__(self) -> int:

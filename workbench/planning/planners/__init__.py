@@ -10,10 +10,20 @@ also have ``construct(termination, ...)``. The RDT planners run bidirectionally 
 from __future__ import annotations
 
 from workbench.planning.local_planner import LocalPlanner
+from workbench.planning.options import (
+    OPTIONS,
+    ROADMAP_PLANNERS,
+    TREE_PLANNERS,
+    PlannerOptions,
+    PRMOptions,
+    PRMStarOptions,
+    RDTOptions,
+    RDTPRMOptions,
+    check_planner_name,
+    check_sampler_name,
+    options_from_dict,
+)
 from workbench.planning.planners.base import GrowthBatch, GrowthObserver, Planner
-from workbench.planning.options import (OPTIONS, ROADMAP_PLANNERS, TREE_PLANNERS, PlannerOptions, PRMOptions,
-                                                 PRMStarOptions, RDTOptions, RDTPRMOptions, check_planner_name,
-                                                 check_sampler_name, options_from_dict)
 from workbench.planning.planners.prm import PRMClassic, PRMStar, PRMVisibility
 from workbench.planning.planners.rdt import RDTClassic, RDTConnect, RDTVisibility
 from workbench.planning.planners.rdtprm import RDTPRM
@@ -52,6 +62,24 @@ def make_planner(name: str, space, checker, *, options: PlannerOptions | dict | 
     return PLANNERS[name](space, checker, options, local_planner=local_planner, sampler=sampler, observer=observer)
 
 
-__all__ = ["OPTIONS", "PLANNERS", "ROADMAP_PLANNERS", "TREE_PLANNERS", "GrowthBatch", "GrowthObserver", "Planner",
-           "PRMClassic", "PRMOptions", "PRMStar", "PRMStarOptions", "PRMVisibility", "RDTClassic", "RDTConnect",
-           "RDTOptions", "RDTPRM", "RDTPRMOptions", "RDTVisibility", "make_planner"]
+__all__ = [
+    "OPTIONS",
+    "PLANNERS",
+    "RDTPRM",
+    "ROADMAP_PLANNERS",
+    "TREE_PLANNERS",
+    "GrowthBatch",
+    "GrowthObserver",
+    "PRMClassic",
+    "PRMOptions",
+    "PRMStar",
+    "PRMStarOptions",
+    "PRMVisibility",
+    "Planner",
+    "RDTClassic",
+    "RDTConnect",
+    "RDTOptions",
+    "RDTPRMOptions",
+    "RDTVisibility",
+    "make_planner",
+]

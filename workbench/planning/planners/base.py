@@ -16,12 +16,15 @@ watching a planner costs little; without an observer nothing is buffered.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable, Protocol
+from typing import Protocol
 
 import numpy as np
 
+from workbench.planning.local_planner import LocalPlanner
 from workbench.planning.problem import PlannerGraph, PlanResult, Problem, Termination
+from workbench.planning.space import ConfigurationSpace
 
 
 @dataclass
@@ -63,6 +66,28 @@ class Planner(Protocol):
     def clear_query(self) -> None: ...
 
     def graph(self) -> PlannerGraph: ...
+
+
+class GivenParts:
+    """What a planner is given instead of building it: the space, the collision checker, the
+    local planner (one over both unless given), its options (the defaults of the class's
+    ``Options`` unless given), the sampler and the observer; and the recorder that batches its
+    growth for the observer, reading the counters of the subclass's ``_counters()``."""
+
+    Options: type
+
+    def __init__(self, space: ConfigurationSpace, checker, options=None, *, local_planner: LocalPlanner | None = None,
+                 sampler="uniform", observer: GrowthObserver | None = None):
+        self.space = space
+        self.checker = checker
+        self.local_planner = local_planner if local_planner is not None else LocalPlanner(space, checker)
+        self.options = options if options is not None else self.Options()
+        self.sampler = sampler
+        self.observer = observer
+        self.recorder = GrowthRecorder(space.dof, self.options.observer_batch, self._counters)
+
+    def _counters(self) -> dict:
+        raise NotImplementedError
 
 
 class GrowthRecorder:

@@ -26,15 +26,23 @@ from __future__ import annotations
 import heapq
 import math
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
 from workbench.planning.local_planner import LocalPlanner
 from workbench.planning.nearest import NearestNeighbors
-from workbench.planning.planners.base import GrowthObserver, GrowthRecorder
 from workbench.planning.options import PRMOptions, PRMStarOptions
-from workbench.planning.problem import PlannerGraph, PlanResult, Problem, Status, Termination, check_endpoints, path_length
+from workbench.planning.planners.base import GivenParts, GrowthObserver, GrowthRecorder
+from workbench.planning.problem import (
+    PlannerGraph,
+    PlanResult,
+    Problem,
+    Status,
+    Termination,
+    check_endpoints,
+    path_length,
+)
 from workbench.planning.sampling import SampleStream, make_sampler
 from workbench.planning.space import ConfigurationSpace
 from workbench.planning.union_find import UnionFind
@@ -158,7 +166,7 @@ class Roadmap:
                 "offsets": np.concatenate([[0], np.cumsum(counts)]), "targets": targets, "lengths": lengths}
 
     @classmethod
-    def from_arrays(cls, weights: np.ndarray, arrays: dict[str, np.ndarray]) -> "Roadmap":
+    def from_arrays(cls, weights: np.ndarray, arrays: dict[str, np.ndarray]) -> Roadmap:
         """The roadmap :meth:`to_arrays` described."""
         vertices = np.asarray(arrays["vertices"], dtype=float)
         roadmap = cls(weights, vertices.shape[1])
@@ -177,7 +185,7 @@ class Roadmap:
         return np.array(pairs, dtype=np.int64).reshape(-1, 2)
 
 
-class PRM:
+class PRM(GivenParts):
     """The roadmap life cycle shared by the PRM planners. Each planner class defines
     ``_add_sample(q, termination) -> bool`` (process one free sample; whether it was kept) and
     ``_connect_query(q, termination) -> int`` (add a query vertex, connected by its rule).
@@ -199,14 +207,8 @@ class PRM:
 
     def __init__(self, space: ConfigurationSpace, checker, options: PRMOptions | None = None, *,
                  local_planner: LocalPlanner | None = None, sampler="uniform", observer: GrowthObserver | None = None):
-        self.space = space
-        self.checker = checker
-        self.local_planner = local_planner if local_planner is not None else LocalPlanner(space, checker)
-        self.options = options if options is not None else self.Options()
-        self.sampler = sampler
-        self.observer = observer
+        super().__init__(space, checker, options, local_planner=local_planner, sampler=sampler, observer=observer)
         self._checks_before = checker.counter.configurations
-        self.recorder = GrowthRecorder(space.dof, self.options.observer_batch, self._counters)
         self.clear()
 
     def _counters(self) -> dict:

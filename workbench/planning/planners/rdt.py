@@ -18,15 +18,23 @@ grow by moving only those.
 from __future__ import annotations
 
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
 from workbench.planning.local_planner import LocalPlanner
 from workbench.planning.nearest import NearestNeighbors
-from workbench.planning.planners.base import GrowthObserver, GrowthRecorder
 from workbench.planning.options import RDTOptions
-from workbench.planning.problem import PlannerGraph, PlanResult, Problem, Status, Termination, check_endpoints, path_length
+from workbench.planning.planners.base import GivenParts, GrowthObserver, GrowthRecorder
+from workbench.planning.problem import (
+    PlannerGraph,
+    PlanResult,
+    Problem,
+    Status,
+    Termination,
+    check_endpoints,
+    path_length,
+)
 from workbench.planning.sampling import SampleStream, make_sampler
 from workbench.planning.space import ConfigurationSpace
 
@@ -74,7 +82,7 @@ class Tree:
         return self.vertices[chain[::-1]]
 
 
-class RDT:
+class RDT(GivenParts):
     """The loop shared by the RDT planners, over a forest of trees: ``trees[0]`` grows from
     the start, ``trees[1:]`` from the goals (here one tree rooted at every goal; RDTPRM keeps
     one per goal). Each planner class defines its rule as ``_extend(tree, target,
@@ -97,12 +105,7 @@ class RDT:
 
     def __init__(self, space: ConfigurationSpace, checker, options: RDTOptions | None = None, *,
                  local_planner: LocalPlanner | None = None, sampler="uniform", observer: GrowthObserver | None = None):
-        self.space = space
-        self.checker = checker
-        self.local_planner = local_planner if local_planner is not None else LocalPlanner(space, checker)
-        self.options = options if options is not None else self.Options()
-        self.sampler = sampler
-        self.observer = observer
+        super().__init__(space, checker, options, local_planner=local_planner, sampler=sampler, observer=observer)
         step_size = getattr(self.options, "step_size", None)
         self.step_size = step_size if step_size is not None else 10 * space.resolution
         self.trees: list[Tree] = []
@@ -110,7 +113,6 @@ class RDT:
         self._streams: list[SampleStream] = []
         self._distinct_streams: list[SampleStream] = []
         self._checks_before = 0
-        self.recorder = GrowthRecorder(space.dof, self.options.observer_batch, self._counters)
 
     def clear(self) -> None:
         self.trees = []
@@ -220,7 +222,8 @@ class RDT:
         """Unidirectional join (and the initial try): the straight line to the nearest goal."""
         q = tree.vertices[vertex]
         goal = goal_tree.nearest(q)
-        if self._join_allowed(q, goal_tree.vertices[goal]) and self.local_planner.check_motion(q, goal_tree.vertices[goal]):
+        target = goal_tree.vertices[goal]
+        if self._join_allowed(q, target) and self.local_planner.check_motion(q, target):
             return vertex, goal
         return None
 

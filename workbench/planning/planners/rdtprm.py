@@ -18,8 +18,8 @@ The start tree and the goal trees not yet connected to the start take turns; aft
 extension, the nearest tree of the start's component and of the nearest other component try
 to reach the new vertex with the connect rule. Grasps sit in narrow pockets beside the object,
 which a uniform sample seldom leads out of, so a goal tree grows half of the time toward a
-configuration drawn near its own goal (``goal_sampling``, ``goal_radius``). The result's ``details["goals"]`` lists every
-goal of the problem with its fate (:class:`GoalFate`).
+configuration drawn near its own goal (``goal_sampling``, ``goal_radius``). The result's
+``details["goals"]`` lists every goal of the problem with its fate (:class:`GoalFate`).
 """
 
 from __future__ import annotations
