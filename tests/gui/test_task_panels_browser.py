@@ -13,8 +13,14 @@ import pytest
 from tests.gui.conftest import LiveServer
 from tests.gui.test_workbench_browser import PATH_RED, WAIT_MS, canvas_pixels, choose, near, open_gui, tab, wait_text
 
-REACHED_LIME = np.array([100, 220, 0])  # unlike every tree colour
 NOT_REACHED_AMBER = np.array([240, 170, 0])
+def lime(pixels: np.ndarray) -> np.ndarray:
+    """Reached goals' lime (100, 220, 0), as the thin skeleton lines come out (about 196, 222,
+    84): unlike every tree colour, the robot, the obstacles and the grid."""
+    r, g, b = pixels[..., 0], pixels[..., 1], pixels[..., 2]
+    return (g > 170) & (r > 90) & (g - r >= 15) & (g - b > 100)
+
+
 FINAL = ("succeeded", "failed", "cancelled", "interrupted")
 
 
@@ -55,7 +61,7 @@ def test_rdtprm_colours_every_goal_by_its_fate(browser, grasp_server, artefacts)
     tab(page, "Grasps")
     wait_text(page, "15 goal(s) in scene justin_grasp_cylinder")
     before = canvas_pixels(page, artefacts / "20_grasps_ghosted.png")
-    lime_before, red_before = near(before, REACHED_LIME, 30).sum(), near(before, PATH_RED, 40).sum()
+    lime_before, red_before = lime(before).sum(), near(before, PATH_RED, 40).sum()
     amber_before = near(before, NOT_REACHED_AMBER, 30).sum()
 
     previous = newest_id(grasp_server)
@@ -89,7 +95,7 @@ def test_rdtprm_colours_every_goal_by_its_fate(browser, grasp_server, artefacts)
     pixels = canvas_pixels(page, artefacts / "22_connect_all_fates.png")
     page.screenshot(path=str(artefacts / "22_connect_all_panel.png"))
     page.close()
-    assert near(pixels, REACHED_LIME, 30).sum() > lime_before + 100, "reached goals are not lime"
+    assert lime(pixels).sum() > lime_before + 100, "reached goals are not lime"
     assert near(pixels, PATH_RED, 40).sum() > red_before + 50, "no path to the picked goal on the canvas"
 
 

@@ -14,16 +14,17 @@ DENSE_SAMPLES = 240  # configurations along the path, evenly spaced in C-space
 
 
 class PathPlayer:
-    """Adds a "Path position" slider and a Play button (in the caller's current GUI container)
-    and draws paths under ``node``; :meth:`show` takes a (K, dof) waypoint path."""
+    """Adds a position slider and a Play button (in the caller's current GUI container; labels
+    differ per panel, as browsers find inputs by label) and draws paths under ``node``;
+    :meth:`show` takes a (K, dof) waypoint path."""
 
-    def __init__(self, panel, node: str, label: str = "Play path"):
+    def __init__(self, panel, node: str, slider_label: str, button_label: str):
         gui = panel.server.gui
         self.panel, self.node = panel, node
-        self.position = gui.add_slider("Path position", min=0.0, max=1.0, step=0.001, initial_value=0.0,
+        self.position = gui.add_slider(slider_label, min=0.0, max=1.0, step=0.001, initial_value=0.0,
                                        disabled=True)
         self.position.on_update(self._on_position)
-        self.play_button = gui.add_button(label, icon="player-play", disabled=True)
+        self.play_button = gui.add_button(button_label, icon="player-play", disabled=True)
         self.play_button.on_click(self._on_play)
         self.dense = np.zeros((0, 0))
         self._line = None

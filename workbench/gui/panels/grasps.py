@@ -20,7 +20,7 @@ from workbench.gui.state import EditError
 from workbench.server.jobs import JobError
 
 MODES = ("connect-break", "connect-all")
-FATE_COLOURS = {"reached": (30, 170, 60), "dropped": (215, 40, 40), "not_reached": (240, 170, 0)}
+FATE_COLOURS = {"reached": (100, 220, 0), "dropped": (215, 40, 40), "not_reached": (240, 170, 0)}
 FATE_WORDS = {"reached": "reached", "dropped": "dropped", "not_reached": "not reached"}
 NO_GOALS = "(no goals)"
 
@@ -38,15 +38,15 @@ class GraspsPanel(Panel):
     def build(self) -> None:
         gui = self.server.gui
         self.summary = gui.add_markdown("")
-        self.goal = gui.add_dropdown("Goal", [NO_GOALS], initial_value=NO_GOALS)
+        self.goal = gui.add_dropdown("Grasp goal", [NO_GOALS], initial_value=NO_GOALS)
         self.goal.on_update(self._on_goal)
         self.add_button = gui.add_button("Add shown pose as goal", icon="plus")
         self.add_button.on_click(self._on_add)
         self.remove_button = gui.add_button("Remove goal", icon="trash", color="red")
         self.remove_button.on_click(self._on_remove)
-        self.mode = gui.add_dropdown("Mode", list(MODES), initial_value=MODES[0])
-        self.seed = gui.add_number("Seed", 0, step=1)
-        self.time_limit = gui.add_number("Time limit (s)", 20.0, step=1.0)
+        self.mode = gui.add_dropdown("RDTPRM mode", list(MODES), initial_value=MODES[0])
+        self.seed = gui.add_number("Grasp seed", 0, step=1)
+        self.time_limit = gui.add_number("Grasp time limit (s)", 20.0, step=1.0)
         self.run_button = gui.add_button("Run rdtprm", icon="player-play", color="green")
         self.run_button.on_click(self._on_run)
         self.cancel_button = gui.add_button("Cancel", icon="player-stop", color="red", disabled=True)
@@ -56,7 +56,7 @@ class GraspsPanel(Panel):
         self.add_status()
         self.fates_text = gui.add_markdown("")
         with gui.add_folder("Path to the chosen goal"):
-            self.player = PathPlayer(self, "/grasps/path", "Play path to goal")
+            self.player = PathPlayer(self, "/grasps/path", "Grasp path position", "Play grasp path")
         self.ghosts = Ghosts(self.server.scene, "/grasps/goals")
         self.fates: dict[int, dict] = {}
         self.job_id: str | None = None
@@ -103,7 +103,8 @@ class GraspsPanel(Panel):
         robot = self.workspace.world.robot
         colours = np.array([FATE_COLOURS[self.fates[i]["fate"]] if i in self.fates else GHOST_GREY
                             for i in range(len(goals))], dtype=np.uint8).reshape(-1, 3)
-        self.ghosts.show(robot, self.workspace.world.base_pose, goals, tool_link(robot), colours)
+        self.ghosts.show(robot, self.workspace.world.base_pose, goals, tool_link(robot), self.workspace.start,
+                         colours)
         labels = [goal_label(i, self.fates.get(i)) for i in range(len(goals))] or [NO_GOALS]
         chosen = self.goal.value if self.goal.value in labels else labels[0]
         self.goal.options = labels
@@ -248,4 +249,4 @@ class GraspsPanel(Panel):
             after = "" if goal["reached_after_s"] is None else f"{goal['reached_after_s']:.3f} s"
             rows.append(f"| {index} | {FATE_WORDS[goal['fate']]} | {goal['quality']:g} | {after} | {goal['reason']} |")
         head = " · ".join(f"{counts[fate]} {word}" for fate, word in FATE_WORDS.items())
-        return f"**Fates:** {head} (green reached, red dropped, amber not reached)\n\n" + "\n".join(rows)
+        return f"**Fates:** {head} (lime reached, red dropped, amber not reached)\n\n" + "\n".join(rows)

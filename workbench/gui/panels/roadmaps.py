@@ -41,7 +41,7 @@ class RoadmapsPanel(Panel):
     def build(self) -> None:
         gui = self.server.gui
         self.builder = gui.add_dropdown("Roadmap planner", list(BUILDERS), initial_value=BUILDERS[0])
-        self.samples = gui.add_number("Samples", 500, step=100, min=1)
+        self.samples = gui.add_number("Roadmap samples", 500, step=100, min=1)
         self.seed = gui.add_number("Roadmap seed", 0, step=1)
         self.time_limit = gui.add_number("Build time limit (s)", 120.0, step=10.0)
         self.build_button = gui.add_button("Build roadmap", icon="hammer", color="green")

@@ -83,7 +83,7 @@ class TasksPanel(Panel):
         self.add_status()
         self.table = gui.add_markdown("")
         with gui.add_folder("Task path"):
-            self.player = PathPlayer(self, "/tasks/path", "Play task path")
+            self.player = PathPlayer(self, "/tasks/path", "Task path position", "Play task path")
         self.ghosts = Ghosts(self.server.scene, "/tasks/ghosts")
         self.tasks: dict[str, dict] = {}
         self.job_id: str | None = None
@@ -154,7 +154,8 @@ class TasksPanel(Panel):
         configurations = np.array([task["start"], *task["via"], task["goal"]])
         colours = np.array([START_COLOUR] + [VIA_COLOUR] * len(task["via"]) + [GOAL_COLOUR], dtype=np.uint8)
         robot = self.workspace.world.robot
-        self.ghosts.show(robot, self.workspace.world.base_pose, configurations, tool_link(robot), colours)
+        self.ghosts.show(robot, self.workspace.world.base_pose, configurations, tool_link(robot), task["start"],
+                         colours)
 
     # ------------------------------------------------------------------ running
     def _on_run(self, event) -> None:
