@@ -32,7 +32,7 @@ def test_serve_exits_with_the_message_when_the_gui_port_is_taken(taken_port, tmp
         probe.bind(("127.0.0.1", 0))
         api_port = probe.getsockname()[1]
     done = subprocess.run([sys.executable, "-m", "workbench.cli", "serve", "--port", str(api_port), "--gui-port",
-                           str(taken_port), "--data-dir", str(tmp_path)], capture_output=True, text=True, timeout=60)
+                           str(taken_port), "--data-dir", str(tmp_path)], capture_output=True, text=True, timeout=60, check=False)
     assert done.returncode == 1
     assert f"the 3D workbench cannot listen on 127.0.0.1:{taken_port}" in done.stderr
 

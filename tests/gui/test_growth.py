@@ -53,7 +53,7 @@ def test_vertices_are_drawn_at_the_link_and_only_the_newest_chunk_is_sent_again(
     scene.sent.clear()
     drawing.flush()
     assert [name for name, _, _ in scene.sent] == ["/plan/graph/edges_1", "/plan/graph/vertices_1"]
-    name, points, colours = scene.sent[0]
+    _, points, colours = scene.sent[0]
     assert points.shape == (3, 2, 3)  # edges 4..6 of the second chunk
     vertices = np.concatenate([np.asarray(batch(3, 4, 1, [], kr16.dof, 1)["vertices"]),
                                np.asarray(batch(7, 1, 1, [], kr16.dof, 2)["vertices"])])

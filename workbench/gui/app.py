@@ -46,7 +46,7 @@ class WorkbenchGui:
         self.workspace: Workspace | None = None
         self.panels: list[Panel] = []
 
-    def start(self) -> "WorkbenchGui":
+    def start(self) -> WorkbenchGui:
         taken = port_taken_message(self.host, self.port)
         if taken:
             raise GuiPortError(taken)

@@ -200,12 +200,12 @@ def throughput(bench: Bench, browser, rounds: int, seeds: list[int]) -> dict:
 
     for _ in range(rounds):
         for seed in seeds:
-            record("headless", lambda: bench.headless(seed))
+            record("headless", lambda seed=seed: bench.headless(seed))
         page = browser.new_page(viewport=dict(VIEWPORT))
         page.goto(bench.url)
         page.get_by_role("tab", name="Plan").wait_for(timeout=60_000)
         for seed in seeds:
-            record("watched", lambda: bench.watched(page, seed))
+            record("watched", lambda seed=seed, page=page: bench.watched(page, seed))
         page.close()
     headless, watched = statistics.median(rates["headless"]), statistics.median(rates["watched"])
     cpu_headless, cpu_watched = statistics.median(per_worker_cpu["headless"]), statistics.median(per_worker_cpu["watched"])

@@ -16,6 +16,7 @@ import numpy as np
 
 from workbench.model.robot import Robot
 
+
 def client_backlog(server) -> int:
     """Messages the slowest browser has not taken from the server yet (viser's broadcast
     buffer and its per-connection cursors); 0 without browsers."""

@@ -21,7 +21,7 @@ def add_shape(scene, name: str, kind: str, *, size=None, radius: float = 0.0, le
               pose: np.ndarray | None = None, wireframe: bool = False):
     """One scene node for a primitive; cylinders and capsules lie along local z as in URDF."""
     wxyz, position = wxyz_position(np.eye(4) if pose is None else pose)
-    common = dict(wxyz=wxyz, position=position, opacity=opacity, wireframe=wireframe)
+    common = {"wxyz": wxyz, "position": position, "opacity": opacity, "wireframe": wireframe}
     if kind == "box":
         return scene.add_box(name, color=colour, dimensions=tuple(float(s) for s in size), **common)
     if kind == "sphere":

@@ -12,15 +12,15 @@ from __future__ import annotations
 
 import collections
 import threading
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
 from workbench.gui.contacts import ContactFinder, Contacts
 from workbench.scenes.schema import Scene, SceneError
 from workbench.scenes.world import World, build_world, obstacle_from_spec
-from workbench.server.store import ConflictError
 from workbench.server.engine import Engine
+from workbench.server.store import ConflictError
 
 
 def _shape_of(spec) -> str:

@@ -18,7 +18,7 @@ ANALYSES = ("free_ratio", "diagonal", "connectivity")
 
 def _figure(title: str) -> go.Figure:
     figure = go.Figure()
-    figure.update_layout(title=title, margin=dict(l=40, r=10, t=40, b=40), height=320, showlegend=False)
+    figure.update_layout(title=title, margin={"l": 40, "r": 10, "t": 40, "b": 40}, height=320, showlegend=False)
     return figure
 
 

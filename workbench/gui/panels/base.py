@@ -23,7 +23,7 @@ class Panel:
     title = ""
     icon: str | None = None
 
-    def __init__(self, gui: "WorkbenchGui", tab):
+    def __init__(self, gui: WorkbenchGui, tab):
         self.gui = gui
         self.workspace = gui.workspace
         self.engine = gui.engine
