@@ -20,7 +20,7 @@ import numpy as np
 from workbench.collision.checker import CollisionChecker
 from workbench.planning.local_planner import LocalPlanner
 from workbench.planning.planners import TREE_PLANNERS, GrowthObserver, make_planner
-from workbench.planning.shortcut import ShortcutOptions, shortcut_path
+from workbench.planning.shortcut import CheckedSegments, ShortcutOptions, shortcut_path
 from workbench.planning.problem import PlanResult, Problem, Status, Termination, path_length
 from workbench.planning.space import ConfigurationSpace
 
@@ -47,8 +47,9 @@ def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem
     whose roadmap should be reused) validates start and goals (``INVALID_START`` /
     ``INVALID_GOAL``) and plans until it succeeds or ``time_limit``, ``cancel`` or
     ``termination`` stops it. A found path is shortcut within what is left of the time limit
-    and then re-validated, densified at the resolution, before ``SUCCESS`` is reported; so
-    are the paths to the other reached goals of a goal-set planner (``details["goals"]``,
+    and then re-validated, densified at the resolution, before ``SUCCESS`` is reported (the
+    segments the shortcut step itself found free, at the same resolution with the same checker,
+    are the same points and are not checked twice); so are the paths to the other reached goals of a goal-set planner (``details["goals"]``,
     not shortcut).
     ``collision_checks`` counts every configuration checked during the call.
 
@@ -77,11 +78,12 @@ def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem
         local_planner = LocalPlanner(space, checker)
         raw_length = result.path_length
         path = result.path
+        checked = CheckedSegments()
         if shortcut:
             remaining = None if time_limit is None else max(0.0, time_limit - (time.perf_counter() - started))
             path = shortcut_path(path, local_planner, make_termination(remaining, cancel),
-                                 np.random.default_rng(problem.seed), shortcut_options)
-        if not _path_is_valid(problem, local_planner, path):
+                                 np.random.default_rng(problem.seed), shortcut_options, checked)
+        if not _path_is_valid(problem, local_planner, path, checked):
             if path is not result.path and _path_is_valid(problem, local_planner, result.path):
                 path = result.path
                 result.details["shortcut_rejected"] = True
@@ -102,10 +104,20 @@ def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem
     return result
 
 
-def _path_is_valid(problem: Problem, local_planner: LocalPlanner, path: np.ndarray) -> bool:
-    """Starts at the start, ends at a goal, collision-free at the resolution."""
+def _path_is_valid(problem: Problem, local_planner: LocalPlanner, path: np.ndarray,
+                   checked: CheckedSegments | None = None) -> bool:
+    """Starts at the start, ends at a goal, collision-free at the resolution: every point of
+    the densified path is checked, in one batch, except the points of segments in ``checked``
+    (found free by this local planner already)."""
     if len(path) == 0:
         return False
+    path = np.atleast_2d(np.asarray(path, dtype=float))
     starts_at_start = bool(np.all(np.abs(path[0] - problem.start) <= 1e-9))
     reaches_goal = bool(np.any(np.all(np.abs(problem.goals - path[-1]) <= 1e-9, axis=1)))
-    return starts_at_start and reaches_goal and local_planner.path_is_valid(path)
+    if not (starts_at_start and reaches_goal):
+        return False
+    if checked is None:
+        return local_planner.path_is_valid(path)
+    space = local_planner.space
+    pieces = [path[:1]] + [space.line(a, b) for a, b in zip(path[:-1], path[1:]) if (a, b) not in checked]
+    return local_planner.checker.first_invalid(np.concatenate(pieces)) < 0
