@@ -2,6 +2,8 @@
 deterministic with a seed; the segments it records as checked are the ones it found free; the
 solve re-validation that skips them agrees with a full re-validation."""
 
+from itertools import pairwise
+
 import numpy as np
 import pytest
 
@@ -67,7 +69,7 @@ def test_checked_segments_are_free_lines_and_skipping_them_agrees(boxes, raw_pat
         short = shortcut_path(raw, boxes.local_planner, Termination.never(), np.random.default_rng(1),
                               ShortcutOptions(max_attempts=60), checked)
         assert checked.keys
-        segments = list(zip(short[:-1], short[1:]))
+        segments = list(pairwise(short))
         for a, b in segments:
             if (a, b) in checked:
                 assert boxes.reference.is_valid_batch(boxes.space.line(a, b)).all()

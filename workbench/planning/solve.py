@@ -14,14 +14,15 @@ from __future__ import annotations
 import dataclasses
 import threading
 import time
+from itertools import pairwise
 
 import numpy as np
 
 from workbench.collision.checker import CollisionChecker
 from workbench.planning.local_planner import LocalPlanner
 from workbench.planning.planners import TREE_PLANNERS, GrowthObserver, make_planner
-from workbench.planning.shortcut import CheckedSegments, ShortcutOptions, shortcut_path
 from workbench.planning.problem import PlanResult, Problem, Status, Termination, path_length
+from workbench.planning.shortcut import CheckedSegments, ShortcutOptions, shortcut_path
 from workbench.planning.space import ConfigurationSpace
 
 
@@ -119,5 +120,5 @@ def _path_is_valid(problem: Problem, local_planner: LocalPlanner, path: np.ndarr
     if checked is None:
         return local_planner.path_is_valid(path)
     space = local_planner.space
-    pieces = [path[:1]] + [space.line(a, b) for a, b in zip(path[:-1], path[1:]) if (a, b) not in checked]
+    pieces = [path[:1]] + [space.line(a, b) for a, b in pairwise(path) if (a, b) not in checked]
     return local_planner.checker.first_invalid(np.concatenate(pieces)) < 0

@@ -244,19 +244,11 @@ def _add_object(imported: ImportedScene, item: dict, frame_poses: dict[str, np.n
         if item.get("pose") is not None else np.eye(4)
     frame_pose = frame_poses[frame]
     parts = []
-    primitives = _sequence(item.get("primitives"), f"object {obj_id!r} primitives")
-    primitive_poses = _sequence(item.get("primitive_poses"), f"object {obj_id!r} primitive_poses")
-    if len(primitive_poses) != len(primitives):
-        raise SceneError(f"object {obj_id!r}: {len(primitives)} primitives but {len(primitive_poses)} primitive_poses")
-    for index, (primitive, pose) in enumerate(zip(primitives, primitive_poses)):
+    for index, (primitive, pose) in enumerate(_with_poses(item, obj_id, "primitives", "primitive_poses")):
         where = f"object {obj_id!r} primitive {index}"
         parts.append((_primitive(_mapping(primitive, where), where),
                       frame_pose @ object_pose @ _pose(pose, f"{where} pose", imported.warnings)))
-    meshes = _sequence(item.get("meshes"), f"object {obj_id!r} meshes")
-    mesh_poses = _sequence(item.get("mesh_poses"), f"object {obj_id!r} mesh_poses")
-    if len(mesh_poses) != len(meshes):
-        raise SceneError(f"object {obj_id!r}: {len(meshes)} meshes but {len(mesh_poses)} mesh_poses")
-    for index, (mesh, pose) in enumerate(zip(meshes, mesh_poses)):
+    for index, (mesh, pose) in enumerate(_with_poses(item, obj_id, "meshes", "mesh_poses")):
         where = f"object {obj_id!r} mesh {index}"
         mesh = _mapping(mesh, where)
         vertices = np.array([[_number(v.get(k), f"{where} vertex") for k in "xyz"]
@@ -272,6 +264,15 @@ def _add_object(imported: ImportedScene, item: dict, frame_poses: dict[str, np.n
     if not parts and not item.get("planes"):
         imported.warnings.append(f"object {obj_id!r}: no primitives or meshes; nothing imported")
     _add_parts(imported, obj_id, parts, mesh_prefix)
+
+
+def _with_poses(item: dict, obj_id: str, parts_key: str, poses_key: str) -> list[tuple[Any, Any]]:
+    """An object's parts (``primitives`` or ``meshes``) with their poses, which must pair up."""
+    parts = _sequence(item.get(parts_key), f"object {obj_id!r} {parts_key}")
+    poses = _sequence(item.get(poses_key), f"object {obj_id!r} {poses_key}")
+    if len(poses) != len(parts):
+        raise SceneError(f"object {obj_id!r}: {len(parts)} {parts_key} but {len(poses)} {poses_key}")
+    return list(zip(parts, poses))
 
 
 def _fixed_frames(message: dict, warnings: list[str]) -> dict[str, np.ndarray]:
@@ -369,7 +370,7 @@ def _pose(message: Any, where: str, warnings: list[str]) -> np.ndarray:
     return pose
 
 
-def _text_pose(reader: "_Lines", obj_id: str) -> np.ndarray:
+def _text_pose(reader: _Lines, obj_id: str) -> np.ndarray:
     pose = np.eye(4)
     pose[:3, 3] = reader.numbers(3, f"object {obj_id!r}: position")
     quaternion = np.array(reader.numbers(4, f"object {obj_id!r}: orientation (x y z w)"))
