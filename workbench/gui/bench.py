@@ -311,7 +311,8 @@ def main(argv: list[str] | None = None) -> int:
             if "click_latency" in parts:
                 report["click_latency"] = click_latency(bench, browser, 20, 60.0)
         finally:
-            bench.close()
+            with contextlib.redirect_stdout(sys.stderr):
+                bench.close()
             browser.close()
     if args.json:
         json.dump(report, sys.stdout, indent=2)
