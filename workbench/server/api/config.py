@@ -6,9 +6,10 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from pydantic import Field
+from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from workbench.server.access import is_loopback
 from workbench.server.engine import DEFAULT_SCENE
 from workbench.server.limits import Limits
 from workbench.server.store import DEFAULT_DATA_DIR
@@ -29,8 +30,17 @@ class Settings(BaseSettings):
     max_queued_jobs: int = Field(100, ge=0, description="waiting jobs before submissions are refused")
     limits: Limits = Field(default_factory=Limits)
     default_scene: str = Field(DEFAULT_SCENE, description="scene of jobs that name none; the GUI's first scene")
-    gui_host: str = "127.0.0.1"
+    gui_host: str = Field("127.0.0.1", description="where the 3D GUI listens: loopback only, since the GUI has no "
+                          "access control of its own (reach it from elsewhere through an SSH tunnel)")
     gui_port: int = Field(8080, ge=1, le=65535, description="where the 3D GUI (viser) listens")
     warmup: bool = Field(True, description="workers plan the default scene once at start (loads compiled code)")
+    @field_validator("gui_host")
+    @classmethod
+    def _gui_on_loopback(cls, host: str) -> str:
+        if not is_loopback(host):
+            raise ValueError(f"the 3D workbench serves only loopback addresses, not {host!r}: it has no access "
+                             "control; forward its port through an SSH tunnel to use it from another machine")
+        return host
+
     worker_niceness: int = Field(19, ge=0, le=19, description="workers run at the lowest priority: planning takes "
                                  "the CPU time the API and GUI leave, so they stay responsive under load")
