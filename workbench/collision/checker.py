@@ -24,13 +24,17 @@ from workbench.collision import kernels as gk
 from workbench.collision.acm import DEFAULT_MARGIN, allowed_collisions, rigid_bodies
 from workbench.collision.layers import ObstacleLayers, RobotView, VoxelLayer
 from workbench.collision.obstacles import Obstacle, checked_pose
-from workbench.collision.robot_layout import kinematics_arrays, reach_spheres, robot_primitives, self_pair_arrays
+from workbench.collision.robot_layout import (kinematics_arrays, pair_joint_masks, prim_clusters, reach_spheres,
+                                             robot_primitives, self_pair_arrays)
 from workbench.collision.shapes import kernel_arrays
 from workbench.model.robot import Robot
 from workbench.model.shapes import Shape
 
 __all__ = ["CheckCounter", "CollisionChecker", "Obstacle", "fcl_geometry", "transform"]
 _VOXEL_ROWS = 64   # first guess of undecided voxel pairs per exact check
+# Self pairs beyond which clusters of links pay for their spheres (a humanoid: ~850 pairs; a
+# 6-DoF arm: ~20, slower with clusters)
+_CLUSTERED_PAIRS = 200
 
 
 def fcl_geometry(shape: Shape, padding: float = 0.0):
@@ -118,7 +122,10 @@ class CollisionChecker:
         of_shape = [np.flatnonzero(self._prims.shape_of == i) for i in range(len(robot.shapes))]
         self._self_pairs = np.array([(pa, pb) for i, j in pairs for pa in of_shape[i] for pb in of_shape[j]
                                      if self._useful_self_pair(pa, pb)], dtype=np.int64).reshape(-1, 2)
-        self._self_arrays = self_pair_arrays(self._self_pairs, self._shape_arrays[5], self.margin)
+        self._self_arrays = self_pair_arrays(self._self_pairs, self._shape_arrays[5], self.margin,
+                                             pair_joint_masks(robot, self._prims.link_of, self._self_pairs),
+                                             prim_clusters(robot, self._prims, self._shape_arrays[5])
+                                             if len(self._self_pairs) > _CLUSTERED_PAIRS else None)
         self._layers = ObstacleLayers(self._robot_view(), self.padding)
         self._fcl_obstacles: dict[str, list] = {}
         self._fcl_flat: list = []

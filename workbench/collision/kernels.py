@@ -556,9 +556,12 @@ def classify_configuration(link_T, centres, prim_T, posed,
                            prim_link, prim_local, kind, param, inner_kind, inner, exact, radius,
                            okind, oparam, oinner_kind, oinner, oexact, obstacle_T,
                            world_prim, world_start, pair_obstacle, pair_sphere,
-                           self_pairs, self_reach2, margin, record, points):
+                           self_pairs, self_reach2, group_start, group_free, margin, record, points):
     """Classify one configuration whose link poses are in ``link_T`` (centres already posed).
 
+    Self pairs come in groups (rows ``group_start[g]`` to ``group_start[g + 1]``); a group with
+    ``group_free[g]`` set is known free and skipped. On return ``group_free[g]`` says whether
+    every pair of group g is proven free in this configuration.
     With a non-empty ``record`` (int array), undecided pairs are written there as rows
     (kind, i, j): kind 0 = robot primitive i vs obstacle j, 1 = robot primitives i and j; the
     search then does not stop at the first hit. Returns (FREE | HIT | UNDECIDED, rows).
@@ -566,15 +569,21 @@ def classify_configuration(link_T, centres, prim_T, posed,
     recording = record.shape[0] > 0
     status = FREE
     rows = 0
-    for s in range(self_pairs.shape[0]):
-        a, b = self_pairs[s, 0], self_pairs[s, 1]
-        if not _close(centres, a, centres[0, b], centres[1, b], centres[2, b], self_reach2[s]):
+    for g in range(group_free.shape[0]):
+        if group_free[g]:
             continue
-        result = _self_pair(a, b, prim_link, prim_local, link_T, prim_T, posed, kind, param, inner_kind, inner,
-                            exact, margin, points)
-        if result == HIT and not recording:
-            return HIT, rows
-        status, rows = _tally(result, status, record, rows, 1, a, b)
+        free = True
+        for s in range(group_start[g], group_start[g + 1]):
+            a, b = self_pairs[s, 0], self_pairs[s, 1]
+            if not _close(centres, a, centres[0, b], centres[1, b], centres[2, b], self_reach2[s]):
+                continue
+            result = _self_pair(a, b, prim_link, prim_local, link_T, prim_T, posed, kind, param, inner_kind, inner,
+                                exact, margin, points)
+            if result == HIT and not recording:
+                return HIT, rows
+            free = free and result == FREE
+            status, rows = _tally(result, status, record, rows, 1, a, b)
+        group_free[g] = free
     for g in range(world_prim.shape[0]):
         a = world_prim[g]
         x, y, z = centres[0, a], centres[1, a], centres[2, a]
@@ -709,6 +718,52 @@ def _finite_row(Q, n):
     return True
 
 
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _keep_unmoved_groups(Q, n, group_mask, group_free):
+    """Keep the "proven free" flag of the self-pair groups whose joints have the same values in
+    configuration n as in n - 1 (their pairs' relative poses are then the same); clear the
+    others. Joint j is bit min(j, 62) of a group's mask."""
+    moved = np.int64(0)
+    for j in range(Q.shape[1]):
+        if Q[n, j] != Q[n - 1, j]:
+            moved |= np.int64(1) << min(j, 62)
+    for g in range(group_mask.shape[0]):
+        if group_mask[g] & moved:
+            group_free[g] = False
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _prove_separated_groups(centres, radius, cluster_start, cluster_prims, group_cluster, group_free, margin, spheres):
+    """Mark free the self-pair groups whose two clusters' bounding spheres are apart by more
+    than ``margin``: then so is every primitive pair between them. A cluster's sphere is
+    centred at the mean of its primitives' centres, with the radius reaching the farthest of
+    their bounding spheres (grown by 1 nm against rounding). One cluster proves nothing."""
+    if cluster_start.shape[0] <= 2:
+        return
+    for c in range(cluster_start.shape[0] - 1):
+        first, stop = cluster_start[c], cluster_start[c + 1]
+        x, y, z = 0.0, 0.0, 0.0
+        for i in range(first, stop):
+            p = cluster_prims[i]
+            x, y, z = x + centres[0, p], y + centres[1, p], z + centres[2, p]
+        count = stop - first
+        x, y, z = x / count, y / count, z / count
+        reach = 0.0
+        for i in range(first, stop):
+            p = cluster_prims[i]
+            dx, dy, dz = centres[0, p] - x, centres[1, p] - y, centres[2, p] - z
+            reach = max(reach, math.sqrt(dx * dx + dy * dy + dz * dz) + radius[p])
+        spheres[0, c], spheres[1, c], spheres[2, c], spheres[3, c] = x, y, z, reach + 1e-9
+    for g in range(group_cluster.shape[0]):
+        a, b = group_cluster[g, 0], group_cluster[g, 1]
+        if group_free[g] or a == b:
+            continue
+        dx, dy, dz = spheres[0, a] - spheres[0, b], spheres[1, a] - spheres[1, b], spheres[2, a] - spheres[2, b]
+        reach = spheres[3, a] + spheres[3, b] + margin
+        if dx * dx + dy * dy + dz * dz > reach * reach:
+            group_free[g] = True
+
 @numba.njit(cache=True, boundscheck=False, error_model="numpy")
 def classify_batch(Q, kinematics, robot, obstacles, world, self_pairs, voxels, margin, stop_at_first, out):
     """Classify configurations in order into ``out``; returns how many were evaluated.
@@ -722,23 +777,31 @@ def classify_batch(Q, kinematics, robot, obstacles, world, self_pairs, voxels, m
     prim_link, prim_local, kind, param, inner_kind, inner, exact, radius, points = robot
     okind, oparam, oinner_kind, oinner, oexact, oradius, obstacle_T = obstacles
     world_prim, world_start, pair_obstacle, pair_sphere = world
-    self_index, self_reach2 = self_pairs
+    self_index, self_reach2, group_start, group_mask, group_cluster, cluster_start, cluster_prims = self_pairs
     n_prims = prim_link.shape[0]
+    spheres = np.empty((4, cluster_start.shape[0] - 1))
     link_T = np.empty((parent.shape[0], 4, 4))
     prim_T = np.empty((n_prims, 4, 4))
     centres = np.empty((3, n_prims))
     posed = np.zeros(n_prims, dtype=np.bool_)
     no_record = np.empty((0, 3), dtype=np.int64)
+    group_free = np.zeros(group_mask.shape[0], dtype=np.bool_)
     for n in range(Q.shape[0]):
         if not _finite_row(Q, n):
             out[n] = HIT
+            group_free[:] = False
         else:
+            if n > 0:
+                _keep_unmoved_groups(Q, n, group_mask, group_free)
             fk_links_into(Q, n, base, parent, origin, axis, joint_type, source, multiplier, offset, link_T)
             _pose_centres(prim_link, prim_local, link_T, centres, posed)
+            _prove_separated_groups(centres, radius, cluster_start, cluster_prims, group_cluster, group_free, margin,
+                                    spheres)
             out[n], _ = classify_configuration(
                 link_T, centres, prim_T, posed, prim_link, prim_local, kind, param, inner_kind, inner, exact, radius,
                 okind, oparam, oinner_kind, oinner, oexact, obstacle_T,
-                world_prim, world_start, pair_obstacle, pair_sphere, self_index, self_reach2, margin, no_record, points)
+                world_prim, world_start, pair_obstacle, pair_sphere, self_index, self_reach2, group_start, group_free,
+                margin, no_record, points)
             if voxels is not None and out[n] != HIT:
                 states, coarse, geometry, unknown_prims, voxel_prims = voxels
                 vkind, vparam, vexact, voxel_T = _voxel_box(geometry)
@@ -760,12 +823,14 @@ def undecided_pairs(q, kinematics, robot, obstacles, world, self_pairs, voxels, 
     prim_link, prim_local, kind, param, inner_kind, inner, exact, radius, points = robot
     okind, oparam, oinner_kind, oinner, oexact, oradius, obstacle_T = obstacles
     world_prim, world_start, pair_obstacle, pair_sphere = world
-    self_index, self_reach2 = self_pairs
+    self_index, self_reach2, group_start, group_mask, group_cluster, cluster_start, cluster_prims = self_pairs
     n_prims = prim_link.shape[0]
+    spheres = np.empty((4, cluster_start.shape[0] - 1))
     link_T = np.empty((parent.shape[0], 4, 4))
     prim_T = np.empty((n_prims, 4, 4))
     centres = np.empty((3, n_prims))
     posed = np.zeros(n_prims, dtype=np.bool_)
+    group_free = np.zeros(group_mask.shape[0], dtype=np.bool_)
     Q = q.reshape(1, -1)
     if not _finite_row(Q, 0):
         return HIT, np.empty((0, 3), dtype=np.int64), 0
@@ -775,7 +840,8 @@ def undecided_pairs(q, kinematics, robot, obstacles, world, self_pairs, voxels, 
     status, rows = classify_configuration(
         link_T, centres, prim_T, posed, prim_link, prim_local, kind, param, inner_kind, inner, exact, radius,
         okind, oparam, oinner_kind, oinner, oexact, obstacle_T,
-        world_prim, world_start, pair_obstacle, pair_sphere, self_index, self_reach2, margin, record, points)
+        world_prim, world_start, pair_obstacle, pair_sphere, self_index, self_reach2, group_start, group_free,
+        margin, record, points)
     voxel_rows = 0
     voxel_record = np.empty((max(voxel_capacity, 1), 3), dtype=np.int64)
     if voxels is not None and status != HIT:
@@ -799,7 +865,7 @@ def self_pair_contacts(Q, kinematics, robot, self_pairs, margin, counts):
     (``counts[s, 1]``)."""
     base, parent, origin, axis, joint_type, source, multiplier, offset = kinematics
     prim_link, prim_local, kind, param, inner_kind, inner, exact, radius, points = robot
-    self_index, self_reach2 = self_pairs
+    self_index, self_reach2 = self_pairs[0], self_pairs[1]
     n_prims = prim_link.shape[0]
     link_T = np.empty((parent.shape[0], 4, 4))
     prim_T = np.empty((n_prims, 4, 4))

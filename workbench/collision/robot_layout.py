@@ -114,10 +114,84 @@ def _cover(shape: Shape) -> MeshCover:
     return _cover_of(vertices.tobytes(), faces.tobytes(), vertices.shape)
 
 
-def self_pair_arrays(pairs: np.ndarray, radius: np.ndarray, margin: float) -> tuple:
-    """(pairs, squared reach) of the self pairs, the layout of the kernels' sphere pass."""
-    pairs = np.ascontiguousarray(pairs, dtype=np.int64)
-    return pairs, (radius[pairs[:, 0]] + radius[pairs[:, 1]] + margin) ** 2
+def self_pair_arrays(pairs: np.ndarray, radius: np.ndarray, margin: float, joint_masks: np.ndarray | None = None,
+                     prim_cluster: np.ndarray | None = None) -> tuple:
+    """The layout of the kernels' self pass: (pairs, squared reach, group starts, group joint
+    masks, group clusters, cluster starts, cluster primitives).
+
+    Pairs are grouped by the two clusters (:func:`prim_clusters`) their primitives belong to; a
+    group whose clusters' spheres are apart is proven free at once, and a batch carries a
+    group's proof over to the next configuration when none of the joints in its mask (see
+    :func:`pair_joint_masks`) moved. Without masks any motion clears a proof; without clusters
+    there is one cluster, which proves nothing."""
+    pairs = np.ascontiguousarray(pairs, dtype=np.int64).reshape(-1, 2)
+    prim_cluster = np.zeros(len(radius), dtype=np.int64) if prim_cluster is None else np.asarray(prim_cluster)
+    masks = np.full(len(pairs), -1, dtype=np.int64) if joint_masks is None else np.asarray(joint_masks, dtype=np.int64)
+    first = np.minimum(prim_cluster[pairs[:, 0]], prim_cluster[pairs[:, 1]])
+    second = np.maximum(prim_cluster[pairs[:, 0]], prim_cluster[pairs[:, 1]])
+    order = np.lexsort((second, first))
+    pairs, masks, first, second = np.ascontiguousarray(pairs[order]), masks[order], first[order], second[order]
+    new_group = np.r_[True, (first[1:] != first[:-1]) | (second[1:] != second[:-1])] if len(pairs) else np.zeros(0, bool)
+    starts = np.flatnonzero(new_group)
+    group_start = np.append(starts, len(pairs)).astype(np.int64)
+    group_mask = np.bitwise_or.reduceat(masks, starts) if len(pairs) else np.zeros(0, dtype=np.int64)
+    group_cluster = np.ascontiguousarray(np.stack([first[starts], second[starts]], axis=1), dtype=np.int64)
+    cluster_prims = np.argsort(prim_cluster, kind="stable").astype(np.int64)
+    cluster_start = np.searchsorted(prim_cluster[cluster_prims], np.arange(prim_cluster.max(initial=0) + 2)).astype(np.int64)
+    return (pairs, (radius[pairs[:, 0]] + radius[pairs[:, 1]] + margin) ** 2, group_start,
+            np.ascontiguousarray(group_mask, dtype=np.int64), group_cluster, cluster_start, cluster_prims)
+
+
+def prim_clusters(robot: Robot, prims: RobotPrimitives, radius: np.ndarray, limit: float = 0.25) -> np.ndarray:
+    """Cluster of each primitive: the largest subtree of links above it whose primitives' spheres
+    fit, in the home configuration, in a sphere of radius ``limit`` (a hand with its fingers);
+    a link whose own subtree is larger is a cluster of its own. The kernels bound each cluster
+    per configuration, so the choice affects only speed."""
+    k = robot.kinematics
+    link_T = robot.fk(robot.home()[None, :], np.eye(4))[0]
+    centres = np.einsum("nij,nj->ni", link_T[prims.link_of], prims.local[:, :, 3])[:, :3]
+    below: list[list[int]] = [[] for _ in robot.links]
+    for p, link in enumerate(prims.link_of):
+        below[int(link)].append(p)
+    for link in range(len(robot.links) - 1, 0, -1):
+        below[int(k.parent[link])] += below[link]
+
+    def fits(link: int) -> bool:
+        members = below[link]
+        if not members:
+            return True
+        centre = centres[members].mean(axis=0)
+        return float(np.max(np.linalg.norm(centres[members] - centre, axis=1) + radius[members])) <= limit
+
+    root = list(range(len(robot.links)))
+    for link in range(1, len(robot.links)):
+        up = int(k.parent[link])
+        if fits(link) and fits(up) and below[up]:
+            root[link] = root[up]
+    _, cluster = np.unique([root[int(link)] for link in prims.link_of], return_inverse=True)
+    return cluster.astype(np.int64)
+
+
+def pair_joint_masks(robot: Robot, link_of: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+    """Per self pair of primitives, the joints that can change its relative pose: those of the
+    links strictly below the two links' common ancestor, each as bit min(joint, 62)."""
+    k = robot.kinematics
+
+    def chain(link: int) -> list[int]:
+        links = [link]
+        while k.parent[links[-1]] >= 0:
+            links.append(int(k.parent[links[-1]]))
+        return links
+
+    def bits(links: list[int]) -> int:
+        return sum({1 << min(int(k.source[i]), 62) for i in links if k.joint_type[i] != FIXED and k.source[i] >= 0})
+
+    masks = []
+    for a, b in np.asarray(pairs, dtype=np.int64).reshape(-1, 2):
+        up_a, up_b = chain(int(link_of[a])), chain(int(link_of[b]))
+        common = set(up_a) & set(up_b)
+        masks.append(bits([i for i in up_a if i not in common]) | bits([i for i in up_b if i not in common]))
+    return np.array(masks, dtype=np.int64)
 
 
 def shape_poses(robot: Robot, q: np.ndarray, base_pose: np.ndarray) -> list[np.ndarray]:
