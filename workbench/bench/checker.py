@@ -1,9 +1,9 @@
 """Collision-checker benchmark: the compiled filters plus python-fcl against plain python-fcl.
 
-Three scenes, each 30 randomly sized and oriented boxes in a 2 x 2 x 2 m cell (deterministic
+Four scenes, each 30 randomly sized and oriented boxes in a 2 x 2 x 2 m cell (deterministic
 from the seed, kept clear of the robot's base column): the KR16 and the 7-DoF LWR-like arm
-(primitives), and the Panda with its triangle-mesh links (mesh covers, see
-workbench.collision.mesh_cover).
+(primitives), the Panda with its triangle-mesh links (mesh covers, see
+workbench.collision.mesh_cover), and the 43-DoF Justin-like humanoid (about 850 self pairs).
 For each it measures, as medians over repeats,
 
 * single checks/s: ``CollisionChecker.is_valid`` in a Python loop,
@@ -32,7 +32,8 @@ from workbench.model.robot import Robot
 
 CELL_LOW, CELL_HIGH = np.array([-1.0, -1.0, 0.0]), np.array([1.0, 1.0, 2.0])
 # (robot, radius and height of the base column kept free of obstacles, metres)
-SCENES = {"kr16": ("kr16", 0.45, 1.0), "lwr": ("lwr", 0.25, 0.8), "panda": ("panda", 0.3, 0.7)}
+SCENES = {"kr16": ("kr16", 0.45, 1.0), "lwr": ("lwr", 0.25, 0.8), "panda": ("panda", 0.3, 0.7),
+          "justin": ("justin", 0.5, 1.0)}
 OBSTACLES = 30
 BISECTION_STEPS = 30
 BOUNDARY_OFFSET = 1e-5  # joint units: near-contact samples sit ~10 µm off the boundary

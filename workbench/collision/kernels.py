@@ -498,7 +498,9 @@ def _ensure_pose(p, prim_link, prim_local, link_T, prim_T, posed):
 # the obstacles pair_obstacle[world_start[g]:world_start[g + 1]]; column w of pair_sphere
 # holds obstacle w's centre and the squared reach (radius sum + margin)^2, so the sphere pass
 # is one contiguous loop that counts close obstacles (integer counting vectorises) before any
-# of them is looked at. Self pairs: rows (a, b) of self_pairs, squared reach in self_reach2.
+# of them is looked at. Self pairs: rows (a, b) of self_pairs, squared reach in self_reach2,
+# in groups (see workbench.collision.robot_layout.self_pair_arrays) that a cluster sphere test or
+# an unchanged joint mask proves free as a whole.
 # (Python 3.11 passes calls of more than 30 arguments as *args, which numba cannot inline:
 # hence the stacked arrays.)
 
