@@ -10,6 +10,7 @@ import time
 import httpx
 import numpy as np
 import pytest
+
 from tests.gui.conftest import LiveServer
 from tests.gui.test_workbench_browser import PATH_RED, WAIT_MS, canvas_pixels, choose, near, open_gui, tab, wait_text
 

@@ -59,7 +59,7 @@ class PathPlayer:
     def _show_at(self, fraction: float) -> None:
         dense = self.dense
         if len(dense):
-            self.panel.workspace.set_pose(dense[int(round(fraction * (len(dense) - 1)))])
+            self.panel.workspace.set_pose(dense[round(fraction * (len(dense) - 1))])
 
     def _on_position(self, event) -> None:
         if event.client is not None:

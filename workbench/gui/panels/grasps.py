@@ -5,19 +5,14 @@ job's result, and the path to a reached goal played back."""
 
 from __future__ import annotations
 
-import threading
-
 import numpy as np
 
 from workbench.gui.ghosts import GHOST_GREY, Ghosts
-from workbench.gui.growth import GrowthDrawing, client_backlog
-from workbench.gui.jobs import JobFollower
 from workbench.gui.panels.base import Panel
-from workbench.gui.panels.planning import MAX_BACKLOG
+from workbench.gui.plan_runs import PlanRun
 from workbench.gui.playback import PathPlayer
 from workbench.gui.robot_view import tool_link
 from workbench.gui.state import EditError
-from workbench.server.jobs import JobError
 
 MODES = ("connect-break", "connect-all")
 FATE_COLOURS = {"reached": (100, 220, 0), "dropped": (215, 40, 40), "not_reached": (240, 170, 0)}
@@ -49,9 +44,8 @@ class GraspsPanel(Panel):
         self.time_limit = gui.add_number("Grasp time limit (s)", 20.0, step=1.0)
         self.run_button = gui.add_button("Run rdtprm", icon="player-play", color="green")
         self.run_button.on_click(self._on_run)
-        self.cancel_button = gui.add_button("Cancel", icon="player-stop", color="red", disabled=True)
-        self.cancel_button.on_click(self._on_cancel)
-        self.progress = gui.add_progress_bar(0.0, animated=False)
+        cancel_button = gui.add_button("Cancel", icon="player-stop", color="red", disabled=True)
+        progress = gui.add_progress_bar(0.0, animated=False)
         self.counters = gui.add_markdown("")
         self.add_status()
         self.fates_text = gui.add_markdown("")
@@ -59,18 +53,15 @@ class GraspsPanel(Panel):
             self.player = PathPlayer(self, "/grasps/path", "Grasp path position", "Play grasp path")
         self.ghosts = Ghosts(self.server.scene, "/grasps/goals")
         self.fates: dict[int, dict] = {}
-        self.job_id: str | None = None
-        self.follower: JobFollower | None = None
-        self.drawing: GrowthDrawing | None = None
-        self._lock = threading.RLock()
+        self.run = PlanRun(self, "/grasps/graph", self.run_button, cancel_button, progress, self._on_result,
+                           self._on_progress)
         self.workspace.on("opened", self._on_opened)
         self.workspace.on("scene", self._on_scene)
         self._on_opened()
 
     def close(self) -> None:
         self.player.close()
-        if self.follower is not None:
-            self.follower.stop()
+        self.run.close()
 
     # ------------------------------------------------------------------ the goal set
     def goals(self) -> np.ndarray:
@@ -86,7 +77,7 @@ class GraspsPanel(Panel):
         self._on_scene()
 
     def _on_scene(self) -> None:
-        if self.job_id is None:
+        if not self.run.running:
             self._forget_result()
         self._draw_goals()
 
@@ -94,9 +85,7 @@ class GraspsPanel(Panel):
         self.fates = {}
         self.fates_text.content = ""
         self.player.clear()
-        if self.drawing is not None:
-            self.drawing.clear()
-            self.drawing = None
+        self.run.clear()
 
     def _draw_goals(self) -> None:
         goals = self.goals()
@@ -155,7 +144,7 @@ class GraspsPanel(Panel):
         self._edit(remove, event, f"goal {index} removed")
 
     def _edit(self, change, event, done: str) -> None:
-        if self.job_id is not None:
+        if self.run.running:
             self.report("rdtprm is running: cancel it first", error=True, event=event)
             return
         try:
@@ -167,67 +156,20 @@ class GraspsPanel(Panel):
 
     # ------------------------------------------------------------------ running rdtprm
     def _on_run(self, event) -> None:
-        with self._lock:
-            if self.job_id is not None:
-                self.report("rdtprm is running: cancel it first", error=True, event=event)
-                return
-            if not len(self.goals()):
-                self.report("the scene has no goal set: add the shown pose as a goal first", error=True, event=event)
-                return
-            params = {"planner": "rdtprm", "options": {"mode": self.mode.value}, "seed": int(self.seed.value),
-                      "time_limit": float(self.time_limit.value)}
-            try:
-                job = self.engine.submit("plan", params, scene=self.workspace.problem_data())
-            except (JobError, ValueError) as error:
-                self.report(str(error), error=True, event=event)
-                return
+        if not len(self.goals()):
+            self.report("the scene has no goal set: add the shown pose as a goal first", error=True, event=event)
+            return
+        params = {"planner": "rdtprm", "options": {"mode": self.mode.value}, "seed": int(self.seed.value),
+                  "time_limit": float(self.time_limit.value)}
+        if self.run.start(params, self.workspace.problem_data(), event, f"rdtprm {self.mode.value}"):
             self._forget_result()
             self._draw_goals()
-            world = self.workspace.world
-            self.drawing = GrowthDrawing(self.server.scene, world.robot, world.base_pose, tool_link(world.robot),
-                                         root="/grasps/graph")
-            self.job_id = job["id"]
-            self.run_button.disabled, self.cancel_button.disabled = True, False
-            self.progress.value = 0.0
-            self.report(f"rdtprm {self.mode.value}: job {job['id'][:8]} {job['state']}")
-            self.follower = JobFollower(self.engine, job["id"], self._on_events, self._on_end)
 
-    def _on_cancel(self, event) -> None:
-        if self.job_id is not None:
-            try:
-                self.engine.cancel(self.job_id)
-            except JobError as error:
-                self.report(str(error), error=True, event=event)
+    def _on_progress(self, progress: dict) -> None:
+        self.counters.content = (f"vertices {progress.get('nodes', 0)} · collision checks "
+                                 f"{progress.get('checks', 0)} · {progress.get('elapsed_s', 0):.2f} s")
 
-    def _on_events(self, events: list[dict]) -> None:
-        progress = None
-        for event in events:
-            if event["type"] == "growth" and self.drawing is not None:
-                self.drawing.add(event["data"])
-            elif event["type"] == "progress":
-                progress = event["data"]
-        if self.drawing is not None and client_backlog(self.server) <= MAX_BACKLOG:
-            with self.server.atomic():
-                self.drawing.flush()
-        if progress is not None:
-            if progress.get("fraction") is not None:
-                self.progress.value = 100.0 * progress["fraction"]
-            self.counters.content = (f"vertices {progress.get('nodes', 0)} · collision checks "
-                                     f"{progress.get('checks', 0)} · {progress.get('elapsed_s', 0):.2f} s")
-
-    def _on_end(self, job: dict) -> None:
-        with self._lock:
-            self.job_id, self.follower = None, None
-            self.run_button.disabled, self.cancel_button.disabled = False, True
-        if self.drawing is not None:
-            with self.server.atomic():
-                self.drawing.flush()
-        if job["state"] != "succeeded":
-            self.report(f"rdtprm {job['id'][:8]} {job['state']}" + (f": {job['error']}" if job.get("error") else ""),
-                        error=job["state"] == "failed")
-            return
-        result = self.engine.result(job["id"])
-        self.progress.value = 100.0
+    def _on_result(self, result: dict) -> None:
         self.fates = {goal["index"]: goal for goal in result["details"].get("goals", [])}
         self._draw_goals()
         self.fates_text.content = self._fate_table()
@@ -235,7 +177,7 @@ class GraspsPanel(Panel):
         self.counters.content = (f"**{result['status']}** in {result['planning_time_s']:.3f} s · "
                                  f"{result['collision_checks']} collision checks · chosen goal "
                                  f"{chosen if chosen >= 0 else 'none'}")
-        self.report(f"rdtprm {job['id'][:8]} succeeded: {result['status']}"
+        self.report(f"rdtprm {result['details'].get('mode', '')} {result['status']}"
                     + (f" ({result['message']})" if result.get("message") else ""))
         if chosen >= 0 and result["path"]:
             self.goal.value = goal_label(chosen, self.fates.get(chosen))

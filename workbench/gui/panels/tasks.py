@@ -6,21 +6,17 @@ played back."""
 from __future__ import annotations
 
 import copy
-import threading
 
 import numpy as np
 
 from workbench.gui.ghosts import Ghosts
-from workbench.gui.growth import GrowthDrawing, client_backlog
-from workbench.gui.jobs import JobFollower
 from workbench.gui.panels.base import Panel
-from workbench.gui.panels.planning import MAX_BACKLOG
+from workbench.gui.plan_runs import PlanRun
 from workbench.gui.playback import PathPlayer
 from workbench.gui.robot_view import tool_link
 from workbench.planning.options import PLANNER_NAMES
 from workbench.scenes.request import TASK_SEGMENTS
 from workbench.scenes.schema import SceneError
-from workbench.server.jobs import JobError
 from workbench.tasks.subdivided import scene_tasks
 
 SCENE_PLANNERS = "(the scene's, per segment)"
@@ -77,27 +73,22 @@ class TasksPanel(Panel):
         self.time_limit = gui.add_number("Task time limit (s)", 20.0, step=1.0)
         self.run_button = gui.add_button("Run task", icon="player-play", color="green")
         self.run_button.on_click(self._on_run)
-        self.cancel_button = gui.add_button("Cancel task", icon="player-stop", color="red", disabled=True)
-        self.cancel_button.on_click(self._on_cancel)
-        self.progress = gui.add_progress_bar(0.0, animated=False)
+        cancel_button = gui.add_button("Cancel task", icon="player-stop", color="red", disabled=True)
+        progress = gui.add_progress_bar(0.0, animated=False)
         self.add_status()
         self.table = gui.add_markdown("")
         with gui.add_folder("Task path"):
             self.player = PathPlayer(self, "/tasks/path", "Task path position", "Play task path")
         self.ghosts = Ghosts(self.server.scene, "/tasks/ghosts")
         self.tasks: dict[str, dict] = {}
-        self.job_id: str | None = None
-        self.follower: JobFollower | None = None
-        self.drawing: GrowthDrawing | None = None
-        self._lock = threading.RLock()
+        self.run = PlanRun(self, "/tasks/graph", self.run_button, cancel_button, progress, self._on_result)
         self.workspace.on("opened", self._on_opened)
         self.workspace.on("scene", self._on_scene)
         self._on_opened()
 
     def close(self) -> None:
         self.player.close()
-        if self.follower is not None:
-            self.follower.stop()
+        self.run.close()
 
     def _on_opened(self) -> None:
         self.seed.value = self.workspace.scene.planner.seed
@@ -114,16 +105,14 @@ class TasksPanel(Panel):
         chosen = self.task.value if self.task.value in names else names[0]
         self.task.options = names
         self.task.value = chosen
-        if self.job_id is None:
+        if not self.run.running:
             self._forget_result()
         self._describe()
 
     def _forget_result(self) -> None:
         self.table.content = ""
         self.player.clear()
-        if self.drawing is not None:
-            self.drawing.clear()
-            self.drawing = None
+        self.run.clear()
 
     def _on_task(self, event) -> None:
         if event.client is None:
@@ -143,7 +132,7 @@ class TasksPanel(Panel):
                      f"{len(task['via'])} intermediate configuration(s); segments:"]
             lines += [f"- {s['name']}: {s['planner']}, {len(s['active_joints'])} joints" for s in task["segments"]]
             self.description.content = "\n".join(lines)
-            self.run_button.disabled = self.job_id is not None
+            self.run_button.disabled = self.run.running
         self._draw_ghosts()
 
     def _draw_ghosts(self) -> None:
@@ -159,64 +148,22 @@ class TasksPanel(Panel):
 
     # ------------------------------------------------------------------ running
     def _on_run(self, event) -> None:
-        with self._lock:
-            name = self.task.value
-            if self.job_id is not None or name not in self.tasks:
-                self.report("a task is running: cancel it first" if self.job_id else "choose a task", error=True,
-                            event=event)
-                return
-            params = {"task": name, "seed": int(self.seed.value), "time_limit": float(self.time_limit.value)}
-            if self.planner.value != SCENE_PLANNERS:
-                params["planner"] = self.planner.value
-            data = self.workspace.problem_data()
-            divided = bool(self.divided.value) and bool(self.tasks[name]["via"])
-            if not divided:
-                data = undivided(data, name)
-            try:
-                job = self.engine.submit("plan", params, scene=data)
-            except (JobError, ValueError) as error:
-                self.report(str(error), error=True, event=event)
-                return
-            self._forget_result()
-            world = self.workspace.world
-            self.drawing = GrowthDrawing(self.server.scene, world.robot, world.base_pose, tool_link(world.robot),
-                                         root="/tasks/graph")
-            self.job_id = job["id"]
-            self.run_button.disabled, self.cancel_button.disabled = True, False
-            self.progress.value = 0.0
-            self.report(f"task {name} {'divided' if divided else 'undivided'}: job {job['id'][:8]} {job['state']}")
-            self.follower = JobFollower(self.engine, job["id"], self._on_events, self._on_end)
-
-    def _on_cancel(self, event) -> None:
-        if self.job_id is not None:
-            try:
-                self.engine.cancel(self.job_id)
-            except JobError as error:
-                self.report(str(error), error=True, event=event)
-
-    def _on_events(self, events: list[dict]) -> None:
-        for event in events:
-            if event["type"] == "growth" and self.drawing is not None:
-                self.drawing.add(event["data"])
-            elif event["type"] == "progress" and event["data"].get("fraction") is not None:
-                self.progress.value = 100.0 * event["data"]["fraction"]
-        if self.drawing is not None and client_backlog(self.server) <= MAX_BACKLOG:
-            with self.server.atomic():
-                self.drawing.flush()
-
-    def _on_end(self, job: dict) -> None:
-        with self._lock:
-            self.job_id, self.follower = None, None
-            self.run_button.disabled, self.cancel_button.disabled = False, True
-        if self.drawing is not None:
-            with self.server.atomic():
-                self.drawing.flush()
-        if job["state"] != "succeeded":
-            self.report(f"task job {job['id'][:8]} {job['state']}" + (f": {job['error']}" if job.get("error") else ""),
-                        error=job["state"] == "failed")
+        name = self.task.value
+        if name not in self.tasks:
+            self.report("choose a task", error=True, event=event)
             return
-        result = self.engine.result(job["id"])
-        self.progress.value = 100.0
+        params = {"task": name, "seed": int(self.seed.value), "time_limit": float(self.time_limit.value)}
+        if self.planner.value != SCENE_PLANNERS:
+            params["planner"] = self.planner.value
+        data = self.workspace.problem_data()
+        divided = bool(self.divided.value) and bool(self.tasks[name]["via"])
+        if not divided:
+            data = undivided(data, name)
+        if self.run.start(params, data, event, f"task {name} {'divided' if divided else 'undivided'}"):
+            self.table.content = ""
+            self.player.clear()
+
+    def _on_result(self, result: dict) -> None:
         self.table.content = segment_table(result)
         solved = result["status"] == "success"
         self.report(f"task {result.get('task')} {result['status']} in {1000 * result['planning_time_s']:.1f} ms, "
