@@ -36,16 +36,11 @@ EXCEPTIONS = {
     ("workbench.bench.load", "workbench.server.api.sse"),
     # `workbench serve` starts the GUI next to the API in one process.
     ("workbench.server.api.app", "workbench.gui.app"),
-    # The `scan` and `explore` subcommands print JSON with the CLI's helper.
-    ("workbench.exploration.commands", "workbench.cli"),
 }
 
 # Modules that import each other when they run (imports under ``if TYPE_CHECKING:`` never
 # run and are left out), each named with the reason it is still there.
-MODULE_CYCLES = {
-    # Made by the CLI crossing above: the CLI registers the subcommands, they use its helper.
-    frozenset({"workbench.cli", "workbench.exploration.commands"}),
-}
+MODULE_CYCLES: set[frozenset[str]] = set()  # none today; a needed one is named here with its reason
 
 
 def module_name(path: Path) -> str:

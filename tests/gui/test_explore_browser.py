@@ -23,7 +23,7 @@ def test_voxels_appear_during_a_scan(browser, live_server, artefacts):
     seen_during, deadline, job = [], time.time() + WAIT_MS / 1000 * 4, None
     while time.time() < deadline:
         job = latest_job(live_server)
-        if job["kind"] == "scan":
+        if job is not None and job["kind"] == "scan":
             pixels = canvas_pixels(page, artefacts / f"10_during_{len(seen_during):02d}.png")
             seen_during.append((job["state"], int(near(pixels, FREE_BLUE, 30).sum())))
             if job["state"] in ("succeeded", "failed", "cancelled", "interrupted"):

@@ -79,20 +79,22 @@ def scene_data(live_server, scene_id: str) -> dict:
     return httpx.get(f"{live_server.url}/api/scenes/{scene_id}", timeout=10).json()["scene"]
 
 
-def latest_job(live_server) -> dict:
-    return httpx.get(f"{live_server.url}/api/jobs?limit=1", timeout=10).json()["data"][0]
+def latest_job(live_server) -> dict | None:
+    """The newest job, or None before the GUI's first submission has reached the engine."""
+    jobs = httpx.get(f"{live_server.url}/api/jobs?limit=1", timeout=10).json()["data"]
+    return jobs[0] if jobs else None
 
 
 def plan_and_wait(page, live_server) -> dict:
     """Click Plan; the new job must succeed and its whole graph be drawn in the browser."""
-    previous = latest_job(live_server)["id"] if httpx.get(f"{live_server.url}/api/jobs?limit=1").json()["data"] else None
+    previous = (latest_job(live_server) or {}).get("id")
     tab(page, "Plan")
     page.get_by_role("button", name="Plan", exact=True).click()
     deadline = time.time() + WAIT_MS / 1000
     job = None
     while time.time() < deadline:
         job = latest_job(live_server)
-        if job["id"] != previous and job["state"] in ("succeeded", "failed", "cancelled", "interrupted"):
+        if job is not None and job["id"] != previous and job["state"] in ("succeeded", "failed", "cancelled", "interrupted"):
             break
         time.sleep(0.2)
     assert job is not None and job["id"] != previous and job["state"] == "succeeded", job

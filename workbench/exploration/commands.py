@@ -3,7 +3,9 @@ commands (registered by :mod:`workbench.cli`)."""
 
 from __future__ import annotations
 
+import json
 import math
+import sys
 
 EXIT_OK, EXIT_INCOMPLETE = 0, 2
 BENCH_TARGETS = ("scan", "scan:plan-all", "viewpoints", "explore", "sensing")
@@ -43,9 +45,8 @@ def add_parsers(commands) -> None:
 
 
 def _print_json(data) -> None:
-    from workbench.cli import _print_json as print_json
-
-    print_json(data)
+    json.dump(data, sys.stdout, indent=2)
+    sys.stdout.write("\n")
 
 
 def _write_map(path: str | None, grid) -> None:
