@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import abc
 import contextlib
 import threading
 from typing import TYPE_CHECKING
@@ -10,7 +11,7 @@ if TYPE_CHECKING:
     from workbench.gui.app import WorkbenchGui
 
 
-class Panel:
+class Panel(abc.ABC):
     """One tab of the workbench's side panel.
 
     A subclass sets ``title`` and implements :meth:`build`, which adds GUI elements (they land
@@ -33,8 +34,9 @@ class Panel:
         self._tab_lock = threading.RLock()
         self._in_tab = False
 
+    @abc.abstractmethod
     def build(self) -> None:
-        raise NotImplementedError
+        """Add the panel's elements to its tab."""
 
     @contextlib.contextmanager
     def in_tab(self):

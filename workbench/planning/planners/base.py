@@ -15,6 +15,7 @@ watching a planner costs little; without an observer nothing is buffered.
 
 from __future__ import annotations
 
+import abc
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -68,7 +69,7 @@ class Planner(Protocol):
     def graph(self) -> PlannerGraph: ...
 
 
-class GivenParts:
+class GivenParts(abc.ABC):
     """What a planner is given instead of building it: the space, the collision checker, the
     local planner (one over both unless given), its options (the defaults of the class's
     ``Options`` unless given), the sampler and the observer; and the recorder that batches its
@@ -86,8 +87,9 @@ class GivenParts:
         self.observer = observer
         self.recorder = GrowthRecorder(space.dof, self.options.observer_batch, self._counters)
 
+    @abc.abstractmethod
     def _counters(self) -> dict:
-        raise NotImplementedError
+        """The growth totals the recorder reports (vertices, edges, samples, ...)."""
 
 
 class GrowthRecorder:
