@@ -99,6 +99,8 @@ class WorkbenchGui:
                 panel.close()
             except Exception:
                 log.exception("closing panel %s", type(panel).__name__)
+        if self.workspace is not None:
+            self.workspace.close()
         if self.server is not None:
             self.server.stop()
             self.server = None

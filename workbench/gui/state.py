@@ -5,26 +5,41 @@ same thing; panels change it through its methods and hear about changes through 
 Topics (callbacks get no arguments and run in the thread that made the change):
 ``scene`` (another scene opened, or its obstacles changed), ``pose`` (the shown configuration),
 ``problem`` (start, goal or joint subset), ``saved`` (the scene was written or reverted),
-``opened`` (another scene, maybe another robot, before ``scene``).
+``opened`` (another scene, maybe another robot, before ``scene``), ``catalogue`` (a scene was
+stored or deleted: the list of scenes changed).
+
+The open scene follows the store: when someone else writes it (the REST API, another
+process on the same data directory), the workspace takes the stored version within about a
+second (:meth:`Workspace.follow_store`, fed by the engine's ``subscribe_scenes``). Its own
+writes come back as the same data and change nothing, so there is no echo.
 """
 
 from __future__ import annotations
 
 import collections
+import logging
+import queue
 import threading
 from collections.abc import Callable
 
 import numpy as np
 
 from workbench.gui.contacts import ContactFinder, Contacts
-from workbench.scenes.schema import Scene, SceneError
+from workbench.scenes.schema import Scene, SceneError, parse_scene
 from workbench.scenes.world import World, build_world, obstacle_from_spec
 from workbench.server.engine import Engine
-from workbench.server.store import ConflictError
+from workbench.server.store import ConflictError, NotFoundError
+
+log = logging.getLogger("workbench.gui")
 
 
 def _shape_of(spec) -> str:
     return spec.model_dump_json(exclude={"position", "rpy"})
+
+
+def _world_of(scene: Scene) -> str:
+    """What the robot and collision world depend on besides the obstacles."""
+    return scene.robot.model_dump_json() + scene.planner.model_dump_json(include={"resolution", "padding"})
 
 
 class EditError(ValueError):
@@ -40,8 +55,10 @@ class Workspace:
         self._listeners: dict[str, list[Callable[[], None]]] = collections.defaultdict(list)
         self.scene_id = ""
         self.builtin = True
+        self.detached = False  # the stored scene was deleted elsewhere: edits stay here until Save
         self.scene: Scene | None = None
         self.saved_data: dict = {}
+        self.stored_data: dict = {}  # the scene as this workspace last read or wrote it in the store
         self.world: World | None = None
         self.q = np.zeros(0)
         self.start = np.zeros(0)
@@ -50,6 +67,15 @@ class Workspace:
         self._finder: ContactFinder | None = None
         self._contacts: tuple[bytes, Contacts] | None = None
         self.open(scene_id)
+        self._changes: queue.Queue = queue.Queue()
+        self._unsubscribe = engine.subscribe_scenes(self._changes.put)
+        self._follower = threading.Thread(target=self._follow, name="gui-scene-follower", daemon=True)
+        self._follower.start()
+
+    def close(self) -> None:
+        """Stop following the store."""
+        self._unsubscribe()
+        self._changes.put(None)
 
     # ------------------------------------------------------------------ topics
     def on(self, topic: str, callback: Callable[[], None]) -> None:
@@ -69,14 +95,68 @@ class Workspace:
         """Open a built-in or stored scene (read from the engine's store)."""
         with self.lock:
             record = self.engine.scene(scene_id)
-            scene = self.engine.load_scene(scene_id)
-            world = build_world(scene)
-            self.scene_id, self.builtin, self.scene, self.world = scene_id, record["builtin"], scene, world
-            self.saved_data = record["scene"]
-            self._finder, self._contacts = ContactFinder(world), None
-            self._problem_from_scene()
-            self.q = self.start.copy()
+            self._take(record, self.engine.load_scene(scene_id))
         self.emit("opened", "scene", "problem", "pose", "saved")
+
+    def _take(self, record: dict, scene: Scene) -> None:
+        """Show ``scene`` (of the store's ``record``) from scratch, its start as the pose."""
+        world = build_world(scene)
+        self.scene_id, self.builtin, self.scene, self.world = record["id"], record["builtin"], scene, world
+        self.saved_data = self.stored_data = record["scene"]
+        self.detached = False
+        self._finder, self._contacts = ContactFinder(world), None
+        self._problem_from_scene()
+        self.q = self.start.copy()
+
+    # ------------------------------------------------------------------ following the store
+    def _follow(self) -> None:
+        """Apply changes of stored scenes, coalesced: a burst of writes is one reload."""
+        while True:
+            changes = [self._changes.get()]
+            while not self._changes.empty():
+                changes.append(self._changes.get_nowait())
+            if None in changes:
+                return
+            try:
+                self.follow_store({change["id"] for change in changes})
+            except Exception:
+                log.exception("following the store's scenes")
+
+    def follow_store(self, changed: set[str]) -> bool:
+        """Take the stored version of the open scene if it is among ``changed`` and differs
+        from what this workspace last read or wrote there; True if it did. Obstacle, start,
+        goal and subset changes keep the shown pose; another robot or checker padding
+        reopens the scene. A scene deleted elsewhere stays open, detached: edits are kept
+        here until *Save* stores it again."""
+        if changed - {self.scene_id}:
+            self.emit("catalogue")
+        if self.scene_id not in changed or self.builtin:
+            return False
+        topics = ("scene", "problem", "pose", "saved")
+        with self.lock:
+            try:
+                record = self.engine.scene(self.scene_id)
+            except NotFoundError:
+                if self.detached:
+                    return False
+                self.detached = True
+                topics = ("saved", "catalogue")
+            else:
+                if record["scene"] == self.stored_data:
+                    return False  # our own write, or a write of the same data
+                scene = parse_scene(record["scene"], source=f"scene {self.scene_id!r}",
+                                    folder=self.engine.uploads.folder)
+                if _world_of(scene) != _world_of(self.scene):
+                    self._take(record, scene)
+                    topics = ("opened",) + topics
+                else:
+                    self._replace_scene(scene)
+                    self._problem_from_scene()
+                    self.q = np.clip(self.q, self.world.robot.lower, self.world.robot.upper)
+                    self.saved_data = self.stored_data = record["scene"]
+                    self.detached = False
+        self.emit(*topics)
+        return True
 
     def _problem_from_scene(self) -> None:
         world, scene = self.world, self.scene
@@ -115,14 +195,17 @@ class Workspace:
         with self.lock:
             data = self.data
             change(data)
-            scene = self._validated(data, "after this edit")
-            self._update_checker(self.scene, scene)
-            self.scene = scene
-            self.world.scene = scene
-            self._finder.set_obstacles()
-            self._contacts = None
+            self._replace_scene(self._validated(data, "after this edit"))
             self._persist()
         self.emit("scene", "pose")
+
+    def _replace_scene(self, scene: Scene) -> None:
+        """The same robot and padding, other obstacles (or settings): update the checker in place."""
+        self._update_checker(self.scene, scene)
+        self.scene = scene
+        self.world.scene = scene
+        self._finder.set_obstacles()
+        self._contacts = None
 
     def _update_checker(self, old: Scene, new: Scene) -> None:
         """Tell the collision world what changed: moved obstacles are moved, new or reshaped
@@ -145,8 +228,9 @@ class Workspace:
                 checker.move_obstacle(name, spec.pose())
 
     def _persist(self) -> None:
-        """User scenes keep every edit (start, goal and subset included); built-ins are read-only."""
-        if not self.builtin:
+        """User scenes keep every edit (start, goal and subset included); built-ins are read-only,
+        and a scene deleted elsewhere is stored again only by *Save*."""
+        if not self.builtin and not self.detached:
             self._write(self.data)
 
     def save(self) -> None:
@@ -156,6 +240,7 @@ class Workspace:
                 raise EditError(f"scene {self.scene_id!r} is built-in and read-only: use 'Save as' to make a copy")
             record = self._write(self.data)
             self.saved_data = record["scene"]
+            self.detached = False
         self.emit("saved")
 
     def save_as(self, scene_id: str) -> None:
@@ -191,6 +276,7 @@ class Workspace:
             record, _ = self.engine.put_scene(self.scene_id, data)
         except (SceneError, ConflictError) as error:
             raise EditError(str(error)) from None
+        self.stored_data = record["scene"]
         return record
 
     def obstacle(self, name: str):

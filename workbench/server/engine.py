@@ -37,10 +37,11 @@ import multiprocessing.connection
 import os
 import threading
 import time
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Self
 
 from pydantic import ValidationError
 
@@ -65,6 +66,8 @@ log = logging.getLogger("workbench.server.engine")
 
 DEFAULT_SCENE = "kr16_cell_pillar"
 EventCallback = Callable[[dict], None]
+SceneCallback = Callable[[dict], None]
+SCENE_POLL_S = 0.5  # how often stored scenes are compared while anybody listens (writes of other processes)
 
 
 def _format_params_error(kind: str, error: ValidationError) -> str:
@@ -150,10 +153,13 @@ class Engine:
         self._subscribers: dict[int, tuple[EventCallback, str | None]] = {}
         self._subscribers_lock = threading.Lock()
         self._next_subscriber = 0
+        self._scene_subscribers: dict[int, SceneCallback] = {}
+        self._scene_stamps: dict[str, str | None] = {}  # user scene -> updated_at, as last published
+        self._scene_watcher: threading.Thread | None = None
         store.on_event = self._publish
 
     # ------------------------------------------------------------------ life cycle
-    def start(self) -> "Engine":
+    def start(self) -> Self:
         with self._lock:
             if self._running:
                 return self
@@ -196,7 +202,7 @@ class Engine:
         with self._changed:
             self._changed.notify_all()
 
-    def __enter__(self) -> "Engine":
+    def __enter__(self) -> Self:
         return self.start()
 
     def __exit__(self, *exc) -> None:
@@ -254,6 +260,67 @@ class Engine:
                 callback(event)
             except Exception:
                 log.exception("an event subscriber failed")
+
+    def subscribe_scenes(self, callback: SceneCallback) -> Callable[[], None]:
+        """Call ``callback(change)`` after every change of a stored scene, whoever made it (the
+        API, the 3D workbench, an import); returns the function that unsubscribes. ``change``
+        is ``{"id", "change": "saved" | "deleted", "updated_at"}``; read the scene itself with
+        :meth:`scene`. Writes through this engine are reported at once, on the writing thread;
+        writes by another process sharing the data directory within about a second (a watcher
+        thread compares the stored scenes' time stamps while anybody listens). A change may be
+        reported twice. Callbacks must be quick (enqueue); one that raises is logged."""
+        with self._subscribers_lock:
+            token = self._next_subscriber
+            self._next_subscriber += 1
+            self._scene_subscribers[token] = callback
+            if self._scene_watcher is None:
+                self._scene_stamps = self._stored_scene_stamps()
+                self._scene_watcher = threading.Thread(target=self._watch_scenes, name="workbench-scene-watcher",
+                                                       daemon=True)
+                self._scene_watcher.start()
+
+        def unsubscribe() -> None:
+            with self._subscribers_lock:
+                self._scene_subscribers.pop(token, None)
+
+        return unsubscribe
+
+    def _scene_changed(self, scene_id: str, change: str, updated_at: str | None) -> None:
+        with self._subscribers_lock:
+            if change == "deleted":
+                self._scene_stamps.pop(scene_id, None)
+            else:
+                self._scene_stamps[scene_id] = updated_at
+            targets = list(self._scene_subscribers.values())
+        for callback in targets:
+            try:
+                callback({"id": scene_id, "change": change, "updated_at": updated_at})
+            except Exception:
+                log.exception("a scene subscriber failed")
+
+    def _stored_scene_stamps(self) -> dict[str, str | None]:
+        scenes, _ = self.store.list_scenes(limit=1_000_000)
+        return {s["id"]: s["updated_at"] for s in scenes if not s["builtin"]}
+
+    def _watch_scenes(self) -> None:
+        """Report scene writes of other processes (same data directory) while anybody listens."""
+        while True:
+            time.sleep(SCENE_POLL_S)
+            with self._subscribers_lock:
+                if not self._scene_subscribers:
+                    self._scene_watcher = None
+                    return
+                known = dict(self._scene_stamps)
+            try:
+                stored = self._stored_scene_stamps()
+            except Exception:  # the store is closing or unavailable: try again later
+                log.debug("scene watcher: the store could not be read", exc_info=True)
+                continue
+            for scene_id, stamp in stored.items():
+                if known.get(scene_id, "") != stamp:
+                    self._scene_changed(scene_id, "saved", stamp)
+            for scene_id in known.keys() - stored.keys():
+                self._scene_changed(scene_id, "deleted", None)
 
     def events(self, job_id: str, after: int = -1, limit: int = 1000) -> list[dict]:
         """Recorded events with an index greater than ``after``, oldest first:
@@ -453,14 +520,19 @@ class Engine:
 
     def create_scene(self, data: Any) -> dict:
         """Store a new user scene (its ``name`` is its id)."""
-        return self.store.create_scene(self.validate_scene(data))
+        record = self.store.create_scene(self.validate_scene(data))
+        self._scene_changed(record["id"], "saved", record["updated_at"])
+        return record
 
     def put_scene(self, scene_id: str, data: Any) -> tuple[dict, bool]:
         """Create or replace a user scene; returns (record, created)."""
-        return self.store.put_scene(scene_id, self.validate_scene(data))
+        record, created = self.store.put_scene(scene_id, self.validate_scene(data))
+        self._scene_changed(scene_id, "saved", record["updated_at"])
+        return record, created
 
     def delete_scene(self, scene_id: str) -> None:
         self.store.delete_scene(scene_id)
+        self._scene_changed(scene_id, "deleted", None)
 
     @staticmethod
     def scene_schema() -> dict:

@@ -3,6 +3,8 @@ delete obstacles. Obstacles that touch the robot in its shown pose are drawn red
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 import viser.transforms as vtf
 
@@ -30,6 +32,7 @@ class ScenePanel(Panel):
         self._nodes: dict[str, object] = {}
         self._shapes: dict[str, str] = {}
         self._gizmo = None
+        self._draw_lock = threading.RLock()  # edits here and changes from the store draw from two threads
         self.picker = gui.add_dropdown("Scene", workspace.scene_ids(), initial_value=workspace.scene_id)
         self.picker.on_update(self._on_pick)
         self.info = gui.add_markdown("")
@@ -59,19 +62,31 @@ class ScenePanel(Panel):
         workspace.on("scene", self._draw_obstacles)
         workspace.on("pose", self._colour_obstacles)
         workspace.on("saved", self._show_info)
+        workspace.on("catalogue", self._list_scenes)
         self._draw_obstacles()
         self._show_info()
 
     # ------------------------------------------------------------------ scenes
     def _show_info(self) -> None:
         workspace = self.workspace
-        kind = ("built-in, read-only: *Save as* makes an editable copy" if workspace.builtin
-                else "your scene: every edit is stored at once; *Revert* returns to the last *Save*")
+        if workspace.builtin:
+            kind = "built-in, read-only: *Save as* makes an editable copy"
+        elif workspace.detached:
+            kind = "deleted from the store elsewhere: edits stay here until *Save* stores it again"
+        else:
+            kind = "your scene: every edit is stored at once; *Revert* returns to the last *Save*"
         robot = workspace.world.robot
         self.info.content = f"**{workspace.scene_id}** ({kind}) · robot {robot.name}, {robot.dof} joints"
         self.save_button.disabled = workspace.builtin
+        self._list_scenes()
+
+    def _list_scenes(self) -> None:
+        workspace = self.workspace
         options = workspace.scene_ids()
-        self.picker.options = options
+        if workspace.scene_id not in options:
+            options.append(workspace.scene_id)  # deleted elsewhere, still open
+        if list(self.picker.options) != options:
+            self.picker.options = options
         if self.picker.value != workspace.scene_id:
             self.picker.value = workspace.scene_id
 
@@ -105,6 +120,10 @@ class ScenePanel(Panel):
 
     # ------------------------------------------------------------------ obstacles in 3D
     def _draw_obstacles(self) -> None:
+        with self._draw_lock:
+            self._redraw_obstacles()
+
+    def _redraw_obstacles(self) -> None:
         """Add nodes for new or reshaped obstacles, move the others (a drag sends poses only)."""
         workspace = self.workspace
         with workspace.lock:
@@ -142,8 +161,9 @@ class ScenePanel(Panel):
 
     def _colour_obstacles(self) -> None:
         touching = self.workspace.contacts().obstacles
-        for name, node in self._nodes.items():
-            node.color = self._colour(name, touching)
+        with self._draw_lock:
+            for name, node in self._nodes.items():
+                node.color = self._colour(name, touching)
 
     # ------------------------------------------------------------------ selection
     def _select(self, name: str | None, event=None) -> None:
