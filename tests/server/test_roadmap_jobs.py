@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import yaml
-from tests.tasks.test_roadmaps import scene_file
 
+from tests.tasks.test_roadmaps import scene_file
 from workbench.collision.reference import ReferenceChecker
 from workbench.scenes.schema import parse_scene
 from workbench.scenes.world import build_world

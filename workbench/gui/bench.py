@@ -115,6 +115,25 @@ def blocked_kr16(engine) -> dict:
     return data
 
 
+def open_page(browser, url: str):
+    """A page of the workbench at ``url``, once its panel has loaded."""
+    page = browser.new_page(viewport=dict(VIEWPORT))
+    page.goto(url)
+    page.get_by_role("tab", name="Plan").wait_for(timeout=60_000)
+    return page
+
+
+def click_plan(page) -> None:
+    """Show the Plan tab and click its Plan button."""
+    page.get_by_role("tab", name="Plan").click()
+    page.get_by_role("button", name="Plan", exact=True).click()
+
+
+def launch_chromium(playwright):
+    """Debian's chromium (software WebGL), never a browser download of Playwright's own."""
+    return playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_FLAGS)
+
+
 class Bench:
     def __init__(self, data_dir: Path):
         from workbench.gui.app import WorkbenchGui
@@ -151,11 +170,7 @@ class Bench:
         panel = self.plan_panel
         panel.seed.value = seed
         data = panel.problem_data()
-        params = {key: data["planner"][key] for key in
-                  ("planner", "sampler", "options", "seed", "time_limit", "bidirectional")}
-        if panel.task.value.startswith("task "):
-            params["task"] = panel.task.value.removeprefix("task ")
-        job = self.engine.submit("plan", params, scene=data)
+        job = self.engine.submit("plan", panel.job_params(data), scene=data)
         self.engine.wait(job["id"], timeout=600)
         return self.engine.result(job["id"])
 
@@ -163,8 +178,7 @@ class Bench:
         """Click Plan in the browser and wait until the page shows the whole drawn graph."""
         self.plan_panel.seed.value = seed
         before = self.engine.jobs(limit=1)
-        page.get_by_role("tab", name="Plan").click()
-        page.get_by_role("button", name="Plan", exact=True).click()
+        click_plan(page)
         deadline = time.monotonic() + 600
         while time.monotonic() < deadline:
             jobs = self.engine.jobs(limit=1)
@@ -175,6 +189,25 @@ class Bench:
         result = self.engine.result(job["id"])
         page.get_by_text(f"plan {job['id'][:8]} succeeded").first.wait_for(timeout=120_000)
         return result
+
+
+@contextlib.contextmanager
+def bench_with_browser():
+    """A :class:`Bench` in a temporary data directory and a browser; both closed afterwards."""
+    from playwright.sync_api import sync_playwright
+
+    with tempfile.TemporaryDirectory() as data_dir, sync_playwright() as playwright:
+        browser = launch_chromium(playwright)
+        try:
+            with contextlib.redirect_stdout(sys.stderr):  # viser's banner
+                bench = Bench(Path(data_dir))
+            try:
+                yield bench, browser
+            finally:
+                with contextlib.redirect_stdout(sys.stderr):
+                    bench.close()
+        finally:
+            browser.close()
 
 
 def _rate(result: dict) -> float:
@@ -201,9 +234,7 @@ def throughput(bench: Bench, browser, rounds: int, seeds: list[int]) -> dict:
     for _ in range(rounds):
         for seed in seeds:
             record("headless", lambda seed=seed: bench.headless(seed))
-        page = browser.new_page(viewport=dict(VIEWPORT))
-        page.goto(bench.url)
-        page.get_by_role("tab", name="Plan").wait_for(timeout=60_000)
+        page = open_page(browser, bench.url)
         for seed in seeds:
             record("watched", lambda seed=seed, page=page: bench.watched(page, seed))
         page.close()
@@ -228,21 +259,19 @@ def large_tree(bench: Bench, browser, edges: int = 20_000) -> dict:
     the final count (its chunks were sent before it, in order)."""
     bench.open(BLOCKED, None, "rdt-classic", 600.0)
     bench.plan_panel.bidirectional.value = False
-    page = browser.new_page(viewport=dict(VIEWPORT))
-    page.goto(bench.url)
-    page.get_by_role("tab", name="Plan").wait_for(timeout=60_000)
+    page = open_page(browser, bench.url)
     bench.plan_panel.seed.value = 0
-    page.get_by_role("tab", name="Plan").click()
     started = time.monotonic()
-    page.get_by_role("button", name="Plan", exact=True).click()
-    while bench.plan_panel.drawing is None or bench.plan_panel.drawing.edge_count < edges:
+    click_plan(page)
+    run = bench.plan_panel.run
+    while run.drawing is None or run.drawing.edge_count < edges:
         time.sleep(0.1)
     grown = time.monotonic() - started
     job_id = bench.engine.jobs(limit=1)[0]["id"]
     bench.engine.cancel(job_id)
     job = bench.engine.wait(job_id, timeout=600)
     ended = time.monotonic()
-    drawing = bench.plan_panel.drawing
+    drawing = run.drawing
     page.get_by_text(f"drawn {drawing.vertex_count} vertices, {drawing.edge_count} edges").first.wait_for(
         timeout=120_000)
     shown = time.monotonic() - ended
@@ -256,18 +285,15 @@ def large_tree(bench: Bench, browser, edges: int = 20_000) -> dict:
 def click_latency(bench: Bench, browser, clicks: int, time_limit: float) -> dict:
     """Milliseconds from a click to the page showing the server's answer, while a plan runs."""
     bench.open(BLOCKED, None, "rdt-connect", time_limit)
-    page = browser.new_page(viewport=dict(VIEWPORT))
-    page.goto(bench.url)
-    page.get_by_role("tab", name="Plan").wait_for(timeout=60_000)
-    page.get_by_role("tab", name="Plan").click()
-    page.get_by_role("button", name="Plan", exact=True).click()
+    page = open_page(browser, bench.url)
+    click_plan(page)
     time.sleep(1.0)
     page.get_by_role("tab", name="Robot").click()
     page.wait_for_timeout(500)
     latencies, running = [], []
     for index in range(clicks):
         button = "Go to goal" if index % 2 == 0 else "Go to start"
-        running.append(bench.plan_panel.job_id is not None)
+        running.append(bench.plan_panel.run.running)
         latencies.append(page.evaluate(_CLICK_LATENCY_JS, [button, "A1"]))
         page.wait_for_timeout(100)
     page.close()
@@ -293,27 +319,17 @@ def main(argv: list[str] | None = None) -> int:
     width, height = (int(v) for v in args.viewport.split("x"))
     VIEWPORT.update(width=width, height=height)
     parts = set(args.only or ["throughput", "large_tree", "click_latency"])
-    from playwright.sync_api import sync_playwright
-
     report = {}
-    with tempfile.TemporaryDirectory() as data_dir, sync_playwright() as playwright:
-        browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_FLAGS)
-        with contextlib.redirect_stdout(sys.stderr):  # viser's banner
-            bench = Bench(Path(data_dir))
-        try:
-            if "throughput" in parts:
-                bench.open(BLOCKED, None, "rdt-connect", args.time_limit)
-                report["kr16_blocked_rdt_connect"] = throughput(bench, browser, args.rounds, [0])
-                bench.open(JUSTIN, None, "prm-star", args.time_limit, JUSTIN_OPTIONS)
-                report["justin_wall_1.0_prm_star"] = throughput(bench, browser, args.rounds, [0])
-            if "large_tree" in parts:
-                report["large_tree"] = large_tree(bench, browser)
-            if "click_latency" in parts:
-                report["click_latency"] = click_latency(bench, browser, 20, 60.0)
-        finally:
-            with contextlib.redirect_stdout(sys.stderr):
-                bench.close()
-            browser.close()
+    with bench_with_browser() as (bench, browser):
+        if "throughput" in parts:
+            bench.open(BLOCKED, None, "rdt-connect", args.time_limit)
+            report["kr16_blocked_rdt_connect"] = throughput(bench, browser, args.rounds, [0])
+            bench.open(JUSTIN, None, "prm-star", args.time_limit, JUSTIN_OPTIONS)
+            report["justin_wall_1.0_prm_star"] = throughput(bench, browser, args.rounds, [0])
+        if "large_tree" in parts:
+            report["large_tree"] = large_tree(bench, browser)
+        if "click_latency" in parts:
+            report["click_latency"] = click_latency(bench, browser, 20, 60.0)
     if args.json:
         json.dump(report, sys.stdout, indent=2)
         sys.stdout.write("\n")

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.gui.robot_view import tool_link
 from workbench.model.robot import Robot
 
 GHOST_GREY = (150, 150, 160)
@@ -31,12 +32,14 @@ class Ghosts:
         self.scene, self.root, self.point_size = scene, root, point_size
         self._nodes: list = []
 
-    def show(self, robot: Robot, base_pose: np.ndarray, configurations: np.ndarray, tool: str,
-             reference: np.ndarray, colours: np.ndarray | None = None) -> np.ndarray:
-        """Draw ``configurations`` (n, dof), each in its colour (n, 3) uint8 (default grey), the
-        chain's links that are elsewhere than in ``reference`` (dof,); returns the tool
-        positions (n, 3)."""
+    def show(self, world, configurations: np.ndarray, reference: np.ndarray, colours: np.ndarray | None = None,
+             tool: str | None = None) -> np.ndarray:
+        """Draw ``configurations`` (n, dof) of ``world``'s robot at its base pose, each in its
+        colour (n, 3) uint8 (default grey), the chain of ``tool`` (default: the tool link) where
+        its links are elsewhere than in ``reference`` (dof,); returns the tool positions (n, 3)."""
         self.clear()
+        robot, base_pose = world.robot, world.base_pose
+        tool = tool or tool_link(robot)
         configurations = np.asarray(configurations, dtype=float).reshape(-1, robot.dof)
         if not len(configurations):
             return np.zeros((0, 3))

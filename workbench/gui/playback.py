@@ -1,5 +1,6 @@
-"""A planned path in the workspace: drawn as the tool link's trace and played back on the shown
-robot with a slider and a Play button. Panels that show paths (grasp sets, tasks) each own one."""
+"""A planned path in the workspace: drawn as a link's trace and played back on the shown robot
+with a slider and a Play button. Every panel that shows paths (plan, grasp sets, tasks,
+roadmap queries) owns one."""
 
 from __future__ import annotations
 
@@ -8,9 +9,21 @@ import time
 
 import numpy as np
 
-from workbench.gui.panels.planning import PATH_COLOUR, PLAYBACK_FPS, PLAYBACK_SECONDS, path_positions
-
 DENSE_SAMPLES = 240  # configurations along the path, evenly spaced in C-space
+PLAYBACK_SECONDS = 4.0
+PLAYBACK_FPS = 30.0
+PATH_COLOUR = (220, 30, 30)
+
+
+def path_positions(path: np.ndarray, samples: int) -> tuple[np.ndarray, np.ndarray]:
+    """Configurations along a waypoint path, evenly spaced by C-space distance, and the
+    fraction of the way at each."""
+    steps = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    along = np.concatenate([[0.0], np.cumsum(steps)])
+    total = along[-1] if along[-1] > 0 else 1.0
+    fractions = np.linspace(0.0, 1.0, samples)
+    configurations = np.array([np.interp(fractions * total, along, path[:, j]) for j in range(path.shape[1])]).T
+    return configurations, fractions
 
 
 class PathPlayer:

@@ -69,27 +69,32 @@ class AnalysisPanel(Panel):
         self._followers.append(JobFollower(self.engine, job["id"], on_events, on_end))
         return job["id"]
 
+    def _run(self, kind: str, params: dict, event, bar, what: str, show) -> None:
+        """Submit a job whose progress fills ``bar`` and whose result ``show(result)`` displays."""
+        bar.value = 0.0
+
+        def on_end(job: dict) -> None:
+            bar.value = 100.0
+            if job["state"] != "succeeded":
+                self.report(f"{what} {job['state']}: {job.get('error') or ''}", error=True)
+                return
+            show(self.engine.result(job["id"]))
+            self.report(f"{what} done")
+
+        if self._submit(kind, params, event, on_end, lambda fraction: setattr(bar, "value", 100.0 * fraction)):
+            self.report(f"{what} running")
+
     # ------------------------------------------------------------------ analyses
     def _on_analyse(self, event) -> None:
         analysis = self.analysis.value
         params = {"analysis": analysis, "active_joints": list(self.workspace.active)}
         if analysis != "diagonal":
             params["samples"] = int(self.samples.value)
-        self.analysis_progress.value = 0.0
 
-        def on_end(job: dict) -> None:
-            self.analysis_progress.value = 100.0
-            if job["state"] != "succeeded":
-                self.report(f"analysis {job['state']}: {job.get('error') or ''}", error=True)
-                return
-            self.analysis_table.content = self._analysis_table(self.engine.result(job["id"]))
-            self.report(f"{analysis} done")
+        def show(result: dict) -> None:
+            self.analysis_table.content = self._analysis_table(result)
 
-        if self._submit("analyse", params, event, on_end, self._analysis_fraction):
-            self.report(f"{analysis} running")
-
-    def _analysis_fraction(self, fraction: float) -> None:
-        self.analysis_progress.value = 100.0 * fraction
+        self._run("analyse", params, event, self.analysis_progress, analysis, show)
 
     @staticmethod
     def _analysis_table(result: dict) -> str:
@@ -153,18 +158,7 @@ class AnalysisPanel(Panel):
             self.report("benchmark: tick at least one planner", error=True, event=event)
             return
         params = {"planners": planners, "runs": int(self.runs.value), "time_limit": float(self.bench_time.value)}
-        self.bench_progress.value = 0.0
-
-        def on_end(job: dict) -> None:
-            self.bench_progress.value = 100.0
-            if job["state"] != "succeeded":
-                self.report(f"benchmark {job['state']}: {job.get('error') or ''}", error=True)
-                return
-            self._show_bench(self.engine.result(job["id"]))
-            self.report("benchmark done")
-
-        if self._submit("bench", params, event, on_end, lambda f: setattr(self.bench_progress, "value", 100.0 * f)):
-            self.report(f"benchmark of {', '.join(planners)} running")
+        self._run("bench", params, event, self.bench_progress, f"benchmark of {', '.join(planners)}", self._show_bench)
 
     def _show_bench(self, report: dict) -> None:
         lines = ["| planner | solved | median time (s) | mean length | median checks |", "|---|---|---|---|---|"]

@@ -7,11 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from workbench.gui.ghosts import GHOST_GREY, Ghosts
-from workbench.gui.panels.base import Panel
-from workbench.gui.plan_runs import PlanRun
-from workbench.gui.playback import PathPlayer
-from workbench.gui.robot_view import tool_link
+from workbench.gui.ghosts import GHOST_GREY
+from workbench.gui.plan_runs import GhostedPlanPanel, PlanRun
 from workbench.gui.state import EditError
 
 MODES = ("connect-break", "connect-all")
@@ -26,7 +23,7 @@ def goal_label(index: int, fate: dict | None) -> str:
     return f"goal {index}: {FATE_WORDS[fate['fate']]}"
 
 
-class GraspsPanel(Panel):
+class GraspsPanel(GhostedPlanPanel):
     title = "Grasps"
     icon = "hand-grab"
 
@@ -40,28 +37,14 @@ class GraspsPanel(Panel):
         self.remove_button = gui.add_button("Remove goal", icon="trash", color="red")
         self.remove_button.on_click(self._on_remove)
         self.mode = gui.add_dropdown("RDTPRM mode", list(MODES), initial_value=MODES[0])
-        self.seed = gui.add_number("Grasp seed", 0, step=1)
-        self.time_limit = gui.add_number("Grasp time limit (s)", 20.0, step=1.0)
-        self.run_button = gui.add_button("Run rdtprm", icon="player-play", color="green")
-        self.run_button.on_click(self._on_run)
-        cancel_button = gui.add_button("Cancel", icon="player-stop", color="red", disabled=True)
-        progress = gui.add_progress_bar(0.0, animated=False)
+        self.run = PlanRun(self, "/grasps", "Run rdtprm", self._on_run, self._on_result, on_progress=self._on_progress,
+                           settings_prefix="Grasp")
         self.counters = gui.add_markdown("")
         self.add_status()
         self.fates_text = gui.add_markdown("")
-        with gui.add_folder("Path to the chosen goal"):
-            self.player = PathPlayer(self, "/grasps/path", "Grasp path position", "Play grasp path")
-        self.ghosts = Ghosts(self.server.scene, "/grasps/goals")
+        self.run.add_player("Path to the chosen goal", "Grasp path position", "Play grasp path")
         self.fates: dict[int, dict] = {}
-        self.run = PlanRun(self, "/grasps/graph", self.run_button, cancel_button, progress, self._on_result,
-                           self._on_progress)
-        self.workspace.on("opened", self._on_opened)
-        self.workspace.on("scene", self._on_scene)
-        self._on_opened()
-
-    def close(self) -> None:
-        self.player.close()
-        self.run.close()
+        self.follow_scene()
 
     # ------------------------------------------------------------------ the goal set
     def goals(self) -> np.ndarray:
@@ -71,12 +54,7 @@ class GraspsPanel(Panel):
         return np.array([world.configuration(g, f"goal_set.{i}") for i, g in enumerate(specs)]).reshape(
             -1, world.robot.dof)
 
-    def _on_opened(self) -> None:
-        self.time_limit.value = min(float(self.workspace.scene.planner.time_limit), 20.0)
-        self.seed.value = self.workspace.scene.planner.seed
-        self._on_scene()
-
-    def _on_scene(self) -> None:
+    def on_scene(self) -> None:
         if not self.run.running:
             self._forget_result()
         self._draw_goals()
@@ -84,16 +62,13 @@ class GraspsPanel(Panel):
     def _forget_result(self) -> None:
         self.fates = {}
         self.fates_text.content = ""
-        self.player.clear()
         self.run.clear()
 
     def _draw_goals(self) -> None:
         goals = self.goals()
-        robot = self.workspace.world.robot
         colours = np.array([FATE_COLOURS[self.fates[i]["fate"]] if i in self.fates else GHOST_GREY
                             for i in range(len(goals))], dtype=np.uint8).reshape(-1, 3)
-        self.ghosts.show(robot, self.workspace.world.base_pose, goals, tool_link(robot), self.workspace.start,
-                         colours)
+        self.ghosts.show(self.workspace.world, goals, self.workspace.start, colours)
         labels = [goal_label(i, self.fates.get(i)) for i in range(len(goals))] or [NO_GOALS]
         chosen = self.goal.value if self.goal.value in labels else labels[0]
         self.goal.options = labels
@@ -113,9 +88,9 @@ class GraspsPanel(Panel):
             return
         fate = self.fates.get(index)
         if fate is not None and fate["path"]:
-            self.player.show(np.asarray(fate["path"], dtype=float), tool_link(self.workspace.world.robot))
+            self.run.show_path(fate["path"])
         else:
-            self.player.clear()
+            self.run.player.clear()
             self.workspace.set_pose(self.goals()[index])
         if fate is not None and fate["fate"] == "dropped":
             self.report(f"goal {index} was dropped: {fate['reason']}")
@@ -159,8 +134,7 @@ class GraspsPanel(Panel):
         if not len(self.goals()):
             self.report("the scene has no goal set: add the shown pose as a goal first", error=True, event=event)
             return
-        params = {"planner": "rdtprm", "options": {"mode": self.mode.value}, "seed": int(self.seed.value),
-                  "time_limit": float(self.time_limit.value)}
+        params = {"planner": "rdtprm", "options": {"mode": self.mode.value}, **self.run.settings()}
         if self.run.start(params, self.workspace.problem_data(), event, f"rdtprm {self.mode.value}"):
             self._forget_result()
             self._draw_goals()
@@ -181,7 +155,7 @@ class GraspsPanel(Panel):
                     + (f" ({result['message']})" if result.get("message") else ""))
         if chosen >= 0 and result["path"]:
             self.goal.value = goal_label(chosen, self.fates.get(chosen))
-            self.player.show(np.asarray(result["path"], dtype=float), tool_link(self.workspace.world.robot))
+            self.run.show_path(result["path"])
 
     def _fate_table(self) -> str:
         counts = {fate: sum(g["fate"] == fate for g in self.fates.values()) for fate in FATE_WORDS}

@@ -2,21 +2,21 @@
 job, list the built ones (the jobs' ``roadmap.npz`` artefacts) and the saved ones (files in the
 data directory's ``roadmaps/``), save a built one under a name, and load one: its fingerprint
 is checked against the open scene (a stale roadmap says what changed) and it is drawn by the
-tool link, edges as line segments and vertices as points."""
+tool link, edges as line segments and vertices as points. "Plan on this roadmap" plans the
+shown start and goal on the chosen roadmap (a ``plan`` job naming the roadmap job, optionally
+re-validating a stale one), draws the path and plays it back."""
 
 from __future__ import annotations
 
 import re
-import threading
 from pathlib import Path
 
 import numpy as np
 
-from workbench.gui.jobs import JobFollower
 from workbench.gui.panels.base import Panel
+from workbench.gui.plan_runs import PlanRun
 from workbench.gui.robot_view import tool_link
 from workbench.paths import atomic_write
-from workbench.server.jobs import JobError
 from workbench.server.store import NotFoundError
 from workbench.tasks.jobs import ROADMAP_FILE
 from workbench.tasks.roadmaps import RoadmapError, load_roadmap, read_roadmap
@@ -24,7 +24,23 @@ from workbench.tasks.roadmaps import RoadmapError, load_roadmap, read_roadmap
 BUILDERS = ("prm-visibility", "prm-classic", "prm-star")
 ROADMAP_EDGES, ROADMAP_VERTICES = (0, 160, 170), (0, 110, 120)
 NONE = "(none yet)"
+# what loading a stale roadmap notes (workbench.tasks.roadmaps.load_roadmap), unlike the build's notes
+LOADING_NOTES = ("re-validated", "static obstacles removed")
 FILE_NAME = re.compile(r"[A-Za-z0-9_.-]{1,64}")
+
+
+def roadmap_answer(result: dict) -> str:
+    """A plan result on a stored roadmap in one line: status, query time (and the graph
+    search's share), path, the roadmap's size, and whether re-validation dropped anything."""
+    details = result.get("details", {})
+    roadmap = details.get("roadmap", {})
+    loading = [note for note in roadmap.get("notes", []) if note.startswith(LOADING_NOTES)]
+    search = details.get("planner_time_s")
+    text = (f"**{result['status']}** in {1000 * result['planning_time_s']:.1f} ms"
+            + (f" (graph search {1000 * search:.1f} ms)" if search is not None else "")
+            + (f" · path length {result['path_length']:.1f} over {len(result['path'])} waypoints" if result["path"] else "")
+            + f" · roadmap {roadmap.get('vertices', '?')} vertices, {roadmap.get('edges', '?')} edges")
+    return text + " · " + ("; ".join(loading) if loading else "no re-validation: the roadmap matched the scene")
 
 
 def roadmap_segments(vertices: np.ndarray, offsets: np.ndarray, targets: np.ndarray) -> np.ndarray:
@@ -44,9 +60,8 @@ class RoadmapsPanel(Panel):
         self.samples = gui.add_number("Roadmap samples", 500, step=100, min=1)
         self.seed = gui.add_number("Roadmap seed", 0, step=1)
         self.time_limit = gui.add_number("Build time limit (s)", 120.0, step=10.0)
-        self.build_button = gui.add_button("Build roadmap", icon="hammer", color="green")
-        self.build_button.on_click(self._on_build)
-        self.progress = gui.add_progress_bar(0.0, animated=False)
+        self.building = PlanRun(self, "/roadmaps/build", "Build roadmap", self._on_build, self._on_built,
+                                cancel_label="Cancel build", draw_growth=False, kind="roadmap")
         self.add_status()
         self.choice = gui.add_dropdown("Roadmap", [NONE], initial_value=NONE)
         self.load_button = gui.add_button("Load and draw", icon="eye")
@@ -57,21 +72,26 @@ class RoadmapsPanel(Panel):
         self.save_button = gui.add_button("Save roadmap", icon="device-floppy")
         self.save_button.on_click(self._on_save)
         self.info = gui.add_markdown("")
+        with gui.add_folder("Query the chosen roadmap"):
+            self.revalidate = gui.add_checkbox("Re-validate a stale roadmap", False)
+            self.query = PlanRun(self, "/roadmaps/query", "Plan on this roadmap", self._on_query, self._on_answer,
+                                 cancel_label="Cancel query", draw_growth=False)
+            self.answer = gui.add_markdown("")
+        self.query.add_player("Path on the roadmap", "Roadmap path position", "Play roadmap path")
         self.folder = Path(self.engine.store.data_dir) / "roadmaps"
         self.entries: dict[str, Path | str] = {}   # label -> saved file, or id of the job that built it
-        self.job_id: str | None = None
-        self.follower: JobFollower | None = None
         self._nodes: list = []
-        self._lock = threading.RLock()
         self.workspace.on("opened", self._on_opened)
+        self.workspace.on("scene", self._on_scene)
         self._on_opened()
 
     def close(self) -> None:
-        if self.follower is not None:
-            self.follower.stop()
+        self.building.close()
+        self.query.close()
 
     def _on_opened(self) -> None:
         self._clear_drawing()
+        self._forget_answer()
         self._list()
 
     # ------------------------------------------------------------------ listing
@@ -87,53 +107,71 @@ class RoadmapsPanel(Panel):
         self.choice.options = labels
         self.choice.value = chosen if chosen in labels else labels[0]
 
-    def _chosen_file(self) -> Path:
+    def _chosen_entry(self) -> Path | str:
         entry = self.entries.get(self.choice.value)
         if entry is None:
             raise RoadmapError("no roadmap chosen: build one first")
+        return entry
+
+    def _chosen_file(self) -> Path:
+        entry = self._chosen_entry()
         if isinstance(entry, Path):
             return entry
         return self.engine.artefact(entry, ROADMAP_FILE)[0]
 
+    def _job_of(self, entry: Path | str) -> str:
+        """The roadmap job a plan job can name: a built entry's, or for a saved file the listed
+        built roadmap it is a byte-for-byte copy of."""
+        if isinstance(entry, str):
+            return entry
+        data = entry.read_bytes()
+        for job_id in (e for e in self.entries.values() if isinstance(e, str)):
+            built = self.engine.artefact(job_id, ROADMAP_FILE)[0]
+            if built.stat().st_size == len(data) and built.read_bytes() == data:
+                return job_id
+        raise RoadmapError(f"saved roadmap {entry.stem} is no copy of a built roadmap job this server keeps: a plan "
+                           f"job names a roadmap job (query the file with `workbench roadmap query`)")
+
     # ------------------------------------------------------------------ building
     def _on_build(self, event) -> None:
-        with self._lock:
-            if self.job_id is not None:
-                self.report("a roadmap is being built", error=True, event=event)
-                return
-            params = {"planner": self.builder.value, "samples": int(self.samples.value), "seed": int(self.seed.value),
-                      "time_limit": float(self.time_limit.value), "active_joints": list(self.workspace.active)}
-            try:
-                job = self.engine.submit("roadmap", params, scene=self.workspace.problem_data())
-            except (JobError, ValueError) as error:
-                self.report(str(error), error=True, event=event)
-                return
-            self.job_id = job["id"]
-            self.build_button.disabled = True
-            self.progress.value = 0.0
-            self.report(f"building a roadmap: job {job['id'][:8]} {job['state']}")
-            self.follower = JobFollower(self.engine, job["id"], self._on_events, self._on_end)
+        params = {"planner": self.builder.value, "samples": int(self.samples.value), "seed": int(self.seed.value),
+                  "time_limit": float(self.time_limit.value), "active_joints": list(self.workspace.active)}
+        self.building.start(params, self.workspace.problem_data(), event, "roadmap build")
 
-    def _on_events(self, events: list[dict]) -> None:
-        for event in events:
-            if event["type"] == "progress" and event["data"].get("fraction") is not None:
-                self.progress.value = 100.0 * event["data"]["fraction"]
-
-    def _on_end(self, job: dict) -> None:
-        with self._lock:
-            self.job_id, self.follower = None, None
-            self.build_button.disabled = False
-        if job["state"] != "succeeded":
-            self.report(f"roadmap job {job['id'][:8]} {job['state']}" + (f": {job['error']}" if job.get("error") else ""),
-                        error=job["state"] == "failed")
-            return
-        summary = self.engine.result(job["id"])
-        self.progress.value = 100.0
-        label = f"built {job['id'][:8]}: {summary['planner']}, {summary['vertices']} vertices"
+    def _on_built(self, summary: dict) -> None:
+        job_id = self.building.last_job["id"]
+        label = f"built {job_id[:8]}: {summary['planner']}, {summary['vertices']} vertices"
         self._list(label)
-        self.report(f"roadmap {job['id'][:8]} built: {summary['vertices']} vertices, {summary['edges']} edges, "
+        self.report(f"roadmap {job_id[:8]} built: {summary['vertices']} vertices, {summary['edges']} edges, "
                     f"{summary['components']} component(s) in {summary['build_time_s']:.1f} s")
         self._load()
+
+    # ------------------------------------------------------------------ planning on a roadmap
+    def _on_query(self, event) -> None:
+        try:
+            roadmap = self._job_of(self._chosen_entry())
+        except (RoadmapError, NotFoundError) as error:
+            self.report(str(error), error=True, event=event)
+            return
+        params = {"roadmap": roadmap, "revalidate": bool(self.revalidate.value)}
+        if self.query.start(params, self.workspace.problem_data(), event, f"plan on roadmap {roadmap[:8]}"):
+            self.answer.content = ""
+
+    def _on_answer(self, result: dict) -> None:
+        self.answer.content = roadmap_answer(result)
+        self.report(f"planned on the roadmap: {result['status']}"
+                    + (f" ({result['message']})" if result.get("message") else ""), error=not result["path"])
+        if result["path"]:
+            self.query.show_path(result["path"])
+
+    def _on_scene(self) -> None:
+        self._forget_answer()
+        if self._nodes:
+            self._load()  # check the drawn roadmap against the edited scene again
+
+    def _forget_answer(self) -> None:
+        self.answer.content = ""
+        self.query.clear()
 
     # ------------------------------------------------------------------ saving and loading
     def _on_save(self, event) -> None:

@@ -37,6 +37,8 @@ class PlanParams(KindParams):
     seed: int | None = Field(None, ge=0, le=2**63 - 1)
     time_limit: float | None = Field(None, gt=0, le=86400, description="seconds; default: the scene's")
     task: str | None = Field(None, description="one of the scene's named tasks")
+    use_via: bool = Field(True, description="with task: plan it through its intermediate configurations, segment by "
+                                            "segment (false: undivided, as `workbench plan --no-via`)")
     include_graph: bool = Field(False, description="put the planner's graph into the result (it is always an artefact)")
     growth_interval: float = Field(0.1, ge=0.02, le=10, description="seconds between growth batches")
     roadmap: str | None = Field(None, pattern=r"^[0-9a-f]{8,64}$",
@@ -53,7 +55,8 @@ class PlanParams(KindParams):
 
     def overrides(self) -> PlanOverrides:
         return PlanOverrides(planner=self.planner, bidirectional=self.bidirectional, sampler=self.sampler,
-                             options=self.options, seed=self.seed, time_limit=self.time_limit, task=self.task)
+                             options=self.options, seed=self.seed, time_limit=self.time_limit, task=self.task,
+                             use_via=self.use_via)
 
 
 def check_plan(params: PlanParams, scene: Scene, limits: Limits) -> None:
@@ -61,6 +64,8 @@ def check_plan(params: PlanParams, scene: Scene, limits: Limits) -> None:
     is complete, and the time limit is within the server's."""
     if params.roadmap is not None and params.task is not None:
         raise JobRequestError("params.roadmap: a stored roadmap answers the scene's start and goal, not a task")
+    if not params.use_via and params.task is None:
+        raise JobRequestError("params.use_via: only a task has intermediate configurations (name params.task)")
     if params.time_limit is not None:
         check_time_limit(params.time_limit, limits, "params.time_limit")
     else:
