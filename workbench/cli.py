@@ -198,6 +198,10 @@ def cmd_import(args) -> int:
 def cmd_bench(args) -> int:
     from workbench.exploration.commands import BENCH_TARGETS, bench_command
 
+    single_process = (*BENCH_TARGETS, "presets", "subdivided", "grasp", "roadmap", "checker", "world", "load")
+    if args.targets[0] in single_process and (args.backend != "pool" or args.address):
+        raise ValueError(f"--backend ray and --address apply to benchmarks of scenes and planners (and 'panda'), "
+                         f"not to 'bench {args.targets[0]}'")
     if args.targets[0] in BENCH_TARGETS:
         return bench_command(args)
     if args.targets[0] in ("presets", "subdivided", "grasp", "roadmap"):
@@ -240,8 +244,16 @@ def cmd_bench(args) -> int:
         from workbench.bench.panda import panda_scenes
 
         targets = panda_scenes(per_kind=5, seed=args.seed, time_limit=args.time_limit or 1.0)
-    report = run_benchmark(targets, planners, runs=args.runs, seed=args.seed, time_limit=args.time_limit,
-                           workers=args.workers, progress=not args.json, compare_ompl=args.compare_ompl)
+    from workbench.bench.ompl import OmplMissingError
+    from workbench.bench.ray_backend import RayMissingError
+
+    try:
+        report = run_benchmark(targets, planners, runs=args.runs, seed=args.seed, time_limit=args.time_limit,
+                               workers=args.workers, progress=not args.json, compare_ompl=args.compare_ompl,
+                               backend=args.backend, address=args.address)
+    except (OmplMissingError, RayMissingError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return EXIT_ERROR
     if args.json:
         _print_json(report.to_dict())
     else:
@@ -407,7 +419,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench = commands.add_parser(
         "bench", help="benchmarks: planners over scenes, or 'checker' for the collision checker",
         description="workbench bench SCENE... --planner A --planner B --runs 20 --seed 0 [--output STEM] "
-                    "runs every (scene, planner) N times with seeds seed, seed+1, ... on all cores. "
+                    "runs every (scene, planner) N times with seeds seed, seed+1, ... on all cores "
+                    "(--backend ray: as Ray actors, same runs and seeds). "
                     "Planner names may end in :bi or :uni. 'workbench bench checker' measures the "
                     "collision checker against plain python-fcl.")
     bench.add_argument("targets", nargs="+",
@@ -417,7 +430,13 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--planner", action="append", help="planner (repeatable), default rdt-connect")
     bench.add_argument("--runs", type=_positive, default=20)
     bench.add_argument("--time-limit", type=float, help="seconds per run (default: the scene's)")
-    bench.add_argument("--workers", type=_positive, help="processes (default: all cores)")
+    bench.add_argument("--workers", type=_positive,
+                       help="processes, or Ray actors (default: all cores; on a Ray cluster, its CPUs)")
+    bench.add_argument("--backend", choices=["pool", "ray"], default="pool",
+                       help="where the runs go: local processes (pool) or Ray actors (ray; needs "
+                            "pip install 'planning-workbench[ray]')")
+    bench.add_argument("--address", help="with --backend ray: the cluster (auto, HOST:6379, ray://HOST:10001); "
+                                         "default: a local Ray instance with --workers CPUs for the sweep")
     bench.add_argument("--compare-ompl", action="store_true", help="also run OMPL's RRTConnect and PRM")
     bench.add_argument("--output", help="write STEM.json, STEM.csv, STEM.summary.csv and OMPL's STEM.log")
     bench.add_argument("--configurations", type=int, default=1000, help="batch size (checker)")

@@ -162,10 +162,10 @@ def run_checker_benchmark(configurations: int = 1000, repeats: int = 7, seed: in
 def format_report(result: dict) -> str:
     """The benchmark as a plain-text table."""
     lines = [
-        f"checker benchmark: {result['configurations']} configurations, median of {result['repeats']} repeats, "
-        f"seed {result['seed']}, NUMBA_NUM_THREADS={result['numba_threads']}",
-        f"{'robot':<6} {'dof':>3} {'prims':>5} {'obst':>4} {'free':>5} {'single/s':>10} {'batched/s':>11} "
-        f"{'fcl/s':>8} {'batch/fcl':>9} {'to fcl':>7} {'agree (random+near)':>20}",
+        (f"checker benchmark: {result['configurations']} configurations, median of {result['repeats']} repeats, "
+         f"seed {result['seed']}, NUMBA_NUM_THREADS={result['numba_threads']}"),
+        (f"{'robot':<6} {'dof':>3} {'prims':>5} {'obst':>4} {'free':>5} {'single/s':>10} {'batched/s':>11} "
+         f"{'fcl/s':>8} {'batch/fcl':>9} {'to fcl':>7} {'agree (random+near)':>20}"),
     ]
     for s in result["scenes"]:
         lines.append(

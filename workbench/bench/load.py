@@ -45,9 +45,9 @@ def start_server(data_dir: Path, port: int, jobs: int | None = None, ready_timeo
                "--data-dir", str(data_dir), "--gui-port", str(free_port()), "--log-level", "warning"]
     if jobs:
         command += ["--jobs", str(jobs)]
-    log = open(data_dir / "server.log", "ab")
     env = {**os.environ, **(extra_env or {})}
-    process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
+    with open(data_dir / "server.log", "ab") as log:  # the server writes to its own copy of the file
+        process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
     base = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + ready_timeout
     while time.monotonic() < deadline:
@@ -78,7 +78,7 @@ def _percentile(values: list[float], q: float) -> float | None:
     if not values:
         return None
     ordered = sorted(values)
-    return ordered[min(len(ordered) - 1, max(0, int(round(q * (len(ordered) - 1)))))]
+    return ordered[min(len(ordered) - 1, max(0, round(q * (len(ordered) - 1))))]
 
 
 async def _load(base: str, jobs: int, clients: int, readers: int, time_limit: float, seed: int,
@@ -231,15 +231,15 @@ def _ms(seconds: float | None) -> float | None:
 def format_load_report(report: dict) -> str:
     latency = report["get_job_latency_ms"]
     lines = [
-        f"load test: {report['jobs']} plan jobs ({report['time_limit_s']:g} s limit), {report['clients']} clients, "
-        f"{report['readers']} event-stream readers, {report['workers']} workers on {report['cpu_count']} cores",
-        f"  {report['duration_s']:.1f} s, {report['jobs_per_s']} jobs/s; states {report['job_states']}, "
-        f"plan statuses {report['plan_statuses']}",
-        f"  GET /api/jobs/{{id}} while planning: {report['get_job_requests']} requests, p50 {latency['p50']} ms, "
-        f"p95 {latency['p95']} ms, max {latency['max']} ms (target p95 <= {report['p95_target_ms']:g} ms: "
-        f"{'met' if report['p95_target_met'] else 'NOT met'})",
-        f"  {report['event_streams']} event streams, {report['events_streamed']} events; "
-        f"{report['rejected_submissions']} submissions refused (queue full) and retried",
+        (f"load test: {report['jobs']} plan jobs ({report['time_limit_s']:g} s limit), {report['clients']} clients, "
+         f"{report['readers']} event-stream readers, {report['workers']} workers on {report['cpu_count']} cores"),
+        (f"  {report['duration_s']:.1f} s, {report['jobs_per_s']} jobs/s; states {report['job_states']}, "
+         f"plan statuses {report['plan_statuses']}"),
+        (f"  GET /api/jobs/{{id}} while planning: {report['get_job_requests']} requests, p50 {latency['p50']} ms, "
+         f"p95 {latency['p95']} ms, max {latency['max']} ms (target p95 <= {report['p95_target_ms']:g} ms: "
+         f"{'met' if report['p95_target_met'] else 'NOT met'})"),
+        (f"  {report['event_streams']} event streams, {report['events_streamed']} events; "
+         f"{report['rejected_submissions']} submissions refused (queue full) and retried"),
         f"  errors: {report['error_count']}, lost results: {report['lost_count']} -> {'OK' if report['ok'] else 'FAILED'}",
     ]
     lines += [f"    {e}" for e in report["errors"] + report["lost"]]

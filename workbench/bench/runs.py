@@ -18,10 +18,14 @@ Statistics per pair (min, max, mean, standard deviation with ddof=1, median): pl
 collision checks and samples over all runs (a failed run costs its time, as in OMPL's
 benchmarks), path length in metric units over the successful runs only.
 
-Runs are spread over a process pool (one worker per core by default); each worker loads each
-scene's world once and warms it up with one short run that is not recorded. With ``workers=1``
-everything runs in this process. Concurrent workers share the machine's memory bandwidth, so
-compare times measured with the same number of workers.
+Runs are spread over a process pool (one worker per core by default), or with
+``backend="ray"`` over Ray actors on a cluster (:mod:`workbench.bench.ray_backend`); each worker
+loads each scene's world once and warms it up with one short run that is not recorded
+(:mod:`workbench.bench.run_worker`). With ``workers=1`` the pool's runs happen in this process.
+Which worker plans a run does not change it: a run that ends within its time limit gives the
+same status, path, checks and samples for the same seed on every backend; only times differ.
+Concurrent workers share the machine's memory bandwidth, so compare times measured with the
+same number of workers.
 """
 
 from __future__ import annotations
@@ -34,21 +38,21 @@ import platform
 import socket
 import statistics
 import time
+from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from datetime import datetime
 from importlib import metadata
 from pathlib import Path
+from typing import Self
 
 from tqdm import tqdm
 
+from workbench.bench import run_worker
 from workbench.paths import atomic_write
-from workbench.planning.problem import Status
 from workbench.scenes.files import load_scene
 from workbench.scenes.schema import Scene
-from workbench.scenes.world import World, build_world
 
-WARMUP_TIME_LIMIT = 0.2  # seconds: one discarded run per scene and worker loads compiled code
 RUN_FIELDS = ("scene", "planner", "seed", "status", "solved", "time_s", "planner_time_s", "path_length",
               "collision_checks", "samples", "iterations", "graph_vertices")
 # OMPL's PlannerStatus enum, in its order (what the OMPL log's "status ENUM" column means)
@@ -58,6 +62,9 @@ _OMPL_STATUS = {
     "success": 6, "timeout": 4, "iteration_limit": 4, "cancelled": 8, "invalid_start": 1,
     "invalid_goal": 2, "no_path": 9, "no_path_in_roadmap": 9, "invalid_path": 7,
 }
+# one unit of work for a worker: (kind "run" or "ompl", its key in the report, a function of
+# :mod:`workbench.bench.run_worker`, its arguments)
+Call = tuple[str, object, Callable[..., dict], tuple]
 
 
 # ---------------------------------------------------------------------- planner names
@@ -319,43 +326,47 @@ def _table(header: tuple, rows: list[tuple]) -> str:
 
 
 # ---------------------------------------------------------------------- running
-_worker_worlds: dict[str, World] = {}
+BACKENDS = ("pool", "ray")
 
 
-def _load_worker(scenes: dict[str, Scene], warmup: PlannerChoice | None, time_limits: dict[str, float]) -> None:
-    """Pool initializer: build each scene's world once, and plan each once so that compiled
-    code is loaded before timing starts."""
-    _worker_worlds.clear()
-    _worker_worlds.update({key: build_world(scene) for key, scene in scenes.items()})
-    if warmup is not None:
-        for key in scenes:
-            _plan(key, warmup, seed=0, time_limit=min(WARMUP_TIME_LIMIT, time_limits[key]))
+class InProcess:
+    """Runs every call in this process, in order (``workers=1``)."""
+
+    workers = 1
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        return None
+
+    def run(self, calls: list[Call], load: tuple) -> Iterator[tuple[str, object, dict]]:
+        run_worker.load_worlds(*load)
+        try:
+            for kind, ref, function, arguments in calls:
+                yield kind, ref, function(*arguments)
+        finally:
+            run_worker.clear_worlds()  # do not keep the worlds alive in this process
 
 
-def _plan(key: str, choice: PlannerChoice, seed: int, time_limit: float):
-    import workbench
+class ProcessPool:
+    """Spreads the calls over local worker processes, each loaded by
+    :func:`~workbench.bench.run_worker.load_worlds`; yields results as they finish."""
 
-    world = _worker_worlds[key]
-    return workbench.plan(world.scene, planner=choice.name, bidirectional=choice.bidirectional,
-                          seed=seed, time_limit=time_limit, world=world)
+    def __init__(self, workers: int):
+        self.workers = workers
 
+    def __enter__(self) -> Self:
+        return self
 
-def _run(key: str, choice: PlannerChoice, seed: int, time_limit: float) -> dict:
-    result = _plan(key, choice, seed, time_limit)
-    return {"scene": key, "planner": choice.label, "seed": seed, "status": result.status.value,
-            "solved": result.status is Status.SUCCESS, "time_s": float(result.planning_time_s),
-            "planner_time_s": float(result.details.get("planner_time_s", result.planning_time_s)),
-            "path_length": float(result.path_length) if result.status is Status.SUCCESS else 0.0,
-            "collision_checks": int(result.collision_checks), "samples": int(result.samples),
-            "iterations": int(result.iterations), "graph_vertices": int(result.graph_size)}
+    def __exit__(self, *exc) -> None:
+        return None
 
-
-def _compare(key: str, runs: int, time_limit: float, seed: int) -> dict:
-    from workbench import problem_from_scene
-    from workbench.bench.ompl import compare
-
-    world = _worker_worlds[key]
-    return compare(world, problem_from_scene(world, seed=seed), runs=runs, time_limit=time_limit, seed=seed)
+    def run(self, calls: list[Call], load: tuple) -> Iterator[tuple[str, object, dict]]:
+        with ProcessPoolExecutor(self.workers, initializer=run_worker.load_worlds, initargs=load) as pool:
+            futures = {pool.submit(function, *arguments): (kind, ref) for kind, ref, function, arguments in calls}
+            for future in as_completed(futures):
+                yield *futures[future], future.result()
 
 
 def _scene_keys(scenes: list) -> dict[str, Scene]:
@@ -369,9 +380,18 @@ def _scene_keys(scenes: list) -> dict[str, Scene]:
     return keyed
 
 
+def _executor(backend: str, workers: int | None, calls: int, address: str | None):
+    if backend == "ray":
+        from workbench.bench.ray_backend import RayActors
+
+        return RayActors(workers, calls, address)
+    workers = min(workers or os.cpu_count() or 1, calls)
+    return InProcess() if workers == 1 else ProcessPool(workers)
+
+
 def run_benchmark(scenes: list, planners: list[str], runs: int = 20, seed: int = 0,
                   time_limit: float | None = None, workers: int | None = None, progress: bool = True,
-                  compare_ompl: bool = False) -> BenchmarkReport:
+                  compare_ompl: bool = False, backend: str = "pool", address: str | None = None) -> BenchmarkReport:
     """Plan every (scene, planner) pair ``runs`` times with seeds ``seed, seed + 1, ...``.
 
     Parameters
@@ -379,14 +399,22 @@ def run_benchmark(scenes: list, planners: list[str], runs: int = 20, seed: int =
     scenes : :class:`~workbench.scenes.schema.Scene` objects, scene names or paths.
     planners : planner names, optionally with ``:bi`` / ``:uni`` (see the module docstring).
     time_limit : seconds per run; default: each scene's ``planner.time_limit``.
-    workers : processes (default: all cores); 1 runs everything in this process.
+    workers : processes (default: all cores; with Ray, the cluster's CPUs); 1 runs everything
+        in this process (with Ray, in one actor).
     progress : show a progress bar (it appears only on runs longer than two seconds).
     compare_ompl : also run :func:`workbench.bench.ompl.compare` on each scene with the same
-        ``runs``, time limit and seed (needs OMPL; one pool task per scene, runs interleaved
-        inside it).
+        ``runs``, time limit and seed (needs OMPL; one task per scene, runs interleaved inside it).
+    backend : ``"pool"`` (local processes) or ``"ray"`` (Ray actors, see
+        :mod:`workbench.bench.ray_backend`); both plan the same runs with the same seeds.
+    address : the Ray cluster to connect to (``ray.init(address=...)``); ``None`` starts a
+        local Ray instance with ``workers`` CPUs for the sweep.
     """
     if runs < 1:
         raise ValueError("runs must be at least 1")
+    if backend not in BACKENDS:
+        raise ValueError(f"backend {backend!r}: choose one of {list(BACKENDS)}")
+    if address is not None and backend != "ray":
+        raise ValueError("address: only the Ray backend connects to a cluster (backend='ray')")
     choices = [PlannerChoice.parse(p) for p in planners]
     if not choices:
         raise ValueError("no planners given")
@@ -398,39 +426,23 @@ def run_benchmark(scenes: list, planners: list[str], runs: int = 20, seed: int =
     time_limits = {k: float(time_limit if time_limit is not None else s.planner.time_limit) for k, s in keyed.items()}
     tasks = [(k, c, seed + i, time_limits[k]) for k in keyed for c in choices for i in range(runs)]
     comparisons = list(keyed) if compare_ompl else []
-    workers = min(workers or os.cpu_count() or 1, len(tasks) + len(comparisons))
+    # comparisons first: each is one long task, so the short runs fill in around them
+    calls: list[Call] = [("ompl", key, run_worker.compare_with_ompl, (key, runs, time_limits[key], seed))
+                         for key in comparisons]
+    calls += [("run", index, run_worker.plan_run, task) for index, task in enumerate(tasks)]
     started_at, started = datetime.now(), time.perf_counter()
     results: dict[int, dict] = {}
     ompl: dict[str, dict] = {}
-    bar = tqdm(total=len(tasks) + len(comparisons), desc="benchmark", unit="run", disable=not progress, delay=2.0)
-    try:
-        if workers == 1:
-            _load_worker(keyed, choices[0], time_limits)
-            for index, task in enumerate(tasks):
-                results[index] = _run(*task)
+    with _executor(backend, workers, len(calls), address) as executor:
+        bar = tqdm(total=len(calls), desc="benchmark", unit="run", disable=not progress, delay=2.0)
+        try:
+            for kind, ref, result in executor.run(calls, (keyed, choices[0], time_limits)):
+                (results if kind == "run" else ompl)[ref] = result
                 bar.update()
-            for key in comparisons:
-                ompl[key] = _compare(key, runs, time_limits[key], seed)
-                bar.update()
-        else:
-            with ProcessPoolExecutor(workers, initializer=_load_worker,
-                                     initargs=(keyed, choices[0], time_limits)) as pool:
-                # comparisons first: each is one long task, so the short runs fill in around them
-                futures = {pool.submit(_compare, key, runs, time_limits[key], seed): ("ompl", key)
-                           for key in comparisons}
-                futures.update({pool.submit(_run, *task): ("run", index) for index, task in enumerate(tasks)})
-                for future in as_completed(futures):
-                    kind, ref = futures[future]
-                    if kind == "run":
-                        results[ref] = future.result()
-                    else:
-                        ompl[ref] = future.result()
-                    bar.update()
-    finally:
-        bar.close()
-        _worker_worlds.clear()  # in-process runs: do not keep the worlds alive
+        finally:
+            bar.close()
     settings = {
-        "runs": runs, "seed": seed, "time_limits": time_limits, "workers": workers,
+        "runs": runs, "seed": seed, "time_limits": time_limits, "workers": executor.workers, "backend": backend,
         "planners": [c.label for c in choices], "scenes": list(keyed),
         "started": started_at.isoformat(timespec="seconds"),
         "duration_s": round(time.perf_counter() - started, 3),

@@ -20,8 +20,8 @@ import numpy as np
 
 from workbench.bench.checker import CELL_LOW, OBSTACLES, SCENES, random_boxes
 from workbench.collision.checker import CollisionChecker
-from workbench.collision.obstacles import Obstacle
 from workbench.collision.layers import FREE_VOXEL, OCCUPIED, UNKNOWN
+from workbench.collision.obstacles import Obstacle
 from workbench.collision.reference import ReferenceChecker
 from workbench.model.robot import Robot
 
@@ -66,7 +66,7 @@ def edit_benchmark(repeats: int, seed: int) -> dict:
 def exploration_grid(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """(origin, states) of a 2.5 m cell around the robot: known free within 1.1 m of the
     shoulder, unknown beyond, occupied blobs (the walls and objects seen so far)."""
-    count = int(round(CELL_SIDE / VOXEL_SIZE))
+    count = round(CELL_SIDE / VOXEL_SIZE)
     origin = np.array([-0.5, -CELL_SIDE / 2, 0.0])
     centres = origin + VOXEL_SIZE * (np.indices((count,) * 3).reshape(3, -1).T + 0.5)
     states = np.full(len(centres), UNKNOWN, dtype=np.uint8)
@@ -116,15 +116,15 @@ def run_world_benchmark(configurations: int = 1000, repeats: int = 21, seed: int
 def format_report(result: dict) -> str:
     e, v = result["edits"], result["voxels"]
     return "\n".join([
-        f"collision-world benchmark: median of {result['repeats']} repeats, seed {result['seed']}, "
-        f"NUMBA_NUM_THREADS={result['numba_threads']}",
-        f"{e['robot']}, {e['obstacles']} boxes: move one obstacle {e['move_s'] * 1e6:,.0f} µs, "
-        f"rebuild the layer (set_obstacles) {e['rebuild_s'] * 1e6:,.0f} µs ({e['rebuild_over_move']:.0f}x), "
-        f"add + remove one {e['add_remove_s'] * 1e6:,.0f} µs",
-        f"voxels: {v['voxels']:,} at {v['voxel_size'] * 100:.0f} cm ({v['occupied']:,} occupied, "
-        f"{v['unknown']:,} unknown): update after a scan {v['update_s'] * 1e3:.2f} ms; "
-        f"{v['batched_per_s']:,.0f} checks/s batched, free {v['free_ratio']:.2f}, "
-        f"to fcl {v['exact_configurations']}/{v['configurations']}, agree with fcl on {v['agreement']} ok",
+        (f"collision-world benchmark: median of {result['repeats']} repeats, seed {result['seed']}, "
+         f"NUMBA_NUM_THREADS={result['numba_threads']}"),
+        (f"{e['robot']}, {e['obstacles']} boxes: move one obstacle {e['move_s'] * 1e6:,.0f} µs, "
+         f"rebuild the layer (set_obstacles) {e['rebuild_s'] * 1e6:,.0f} µs ({e['rebuild_over_move']:.0f}x), "
+         f"add + remove one {e['add_remove_s'] * 1e6:,.0f} µs"),
+        (f"voxels: {v['voxels']:,} at {v['voxel_size'] * 100:.0f} cm ({v['occupied']:,} occupied, "
+         f"{v['unknown']:,} unknown): update after a scan {v['update_s'] * 1e3:.2f} ms; "
+         f"{v['batched_per_s']:,.0f} checks/s batched, free {v['free_ratio']:.2f}, "
+         f"to fcl {v['exact_configurations']}/{v['configurations']}, agree with fcl on {v['agreement']} ok"),
     ])
 
 

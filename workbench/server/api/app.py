@@ -31,8 +31,8 @@ from workbench.server.api.config import Settings
 from workbench.server.api.guard import RequestGuard
 from workbench.server.api.routes import health, jobs, meshes, robots, scenes
 from workbench.server.engine import Engine
-from workbench.server.kinds import builtin_kinds
 from workbench.server.jobs import JobKind, JobRequestError, JobStateError, QueueFullError
+from workbench.server.kinds import builtin_kinds
 from workbench.server.store import ConflictError, NotFoundError, Store, StoreUnavailableError
 
 __all__ = ["Settings", "create_app"]
@@ -201,9 +201,9 @@ def _plain(value):
 
 
 def _version() -> str:
-    try:
-        from importlib import metadata
+    from importlib import metadata
 
+    try:
         return metadata.version("planning-workbench")
-    except Exception:
+    except metadata.PackageNotFoundError:
         return "0.1.0"

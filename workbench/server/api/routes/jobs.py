@@ -165,7 +165,7 @@ async def _events(engine: Engine, job_id: str, after: int):
     try:
         yield "retry: 1000\n\n"
         while True:
-            events, state, count = engine.events_since(job_id, after, REPLAY_PAGE)
+            events, state, _count = engine.events_since(job_id, after, REPLAY_PAGE)
             for event in events:
                 after = event["index"]
                 yield format_event(after, event["type"], event["data"])
@@ -178,7 +178,7 @@ async def _events(engine: Engine, job_id: str, after: int):
         while True:
             try:
                 event = await asyncio.wait_for(live.get(), KEEPALIVE_S)
-            except asyncio.TimeoutError:
+            except TimeoutError:
                 yield ": keep-alive\n\n"
                 continue
             if event["index"] > after:
