@@ -5,24 +5,85 @@ study's way of showing a C-space graph in the workspace); each tree (or roadmap 
 insertion) gets its own colour. Edges go into line-segment chunks and vertices into point
 clouds of at most ``chunk_edges`` / ``chunk_vertices`` elements: only the newest, still
 growing chunk is sent again on an update, the full ones stay as they are in the browser. A
-browser that cannot keep up (software rendering, a slow link) is not flooded: while it has
-not taken the last update, new vertices wait (see :func:`client_backlog`), so a click's
-answer never queues behind seconds of growth.
+browser that cannot keep up (software rendering, a slow link) is not flooded: while it lags
+behind, new vertices wait (see :func:`client_backlog`), so a click's answer never queues
+behind seconds of growth.
 """
 
 from __future__ import annotations
+
+import threading
+import time
+import weakref
 
 import numpy as np
 
 from workbench.model.robot import Robot
 
+UPDATE_S = 0.1  # growth updates are sent at most ten times a second
+
+
+class BrowserLag:
+    """How far behind the slowest browser is, measured by asking every connected browser a
+    question and timing its answer (viser's public ``client.local_storage.get_item`` round
+    trip: a browser answers only after it has read what was sent to it before). One
+    question per browser at a time, on a thread that runs while somebody asks for the lag
+    (:meth:`seconds` called within the last ``idle_s``)."""
+
+    def __init__(self, server, pause_s: float = 0.02, idle_s: float = 2.0, timeout_s: float = 30.0):
+        self._server = weakref.ref(server)  # the registry below must not keep a stopped server alive
+        self.pause_s, self.idle_s, self.timeout_s = pause_s, idle_s, timeout_s
+        self._lock = threading.Lock()
+        self._asked_at: float | None = None  # when the question still unanswered was sent
+        self._wanted_at = 0.0
+        self._thread: threading.Thread | None = None
+        self.answers = 0  # questions answered (or given up: a browser gone) so far
+
+    def seconds(self) -> float:
+        """Age of the oldest unanswered question (0 when every browser has answered)."""
+        now = time.monotonic()
+        with self._lock:
+            self._wanted_at = now
+            if self._thread is None:
+                self._thread = threading.Thread(target=self._ask, name="gui-browser-lag", daemon=True)
+                self._thread.start()
+            return 0.0 if self._asked_at is None else now - self._asked_at
+
+    def _ask(self) -> None:
+        while True:
+            server = self._server()
+            with self._lock:
+                if server is None or time.monotonic() - self._wanted_at > self.idle_s:
+                    self._thread = None
+                    return
+            clients = list(server.get_clients().values())
+            del server
+            for client in clients:
+                with self._lock:
+                    self._asked_at = time.monotonic()
+                try:
+                    client.local_storage.get_item("workbench-ack", timeout=self.timeout_s)
+                except (RuntimeError, TimeoutError):
+                    pass  # gone, storage blocked (still an answer) or stuck: ask the next one
+                finally:
+                    with self._lock:
+                        self._asked_at = None
+                        self.answers += 1
+            time.sleep(self.pause_s)
+
+
+_lags: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_lags_lock = threading.Lock()
+
 
 def client_backlog(server) -> int:
-    """Messages the slowest browser has not taken from the server yet (viser's broadcast
-    buffer and its per-connection cursors); 0 without browsers."""
-    buffer = server._websock_server._broadcast_buffer
-    cursors = list(buffer.generator_cursors.values())
-    return max(0, buffer.message_counter - 1 - min(cursors)) if cursors else 0
+    """Growth updates (at ten a second) the slowest browser of ``server`` is behind: the age of
+    its unanswered question (:class:`BrowserLag`) in update periods; 0 without browsers."""
+    with _lags_lock:
+        lag = _lags.get(server)
+        if lag is None:
+            lag = _lags[server] = BrowserLag(server)
+    return int(lag.seconds() / UPDATE_S)
 
 
 TREE_COLOURS = np.array([(40, 110, 230), (235, 120, 20), (30, 160, 80), (170, 60, 200),

@@ -1,0 +1,36 @@
+"""A minimal viser client speaking the browser's wire protocol (msgpack messages over the
+websocket, viser's version as the subprotocol): what a browser tab sends, without rendering
+anything. Used where a test needs a client the server treats as a browser: one that never
+reads (a stuck tab), or one that sends a gizmo's drag messages."""
+
+from __future__ import annotations
+
+import msgspec
+import viser
+from websockets.sync.client import connect
+
+
+class WireClient:
+    """``WireClient(port)`` connects and announces its camera, as a page does when it has loaded
+    (viser counts a client as connected from its first camera message)."""
+
+    def __init__(self, port: int, host: str = "127.0.0.1"):
+        self.socket = connect(f"ws://{host}:{port}/", subprotocols=[f"viser-v{viser.__version__}"],
+                              max_size=None)
+        self.send("ViewerCameraMessage", wxyz=(1.0, 0.0, 0.0, 0.0), position=(3.0, 3.0, 2.0), fov=1.0,
+                  near=0.01, far=100.0, image_height=600, image_width=800, look_at=(0.0, 0.0, 0.5),
+                  up_direction=(0.0, 0.0, 1.0))
+
+    def send(self, message_type: str, **fields) -> None:
+        self.socket.send(msgspec.msgpack.encode({"type": message_type, **fields}))
+
+    def drag(self, name: str, poses: list[tuple[tuple[float, ...], tuple[float, ...]]]) -> None:
+        """A transform gizmo's drag as the browser reports it: start, one update per
+        ``(wxyz, position)``, end (``TransformControls*Message``, dispatched to ``on_update``)."""
+        self.send("TransformControlsDragStartMessage", name=name)
+        for wxyz, position in poses:
+            self.send("TransformControlsUpdateMessage", name=name, wxyz=tuple(wxyz), position=tuple(position))
+        self.send("TransformControlsDragEndMessage", name=name)
+
+    def close(self) -> None:
+        self.socket.close()
