@@ -17,10 +17,13 @@ writes come back as the same data and change nothing, so there is no echo.
 from __future__ import annotations
 
 import collections
+import hashlib
 import logging
 import queue
+import re
 import threading
 from collections.abc import Callable
+from pathlib import Path, PurePath
 
 import numpy as np
 
@@ -29,6 +32,7 @@ from workbench.scenes.schema import Scene, SceneError, parse_scene
 from workbench.scenes.world import World, build_world, obstacle_from_spec
 from workbench.server.engine import Engine
 from workbench.server.store import ConflictError, NotFoundError
+from workbench.server.uploads import MESH_TYPES
 
 log = logging.getLogger("workbench.gui")
 
@@ -249,6 +253,7 @@ class Workspace:
         with self.lock:
             data = self.data
             data["name"] = scene_id
+            self._relative_meshes(data)
             try:
                 self.engine.create_scene(data)
             except (SceneError, ConflictError) as error:  # names the conflict: exists, built-in, bad id
@@ -278,6 +283,44 @@ class Workspace:
             raise EditError(str(error)) from None
         self.stored_data = record["scene"]
         return record
+
+    def add_mesh(self, filename: str, content: bytes, position: list[float]) -> str:
+        """Keep an uploaded mesh file through the engine (its size limit; it must parse into
+        finite triangles) and add it as an obstacle at ``position``; returns the obstacle's
+        name. A refused file raises :class:`EditError` and changes nothing. Files are stored
+        under their content's hash, so a new file never replaces one another scene uses."""
+        suffix = PurePath(filename).suffix.lower()
+        if suffix not in MESH_TYPES:
+            raise EditError(f"mesh file {filename!r}: not a mesh file; choose one of {', '.join(MESH_TYPES)}")
+        stem = re.sub(r"[^A-Za-z0-9_-]", "_", PurePath(filename).stem)[:40].strip("_-") or "mesh"
+        stored = f"{stem}_{hashlib.sha256(content).hexdigest()[:12]}{suffix}"
+        try:
+            upload = self.engine.upload_mesh(stored, content)
+        except SceneError as error:  # the upload's own checks: size, parse, triangles
+            reason = str(error).split(": ", 1)[-1].replace(f"{stored!r} ", "")
+            raise EditError(f"mesh file {filename!r}: {reason}") from None
+        with self.lock:
+            name = self.unique_name(stem)
+            spec = {"name": name, "shape": "mesh", "mesh": self._mesh_reference(upload["reference"]),
+                    "position": list(position)}
+            self.edit(lambda data: data["obstacles"].append(spec))
+        return name
+
+    def _mesh_reference(self, reference: str) -> str:
+        """An uploaded mesh as the open scene names it: relative where the scene's paths start in
+        the uploads folder (user scenes), else the file's absolute path."""
+        uploads = Path(self.engine.uploads.folder)
+        if Path(self.scene.folder).resolve() == uploads.resolve():
+            return reference
+        return str((uploads / reference).resolve())
+
+    def _relative_meshes(self, data: dict) -> None:
+        """Uploaded meshes by their relative name (a stored scene's paths start in the uploads folder)."""
+        uploads = Path(self.engine.uploads.folder).resolve()
+        for obstacle in data["obstacles"] + data.get("hidden_obstacles", []):
+            mesh = obstacle.get("mesh")
+            if mesh and Path(mesh).is_absolute() and Path(mesh).resolve().is_relative_to(uploads):
+                obstacle["mesh"] = Path(mesh).resolve().relative_to(uploads).as_posix()
 
     def obstacle(self, name: str):
         return next((o for o in self.scene.obstacles if o.name == name), None)

@@ -11,6 +11,7 @@ import viser.transforms as vtf
 from workbench.gui.panels.base import Panel
 from workbench.gui.shapes import OBSTACLE_COLOUR, SELECTED_COLOUR, TOUCHING_COLOUR, add_obstacle
 from workbench.gui.state import EditError
+from workbench.server.uploads import MESH_TYPES
 
 NEW_SHAPES = {
     "box": {"shape": "box", "size": [0.2, 0.2, 0.2]},
@@ -47,6 +48,9 @@ class ScenePanel(Panel):
         with gui.add_folder("Obstacles"):
             self.new_shape = gui.add_dropdown("New shape", list(NEW_SHAPES), initial_value="box")
             gui.add_button("Add obstacle", icon="plus").on_click(self._on_add)
+            self.mesh_upload = gui.add_upload_button("Add mesh obstacle (STL, OBJ, PLY)", icon="upload",
+                                                     mime_type=",".join(MESH_TYPES))
+            self.mesh_upload.on_upload(self._on_mesh_upload)
             self.choice = gui.add_dropdown("Obstacle", [NO_SELECTION], initial_value=NO_SELECTION)
             self.choice.on_update(self._on_choose)
             self.position = gui.add_vector3("Position", (0.0, 0.0, 0.0), step=0.01)
@@ -54,7 +58,8 @@ class ScenePanel(Panel):
             self.size = gui.add_vector3("Size", (0.1, 0.1, 0.1), step=0.01)
             self.radius = gui.add_number("Radius", 0.1, step=0.01)
             self.length = gui.add_number("Length", 0.1, step=0.01)
-            for handle in (self.position, self.rpy, self.size, self.radius, self.length):
+            self.scale = gui.add_number("Mesh scale", 1.0, step=0.001)
+            for handle in self._dimensions:
                 handle.on_update(self._on_dimension)
             gui.add_button("Duplicate", icon="copy").on_click(self._on_duplicate)
             gui.add_button("Delete", icon="trash", color="red").on_click(self._on_delete)
@@ -178,11 +183,15 @@ class ScenePanel(Panel):
         value = self.choice.value
         self._select(None if value == NO_SELECTION else value)
 
+    @property
+    def _dimensions(self) -> tuple:
+        return self.position, self.rpy, self.size, self.radius, self.length, self.scale
+
     def _show_selected(self) -> None:
         spec = self.workspace.obstacle(self.selected) if self.selected else None
         self._updating = True
         try:
-            for handle in (self.position, self.rpy, self.size, self.radius, self.length):
+            for handle in self._dimensions:
                 handle.disabled = spec is None
             if spec is None:
                 if self._gizmo is not None:
@@ -193,6 +202,8 @@ class ScenePanel(Panel):
             self.size.visible = spec.shape == "box"
             self.radius.visible = spec.shape in ("sphere", "cylinder", "capsule")
             self.length.visible = spec.shape in ("cylinder", "capsule")
+            self.scale.visible = spec.shape == "mesh"
+            self.scale.value = spec.scale
             if spec.size:
                 self.size.value = tuple(spec.size)
             if spec.radius:
@@ -249,7 +260,7 @@ class ScenePanel(Panel):
         handle = event.target
         value = handle.value
         field = {id(self.position): "position", id(self.rpy): "rpy", id(self.size): "size",
-                 id(self.radius): "radius", id(self.length): "length"}[id(handle)]
+                 id(self.radius): "radius", id(self.length): "length", id(self.scale): "scale"}[id(handle)]
         value = [float(v) for v in value] if isinstance(value, tuple) else float(value)
 
         def resize(obstacle: dict) -> None:
@@ -263,6 +274,16 @@ class ScenePanel(Panel):
         spec = {"name": name, **NEW_SHAPES[kind], "position": list(NEW_POSITION)}
         if self._guard(lambda: self.workspace.edit(lambda data: data["obstacles"].append(spec)), event, f"added {name}"):
             self._select(name)
+
+    def _on_mesh_upload(self, event) -> None:
+        upload = event.target.value
+        try:
+            name = self.workspace.add_mesh(upload.name, upload.content, NEW_POSITION)
+        except EditError as error:
+            self.report(str(error), error=True, event=event)
+            return
+        self._select(name)
+        self.report(f"added {name} from {upload.name}")
 
     def _on_duplicate(self, event) -> None:
         spec = self.workspace.obstacle(self.selected) if self.selected else None
