@@ -534,6 +534,38 @@ class Engine:
         self.store.delete_scene(scene_id)
         self._scene_changed(scene_id, "deleted", None)
 
+    def import_moveit_scene(self, name: str, planning_scene: str, request: str | None = None,
+                            robot: str | None = None, root_link: str | None = None,
+                            text_format: str = "auto") -> dict:
+        """Store a MoveIt planning scene (and a motion-plan request's start and joint goals) as
+        the new user scene ``name`` (see :mod:`workbench.server.moveit_import`); its mesh parts
+        become uploaded meshes. Returns the scene's record with ``warnings`` (the parts not
+        imported) and ``meshes``. Nothing is kept when the text, the scene or the name is wrong."""
+        from workbench.server.moveit_import import import_text, mesh_uploads
+
+        if name in self.store.builtin_scenes():
+            raise ConflictError(f"name: {name!r} is a built-in scene (read-only); choose another name")
+        try:
+            self.store.get_scene(name)
+        except NotFoundError:
+            pass
+        else:
+            raise ConflictError(f"name: scene {name!r} exists already; choose another name")
+        imported = import_text(planning_scene, request, name, robot, root_link, text_format)
+        meshes = mesh_uploads(imported, name, lambda upload: (self.uploads.meshes_dir / upload).exists())
+        written = []
+        try:
+            for upload, data in meshes:
+                self.uploads.add_mesh(upload, data)
+                written.append(upload)
+            record = self.store.create_scene(self.validate_scene(imported.scene, source="imported from MoveIt"))
+        except BaseException:
+            for upload in written:
+                (self.uploads.meshes_dir / upload).unlink(missing_ok=True)
+            raise
+        self._scene_changed(record["id"], "saved", record["updated_at"])
+        return {**record, "warnings": imported.warnings, "meshes": [f"meshes/{upload}" for upload, _ in meshes]}
+
     @staticmethod
     def scene_schema() -> dict:
         return scene_json_schema()

@@ -4,10 +4,10 @@ and the server's limits. Lists are paged (``limit``, ``offset``; the total is in
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Body, Query, Response, status
-from pydantic import BaseModel
+from pydantic import BaseModel, ConfigDict, Field
 
 from workbench.server.api.deps import EngineDep
 from workbench.server.api.errors import errors
@@ -42,6 +42,39 @@ class SceneRecord(BaseModel):
     updated_at: str | None = None
 
 
+MOVEIT_EXAMPLE = """name: bench_scene
+robot_model_name: kr16
+world:
+  collision_objects:
+    - id: table
+      header: {frame_id: world}
+      pose: {position: {x: 0.9, y: 0.0, z: 0.4}, orientation: {x: 0, y: 0, z: 0, w: 1}}
+      primitives: [{type: 1, dimensions: [0.6, 1.0, 0.05]}]
+      primitive_poses: [{position: {x: 0, y: 0, z: 0}, orientation: {x: 0, y: 0, z: 0, w: 1}}]
+"""
+
+
+class MoveItImport(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    name: str = Field(..., pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$",
+                      description="id of the new scene (a built-in or existing id is refused: 409)")
+    planning_scene: str = Field(..., description="a moveit_msgs/PlanningScene as YAML or JSON text, or the text "
+                                                 "of a MoveIt .scene file", examples=[MOVEIT_EXAMPLE])
+    format: Literal["auto", "message", "scene_text"] = Field(
+        "auto", description="message: YAML/JSON; scene_text: the .scene format; auto: decide from the text")
+    motion_plan_request: str | None = Field(None, description="a moveit_msgs/MotionPlanRequest as YAML or JSON: "
+                                                              "its start state and joint-goal constraints")
+    robot: str | None = Field(None, description="the workbench robot (default: the message's robot_model_name; "
+                                                "needed for the .scene format)")
+    root_link: str | None = Field(None, description="a further name of the planning frame (besides world)")
+
+
+class ImportedSceneRecord(SceneRecord):
+    warnings: list[str] = Field(..., description="the parts of the source that were not imported, each named")
+    meshes: list[str] = Field(..., description="mesh parts, kept as uploaded meshes (GET /api/meshes)")
+
+
 @router.get("", response_model=list[SceneSummary], responses=errors())
 def list_scenes(engine: EngineDep, response: Response, limit: Annotated[int, Query(ge=1, le=500)] = 100,
                 offset: Annotated[int, Query(ge=0, le=2**62)] = 0) -> list[dict]:
@@ -67,6 +100,20 @@ def read_scene(scene_id: str, engine: EngineDep) -> dict:
 def create_scene(engine: EngineDep, response: Response, scene: SceneBody) -> dict:
     """Store a new user scene; its ``name`` becomes its id (409 if taken)."""
     record = engine.create_scene(scene)
+    response.headers["Location"] = f"/api/scenes/{record['id']}"
+    return record
+
+
+@router.post("/import/moveit", response_model=ImportedSceneRecord, status_code=status.HTTP_201_CREATED,
+             responses=errors(409, changes=True))
+def import_moveit_scene(engine: EngineDep, response: Response, body: MoveItImport) -> dict:
+    """Import a MoveIt planning scene (collision objects with primitives and meshes, their
+    poses, the robot's start state) and optionally a motion-plan request (start state, joint
+    goals) as a new user scene. Unsupported parts (attached objects, octomaps, planes, path
+    constraints, ...) are listed in ``warnings``. Malformed text, an unknown robot or joint: 422,
+    and nothing is kept."""
+    record = engine.import_moveit_scene(body.name, body.planning_scene, body.motion_plan_request, body.robot,
+                                        body.root_link, body.format)
     response.headers["Location"] = f"/api/scenes/{record['id']}"
     return record
 
