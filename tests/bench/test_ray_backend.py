@@ -84,6 +84,45 @@ def test_without_ray_the_error_names_the_extra(monkeypatch, capsys):
     assert "pip install 'planning-workbench[ray]'" in capsys.readouterr().err
 
 
+class FakeRay:
+    """Records how the sweep starts Ray."""
+
+    def __init__(self):
+        self.started, self.stopped = None, False
+
+    def is_initialized(self) -> bool:
+        return self.started is not None
+
+    def init(self, **options) -> None:
+        self.started = options
+
+    def cluster_resources(self) -> dict:
+        return {"CPU": 3.0}
+
+    def shutdown(self) -> None:
+        self.stopped = True
+
+
+@pytest.mark.parametrize("environment, expected", [(None, "local"), ("ray://head:10001", "ray://head:10001")])
+def test_without_an_address_a_new_local_instance_starts(monkeypatch, environment, expected):
+    """Never a cluster Ray finds running on this machine (or one it remembers from a crash), unless
+    RAY_ADDRESS names one."""
+    from workbench.bench import ray_backend
+
+    fake = FakeRay()
+    monkeypatch.setattr(ray_backend, "require_ray", lambda: fake)
+    monkeypatch.setattr(ray_backend, "_check_reachable", lambda address: None)
+    if environment is None:
+        monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    else:
+        monkeypatch.setenv("RAY_ADDRESS", environment)
+    with ray_backend.RayActors(workers=None, calls=10) as actors:
+        assert fake.started["address"] == expected
+        assert ("num_cpus" in fake.started) == (expected == "local")
+        assert actors.workers == 3  # the cluster's CPUs
+    assert fake.stopped
+
+
 def test_backend_options_are_checked(capsys):
     with pytest.raises(ValueError, match="backend 'spark'"):
         run_benchmark(SCENES[:1], PLANNERS[:1], runs=1, backend="spark", progress=False)

@@ -7,8 +7,9 @@ one at a time. A new run goes to whichever actor finished last (``ray.wait``), s
 bar advances as runs finish, as with the pool. Runs are seeded as in the pool, so a run that
 ends within its time limit has the same status, path, checks and samples on either backend.
 
-Without an address a local Ray instance with ``workers`` CPUs is started for the sweep and shut
-down after it; with one (``auto``, ``HOST:6379`` or ``ray://HOST:10001``) the sweep joins that
+Without an address (and without ``RAY_ADDRESS`` in the environment) a new local Ray instance
+with ``workers`` CPUs is started for the sweep and shut down after it, even when a cluster runs
+on this machine; with one (``auto``, ``HOST:6379`` or ``ray://HOST:10001``) the sweep joins that
 cluster and uses at most its CPUs. A Ray session this process opened already is used as it
 is. The cluster's nodes need the same planning-workbench installation (same version, and the
 robot and scene files the scenes name at the same paths, e.g. one container image).
@@ -71,7 +72,7 @@ class RayActors:
     def __init__(self, workers: int | None, calls: int, address: str | None = None):
         self.requested = workers
         self.calls = calls
-        self.address = address
+        self.address = address or os.environ.get("RAY_ADDRESS") or None
         self.workers = 0
         self._ray = None
         self._started = False
@@ -81,8 +82,9 @@ class RayActors:
         ray = self._ray = require_ray()
         if not ray.is_initialized():
             options = {"log_to_driver": False, "logging_level": logging.WARNING}
-            if self.address is None:
-                ray.init(num_cpus=self.requested or os.cpu_count() or 1, include_dashboard=False, **options)
+            if self.address is None:  # "local": a new instance, never a cluster found running on this machine
+                ray.init(address="local", num_cpus=self.requested or os.cpu_count() or 1, include_dashboard=False,
+                         **options)
             else:
                 _check_reachable(self.address)
                 ray.init(address=self.address, **options)
