@@ -9,11 +9,11 @@ import itertools
 import httpx
 import pytest
 import schemathesis
-from schemathesis import GenerationMode
 from hypothesis import HealthCheck, given, settings
 from hypothesis.errors import Unsatisfiable
-from tests.server.api_fixtures import SCENE, ThreadedServer, parse_sse, wait_for
+from schemathesis import GenerationMode
 
+from tests.server.api_fixtures import SCENE, ThreadedServer, parse_sse, wait_for
 from workbench.server.api import Settings, create_app
 from workbench.server.kinds import builtin_kinds
 from workbench.server.limits import Limits
