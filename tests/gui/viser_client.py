@@ -5,6 +5,8 @@ reads (a stuck tab), or one that sends a gizmo's drag messages."""
 
 from __future__ import annotations
 
+import time
+
 import msgspec
 import viser
 from websockets.sync.client import connect
@@ -24,12 +26,17 @@ class WireClient:
     def send(self, message_type: str, **fields) -> None:
         self.socket.send(msgspec.msgpack.encode({"type": message_type, **fields}))
 
-    def drag(self, name: str, poses: list[tuple[tuple[float, ...], tuple[float, ...]]]) -> None:
+    def drag(self, name: str, poses: list[tuple[tuple[float, ...], tuple[float, ...]]], pause_s: float = 0.15) -> None:
         """A transform gizmo's drag as the browser reports it: start, one update per
-        ``(wxyz, position)``, end (``TransformControls*Message``, dispatched to ``on_update``)."""
+        ``(wxyz, position)``, end (``TransformControls*Message``, dispatched to ``on_update``).
+        ``pause_s`` between messages, as a mouse moves: viser runs each callback on its thread
+        pool, so updates sent at once could finish out of order."""
         self.send("TransformControlsDragStartMessage", name=name)
         for wxyz, position in poses:
-            self.send("TransformControlsUpdateMessage", name=name, wxyz=tuple(wxyz), position=tuple(position))
+            time.sleep(pause_s)
+            self.send("TransformControlsUpdateMessage", name=name, wxyz=tuple(map(float, wxyz)),
+                      position=tuple(map(float, position)))
+        time.sleep(pause_s)
         self.send("TransformControlsDragEndMessage", name=name)
 
     def close(self) -> None:
