@@ -50,14 +50,23 @@ class LocalPlanner:
 
     def farthest_free(self, q0: np.ndarray, q1: np.ndarray) -> tuple[np.ndarray, float]:
         """The farthest configuration along q0 -> q1 up to which the line is free, and the
-        fraction of the line it reaches (1.0: all of it; 0.0: no step is free)."""
-        points = self.space.line(q0, q1)
-        first = self.checker.first_invalid(points)
-        if first < 0:
-            return np.array(q1, dtype=float), 1.0
-        if first == 0:
-            return np.array(q0, dtype=float), 0.0
-        return points[first - 1], first / len(points)
+        fraction of the line it reaches (1.0: all of it; 0.0: no step is free).
+
+        The points are made and checked in chunks that double (16, 32, ...): a line blocked
+        near ``q0`` (a tree leaving a narrow pocket) costs neither the interpolation nor the
+        checks of the rest. The points are those of ``space.line``, bit for bit."""
+        n = self.space.steps(q0, q1)
+        done, chunk, previous = 0, 16, np.array(q0, dtype=float)
+        while done < n:
+            stop = min(n, done + chunk)
+            points = self.space.interpolate(q0, q1, np.arange(done + 1, stop + 1) / n)
+            first = self.checker.first_invalid(points)
+            if first == 0:
+                return previous, done / n
+            if first > 0:
+                return points[first - 1], (done + first) / n
+            done, chunk, previous = stop, 2 * chunk, points[-1]
+        return np.array(q1, dtype=float), 1.0
 
     def densify(self, path: np.ndarray) -> np.ndarray:
         """The path with every segment interpolated at the resolution (for display, execution
