@@ -7,7 +7,9 @@ appends events (``state``, ``progress``, ``growth``: the planner's new vertices 
 the last batch, ``result``), numbered from 0 per job so that a reader can resume after any
 index; at the end it has a result (JSON), artefacts (files) or an error message. Everything is
 persisted by :class:`workbench.server.store.Store`, and every event is also handed, as it is
-recorded, to the callbacks registered with :meth:`Engine.subscribe`.
+recorded, to the callbacks registered with :meth:`Engine.subscribe`; every save or delete of a
+stored scene, by this engine or another process on the same data directory, to those of
+:meth:`Engine.subscribe_scenes`.
 
 Jobs run in long-lived worker processes (:mod:`workbench.server.worker`): at most
 ``max_concurrent_jobs`` at once (default: one per core), at most ``max_queued_jobs`` waiting
