@@ -51,14 +51,15 @@ class RDTPRMOptions(PlannerOptions):
         goal reached (connect-break) or the one with the shortest path (connect-all).
     goal_sampling : probability that a goal tree grows toward a configuration drawn near its
         own goal (normal, per active joint) instead of the sampler's next sample: grasps sit
-        in narrow pockets beside the object, which uniform samples seldom lead out of.
+        in narrow pockets beside the object, which uniform samples seldom lead out of (on the
+        study's grasp scenes 0.9 needs a fifth fewer checks than 0.5, and 0 mostly fails).
     goal_radius : standard deviation of those draws, as a fraction of each joint's range.
     sample_batch : samples drawn from the sampler per call.
     """
 
     mode: str = "connect-break"
     qualities: list[float] | None = None
-    goal_sampling: float = 0.5
+    goal_sampling: float = 0.9
     goal_radius: float = 0.1
     sample_batch: int = 64
 

@@ -12,14 +12,36 @@ reported. Modes:
   scores tie).
 * ``connect-all`` — plan until every usable goal is in the start's component or the
   termination fires; the goal returned is the best-scoring reached goal (the one with the
-  shortest path when scores tie), and every reached goal gets its own path.
+  shortest path when scores tie).
 
-The start tree and the goal trees not yet connected to the start take turns; after every
-extension, the nearest tree of the start's component and of the nearest other component try
-to reach the new vertex with the connect rule. Grasps sit in narrow pockets beside the object,
-which a uniform sample seldom leads out of, so a goal tree grows half of the time toward a
-configuration drawn near its own goal (``goal_sampling``, ``goal_radius``). The result's
-``details["goals"]`` lists every goal of the problem with its fate (:class:`GoalFate`).
+How the work is shared, and why (measured on the study's grasp scenes, docs/task_planning.md):
+
+* **Turns by collision checks.** The goal tree grown next is the one, among those not yet
+  connected to the start, that has spent the fewest collision checks: a tree in a pocket,
+  whose extensions fail after a few checks, gets many cheap turns. The start tree takes a
+  turn when it has spent fewer still and the failed connections to it since its last turn
+  were blocked at least as often in the half of their line next to it as in the goal tree's
+  half; when the goals' pockets are what blocks the way, a start in open space (whose
+  extensions run a long way and cost a thousand checks each) does not grow for nothing.
+* **Goal trees grow near their goal.** A grasp's pocket is left through a narrow opening that
+  uniform samples almost never point to, while about half of the configurations drawn around
+  the goal see the start; so a goal tree grows toward a configuration drawn near its goal
+  (normal per active joint, ``goal_radius`` of the range) with probability ``goal_sampling``;
+  a draw in collision is skipped after its one check (from inside a pocket the line toward
+  it is nearly always blocked at once).
+* **Connections are swept from the goal side and probed first.** After every extension the
+  new vertex and the nearest vertex of the start's component try to meet with the connect
+  rule, the line swept from the goal tree's end (a pocket blocks it within a few checks; from
+  the open side most of the line would be checked first). Before the sweep, points every
+  :attr:`RDTPRM.probe_spacing` metric units along the line are checked in bisection order:
+  most failed connections are blocked over long stretches and fail there in two or three
+  checks. A new vertex of the start's component is offered to every goal component; in
+  connect-all a goal tree's new vertex is also offered to the nearest other goal component,
+  so neighbouring grasps merge.
+
+The result's ``details["goals"]`` lists every goal of the problem with its fate
+(:class:`GoalFate`), with a path to every reached goal (connect-all) or to the chosen one
+(connect-break).
 """
 
 from __future__ import annotations
@@ -32,6 +54,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from workbench.planning.local_planner import bisection_order
 from workbench.planning.options import RDTPRMOptions
 from workbench.planning.planners.rdt import RDTConnect, Tree, drop_repeats
 from workbench.planning.problem import PlanResult, Problem, Status, Termination, check_endpoints, path_length
@@ -107,22 +130,26 @@ class RDTPRM(RDTConnect):
         self._rng = np.random.default_rng([problem.seed, 0x6F61])
         all_goals = self.options.mode == "connect-all"
 
-        self._connect_directly(started)
-        turn = 0
+        self._spent = [0] * count      # collision checks spent by each tree's turns
+        self._blocked = [0, 0]         # failed connections to the start since its last turn: (goal, start) half
+        self._connect_directly(started, all_goals)
         while not self._done(all_goals) and not termination:
             termination.step()
             self.iterations += 1
-            tree = self._next_tree(turn)
-            turn += 1
-            if tree.tree_id > 0 and self._rng.random() < self.options.goal_sampling:
+            tree = self._next_tree()
+            before = self.checker.counter.configurations
+            if tree.tree_id == 0:
+                self._blocked = [0, 0]
+                target = self._streams[0].next()
+            elif self._rng.random() < self.options.goal_sampling:
                 target = self._near_goal(tree, problem.active_joints)
             else:
                 target = self._streams[tree.tree_id].next()
-            if target is None:
-                continue
-            new = self._extend(tree, target, termination)
-            if new >= 0:
-                self._try_joins(tree, new, started)
+            if target is not None:
+                new = self._extend(tree, target, termination)
+                if new >= 0:
+                    self._connect_components(tree, new, started, all_goals)
+            self._spent[tree.tree_id] += self.checker.counter.configurations - before
 
         for tree_id, goal_index in enumerate(usable, start=1):
             if tree_id in self._reached_at:
@@ -133,15 +160,15 @@ class RDTPRM(RDTConnect):
         if not self._reached_at:
             status = termination.status if termination.fired else Status.NO_PATH
             return self._finish(problem, status, started, fates, termination.reason or endpoints.message)
-        self._attach_paths(fates, usable, all_goals)
-        reached = [f for f in fates.values() if f.fate is Fate.REACHED and len(f.path)]
-        first_goal = usable[self._first_goal - 1]
-
-        def preference(f: GoalFate):
-            tie = path_length(self.space, f.path) if all_goals else (0 if f.index == first_goal else 1)
-            return (-f.quality, tie, f.index)
-
-        chosen = min(reached, key=preference)
+        reached = [f for f in fates.values() if f.fate is Fate.REACHED]
+        if all_goals:
+            self._attach_paths(fates, usable, {f.index for f in reached})
+            reached = [f for f in reached if len(f.path)]
+            chosen = min(reached, key=lambda f: (-f.quality, path_length(self.space, f.path), f.index))
+        else:
+            first_goal = usable[self._first_goal - 1]
+            chosen = min(reached, key=lambda f: (-f.quality, f.index != first_goal, f.index))
+            self._attach_paths(fates, usable, {chosen.index})
         return self._finish(problem, Status.SUCCESS, started, fates, endpoints.message, chosen.path, chosen.index)
 
     # ------------------------------------------------------------------ internals
@@ -153,15 +180,16 @@ class RDTPRM(RDTConnect):
             raise ValueError(f"rdtprm: {len(given)} goal qualities given for {count} goals")
         return [float(q) for q in given]
 
-    def _near_goal(self, tree: Tree, active: np.ndarray) -> np.ndarray:
+    def _near_goal(self, tree: Tree, active: np.ndarray) -> np.ndarray | None:
         """A configuration drawn around the tree's goal (normal per active joint, clipped to
-        the limits)."""
+        the limits), or None if it is in collision: from inside a pocket the line toward a
+        draw in collision is nearly always blocked at once, so one check saves an extension."""
         self._near_goal_samples += 1
         q = tree.vertices[0].copy()
         lower, upper = self.space.lower[active], self.space.upper[active]
         q[active] = np.clip(q[active] + self._rng.normal(0.0, self.options.goal_radius, len(active)) * (upper - lower),
                             lower, upper)
-        return q
+        return q if self.checker.is_valid(q) else None
 
     def _samples_drawn(self) -> int:
         return super()._samples_drawn() + self._near_goal_samples
@@ -171,50 +199,89 @@ class RDTPRM(RDTConnect):
             return self._first_goal >= 0
         return len(self._reached_at) == len(self.trees) - 1
 
-    def _next_tree(self, turn: int) -> Tree:
-        """The start tree and the goal trees not yet connected to the start, in turn."""
-        if turn % 2 == 0:
-            return self.trees[0]
+    def _next_tree(self) -> Tree:
+        """Of the goal trees not yet connected to the start, the one that has spent the fewest
+        collision checks; the start tree instead when it has spent fewer still and the failed
+        connections to it since its last turn were blocked in the half of their line next to
+        the start's component at least as often as in the goal tree's half (a start in the
+        open need not grow toward goals whose own pockets block the way)."""
         waiting = [t for t in self.trees[1:] if not self._sets.connected(t.tree_id, 0)]
         if not waiting:
             return self.trees[0]
-        return waiting[(turn // 2) % len(waiting)]
+        tree = min(waiting, key=lambda t: self._spent[t.tree_id])
+        near_goal, near_start = self._blocked
+        spent, least = self._spent[0], self._spent[tree.tree_id]
+        if spent < least and near_start >= near_goal:
+            return self.trees[0]
+        return tree
 
-    def _connect_directly(self, started: float) -> None:
-        """The straight line from the start to its nearest goal, as the RDT planners try first."""
-        start, q = self.trees[0], self.trees[0].vertices[0]
-        if len(self.trees) < 2:
-            return
-        nearest = min(self.trees[1:], key=lambda t: self.space.distance(q, t.vertices[0]))
-        if self.local_planner.check_motion(q, nearest.vertices[0]):
-            self._merge(start, 0, nearest, 0, started)
+    def _connect_directly(self, started: float, all_goals: bool) -> None:
+        """The straight line from the start to every goal, nearest first, as the RDT planners
+        try first (connect-break stops at the first that is free)."""
+        q = self.trees[0].vertices[0]
+        for tree in sorted(self.trees[1:], key=lambda t: self.space.distance(q, t.vertices[0])):
+            if self.local_planner.check_motion(q, tree.vertices[0]):
+                self._merge(self.trees[0], 0, tree, 0, started)
+                if not all_goals:
+                    return
 
-    def _try_joins(self, tree: Tree, new: int, started: float) -> None:
-        """The start's component and the nearest other component try to reach the new vertex."""
+    def _connect_components(self, tree: Tree, new: int, started: float, all_goals: bool) -> None:
+        """Offer the new vertex to other components (see the module docstring): a start-side
+        vertex to every goal component, a goal-side vertex to the start's component and, in
+        connect-all, to the nearest other goal component. Each line is swept from its goal end."""
         q = tree.vertices[new]
-        own = self._sets.find(tree.tree_id)
-        best: dict[int, tuple[float, Tree]] = {}
+        own, start_root = self._sets.find(tree.tree_id), self._sets.find(0)
+        if own == start_root:
+            for other, vertex in self._nearest_by_component(q, lambda root: root != own):
+                if self._connect(other, vertex, q)[0]:
+                    self._merge(tree, new, other, len(other) - 1, started)
+                    if not all_goals:
+                        return
+            return
+        for other, vertex in self._nearest_by_component(q, lambda root: root == start_root):
+            connected, blocked_at = self._connect(tree, new, other.vertices[vertex])
+            if connected:
+                self._merge(tree, len(tree) - 1, other, vertex, started)
+                if not all_goals:
+                    return
+            else:
+                self._blocked[int(blocked_at > 0.5)] += 1
+        if all_goals:
+            for other, vertex in self._nearest_by_component(q, lambda root: root not in (own, start_root))[:1]:
+                if self._connect(other, vertex, q)[0]:
+                    self._merge(tree, new, other, len(other) - 1, started)
+
+    def _nearest_by_component(self, q: np.ndarray, keep) -> list[tuple[Tree, int]]:
+        """For every component whose root passes ``keep``, its tree and vertex nearest to
+        ``q``; nearest first."""
+        best: dict[int, tuple[float, Tree, int]] = {}
         for other in self.trees:
             root = self._sets.find(other.tree_id)
-            if root == own:
+            if not keep(root):
                 continue
-            distance = float(self.space.distance(q, other.vertices[other.nearest(q)]))
+            vertex, distance = other.index.nearest(q)
             if root not in best or distance < best[root][0]:
-                best[root] = (distance, other)
-        if not best:
-            return
-        start_root = self._sets.find(0)
-        candidates = sorted(best.items(), key=lambda item: item[1][0])
-        chosen = [entry for root, entry in candidates if root == start_root]
-        chosen += [entry for root, entry in candidates if root != start_root][:1]
-        for _, other in chosen:
-            if self._sets.connected(other.tree_id, tree.tree_id):
-                continue
-            reached = self._join(other, q, self._never)
-            if reached >= 0:
-                self._merge(tree, new, other, reached, started)
+                best[root] = (distance, other, vertex)
+        return [(other, vertex) for _, other, vertex in sorted(best.values(), key=lambda entry: entry[0])]
 
-    _never = Termination.never()
+    probe_spacing = 16.0   # metric units between the points a connection is probed at first
+
+    def _connect(self, tree: Tree, vertex: int, target: np.ndarray) -> tuple[bool, float]:
+        """The connect rule from ``tree``'s ``vertex`` toward ``target``, after a probe:
+        whether the whole line is free (then the last vertex of ``tree`` is at ``target``) and,
+        if not, the fraction of the line at which a collision was found. A free stretch the
+        sweep found (the probe passed, the line did not) is added to the tree."""
+        q = tree.vertices[vertex]
+        probes = int(self.space.distance(q, target) // self.probe_spacing)
+        if probes >= 2:
+            order = bisection_order(probes)[1:]   # the target itself is a vertex: known free
+            hit = self.checker.first_invalid(self.space.interpolate(q, target, (order + 1) / probes))
+            if hit >= 0:
+                return False, (order[hit] + 1) / probes
+        q_free, fraction = self.local_planner.farthest_free(q, target)
+        if fraction > 0.0:
+            tree.add(q_free, vertex)
+        return fraction >= 1.0, fraction
 
     def _merge(self, a: Tree, vertex_a: int, b: Tree, vertex_b: int, started: float) -> None:
         self.recorder.edge(a.ids[vertex_a], b.ids[vertex_b])
@@ -231,9 +298,9 @@ class RDTPRM(RDTConnect):
             # the goal tree on the far side of the join made the connection
             self._first_goal = b.tree_id if a_had_start else a.tree_id
 
-    def _attach_paths(self, fates: dict[int, GoalFate], usable: list[int], all_goals: bool) -> None:
-        """Shortest paths (by metric length) through the merged trees from the start to every
-        reached goal (connect-all) or to the reached goals (connect-break)."""
+    def _attach_paths(self, fates: dict[int, GoalFate], usable: list[int], wanted: set[int]) -> None:
+        """Shortest paths (by metric length) through the merged trees from the start to the
+        ``wanted`` reached goals."""
         offsets = np.cumsum([0] + [len(t) for t in self.trees])
         points = np.concatenate([t.vertices[:len(t)] for t in self.trees])
         rows, cols = [], []
@@ -251,7 +318,7 @@ class RDTPRM(RDTConnect):
         graph = coo_matrix((weights, (rows, cols)), shape=(len(points), len(points))).tocsr()
         _, predecessors = dijkstra(graph, directed=False, indices=0, return_predecessors=True)
         for tree_id, goal_index in enumerate(usable, start=1):
-            if fates[goal_index].fate is not Fate.REACHED:
+            if goal_index not in wanted:
                 continue
             chain, vertex = [], int(offsets[tree_id])
             while vertex >= 0:
