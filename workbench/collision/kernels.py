@@ -311,7 +311,7 @@ def _point_inside(x, y, z, kind, param, T, j, margin):
     return lx * lx + ly * ly + axial * axial < (param[j, 0] - margin) ** 2
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, error_model="numpy")
 def _witness_pair(Tw, w, first, count, points, kind, param, exact, T, j, margin):
     """HIT when a witness point of mesh w (posed in Tw) lies inside solid j, else
     UNDECIDED (also when j is not a solid whose inside is known: a mesh bound, another mesh)."""
@@ -327,7 +327,7 @@ def _witness_pair(Tw, w, first, count, points, kind, param, exact, T, j, margin)
     return UNDECIDED
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, error_model="numpy")
 def _support(kind, param, T, j, points, nx, ny, nz):
     """The point of shape j (posed in T) farthest in direction n: hull, box, swept sphere or
     the cylinder of a CYLINDER_BOUND (other kinds: their box of param)."""
@@ -366,7 +366,7 @@ def _support(kind, param, T, j, points, nx, ny, nz):
     return x, y, z
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, error_model="numpy")
 def _hull_separation(kind_a, param_a, Ta, a, kind_b, param_b, Tb, b, points, margin):
     """A certified lower bound on the distance between shapes a and b (one a HULL): Gilbert's
     iteration (Frank-Wolfe on the Minkowski difference B - A) from the centres' difference;
@@ -397,7 +397,7 @@ def _hull_separation(kind_a, param_a, Ta, a, kind_b, param_b, Tb, b, points, mar
     return best
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, error_model="numpy")
 def _inscribed_pair(Tw, w, inner_w, points, Ts, j, radius, reach, margin):
     """HIT when mesh A (primitive w, posed in Tw) has a witness point inside the sphere j
     inside mesh B's solid and another one beyond B's reach (so outside B's solid): A's surface,
@@ -551,6 +551,25 @@ def _tally(result, status, record, rows, pair_kind, a, b):
     return status, rows
 
 
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _self_pass(start, stop, self_pairs, self_reach2, centres, prim_link, prim_local, link_T, prim_T, posed, kind,
+               param, inner_kind, inner, exact, margin, points, status, record, rows):
+    """Self pairs ``start`` to ``stop`` folded into ``status``: (status, rows, all of them FREE).
+    Stops at the first HIT unless recording."""
+    free = True
+    for s in range(start, stop):
+        a, b = self_pairs[s, 0], self_pairs[s, 1]
+        if not _close(centres, a, centres[0, b], centres[1, b], centres[2, b], self_reach2[s]):
+            continue
+        result = _self_pair(a, b, prim_link, prim_local, link_T, prim_T, posed, kind, param, inner_kind, inner,
+                            exact, margin, points)
+        free = free and result == FREE
+        status, rows = _tally(result, status, record, rows, 1, a, b)
+        if result == HIT and record.shape[0] == 0:
+            return HIT, rows, False
+    return status, rows, free
+
+
 # No reference counting here (_nrt=False): numba would otherwise count references to each of
 # these arrays on every call, which cost more than the whole sphere pass (measured 2x slower).
 @numba.njit(cache=True, _nrt=False, boundscheck=False, error_model="numpy")
@@ -571,21 +590,22 @@ def classify_configuration(link_T, centres, prim_T, posed,
     recording = record.shape[0] > 0
     status = FREE
     rows = 0
-    for g in range(group_free.shape[0]):
-        if group_free[g]:
-            continue
-        free = True
-        for s in range(group_start[g], group_start[g + 1]):
-            a, b = self_pairs[s, 0], self_pairs[s, 1]
-            if not _close(centres, a, centres[0, b], centres[1, b], centres[2, b], self_reach2[s]):
+    if group_free.shape[0] <= 1:   # one group (a small arm): no group bookkeeping, measured ~10 % faster
+        status, rows, _ = _self_pass(0, self_pairs.shape[0], self_pairs, self_reach2, centres, prim_link, prim_local,
+                                     link_T, prim_T, posed, kind, param, inner_kind, inner, exact, margin, points,
+                                     status, record, rows)
+        if status == HIT and not recording:
+            return HIT, rows
+    else:
+        for g in range(group_free.shape[0]):
+            if group_free[g]:
                 continue
-            result = _self_pair(a, b, prim_link, prim_local, link_T, prim_T, posed, kind, param, inner_kind, inner,
-                                exact, margin, points)
-            if result == HIT and not recording:
+            status, rows, group_free[g] = _self_pass(group_start[g], group_start[g + 1], self_pairs, self_reach2,
+                                                     centres, prim_link, prim_local, link_T, prim_T, posed, kind,
+                                                     param, inner_kind, inner, exact, margin, points, status, record,
+                                                     rows)
+            if status == HIT and not recording:
                 return HIT, rows
-            free = free and result == FREE
-            status, rows = _tally(result, status, record, rows, 1, a, b)
-        group_free[g] = free
     for g in range(world_prim.shape[0]):
         a = world_prim[g]
         x, y, z = centres[0, a], centres[1, a], centres[2, a]
@@ -788,17 +808,19 @@ def classify_batch(Q, kinematics, robot, obstacles, world, self_pairs, voxels, m
     posed = np.zeros(n_prims, dtype=np.bool_)
     no_record = np.empty((0, 3), dtype=np.int64)
     group_free = np.zeros(group_mask.shape[0], dtype=np.bool_)
+    grouped = group_mask.shape[0] > 1
     for n in range(Q.shape[0]):
         if not _finite_row(Q, n):
             out[n] = HIT
             group_free[:] = False
         else:
-            if n > 0:
+            if n > 0 and grouped:
                 _keep_unmoved_groups(Q, n, group_mask, group_free)
             fk_links_into(Q, n, base, parent, origin, axis, joint_type, source, multiplier, offset, link_T)
             _pose_centres(prim_link, prim_local, link_T, centres, posed)
-            _prove_separated_groups(centres, radius, cluster_start, cluster_prims, group_cluster, group_free, margin,
-                                    spheres)
+            if grouped:
+                _prove_separated_groups(centres, radius, cluster_start, cluster_prims, group_cluster, group_free,
+                                        margin, spheres)
             out[n], _ = classify_configuration(
                 link_T, centres, prim_T, posed, prim_link, prim_local, kind, param, inner_kind, inner, exact, radius,
                 okind, oparam, oinner_kind, oinner, oexact, obstacle_T,
