@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from tests.server.test_engine import engine  # noqa: F401  (the engine fixture: built-in kinds, one worker)
 
+from tests.server.test_engine import engine  # noqa: F401  (the engine fixture: built-in kinds, one worker)
 from workbench.exploration.voxels import VoxelMap
 from workbench.server.jobs import JobRequestError
 

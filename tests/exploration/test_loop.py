@@ -12,7 +12,7 @@ from workbench.exploration.voxels import FREE
 from workbench.scenes.files import load_scene
 from workbench.scenes.world import build_world
 
-SMALL = dict(iterations=3, candidates=30, visits=4, known_samples=800, entropy_samples=60)
+SMALL = {"iterations": 3, "candidates": 30, "visits": 4, "known_samples": 800, "entropy_samples": 60}
 
 
 def fresh_world():

@@ -6,8 +6,14 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from workbench.collision.checker import Obstacle
-from workbench.exploration.raycast import (SEEN_FREE, SEEN_OCCUPIED, first_hits, observe_rays, ray_intervals,
-                                         visible_voxels)
+from workbench.exploration.raycast import (
+    SEEN_FREE,
+    SEEN_OCCUPIED,
+    first_hits,
+    observe_rays,
+    ray_intervals,
+    visible_voxels,
+)
 from workbench.exploration.voxels import FREE, OCCUPIED, UNKNOWN, VoxelMap, distance_to_obstacle
 
 

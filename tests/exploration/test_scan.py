@@ -43,7 +43,7 @@ def blocked_line():
 
 
 def test_skipped_poses_are_those_in_collision_or_out_of_reach(blocked_line):
-    world, trajectory, result = blocked_line
+    world, _, result = blocked_line
     reasons = [p.reason for p in result.poses]
     assert reasons == ["reachable"] * 3 + ["in collision"] * 3 + ["reachable"] * 3 + ["out of reach"]
     robot = world.robot

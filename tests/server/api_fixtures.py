@@ -11,10 +11,10 @@ import time
 
 from pydantic import Field
 
+from workbench.scenes.files import load_scene
 from workbench.server.api.sse import EventParser
 from workbench.server.jobs import JobKind, KindParams
 from workbench.server.worker import JobContext
-from workbench.scenes.files import load_scene
 
 SCENE = "kr16_cell_pillar"
 WAIT_S = 60.0  # generous: a worker's first job loads compiled kernels (longer on a busy machine)
@@ -127,7 +127,7 @@ class ThreadedServer:
         self.server = uvicorn.Server(config)
         self.thread = threading.Thread(target=self.server.run, daemon=True)
 
-    def __enter__(self) -> "ThreadedServer":
+    def __enter__(self) -> ThreadedServer:
         self.thread.start()
         deadline = time.monotonic() + 30
         while not self.server.started:

@@ -9,8 +9,8 @@ import json
 
 import pytest
 from fastapi.testclient import TestClient
-from tests.server.api_fixtures import SCENE, TEST_KINDS, WAIT_S, blocked_scene, wait_for
 
+from tests.server.api_fixtures import SCENE, TEST_KINDS, WAIT_S, blocked_scene, wait_for
 from workbench.scenes.files import load_scene
 from workbench.server.access import Access, host_of, token_matches
 from workbench.server.api import Settings, create_app

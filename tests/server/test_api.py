@@ -8,18 +8,18 @@ import socket
 
 import httpx
 import pytest
+from fastapi.testclient import TestClient
+
 from tests.server.api_fixtures import (
     SCENE,
+    TEST_KINDS,
     WAIT_S,
     ThreadedServer,
     blocked_scene,
     iter_sse,
     parse_sse,
-    TEST_KINDS,
     wait_for,
 )
-from fastapi.testclient import TestClient
-
 from workbench.server.api import Settings, create_app
 
 

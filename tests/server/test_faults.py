@@ -16,11 +16,11 @@ from pathlib import Path
 import httpx
 import pytest
 from fastapi.testclient import TestClient
-from tests.server.api_fixtures import SCENE, TEST_KINDS, WAIT_S, blocked_scene, engine_kinds, free_port, wait_for
 
+from tests.server.api_fixtures import SCENE, TEST_KINDS, WAIT_S, blocked_scene, engine_kinds, free_port, wait_for
 from workbench.server.api import Settings, create_app
 from workbench.server.engine import Engine
-from workbench.server.jobs import JobState
+from workbench.server.jobs import JobState, JobStateError
 from workbench.server.limits import Limits
 from workbench.server.store import Store
 
@@ -51,7 +51,7 @@ def small_file_system(tmp_path):
     mount_point = tmp_path / "fs"
     mount_point.mkdir()
     mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16m", "tmpfs", str(mount_point)],
-                             capture_output=True, text=True)
+                             capture_output=True, text=True, check=False)
     if mounted.returncode != 0:
         pytest.skip(f"cannot mount a tmpfs here: {mounted.stderr.strip()}")
     try:
@@ -69,7 +69,7 @@ def test_a_full_file_system_gives_503_and_the_server_recovers(small_file_system,
         job = http.post("/api/jobs", json={"kind": "test-wait", "params": {"seconds": 60}}).json()["id"]
         wait_for(lambda: http.get(f"/api/jobs/{job}").json()["progress"])
         filler = small_file_system / "filler"
-        subprocess.run(["dd", "if=/dev/zero", f"of={filler}", "bs=1M", "count=64"], capture_output=True)
+        subprocess.run(["dd", "if=/dev/zero", f"of={filler}", "bs=1M", "count=64"], capture_output=True, check=False)
         time.sleep(0.3)  # the running job's progress events meet the full disk
         other = blocked_scene()
         other["name"] = "during_the_fault"
@@ -200,7 +200,7 @@ def test_a_cancelled_job_never_reports_success_or_full_progress(tmp_path):
             time.sleep(rng.uniform(0, 0.08))
             try:
                 engine.cancel(job["id"])
-            except Exception:  # finished already: nothing to cancel
+            except JobStateError:  # finished already: nothing to cancel
                 pass
             jobs.append(job["id"])
         states = {}

@@ -4,8 +4,8 @@ server's state and the recent jobs with their results. (``browser``: tests/conft
 from __future__ import annotations
 
 import httpx
-from tests.server.api_fixtures import SCENE, WAIT_S, ThreadedServer, wait_for
 
+from tests.server.api_fixtures import SCENE, WAIT_S, ThreadedServer, wait_for
 from workbench.server.api import Settings, create_app
 
 

@@ -9,8 +9,8 @@ import base64
 import pytest
 import trimesh
 from fastapi.testclient import TestClient
-from tests.server.api_fixtures import WAIT_S, blocked_scene, wait_for
 
+from tests.server.api_fixtures import WAIT_S, blocked_scene, wait_for
 from workbench.paths import ROBOTS_DIR
 from workbench.scenes.files import load_scene
 from workbench.server.api import Settings, create_app

@@ -18,10 +18,10 @@ import time
 import numpy as np
 
 from workbench.exploration.loop import ExploreOptions, explore, prepare
+from workbench.exploration.mapped_world import METHODS
 from workbench.exploration.scan import run_scan, scan_configurations
 from workbench.exploration.sensors import MapSensing, Sensor, sensor_pose
 from workbench.exploration.viewpoints import generate_candidates
-from workbench.exploration.mapped_world import METHODS
 from workbench.scenes.files import load_scene
 from workbench.scenes.world import build_world
 

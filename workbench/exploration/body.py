@@ -14,8 +14,8 @@ import math
 
 import numpy as np
 
-from workbench.exploration.voxels import VoxelMap, local_corners
 from workbench.collision.checker import Obstacle
+from workbench.exploration.voxels import VoxelMap, local_corners
 
 
 def _closest_points(obstacle: Obstacle, local: np.ndarray) -> np.ndarray:

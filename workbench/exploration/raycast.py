@@ -288,8 +288,7 @@ def observe_rays(grid_origin, voxel_size, dims, origins, directions, lengths, hi
         for c in range(count):
             flat = (int(out[c, 0]) * ny + int(out[c, 1])) * nz + int(out[c, 2])
             value = SEEN_OCCUPIED if hits[r] and out[c, 3] >= end else SEEN_FREE
-            if value > observed[flat]:
-                observed[flat] = value
+            observed[flat] = max(observed[flat], value)
 
 
 @numba.njit(cache=True)

@@ -12,6 +12,7 @@ every pose.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from collections.abc import Callable
@@ -70,7 +71,7 @@ def scan_poses(trajectory: dict) -> np.ndarray:
         if not spacing > 0:
             raise ValueError(f"scan trajectory spacing must be positive, got {spacing}")
         points = [corners[:1]]
-        for a, b in zip(corners[:-1], corners[1:]):
+        for a, b in itertools.pairwise(corners):
             count = max(1, math.ceil(np.linalg.norm(b - a) / spacing - 1e-9))
             points.append(a + np.outer(np.arange(1, count + 1) / count, b - a))
         return np.concatenate(points)

@@ -129,4 +129,4 @@ class MapSensing:
     def __call__(self, q: np.ndarray) -> dict:
         pose = sensor_pose(self.world.robot, self.world.base_pose, q, self.sensor.link)
         self.changed = scan(self.grid, self.sensor, pose, self.truth)
-        return {"changed": int(len(self.changed))}
+        return {"changed": len(self.changed)}

@@ -70,7 +70,7 @@ class VoxelMap:
     # ------------------------------------------------------------------ construction
     @classmethod
     def box(cls, lower, upper, voxel_size: float = DEFAULT_VOXEL_SIZE, state: int = UNKNOWN,
-            log_odds: LogOddsModel | None = None) -> "VoxelMap":
+            log_odds: LogOddsModel | None = None) -> VoxelMap:
         """A grid covering the box ``lower``..``upper`` (rounded up to whole voxels)."""
         lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
         if not np.all(upper > lower):
@@ -202,7 +202,7 @@ class VoxelMap:
         return buffer.getvalue()
 
     @classmethod
-    def from_bytes(cls, data: bytes) -> "VoxelMap":
+    def from_bytes(cls, data: bytes) -> VoxelMap:
         with np.load(io.BytesIO(data)) as archive:
             if int(archive["version"]) != MAP_VERSION:
                 raise ValueError(f"voxel map version {int(archive['version'])} is not {MAP_VERSION}")

@@ -38,7 +38,7 @@ class KinematicArrays:
     offset: np.ndarray       # joint value = offset + multiplier * q[source]
 
     @classmethod
-    def from_robot(cls, robot: Robot) -> "KinematicArrays":
+    def from_robot(cls, robot: Robot) -> KinematicArrays:
         n = len(robot.links)
         parent = np.full(n, -1, dtype=np.int64)
         origin = np.tile(np.eye(4), (n, 1, 1))

@@ -26,10 +26,10 @@ from __future__ import annotations
 
 import math
 import os
-import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
+from xml.etree import ElementTree
 
 import numpy as np
 import trimesh
@@ -89,7 +89,7 @@ class Robot:
 
     # ------------------------------------------------------------------ loading
     @classmethod
-    def load(cls, name_or_path: str | Path) -> "Robot":
+    def load(cls, name_or_path: str | Path) -> Robot:
         """Load a built-in robot by name (``robots/<name>/<name>.urdf``) or any URDF by path."""
         path = Path(name_or_path)
         if path.suffix.lower() != ".urdf":
@@ -101,7 +101,7 @@ class Robot:
         return cls.from_urdf(path)
 
     @classmethod
-    def from_urdf(cls, path: str | Path, groups_path: str | Path | None = None) -> "Robot":
+    def from_urdf(cls, path: str | Path, groups_path: str | Path | None = None) -> Robot:
         """Parse a URDF (and its groups YAML/SRDF, found next to it when not given)."""
         path = Path(path).resolve()
         if not path.is_file():

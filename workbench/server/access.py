@@ -52,7 +52,7 @@ class Access:
     exempt_paths: tuple[str, ...] = field(default=("/api/health",))
 
     @classmethod
-    def for_bind(cls, bind_host: str, token: str | None, extra_hosts: tuple[str, ...] = ()) -> "Access":
+    def for_bind(cls, bind_host: str, token: str | None, extra_hosts: tuple[str, ...] = ()) -> Access:
         """The access rules of a server bound to ``bind_host``; raises ``ValueError`` when a
         non-loopback bind has no token."""
         if not is_loopback(bind_host) and not token:

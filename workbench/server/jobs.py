@@ -9,9 +9,10 @@ A job's state moves once, forward::
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING
 
 from pydantic import BaseModel, ConfigDict
 
@@ -65,7 +66,7 @@ class JobKind:
     scene, limits)`` run at submission (raises :class:`JobRequestError`)."""
 
     name: str
-    run: Callable[["JobContext"], dict]
+    run: Callable[[JobContext], dict]
     params: type[KindParams]
     check: Callable | None = None
     needs_scene: bool = True

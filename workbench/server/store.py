@@ -28,8 +28,9 @@ import sqlite3
 import threading
 import time
 import uuid
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from workbench.paths import SCENES_DIR
 from workbench.scenes.files import load_scene
@@ -142,7 +143,7 @@ class Store:
     def _read(self) -> sqlite3.Connection:
         return self._connection()
 
-    def _db(self) -> "_Transaction":
+    def _db(self) -> _Transaction:
         """A write transaction: ``with self._db() as db: ...``."""
         return _Transaction(self)
 

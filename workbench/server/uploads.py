@@ -48,11 +48,11 @@ def _check_mesh(name: str, data: bytes, limits: Limits, field: str) -> dict:
     try:
         mesh = trimesh.load(io.BytesIO(data), file_type=suffix[1:], force="mesh")
         vertices, faces = np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces)
-    except Exception as error:  # trimesh raises many kinds of errors for bad files
+    except Exception as error:  # noqa: BLE001 (trimesh raises many kinds of errors for bad files)
         raise UploadError(f"{field}: {name!r} does not parse as a {suffix[1:]} mesh ({type(error).__name__})") from None
     if len(faces) == 0 or not np.isfinite(vertices).all():
         raise UploadError(f"{field}: {name!r} holds no finite triangles")
-    return {"vertices": int(len(vertices)), "faces": int(len(faces))}
+    return {"vertices": len(vertices), "faces": len(faces)}
 
 
 def _mesh_references(urdf: str, files: dict[str, bytes]) -> None:

@@ -21,9 +21,10 @@ import resource
 import threading
 import time
 import traceback
+from collections.abc import Callable
 from enum import Enum
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -59,7 +60,7 @@ class JobContext:
     """What a runner gets: its parameters and scene, the cancel flag, and ways to report."""
 
     def __init__(self, job_id: str, params: dict, scene, cancel: CancelFlag, artefact_dir: Path,
-                 send: Callable[[tuple], None], worlds: "WorldCache"):
+                 send: Callable[[tuple], None], worlds: WorldCache):
         self.job_id = job_id
         self.params = params
         self.scene = scene
@@ -181,7 +182,7 @@ class MemoryBudget:
         with open("/proc/self/statm") as statm:
             return int(statm.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
 
-    def __enter__(self) -> "MemoryBudget":
+    def __enter__(self) -> MemoryBudget:
         if self.bytes:
             hard = resource.getrlimit(resource.RLIMIT_AS)[1]
             soft = self._address_space() + self.bytes
@@ -263,7 +264,7 @@ def worker_main(slot: int, tasks, messages, cancel: CancelFlag, warmup_scene: st
         except MemoryError:
             worlds = WorldCache()  # what the job built may be half made
             state, error = JobState.FAILED, budget.message()
-        except Exception as failure:
+        except Exception as failure:  # noqa: BLE001 (any failure of a job is its result, never the worker's)
             state = JobState.CANCELLED if cancel.is_set() else JobState.FAILED
             error = _error_message(failure)
             log.debug("job %s failed:\n%s", job_id, traceback.format_exc())
