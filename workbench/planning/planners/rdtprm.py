@@ -28,7 +28,8 @@ How the work is shared, and why (measured on the study's grasp scenes, docs/task
   the goal see the start; so a goal tree grows toward a configuration drawn near its goal
   (normal per active joint, ``goal_radius`` of the range) with probability ``goal_sampling``;
   a draw in collision is skipped after its one check (from inside a pocket the line toward
-  it is nearly always blocked at once).
+  it is nearly always blocked at once). A goal tree whose last extension reached its target
+  is out in the open and grows toward the sampler's next sample instead.
 * **Connections are swept from the goal side and probed first.** After every extension the
   new vertex and the nearest vertex of the start's component try to meet with the connect
   rule, the line swept from the goal tree's end (a pocket blocks it within a few checks; from
@@ -37,7 +38,8 @@ How the work is shared, and why (measured on the study's grasp scenes, docs/task
   most failed connections are blocked over long stretches and fail there in two or three
   checks. A new vertex of the start's component is offered to every goal component; in
   connect-all a goal tree's new vertex is also offered to the nearest other goal component,
-  so neighbouring grasps merge.
+  and before the first extension every goal tries the straight line to its nearest goal, so
+  neighbouring grasps merge and share one long connection to the start.
 
 The result's ``details["goals"]`` lists every goal of the problem with its fate
 (:class:`GoalFate`), with a path to every reached goal (connect-all) or to the chosen one
@@ -130,6 +132,7 @@ class RDTPRM(RDTConnect):
         self._rng = np.random.default_rng([problem.seed, 0x6F61])
         all_goals = self.options.mode == "connect-all"
 
+        self._in_the_open: set[int] = set()   # trees whose last extension reached its target
         self._spent = [0] * count      # collision checks spent by each tree's turns
         self._blocked = [0, 0]         # failed connections to the start since its last turn: (goal, start) half
         self._connect_directly(started, all_goals)
@@ -141,12 +144,16 @@ class RDTPRM(RDTConnect):
             if tree.tree_id == 0:
                 self._blocked = [0, 0]
                 target = self._streams[0].next()
-            elif self._rng.random() < self.options.goal_sampling:
+            elif tree.tree_id not in self._in_the_open and self._rng.random() < self.options.goal_sampling:
                 target = self._near_goal(tree, problem.active_joints)
             else:
                 target = self._streams[tree.tree_id].next()
             if target is not None:
                 new = self._extend(tree, target, termination)
+                if new >= 0 and np.array_equal(tree.vertices[new], target):
+                    self._in_the_open.add(tree.tree_id)
+                else:
+                    self._in_the_open.discard(tree.tree_id)
                 if new >= 0:
                     self._connect_components(tree, new, started, all_goals)
             self._spent[tree.tree_id] += self.checker.counter.configurations - before
@@ -216,12 +223,22 @@ class RDTPRM(RDTConnect):
         return tree
 
     def _connect_directly(self, started: float, all_goals: bool) -> None:
-        """The straight line from the start to every goal, nearest first, as the RDT planners
-        try first (connect-break stops at the first that is free)."""
-        q = self.trees[0].vertices[0]
+        """Straight lines first, as the RDT planners try: in connect-all every goal to its
+        nearest goal of another component (neighbouring grasps are a short line apart, so one
+        long line to the start then serves several), then every goal not yet connected to
+        the start, nearest first (connect-break stops at the first that is free)."""
+        start = self.trees[0]
+        q = start.vertices[0]
+        if all_goals:
+            for tree in self.trees[1:]:
+                others = [t for t in self.trees[1:] if not self._sets.connected(t.tree_id, tree.tree_id)]
+                if others:
+                    other = min(others, key=lambda t: self.space.distance(tree.vertices[0], t.vertices[0]))
+                    if self._connect(tree, 0, other.vertices[0])[0]:
+                        self._merge(tree, len(tree) - 1, other, 0, started)
         for tree in sorted(self.trees[1:], key=lambda t: self.space.distance(q, t.vertices[0])):
-            if self.local_planner.check_motion(q, tree.vertices[0]):
-                self._merge(self.trees[0], 0, tree, 0, started)
+            if not self._sets.connected(tree.tree_id, 0) and self._connect(tree, 0, q)[0]:
+                self._merge(tree, len(tree) - 1, start, 0, started)
                 if not all_goals:
                     return
 
@@ -244,7 +261,7 @@ class RDTPRM(RDTConnect):
                 self._merge(tree, len(tree) - 1, other, vertex, started)
                 if not all_goals:
                     return
-            else:
+            elif blocked_at != 0.5:   # a collision at the middle tells neither side
                 self._blocked[int(blocked_at > 0.5)] += 1
         if all_goals:
             for other, vertex in self._nearest_by_component(q, lambda root: root not in (own, start_root))[:1]:
