@@ -91,8 +91,7 @@ def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem
             else:
                 result.status = Status.INVALID_PATH
                 result.message = "the planned path failed re-validation at the resolution"
-        invalid_goals = [g["index"] for g in result.details.get("goals", [])
-                         if len(g["path"]) and not _path_is_valid(problem, local_planner, g["path"])]
+        invalid_goals = _invalid_goal_paths(problem, local_planner, result.details.get("goals", []))
         if invalid_goals:
             result.status = Status.INVALID_PATH
             result.message = f"the paths to goals {invalid_goals} failed re-validation at the resolution"
@@ -103,6 +102,24 @@ def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem
     result.planning_time_s = time.perf_counter() - started
     result.collision_checks = checker.counter.configurations - checks_before
     return result
+
+
+def _invalid_goal_paths(problem: Problem, local_planner: LocalPlanner, goals: list[dict]) -> list[int]:
+    """The indices of a goal-set planner's goal paths (``details["goals"]``) that fail
+    re-validation. The paths run through the same trees, so an edge they share (bit for bit
+    the same end points) is checked once, for the first path that has it."""
+    validated = CheckedSegments()
+    invalid = []
+    for goal in goals:
+        path = np.atleast_2d(np.asarray(goal["path"], dtype=float))
+        if not len(goal["path"]):
+            continue
+        if _path_is_valid(problem, local_planner, path, validated):
+            for a, b in pairwise(path):
+                validated.add(a, b)
+        else:
+            invalid.append(goal["index"])
+    return invalid
 
 
 def _path_is_valid(problem: Problem, local_planner: LocalPlanner, path: np.ndarray,
