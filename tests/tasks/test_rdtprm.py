@@ -7,7 +7,7 @@ import pytest
 
 from workbench.planning.planners import make_planner
 from workbench.planning.planners.rdtprm import Fate, goal_fates
-from workbench.planning.problem import Problem, Status, Termination
+from workbench.planning.problem import PlanResult, Problem, Status, Termination
 from workbench.planning.solve import solve
 
 START = [0.0, 0.0]
@@ -106,3 +106,91 @@ def test_halton_rdtprm_is_deterministic(planar):
 
     a, b = run(), run()
     assert a.solved and np.array_equal(a.path, b.path) and a.collision_checks == b.collision_checks
+
+
+def test_uniform_rdtprm_is_deterministic_when_seeded(planar):
+    problem = Problem(START, goal_set=[FAR, [2.5, 0.3], NEAR], seed=7)
+
+    def run():
+        return make_planner("rdtprm", planar.space, planar.checker, options={"mode": "connect-all"}).solve(
+            problem, Termination.time(20.0))
+
+    a, b = run(), run()
+    assert a.solved and np.array_equal(a.path, b.path) and a.collision_checks == b.collision_checks
+    assert [f.fate for f in goal_fates(a)] == [f.fate for f in goal_fates(b)]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_start_tree_grows_only_when_connections_are_blocked_near_it(planar, seed):
+    # the start behind the post: lines from the goal trees are blocked next to the start
+    behind = solve(planar.space, planar.checker, Problem(FAR, goal_set=[NEAR, START], seed=seed), "rdtprm",
+                   time_limit=20.0, shortcut=False)
+    assert behind.solved and behind.details["tree_sizes"][0] > 1
+    planar.assert_free(behind.path, np.array(FAR), np.array([NEAR, START][behind.goal_index]))
+    # the goals behind the post: the goal trees' own side blocks, the start in the open stays put
+    open_start = solve(planar.space, planar.checker, Problem(START, goal_set=[FAR, [2.5, 0.3]], seed=seed), "rdtprm",
+                       time_limit=20.0, shortcut=False)
+    assert open_start.solved and open_start.details["tree_sizes"][0] == 1
+    planar.assert_free(open_start.path, np.array(START), np.array([FAR, [2.5, 0.3]][open_start.goal_index]))
+
+
+def test_goal_paths_are_revalidated_and_a_shared_edge_is_checked_once(planar):
+    """A goal-set result whose second goal path runs through the post fails re-validation,
+    naming that goal; the stretch both paths share is checked for the first one only."""
+    start, corner, near = np.array(START), np.array([0.0, 1.0]), np.array(NEAR)
+    through_post = np.array([np.pi / 2 + 0.3, 0.0])
+    problem = Problem(START, goal_set=[NEAR, through_post.tolist()], seed=0)
+
+    class Given:
+        name = "given"
+
+        def solve(self, problem, termination):
+            paths = [np.array([start, corner, near]), np.array([start, corner, through_post])]
+            goals = [{"index": i, "fate": "reached", "quality": 0.0, "reason": "", "reached_after_s": 0.0,
+                      "path": path, "path_length": None} for i, path in enumerate(paths)]
+            return PlanResult(status=Status.SUCCESS, planner="given", seed=0, joint_names=["shoulder", "elbow"],
+                              path=paths[0], path_length=0.0, planning_time_s=0.0, collision_checks=0,
+                              samples=0, iterations=0, goal_index=0, details={"goals": goals})
+
+    blocked = planar.checker.first_invalid(planar.space.line(corner, through_post))
+    assert blocked >= 0
+    before = planar.checker.counter.configurations
+    result = solve(planar.space, planar.checker, problem, Given(), shortcut=False)
+    assert result.status is Status.INVALID_PATH and "goals [1]" in result.message
+    first_path = 1 + planar.space.steps(start, corner) + planar.space.steps(corner, near)
+    # the main path, goal 0's path (the same), then goal 1's start point and its own edge up to the post
+    assert planar.checker.counter.configurations - before == 2 * first_path + 1 + blocked + 1
+
+
+def test_grasp_scene_paths_pass_the_reference_check():
+    """The study's grasp set with two screwdrivers (connect-break) and with one (connect-all,
+    every reachable goal): blocked grasps are dropped, every path runs from the start to its
+    goal moving only the active joints, and plain python-fcl finds its waypoints and every
+    tenth point at the resolution free (every point would take a minute for 43 joints: the
+    planar and KR16 tests above check every point)."""
+    import workbench
+    from workbench.collision.reference import ReferenceChecker
+    from workbench.scenes.files import load_scene
+    from workbench.scenes.world import build_world
+
+    for name, mode in (("justin_grasp_two_screwdrivers", "connect-break"), ("justin_grasp_one_screwdriver", "connect-all")):
+        scene = load_scene(name)
+        world = build_world(scene)
+        blocked = set(scene.extensions["grasp_set"]["blocked_goals"])
+        result = workbench.plan(scene, "rdtprm", options={"mode": mode}, seed=0, time_limit=20.0, world=world)
+        assert result.solved, result.message
+        fates = goal_fates(result)
+        assert {f.index for f in fates if f.fate is Fate.DROPPED} == blocked
+        if mode == "connect-all":
+            assert all(f.fate is Fate.REACHED and len(f.path) for f in fates if f.index not in blocked)
+        problem = workbench.problem_from_scene(world)
+        paths = [(result.path, result.goal_index)] + [(f.path, f.index) for f in fates if len(f.path)]
+        points = []
+        for path, goal in paths:
+            np.testing.assert_allclose(path[0], problem.start, atol=1e-9)
+            np.testing.assert_allclose(path[-1], problem.goals[goal], atol=1e-9)
+            dense = world.local.densify(path)
+            assert np.all(dense[:, problem.inactive_joints] == problem.start[problem.inactive_joints])
+            points += [path, dense[::10]]
+        points = np.unique(np.concatenate(points), axis=0)
+        assert np.all(ReferenceChecker(world.checker).is_valid_batch(points)), f"{name}: a path collides"

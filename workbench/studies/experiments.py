@@ -11,7 +11,9 @@
   from scratch.
 
 Every run is seeded (run i uses seed i); times are the whole request (planning, shortcut,
-re-validation) unless a column says "planner" (the planner alone, before shortcutting).
+re-validation) unless a column says "planner" (the planner alone, before shortcutting). The
+grasp and subdivided experiments plan each case once more before the timed runs (seed
+``runs``, not counted), so no run pays for compiling the collision kernels.
 """
 
 from __future__ import annotations
@@ -93,7 +95,7 @@ def subdivided(runs: int = 20, time_limit: float = 10.0) -> list[dict]:
             extensions["task_segments"] = {"4_shelf_box": segments}
         scene = base.model_copy(update={"extensions": extensions})
         results = [workbench.plan(scene, task="4_shelf_box", seed=seed, time_limit=time_limit,
-                                  use_via=segments is not None, world=world) for seed in range(runs)]
+                                  use_via=segments is not None, world=world) for seed in (runs, *range(runs))][1:]
         row = _row("subdivided", results, variant=label)
         if segments is not None:
             per_segment = [[r.details["segments"][i] for r in results if len(r.details["segments"]) > i]
@@ -121,13 +123,14 @@ def grasp(runs: int = 20, time_limit: float = 10.0) -> list[dict]:
         world = build_world(scene)
         problem = workbench.problem_from_scene(world)
         results = []
-        for seed in range(runs):
+        for seed in (runs, *range(runs)):   # the first is the warm-up
             if mode is None:
                 single = Problem(problem.start, problem.goals[0], active_joints=problem.active_joints, seed=seed)
                 results.append(solve(world.space, world.checker, single, planner, time_limit=time_limit))
             else:
                 results.append(workbench.plan(scene, planner, options={"mode": mode}, seed=seed,
                                               time_limit=time_limit, world=world))
+        results = results[1:]
         row = _row("grasp", results, case=label, scene=name)
         if mode is not None:
             counts = [r.details.get("goal_counts", {}) for r in results]
