@@ -1,6 +1,7 @@
 """The Roadmaps tab in a real browser: build a roadmap of an editable copy of the KR16 cell,
-plan the shown start and goal on it (path drawn, query time shown), move a static obstacle,
-and see the stale roadmap refused, then re-validated with the dropped edges named."""
+plan the shown start and goal on it (path drawn, query time shown) and on its saved copy, move
+a static obstacle, and see the stale roadmap refused, then re-validated with the dropped edges
+named."""
 
 from __future__ import annotations
 
@@ -48,6 +49,13 @@ def test_plan_on_a_roadmap_then_on_a_stale_one_re_validated(browser, live_server
     pixels = canvas_pixels(page, artefacts / "41_roadmap_path.png")
     assert near(pixels, PATH_RED, 40).sum() > near(before, PATH_RED, 40).sum() + 50, "no path on the canvas"
     page.get_by_role("button", name="Play roadmap path").click()
+
+    type_into(row_inputs(page, "Save as (file name)").first, "cell")
+    page.get_by_role("button", name="Save roadmap").click()
+    wait_text(page, "saved as cell.npz")
+    page.get_by_role("button", name="Plan on this roadmap").click()  # the saved copy stands for its job
+    job = finished_job(live_server, job["id"])
+    assert job["state"] == "succeeded" and job["params"]["roadmap"] == built["id"], job
 
     tab(page, "Scene")
     choose(page, "Obstacle", "pillar")

@@ -282,28 +282,43 @@ def large_tree(bench: Bench, browser, edges: int = 20_000) -> dict:
             "grown_in_s": round(grown, 1), "shown_after_job_end_s": round(shown, 3)}
 
 
-def click_latency(bench: Bench, browser, clicks: int, time_limit: float) -> dict:
-    """Milliseconds from a click to the page showing the server's answer, while a plan runs."""
+def click_latency(bench: Bench, browser, clicks: int, time_limit: float, block: int = 5) -> dict:
+    """Milliseconds from a click to the page showing the server's answer, while a plan runs; in
+    alternating blocks of ``block`` clicks with the tree's edges drawn and hidden ("Draw edges":
+    the software renderer's frame time grows with every line segment)."""
     bench.open(BLOCKED, None, "rdt-connect", time_limit)
     page = open_page(browser, bench.url)
     click_plan(page)
     time.sleep(1.0)
     page.get_by_role("tab", name="Robot").click()
     page.wait_for_timeout(500)
-    latencies, running = [], []
+    latencies: dict[str, list[float]] = {"edges_drawn": [], "edges_hidden": []}
+    running, edges = [], []
     for index in range(clicks):
+        setting = "edges_drawn" if (index // block) % 2 == 0 else "edges_hidden"
+        if bench.plan_panel.draw_edges.value != (setting == "edges_drawn"):
+            bench.plan_panel.draw_edges.value = setting == "edges_drawn"
+            page.wait_for_timeout(1000)
         button = "Go to goal" if index % 2 == 0 else "Go to start"
         running.append(bench.plan_panel.run.running)
-        latencies.append(page.evaluate(_CLICK_LATENCY_JS, [button, "A1"]))
+        drawing = bench.plan_panel.run.drawing
+        edges.append(drawing.edge_count if drawing is not None else 0)
+        latencies[setting].append(page.evaluate(_CLICK_LATENCY_JS, [button, "A1"]))
         page.wait_for_timeout(100)
     page.close()
+    bench.plan_panel.draw_edges.value = True
     job_id = bench.engine.jobs(limit=1)[0]["id"]
     if bench.engine.job(job_id)["state"] == "running":
         bench.engine.cancel(job_id)
-    valid = [value for value in latencies if value >= 0]
-    return {"clicks": clicks, "while_running": sum(running), "median_ms": round(statistics.median(valid), 1),
-            "p90_ms": round(sorted(valid)[int(0.9 * (len(valid) - 1))], 1), "max_ms": round(max(valid), 1),
-            "timeouts": len(latencies) - len(valid)}
+    report = {"clicks": clicks, "while_running": sum(running), "edges_drawn_at_clicks": f"{min(edges)}-{max(edges)}"}
+    for setting, values in latencies.items():
+        valid = sorted(value for value in values if value >= 0)
+        if not valid:
+            report[setting] = {"timeouts": len(values)}
+            continue
+        report[setting] = {"median_ms": round(statistics.median(valid), 1), "p90_ms": round(valid[int(0.9 * (len(valid) - 1))], 1),
+                           "max_ms": round(valid[-1], 1), "timeouts": len(values) - len(valid)}
+    return report
 
 
 def main(argv: list[str] | None = None) -> int:

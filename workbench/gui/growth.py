@@ -129,6 +129,7 @@ class GrowthDrawing:
         self._edge_chunks: list = []    # nodes of the full chunks and of the growing one
         self._vertex_chunks: list = []
         self.updates_sent = 0
+        self.edges_visible = True
 
     @property
     def vertex_count(self) -> int:
@@ -179,7 +180,8 @@ class GrowthDrawing:
         points = self.positions.view[edges]                       # (n, 2, 3)
         colours = np.repeat(self._colours(edges[:, 1])[:, None, :], 2, axis=1)
         node = self.scene.add_line_segments(f"{self.root}/edges_{index}", points, colours,
-                                            thickness=self.line_pixels, thickness_units="screen")
+                                            thickness=self.line_pixels, thickness_units="screen",
+                                            visible=self.edges_visible)
         self._keep(self._edge_chunks, index, node)
 
     def _send_vertices(self, start: int, end: int) -> None:
@@ -195,6 +197,13 @@ class GrowthDrawing:
             chunks[index] = node
         else:
             chunks.append(node)
+
+    def show_edges(self, visible: bool) -> None:
+        """Show or hide the edges (the vertices stay): a software renderer's frame time grows
+        with every line segment drawn (docs/gui.md, click latency)."""
+        self.edges_visible = visible
+        for node in self._edge_chunks:
+            node.visible = visible
 
     def clear(self) -> None:
         for node in self._edge_chunks + self._vertex_chunks:

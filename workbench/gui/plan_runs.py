@@ -1,20 +1,16 @@
 """A ``plan`` job run from a panel (Plan, Grasps, Tasks, Roadmaps): its Run and Cancel buttons
 and progress bar, the job submitted on the open scene, its trees drawn live under the panel's
-own root, its result handed to the panel, and the found path played back; and
-:class:`GhostedPlanPanel`, what the Grasps and Tasks tabs share around it."""
+own root, its result handed to the panel, and the found path played back."""
 
 from __future__ import annotations
 
-import abc
 import threading
 from collections.abc import Callable
 
 import numpy as np
 
-from workbench.gui.ghosts import Ghosts
 from workbench.gui.growth import GrowthDrawing, client_backlog
 from workbench.gui.jobs import JobFollower
-from workbench.gui.panels.base import Panel
 from workbench.gui.playback import PathPlayer
 from workbench.gui.robot_view import tool_link
 from workbench.server.jobs import JobError
@@ -61,6 +57,7 @@ class PlanRun:
         self.last_job: dict | None = None
         self.follower: JobFollower | None = None
         self.drawing: GrowthDrawing | None = None
+        self.edges_visible = True
         self._lock = threading.RLock()
 
     def reset_settings(self) -> None:
@@ -104,12 +101,19 @@ class PlanRun:
                 world = panel.workspace.world
                 self.drawing = GrowthDrawing(panel.server.scene, world.robot, world.base_pose,
                                              link or tool_link(world.robot), root=f"{self.root}/graph")
+                self.drawing.show_edges(self.edges_visible)
             self.what, self.job_id = what, job["id"]
             self.run_button.disabled, self.cancel_button.disabled = True, False
             self.progress.value = 0.0
             panel.report(f"{what}: job {job['id'][:8]} {job['state']}")
             self.follower = JobFollower(panel.engine, job["id"], self._on_events, self._on_end)
             return True
+
+    def show_edges(self, visible: bool) -> None:
+        """Draw the trees' edges (or only their vertices), now and in the next jobs."""
+        self.edges_visible = visible
+        if self.drawing is not None:
+            self.drawing.show_edges(visible)
 
     @property
     def running(self) -> bool:
@@ -170,27 +174,3 @@ class PlanRun:
         self.progress.value = 100.0
         self.on_result(self.panel.engine.result(job["id"]))
 
-
-class GhostedPlanPanel(Panel):
-    """A tab with one :class:`PlanRun` (``self.run``, made in ``build``) whose configurations
-    are ghosted (``self.ghosts``, under ``<root>/ghosts``) and redrawn when the scene changes:
-    ``build`` ends with :meth:`follow_scene`; a subclass implements :meth:`on_scene`."""
-
-    run: PlanRun
-
-    def follow_scene(self) -> None:
-        self.ghosts = Ghosts(self.server.scene, f"{self.run.root}/ghosts")
-        self.workspace.on("opened", self._on_opened)
-        self.workspace.on("scene", self.on_scene)
-        self._on_opened()
-
-    @abc.abstractmethod
-    def on_scene(self) -> None:
-        """The scene changed (also after another scene was opened): redraw, forget old results."""
-
-    def close(self) -> None:
-        self.run.close()
-
-    def _on_opened(self) -> None:
-        self.run.reset_settings()
-        self.on_scene()

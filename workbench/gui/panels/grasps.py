@@ -8,7 +8,8 @@ from __future__ import annotations
 import numpy as np
 
 from workbench.gui.ghosts import GHOST_GREY
-from workbench.gui.plan_runs import GhostedPlanPanel, PlanRun
+from workbench.gui.panels.ghosted import GhostedPlanPanel
+from workbench.gui.plan_runs import PlanRun
 from workbench.gui.state import EditError
 
 MODES = ("connect-break", "connect-all")

@@ -30,11 +30,14 @@ class PlanningPanel(Panel):
         self.bidirectional = gui.add_checkbox("Bidirectional", settings.bidirectional)
         self.options = gui.add_text("Planner options (JSON)", json.dumps(settings.options))
         self.draw_link = gui.add_dropdown("Draw graph at link", ["(tool)"], initial_value="(tool)")
+        self.draw_edges = gui.add_checkbox("Draw edges", True, hint="untick: vertices only, for large trees in a "
+                                           "slow (software-rendering) browser")
         self.run = PlanRun(self, "/plan", "Plan", self._on_plan, self._on_result, on_progress=self._on_progress,
                            on_stopped=self._on_stopped)
         self.counters = gui.add_markdown("no plan yet")
         self.add_status()
         self.run.add_player("Path playback", "Path position", "Play path")
+        self.draw_edges.on_update(lambda event: self.run.show_edges(bool(event.target.value)))
         self.workspace.on("opened", self._on_opened)
         self.workspace.on("scene", self.run.clear)
         self._on_opened()

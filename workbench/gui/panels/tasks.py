@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from workbench.gui.plan_runs import GhostedPlanPanel, PlanRun
+from workbench.gui.panels.ghosted import GhostedPlanPanel
+from workbench.gui.plan_runs import PlanRun
 from workbench.planning.options import PLANNER_NAMES
 from workbench.scenes.schema import SceneError
 from workbench.tasks.subdivided import scene_tasks
