@@ -91,7 +91,8 @@ def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem
             else:
                 result.status = Status.INVALID_PATH
                 result.message = "the planned path failed re-validation at the resolution"
-        invalid_goals = _invalid_goal_paths(problem, local_planner, result.details.get("goals", []))
+        returned = (result.goal_index, path) if result.status is Status.SUCCESS else None
+        invalid_goals = _invalid_goal_paths(problem, local_planner, result.details.get("goals", []), returned)
         if invalid_goals:
             result.status = Status.INVALID_PATH
             result.message = f"the paths to goals {invalid_goals} failed re-validation at the resolution"
@@ -104,13 +105,21 @@ def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem
     return result
 
 
-def _invalid_goal_paths(problem: Problem, local_planner: LocalPlanner, goals: list[dict]) -> list[int]:
+def _invalid_goal_paths(problem: Problem, local_planner: LocalPlanner, goals: list[dict],
+                        returned: tuple[int, np.ndarray] | None = None) -> list[int]:
     """The indices of a goal-set planner's goal paths (``details["goals"]``) that fail
     re-validation. The paths run through the same trees, so an edge they share (bit for bit
-    the same end points) is checked once, for the first path that has it."""
+    the same end points) is checked once, for the first path that has it. ``returned``: the
+    chosen goal and the path returned to it, re-validated already; that goal's entry takes it."""
     validated = CheckedSegments()
+    if returned is not None:
+        for a, b in pairwise(returned[1]):
+            validated.add(a, b)
     invalid = []
     for goal in goals:
+        if returned is not None and goal["index"] == returned[0] and len(goal["path"]):
+            goal["path"], goal["path_length"] = returned[1], path_length(local_planner.space, returned[1])
+            continue
         path = np.atleast_2d(np.asarray(goal["path"], dtype=float))
         if not len(goal["path"]):
             continue
