@@ -136,7 +136,8 @@ def test_the_start_tree_grows_only_when_connections_are_blocked_near_it(planar, 
 
 def test_goal_paths_are_revalidated_and_a_shared_edge_is_checked_once(planar):
     """A goal-set result whose second goal path runs through the post fails re-validation,
-    naming that goal; the stretch both paths share is checked for the first one only."""
+    naming that goal; the stretch both paths share is checked once, with the returned path
+    (the chosen goal's entry takes that path)."""
     start, corner, near = np.array(START), np.array([0.0, 1.0]), np.array(NEAR)
     through_post = np.array([np.pi / 2 + 0.3, 0.0])
     problem = Problem(START, goal_set=[NEAR, through_post.tolist()], seed=0)
@@ -157,9 +158,10 @@ def test_goal_paths_are_revalidated_and_a_shared_edge_is_checked_once(planar):
     before = planar.checker.counter.configurations
     result = solve(planar.space, planar.checker, problem, Given(), shortcut=False)
     assert result.status is Status.INVALID_PATH and "goals [1]" in result.message
-    first_path = 1 + planar.space.steps(start, corner) + planar.space.steps(corner, near)
-    # the main path, goal 0's path (the same), then goal 1's start point and its own edge up to the post
-    assert planar.checker.counter.configurations - before == 2 * first_path + 1 + blocked + 1
+    returned = 1 + planar.space.steps(start, corner) + planar.space.steps(corner, near)
+    # the returned path (goal 0's), then goal 1's start point and its own edge up to the post
+    assert planar.checker.counter.configurations - before == returned + 1 + blocked + 1
+    assert np.array_equal(result.details["goals"][0]["path"], result.path)
 
 
 def test_grasp_scene_paths_pass_the_reference_check():
