@@ -275,7 +275,7 @@ def test_shortcut_shortens_and_stays_valid(kr16):
     problem = kr16_problem(kr16.robot, seed=4)
     raw = RDTConnect(kr16.space, kr16.checker).solve(problem, Termination.time(10.0))
     assert raw.solved
-    short = shortcut_path(raw.path, kr16.local_planner, Termination.never(), np.random.default_rng(0))
+    short = shortcut_path(raw.path, kr16.local_planner, Termination.never())
     assert kr16.local_planner.path_is_valid(short)
     np.testing.assert_array_equal(short[0], raw.path[0])
     np.testing.assert_array_equal(short[-1], raw.path[-1])
@@ -287,7 +287,7 @@ def test_shortcut_respects_termination(kr16):
     path = np.array([kr16_problem(kr16.robot).start, kr16.robot.configuration({"A1": 0.0, "A2": -1.5, "A3": 1.2}),
                      kr16_problem(kr16.robot).goal])
     checks = kr16.checker.counter.configurations
-    same = shortcut_path(path, kr16.local_planner, Termination.time(0.0), np.random.default_rng(0))
+    same = shortcut_path(path, kr16.local_planner, Termination.time(0.0))
     assert np.array_equal(same, path) and kr16.checker.counter.configurations == checks
 
 

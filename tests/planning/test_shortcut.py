@@ -1,6 +1,7 @@
 """Shortcutting: free under the independent python-fcl reference, never longer than its input,
-deterministic with a seed; the segments it records as checked are the ones it found free; the
-solve re-validation that skips them agrees with a full re-validation."""
+the same end points bit for bit, deterministic; the segments it records as checked are free
+lines; lazily accepted lines that turn out blocked are repaired by the reruns; the compiled
+helpers make the points of ``space.line`` bit for bit."""
 
 from itertools import pairwise
 
@@ -9,9 +10,18 @@ import pytest
 
 from workbench.bench.planners import random_boxes
 from workbench.model.robot import Robot
+from workbench.planning.local_planner import bisection_order
 from workbench.planning.planners import RDTConnect
 from workbench.planning.problem import Problem, Termination, path_length
-from workbench.planning.shortcut import CheckedSegments, ShortcutOptions, prune_waypoints, shortcut_path
+from workbench.planning.shortcut import (
+    CheckedSegments,
+    LineChecks,
+    ShortcutOptions,
+    _bisection_prefix,
+    _line_points,
+    _probe_batch,
+    shortcut_path,
+)
 from workbench.planning.solve import _path_is_valid, solve
 
 from .worlds import CheckedWorld
@@ -43,36 +53,77 @@ def raw_paths(boxes) -> list[tuple[Problem, np.ndarray]]:
     return found
 
 
-def test_shortcut_paths_are_free_under_the_reference_and_never_longer(boxes, raw_paths):
-    for problem, raw in raw_paths:
-        short = shortcut_path(raw, boxes.local_planner, Termination.never(), np.random.default_rng(problem.seed))
+def _assert_recorded_segments_free(world: CheckedWorld, path: np.ndarray, checked: CheckedSegments) -> None:
+    """Every segment is recorded, and every point space.line makes on it is free under python-fcl."""
+    for a, b in pairwise(path):
+        assert (a, b) in checked
+        assert world.reference.is_valid_batch(world.space.line(a, b)).all()
+
+
+@pytest.mark.parametrize("options", [ShortcutOptions(), ShortcutOptions(accept_spacing=10**6, short_line=0),
+                                     ShortcutOptions(reruns=0)], ids=["default", "accept-after-probe", "exact"])
+def test_shortcut_paths_are_free_under_the_reference_and_never_longer(boxes, raw_paths, options):
+    shorter = 0
+    for _, raw in raw_paths:
+        checked = CheckedSegments()
+        short = shortcut_path(raw, boxes.local_planner, Termination.never(), options, checked)
         boxes.assert_free(short, raw[0], raw[-1])
+        assert np.array_equal(short[0], raw[0]) and np.array_equal(short[-1], raw[-1])
         assert path_length(boxes.space, short) <= path_length(boxes.space, raw) + 1e-9
+        shorter += path_length(boxes.space, short) < 0.9 * path_length(boxes.space, raw)
+        if not np.array_equal(short, raw):
+            _assert_recorded_segments_free(boxes, short, checked)
+    assert shorter >= len(raw_paths) // 2
 
 
-def test_shortcut_is_deterministic_with_a_seed(boxes, raw_paths):
-    for problem, raw in raw_paths[:3]:
-        runs = [shortcut_path(raw, boxes.local_planner, Termination.never(), np.random.default_rng(7)) for _ in range(2)]
+def test_lines_accepted_lazily_and_found_blocked_are_repaired(boxes, raw_paths):
+    """Accepting after the probe alone lets blocked lines in; the final check finds them, the
+    passes run again without them, and the result is free and still shorter than the input."""
+    reruns = 0
+    original = LineChecks.block
+
+    def counting_block(self, key):
+        nonlocal reruns
+        reruns += 1
+        original(self, key)
+
+    LineChecks.block = counting_block
+    try:
+        for _, raw in raw_paths:
+            short = shortcut_path(raw, boxes.local_planner, Termination.never(),
+                                  ShortcutOptions(accept_spacing=10**6, short_line=0, reruns=8))
+            boxes.assert_free(short, raw[0], raw[-1])
+            assert path_length(boxes.space, short) < path_length(boxes.space, raw)
+    finally:
+        LineChecks.block = original
+    assert reruns > 0
+
+
+def test_shortcut_is_deterministic(boxes, raw_paths):
+    for _, raw in raw_paths[:3]:
+        runs = [shortcut_path(raw, boxes.local_planner, Termination.never()) for _ in range(2)]
         np.testing.assert_array_equal(runs[0], runs[1])
 
 
-def test_pruning_alone_is_free_and_never_longer(boxes, raw_paths):
-    for _, raw in raw_paths:
-        pruned = prune_waypoints(raw, boxes.local_planner, Termination.never())
-        boxes.assert_free(pruned, raw[0], raw[-1])
-        assert path_length(boxes.space, pruned) <= path_length(boxes.space, raw) + 1e-9
+def test_a_fired_termination_returns_the_input_without_checks(boxes, raw_paths):
+    raw = raw_paths[0][1]
+    checks = boxes.checker.counter.configurations
+    same = shortcut_path(raw, boxes.local_planner, Termination.time(0.0))
+    assert np.array_equal(same, raw) and boxes.checker.counter.configurations == checks
 
 
-def test_checked_segments_are_free_lines_and_skipping_them_agrees(boxes, raw_paths):
+def test_a_path_no_line_can_shorten_is_returned_unchecked(boxes):
+    q = boxes.space.lower + 0.25 * (boxes.space.upper - boxes.space.lower)
+    monotone = np.array([q, q + 0.1, q + 0.3])      # every joint moves one way: an L1 shortest path
+    checks = boxes.checker.counter.configurations
+    assert np.array_equal(shortcut_path(monotone, boxes.local_planner, Termination.never()), monotone)
+    assert boxes.checker.counter.configurations == checks
+
+
+def test_revalidation_skips_recorded_segments_and_agrees_with_a_full_one(boxes, raw_paths):
     for problem, raw in raw_paths:
         checked = CheckedSegments()
-        short = shortcut_path(raw, boxes.local_planner, Termination.never(), np.random.default_rng(1),
-                              ShortcutOptions(max_attempts=60), checked)
-        assert checked.keys
-        segments = list(pairwise(short))
-        for a, b in segments:
-            if (a, b) in checked:
-                assert boxes.reference.is_valid_batch(boxes.space.line(a, b)).all()
+        short = shortcut_path(raw, boxes.local_planner, Termination.never(), None, checked)
         assert _path_is_valid(problem, boxes.local_planner, short, checked) == \
             _path_is_valid(problem, boxes.local_planner, short)
 
@@ -92,3 +143,37 @@ def test_solve_returns_free_paths_no_longer_than_the_planners(boxes):
         assert result.solved
         boxes.assert_path_free(result, problem)
         assert result.path_length <= result.details["raw_path_length"] + 1e-9
+
+
+@pytest.mark.parametrize("bad", [{"corner_fractions": (0.75,)}, {"corner_fractions": (0.0,)},
+                                 {"hop_candidates": 0}, {"probe_points": 0}, {"reruns": -1}])
+def test_bad_options_are_refused_by_name(bad):
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        ShortcutOptions(**bad)
+
+
+# ---------------------------------------------------------------------- compiled helpers
+def test_bisection_prefix_is_the_local_planners_bisection_order():
+    out = np.empty(1024, dtype=np.int64)
+    for n in range(1, 400):
+        assert _bisection_prefix(n, n, out) == n
+        np.testing.assert_array_equal(out[:n], bisection_order(n))
+        made = _bisection_prefix(n, 5, out)
+        np.testing.assert_array_equal(out[:made], bisection_order(n)[:5])
+
+
+def test_probe_and_line_points_are_the_points_of_space_line_bit_for_bit(boxes):
+    rng = np.random.default_rng(5)
+    space = boxes.space
+    a = rng.uniform(space.lower, space.upper, (12, space.dof))
+    b = rng.uniform(space.lower, space.upper, (12, space.dof))
+    steps, probes, probe_owner = _probe_batch(a, b, space.unit_weights, space.resolution, 3)
+    begin = np.full(12, 2)
+    points, owner = _line_points(a, b, steps, begin, np.minimum(steps, 40), np.ones(12, dtype=bool))
+    for k in range(12):
+        assert steps[k] == space.steps(a[k], b[k])
+        line = space.line(a[k], b[k])
+        order = bisection_order(len(line))
+        np.testing.assert_array_equal(probes[probe_owner == k], line[order[1:4]])
+        expected = line[np.concatenate([order[2:min(len(line), 40)], order[:1]])]
+        np.testing.assert_array_equal(points[owner == k], expected)

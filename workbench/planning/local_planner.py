@@ -4,10 +4,15 @@ All interpolation points of a line go to the collision checker as one batch. ``c
 orders them by bisection (the end point, then the midpoint, then the quarter points, ...), which
 finds collisions in the middle of a line sooner than a sweep; ``farthest_free`` sweeps from the
 start because it needs the first collision along the line. Both stop at the first collision.
+
+While ``free_lines`` holds a :class:`CheckedSegments`, every line found free as a whole is
+added to it (``solve`` does this while a planner runs, so that a path edge the planner checked
+is not checked again).
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from functools import lru_cache
 from itertools import pairwise
 
@@ -36,17 +41,55 @@ def bisection_order(n: int) -> np.ndarray:
     return result
 
 
+def segment_key(a: np.ndarray, b: np.ndarray) -> bytes:
+    """The bits of a segment's end points: the same key means the same points of ``space.line``."""
+    return np.ascontiguousarray(a, dtype=np.float64).tobytes() + np.ascontiguousarray(b, dtype=np.float64).tobytes()
+
+
+class CheckedSegments:
+    """Straight segments found free at the resolution, keyed by the bits of their end points;
+    with a ``limit``, the oldest are forgotten first."""
+
+    def __init__(self, segments: Iterable[tuple[np.ndarray, np.ndarray]] = (), limit: int | None = None):
+        self.limit = limit
+        self._keys: dict[bytes, None] = {}
+        for a, b in segments:
+            self.add(a, b)
+
+    @property
+    def keys(self):
+        return self._keys.keys()
+
+    def __len__(self) -> int:
+        return len(self._keys)
+
+    def add(self, a: np.ndarray, b: np.ndarray) -> None:
+        self.add_key(segment_key(a, b))
+
+    def add_key(self, key: bytes) -> None:
+        self._keys[key] = None
+        if self.limit is not None and len(self._keys) > self.limit:
+            del self._keys[next(iter(self._keys))]
+
+    def __contains__(self, segment: tuple[np.ndarray, np.ndarray]) -> bool:
+        return segment_key(*segment) in self._keys
+
+
 class LocalPlanner:
     """Straight-line motions checked at ``space.resolution``; counts checks on ``checker``."""
 
     def __init__(self, space: ConfigurationSpace, checker: CollisionChecker):
         self.space = space
         self.checker = checker
+        self.free_lines: CheckedSegments | None = None
 
     def check_motion(self, q0: np.ndarray, q1: np.ndarray) -> bool:
         """Whether the line q0 -> q1 is free (q0 itself is assumed valid)."""
         points = self.space.line(q0, q1)
-        return self.checker.first_invalid(points[bisection_order(len(points))]) < 0
+        free = self.checker.first_invalid(points[bisection_order(len(points))]) < 0
+        if free and self.free_lines is not None:
+            self.free_lines.add(q0, q1)
+        return free
 
     def farthest_free(self, q0: np.ndarray, q1: np.ndarray) -> tuple[np.ndarray, float]:
         """The farthest configuration along q0 -> q1 up to which the line is free, and the
@@ -66,6 +109,8 @@ class LocalPlanner:
             if first > 0:
                 return points[first - 1], (done + first) / n
             done, chunk, previous = stop, 2 * chunk, points[-1]
+        if self.free_lines is not None:
+            self.free_lines.add(q0, q1)
         return np.array(q1, dtype=float), 1.0
 
     def densify(self, path: np.ndarray) -> np.ndarray:

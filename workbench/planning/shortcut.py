@@ -1,131 +1,552 @@
-"""Path shortening: greedy waypoint pruning, then random shortcutting (Geraerts & Overmars
-2007, "Creating high-quality paths for motion planning"; as in pyroboplan's
-``path_shortcutting``).
+"""Path shortening: greedy hops to the farthest visible point, from both ends, then corner
+cuts; lines are checked lazily and the result is verified whole.
 
-The path is densified at the resolution; two random points of the dense path are joined by a
-straight line, and if the local planner finds it free the line replaces the stretch in
-between. The shortcut's end points are interpolation points of their segments, so the
-remaining pieces of those segments lie on lines that were free before. Under the weighted
-L1 metric a straight line is a shortest path; only strict improvements are accepted.
+The passes (deterministic, no random numbers; the hops are the greedy "farthest visible"
+pruning, the cuts a form of the shortcuts of Geraerts & Overmars 2007, "Creating
+high-quality paths for motion planning"):
 
-Every line found free is recorded in a :class:`CheckedSegments` (by the exact bits of its end
-points), so a later re-validation at the same resolution can skip exactly those segments: the
-same arithmetic on the same numbers gives the same points and the same answers. The pieces
-left of cut segments are new lines and are not recorded.
+1. **Hops forward.** From the start, jump to the farthest point of the path (densified at the
+   resolution) that a straight line reaches; repeat from there. Under the weighted L1 metric
+   the gain of a shortcut from a fixed point never decreases as its far end moves on along
+   the path (triangle inequality), so the farthest visible point is the best one.
+2. **Hops backward**, the same from the goal over the path of step 1: it moves the corners
+   that step 1 left at points of the planner's path to better places.
+3. **Corner cuts**, a few rounds: at every waypoint, lines from a point of the segment before
+   to a point of the segment after (at 1/2, 1/4, 1/8 of each); the free one of largest gain
+   replaces the corner.
+
+Candidates are probed in one batch per hop or round (midpoint and quarter points; most
+blocked lines fail there). Checking is lazy, as in lazy PRM (Bohlin & Kavraki 2000): most
+lines accepted are superseded by later ones, so a line is *accepted* once its points about
+``accept_spacing`` resolutions apart are free (all of them for short lines), and only the
+lines of the final path are checked whole. If one of them collides, it is marked blocked and
+the passes run again; they are deterministic and every check is remembered, so a rerun checks
+only what it has not seen. The last allowed rerun checks every line whole before accepting it.
+
+Every segment of the returned path has been checked at the resolution, point for point as
+:meth:`ConfigurationSpace.line` makes them, and is added to a :class:`CheckedSegments` (keyed
+by the bits of its end points) so that a later re-validation can skip it.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass
+from itertools import pairwise
 
+import numba
 import numpy as np
 
-from workbench.planning.local_planner import LocalPlanner
+from workbench.planning.local_planner import CheckedSegments, LocalPlanner, segment_key
 from workbench.planning.problem import Termination
+from workbench.planning.space import ConfigurationSpace
 
 
 @dataclass
 class ShortcutOptions:
-    """``max_attempts``: shortcut tries at most (a try whose points do not shorten the path
-    costs no check); ``min_gain``: shortest improvement accepted, metric units."""
+    """``hop_candidates``: points of the path tried as a hop's end, besides the waypoints;
+    ``corner_fractions``: where a corner cut leaves and rejoins the two segments, as fractions
+    of each (at most 1/2, so that cuts at neighbouring corners never overlap);
+    ``corner_rounds``: rounds of corner cuts at most; ``accept_spacing``: a line is accepted
+    when its points about this many resolutions apart are free; ``short_line``: lines of at
+    most this many points are checked whole before they are accepted; ``reruns``: how often
+    the passes run again after a blocked final line; ``min_gain``: shortest improvement
+    taken, metric units."""
 
-    max_attempts: int = 30
-    candidates: int = 4
+    hop_candidates: int = 16
+    probe_points: int = 1
+    corner_fractions: tuple[float, ...] = (0.5, 0.25, 0.125)
+    corner_rounds: int = 4
+    accept_spacing: int = 4
+    short_line: int = 16
+    reruns: int = 4
     min_gain: float = 1e-6
+    round_gain: float = 0.005
 
-
-@dataclass
-class CheckedSegments:
-    """Straight segments the local planner found free, keyed by the bits of their end points."""
-
-    keys: set = field(default_factory=set)
-
-    def add(self, a: np.ndarray, b: np.ndarray) -> None:
-        self.keys.add(_key(a, b))
-
-    def __contains__(self, segment: tuple[np.ndarray, np.ndarray]) -> bool:
-        return _key(*segment) in self.keys
-
-
-def _key(a: np.ndarray, b: np.ndarray) -> bytes:
-    return np.ascontiguousarray(a, dtype=np.float64).tobytes() + np.ascontiguousarray(b, dtype=np.float64).tobytes()
+    def __post_init__(self):
+        if not all(0.0 < f <= 0.5 for f in self.corner_fractions):
+            raise ValueError(f"corner_fractions must lie in (0, 0.5] (cuts at neighbouring corners must not overlap), "
+                             f"got {self.corner_fractions}")
+        if min(self.hop_candidates, self.accept_spacing, self.probe_points) < 1 or min(self.short_line, self.corner_rounds,
+                                                                    self.reruns) < 0:
+            raise ValueError("hop_candidates, probe_points and accept_spacing must be at least 1; short_line, "
+                             "corner_rounds and reruns must not be negative")
 
 
 def shortcut_path(path: np.ndarray, local_planner: LocalPlanner, termination: Termination,
-                  rng: np.random.Generator, options: ShortcutOptions | None = None,
-                  checked: CheckedSegments | None = None) -> np.ndarray:
-    """A shorter collision-free waypoint path with the same end points; stops at
-    ``termination`` or after ``options.max_attempts`` tries. Lines found free are added to
-    ``checked`` when given."""
+                  options: ShortcutOptions | None = None, checked: CheckedSegments | None = None) -> np.ndarray:
+    """A path with the same end points, never longer, every segment checked at the resolution.
+
+    The passes stop when ``termination`` fires (what they have is verified all the same).
+    Segments in ``checked`` on entry are taken as free; every segment of the result is added
+    to it. Returns the input unchanged when nothing shorter was verified.
+    """
     options = options if options is not None else ShortcutOptions()
     checked = checked if checked is not None else CheckedSegments()
+    path = _without_repeats(np.array(path, dtype=float))
     space = local_planner.space
-    path = prune_waypoints(np.array(path, dtype=float), local_planner, termination, checked)
-    dense, segment, along = _densify(space, path)
-    # all random numbers drawn at once: the tries map them onto the current dense path
-    draws = rng.random((options.max_attempts, options.candidates, 2))
-    for pairs in draws:
-        if len(path) < 3 or termination:
-            break
-        ends = np.sort((pairs * len(dense)).astype(np.int64), axis=1)
-        u, v = ends[:, 0], ends[:, 1]
-        gains = along[v] - along[u] - space.distance(dense[u], dense[v])
-        gains[segment[u] == segment[v]] = 0.0   # both points on one straight segment
-        best = int(np.argmax(gains))
-        if gains[best] <= options.min_gain:
+    if len(path) < 3 or termination:
+        return path
+    length = float(np.sum(space.distance(path[:-1], path[1:])))
+    if length - space.distance(path[0], path[-1]) <= options.min_gain:
+        return path                     # no line can be shorter than the path
+    lines = LineChecks(space, local_planner.checker, checked)
+    passes = _Passes(path, lines, options, termination)
+    restart = 0
+    for attempt in range(options.reruns + 1):
+        exact = attempt == options.reruns          # the last run checks every line it accepts whole
+        short, origins = passes.run(0 if exact else restart, exact)
+        final = [lines.line(a, b) for a, b in pairwise(short)]
+        free = lines.verify(final)
+        if free.all():
+            if float(np.sum(space.distance(short[:-1], short[1:]))) > length:
+                return path
+            for a, b in pairwise(short):
+                checked.add(a, b)
+            return short
+        blocked = [origins[k] for k in np.flatnonzero(~free)]
+        if termination or None in blocked:
+            return path                 # out of time, or a piece of an input segment collides
+        for key in blocked:
+            lines.block(key)
+        restart = min(passes.accepted_in[key] for key in blocked)
+    return path
+
+
+# ---------------------------------------------------------------------- compiled geometry
+# The passes handle a few dozen candidate lines at a time; one compiled call per hop or round
+# replaces some fifty small numpy calls. Points are made with the arithmetic of
+# ConfigurationSpace.line, a + (i / n) * (b - a), so they equal its points bit for bit.
+
+@numba.njit(cache=True, error_model="numpy")
+def _steps(a, b, weights, resolution):
+    distance = 0.0
+    for j in range(a.shape[0]):
+        distance += abs(a[j] - b[j]) * weights[j]
+    return max(1, math.ceil(distance / resolution - 1e-9))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _probe_batch(a, b, weights, resolution, count):
+    """Step counts of the lines a[k] -> b[k] and their probe points: the ``count`` entries of
+    their bisection order after the end point (the midpoint first); with the line each point
+    belongs to."""
+    lines, dof = a.shape
+    steps = np.empty(lines, dtype=np.int64)
+    total = 0
+    for k in range(lines):
+        steps[k] = _steps(a[k], b[k], weights, resolution)
+        total += min(steps[k], count + 1) - 1
+    points = np.empty((total, dof))
+    owner = np.empty(total, dtype=np.int64)
+    order = np.empty(count + 1, dtype=np.int64)
+    row = 0
+    for k in range(lines):
+        n = steps[k]
+        made = _bisection_prefix(n, count + 1, order)
+        for slot in range(1, made):
+            fraction = (order[slot] + 1) / n
+            for j in range(dof):
+                points[row, j] = a[k, j] + fraction * (b[k, j] - a[k, j])
+            owner[row] = k
+            row += 1
+    return steps, points, owner
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _dense_point(path, ends, steps, index, out):
+    """Point ``index`` of the densified path into ``out`` (a segment's last point is its end
+    waypoint itself); returns its segment and the fraction of the segment it lies at."""
+    segment = min(np.searchsorted(ends, index), len(ends) - 1)
+    inner = index - (ends[segment] - steps[segment])
+    if inner == steps[segment]:
+        out[:] = path[segment + 1]
+    else:
+        fraction = inner / steps[segment]
+        for j in range(path.shape[1]):
+            out[j] = path[segment, j] + fraction * (path[segment + 1, j] - path[segment, j])
+    return segment, inner / steps[segment]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _distance(a, b, weights):
+    distance = 0.0
+    for j in range(a.shape[0]):
+        distance += abs(a[j] - b[j]) * weights[j]
+    return distance
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _dense_layout(path, weights, resolution):
+    """Per segment of ``path``: its length, its steps at the resolution, the index of its end
+    point in the densified path, and the length of the path before it."""
+    count = path.shape[0] - 1
+    lengths, before = np.empty(count), np.empty(count)
+    steps, ends = np.empty(count, dtype=np.int64), np.empty(count, dtype=np.int64)
+    total, index = 0.0, 0
+    for s in range(count):
+        lengths[s] = _distance(path[s], path[s + 1], weights)
+        steps[s] = max(1, math.ceil(lengths[s] / resolution - 1e-9))
+        before[s] = total
+        total += lengths[s]
+        index += steps[s]
+        ends[s] = index
+    return lengths, steps, ends, before
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _hop_candidates(path, ends, steps, before, lengths, here, here_along, own, count, min_gain, weights):
+    """Candidate ends of a hop from point ``here`` (on segment ``own``, which it leaves): the
+    later waypoints and ``count`` points spread over the rest of the path, farthest first,
+    those whose shortcut would gain more than ``min_gain``; their indices and points."""
+    last, first = ends[-1], ends[own] + 1
+    marks = np.zeros(last + 1, dtype=np.bool_)
+    for s in range(own + 1, len(ends)):
+        marks[ends[s]] = True
+    for c in range(count):
+        marks[first + int((last - first) * (c / (count - 1) if count > 1 else 1.0))] = True
+    indices = np.empty(last + 1, dtype=np.int64)
+    points = np.empty((last + 1, path.shape[1]))
+    kept = 0
+    for index in range(last, first - 1, -1):
+        if not marks[index]:
             continue
-        u, v = int(u[best]), int(v[best])
-        i, j = int(segment[u]), int(segment[v])
-        qa, qb = dense[u], dense[v]
-        if local_planner.check_motion(qa, qb):
-            checked.add(qa, qb)
-            path = _drop_repeats(np.concatenate([path[:i + 1], qa[None, :], qb[None, :], path[j + 1:]]))
-            dense, segment, along = _densify(space, path)
-    # the shortcuts' end points are new waypoints; some of them see past their neighbours
-    return prune_waypoints(path, local_planner, termination, checked)
+        segment, fraction = _dense_point(path, ends, steps, index, points[kept])
+        gain = before[segment] + fraction * lengths[segment] - here_along - _distance(here, points[kept], weights)
+        if gain > min_gain:
+            indices[kept] = index
+            kept += 1
+    return indices[:kept], points[:kept]
 
 
-def prune_waypoints(path: np.ndarray, local_planner: LocalPlanner, termination: Termination,
-                    checked: CheckedSegments | None = None) -> np.ndarray:
-    """Greedy pruning: from each kept waypoint jump to the farthest later waypoint it sees.
+@numba.njit(cache=True, error_model="numpy")
+def _corner_candidates(path, ends, steps, before, lengths, fractions, min_gain, weights):
+    """Corner cuts at every inner waypoint w: from the point at fraction fa before w to the
+    point at fraction fb after it, for every pair of fractions, those that gain more than
+    ``min_gain``; grouped by corner, the largest gain first: corners, start and end points."""
+    corners = path.shape[0] - 2
+    most = corners * len(fractions) ** 2
+    corner = np.empty(most, dtype=np.int64)
+    gains = np.empty(most)
+    starts = np.empty((most, path.shape[1]))
+    finishes = np.empty((most, path.shape[1]))
+    kept = 0
+    for w in range(1, path.shape[0] - 1):
+        here = ends[w - 1]
+        for fa in fractions:
+            u = here - math.floor(steps[w - 1] * fa)
+            if u >= here:
+                continue
+            for fb in fractions:
+                v = here + math.floor(steps[w] * fb)
+                if v <= here:
+                    continue
+                su, au = _dense_point(path, ends, steps, u, starts[kept])
+                sv, av = _dense_point(path, ends, steps, v, finishes[kept])
+                gain = (before[sv] + av * lengths[sv]) - (before[su] + au * lengths[su]) \
+                    - _distance(starts[kept], finishes[kept], weights)
+                if gain > min_gain:
+                    corner[kept], gains[kept] = w, gain
+                    kept += 1
+    order = np.argsort(corner[:kept] * (2.0 * gains[:kept].max() + 1.0 if kept else 1.0) - gains[:kept],
+                       kind="mergesort")
+    return corner[order], starts[order], finishes[order]
 
-    Tree paths have few waypoints, so the quadratic worst case is small; most rejected lines
-    fail early under the bisection order, and the pass removes the detours before the random
-    shortcuts refine what is left.
+
+@numba.njit(cache=True, error_model="numpy")
+def _bisection_prefix(n, stop, out):
+    """The first ``stop`` entries of local_planner.bisection_order(n) into ``out`` (the same
+    breadth-first bisection: the end point, then midpoints level by level)."""
+    out[0] = n - 1
+    count = 1
+    lows = np.empty(2 * n + 1, dtype=np.int64)
+    highs = np.empty(2 * n + 1, dtype=np.int64)
+    lows[0], highs[0] = 0, n
+    head, tail = 0, 1
+    while head < tail and count < stop:
+        low, high = lows[head], highs[head]
+        head += 1
+        middle = (low + high) // 2
+        if middle == low or middle == high:
+            continue
+        out[count] = middle - 1
+        count += 1
+        lows[tail], highs[tail], lows[tail + 1], highs[tail + 1] = low, middle, middle, high
+        tail += 2
+    return count
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _line_points(starts, ends, steps, begin, stop, with_end):
+    """For every line k: its points ``order[begin[k]:stop[k]]`` of the bisection order, and
+    ``order[0]`` (its end point) when ``with_end[k]``; with the line each point belongs to."""
+    lines, dof = starts.shape
+    count = 0
+    for k in range(lines):
+        count += max(0, stop[k] - begin[k]) + (1 if with_end[k] else 0)
+    points = np.empty((count, dof))
+    owner = np.empty(count, dtype=np.int64)
+    order = np.empty(steps.max() + 1 if lines else 1, dtype=np.int64)
+    row = 0
+    for k in range(lines):
+        n = steps[k]
+        made = _bisection_prefix(n, max(stop[k], 1), order)
+        slots = list(range(max(begin[k], 1), min(stop[k], made)))
+        if with_end[k]:
+            slots.append(0)
+        for slot in slots:
+            fraction = (order[slot] + 1) / n
+            for j in range(dof):
+                points[row, j] = starts[k, j] + fraction * (ends[k, j] - starts[k, j])
+            owner[row] = k
+            row += 1
+    return points[:row], owner[:row]
+
+
+# ---------------------------------------------------------------------- checking lines
+class _Line:
+    """A straight line and how much of it is checked: the bisection order's ``order[1:done]``
+    and, when ``end_done``, ``order[0]`` (the end point)."""
+
+    __slots__ = ("a", "b", "done", "end_done", "exact_steps", "free", "steps")
+
+    def __init__(self, a: np.ndarray, b: np.ndarray, steps: int, exact_steps: bool, done: int = 1):
+        self.a, self.b = a, b
+        self.steps, self.exact_steps = steps, exact_steps
+        self.done, self.end_done, self.free = done, False, True
+
+
+class LineChecks:
+    """The lines tried while shortening, checked in bisection order in growing prefixes, many
+    lines per checker call, and remembered by their end points.
+
+    Candidates take their number of steps from one vectorised distance; a line checked whole
+    takes it from :meth:`ConfigurationSpace.steps`, so its points are those of ``space.line``
+    bit for bit (if the two counts ever differ, the line is checked again from the start).
     """
-    kept, i = [0], 0
-    while i < len(path) - 1:
-        j = i + 1
-        for candidate in range(len(path) - 1, i + 1, -1):
-            if termination:
-                return path[kept + list(range(i + 1, len(path)))]
-            if local_planner.check_motion(path[i], path[candidate]):
-                if checked is not None:
-                    checked.add(path[i], path[candidate])
-                j = candidate
+
+    def __init__(self, space: ConfigurationSpace, checker, known_free: CheckedSegments | None = None):
+        self.space = space
+        self.checker = checker
+        self.known_free = known_free if known_free is not None else CheckedSegments()
+        self.lines: dict[bytes, _Line] = {}
+
+    def line(self, a: np.ndarray, b: np.ndarray) -> _Line:
+        key = segment_key(a, b)
+        line = self.lines.get(key)
+        if line is None:
+            line = self.lines[key] = _Line(a, b, self.space.steps(a, b), True)
+            if key in self.known_free.keys:
+                line.done, line.end_done = line.steps, True
+        return line
+
+    def block(self, key: bytes) -> None:
+        self.lines[key].free = False
+
+    def probe(self, a: np.ndarray, b: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
+        """Which lines a[k] -> b[k] have the ``count`` first points of their bisection order
+        after the end point free, in one checker call, and their step counts; nothing is
+        remembered until :meth:`candidate`."""
+        steps, points, owner = _probe_batch(a, b, self.space.unit_weights, self.space.resolution, count)
+        free = np.ones(len(a), dtype=bool)
+        if len(owner):
+            free[owner[~self.checker.is_valid_batch(points)]] = False
+        return free, steps
+
+    def candidate(self, a: np.ndarray, b: np.ndarray, steps: int, probed: int) -> _Line:
+        """The line a -> b after it passed :meth:`probe` with ``probed`` points and ``steps`` steps."""
+        key = segment_key(a, b)
+        line = self.lines.get(key)
+        if line is None:
+            line = self.lines[key] = _Line(a, b, steps, False, min(steps, probed + 1))
+        return line
+
+    def accept(self, lines: list[_Line], spacing: int, short: int) -> np.ndarray:
+        targets = [line.steps if line.steps <= short else -(-line.steps // spacing) + 1 for line in lines]
+        return self.extend(lines, targets)
+
+    def verify(self, lines: list[_Line]) -> np.ndarray:
+        """Check every point of every line (at their exact step counts); whether each is free."""
+        for line in lines:
+            if not line.exact_steps:
+                steps = self.space.steps(line.a, line.b)
+                if steps != line.steps:
+                    line.steps, line.done, line.end_done = steps, 1, False
+                    line.free = True
+                line.exact_steps = True
+        return self.extend(lines, [line.steps for line in lines], end=True)
+
+    def extend(self, lines: list[_Line], targets: list[int], end: bool = False) -> np.ndarray:
+        """Check each free line's bisection points up to ``targets[k]`` (and the end point when
+        ``end``) in one checker call; one line alone stops at its first collision."""
+        todo = [k for k, (line, target) in enumerate(zip(lines, targets, strict=True))
+                if line.free and (min(line.steps, target) > line.done or (end and not line.end_done))]
+        if todo:
+            chosen = [lines[k] for k in todo]
+            points, owner = _line_points(np.array([line.a for line in chosen]), np.array([line.b for line in chosen]),
+                                         np.array([line.steps for line in chosen]),
+                                         np.array([line.done for line in chosen]),
+                                         np.array([min(line.steps, targets[k]) for k, line in zip(todo, chosen)]),
+                                         np.array([end and not line.end_done for line in chosen]))
+            if len(todo) == 1:
+                blocked = {0} if self.checker.first_invalid(points) >= 0 else set()
+            else:
+                blocked = set(owner[~self.checker.is_valid_batch(points)].tolist())
+            for position, k in enumerate(todo):
+                line = lines[k]
+                if position in blocked:
+                    line.free = False
+                else:
+                    line.done = max(line.done, min(line.steps, targets[k]))
+                    line.end_done = line.end_done or end
+        return np.array([line.free for line in lines], dtype=bool)
+
+
+# ---------------------------------------------------------------------- the passes
+class _Passes:
+    """The passes over a path, and what each started from, so that a rerun starts again at the
+    pass that accepted a line found blocked: pass 0 hops forward, pass 1 backward, passes 2..
+    are rounds of corner cuts (until one gains less than ``round_gain`` of the length)."""
+
+    def __init__(self, path: np.ndarray, lines: LineChecks, options: ShortcutOptions, termination: Termination):
+        self.lines, self.options, self.termination = lines, options, termination
+        self.starts: list[tuple[np.ndarray, list[bytes | None]]] = [(path, [None] * (len(path) - 1))]
+        self.accepted_in: dict[bytes, int] = {}
+
+    def run(self, restart: int, exact: bool) -> tuple[np.ndarray, list[bytes | None]]:
+        """The passes from pass ``restart`` on: the shortened path and, per segment, the key of
+        the accepted line it lies on (None: it lies on a segment of the input)."""
+        del self.starts[restart + 1:]
+        lines, options = self.lines, self.options
+        path, origins = self.starts[restart]
+        for number in range(restart, 2 + options.corner_rounds):
+            if len(path) < 3 or self.termination:
                 break
-        kept.append(j)
-        i = j
-    return path[kept]
+            if number == 0:
+                result = _hops(path, origins, lines, options, self.termination, exact, backward=False)
+            elif number == 1:
+                reversed_path, reversed_origins = _hops(np.ascontiguousarray(path[::-1]), origins[::-1], lines,
+                                                        options, self.termination, exact, backward=True)
+                result = np.ascontiguousarray(reversed_path[::-1]), reversed_origins[::-1]
+            else:
+                result = _corner_cuts(_DensePath(lines.space, path), origins, lines, options, exact)
+                if result[0] is path:
+                    break
+            before = set(origins)
+            self.accepted_in.update((key, number) for key in result[1] if key is not None and key not in before)
+            if number >= 2 and _length(lines.space, path) - _length(lines.space, result[0]) \
+                    < options.round_gain * _length(lines.space, path):
+                path, origins = result
+                break
+            path, origins = result
+            self.starts.append(result)
+        return path, origins
 
 
-def _densify(space, path: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The points of ``space.line`` along every segment (the same arithmetic, so the same
-    points), after the start; the segment of each point (a segment's end belongs to it, the
-    start to segment 0); and the length along the path up to each point."""
-    a, b = path[:-1], path[1:]
-    lengths = np.asarray(space.distance(a, b)).reshape(-1)
-    steps = np.maximum(1, np.ceil(lengths / space.resolution - 1e-9)).astype(np.int64)
-    segment = np.repeat(np.arange(len(steps)), steps)
-    first = np.concatenate([[0], np.cumsum(steps)[:-1]])
-    fractions = (np.arange(len(segment)) - first[segment] + 1) / steps[segment]
-    points = a[segment] + fractions[:, None] * (b - a)[segment]
-    dense = np.concatenate([path[:1], points])
-    along = np.concatenate([[0.0], np.cumsum(space.distance(dense[:-1], dense[1:]))])
-    return dense, np.concatenate([[0], segment]), along
+def _length(space: ConfigurationSpace, path: np.ndarray) -> float:
+    return float(np.sum(space.distance(path[:-1], path[1:])))
 
 
-def _drop_repeats(path: np.ndarray) -> np.ndarray:
+class _DensePath:
+    """A path densified at the resolution, its points made on demand: index 0 is the start,
+    segment s holds the indices ``ends[s] - steps[s] + 1 .. ends[s]``, and ``ends[s]`` is
+    waypoint s + 1 itself."""
+
+    def __init__(self, space: ConfigurationSpace, path: np.ndarray):
+        self.path = path
+        self.lengths, self.steps, self.ends, self.before = _dense_layout(path, space.unit_weights, space.resolution)
+        self.length = float(self.before[-1] + self.lengths[-1])
+
+    def leaving(self, index: int) -> int:
+        """The segment that leaves point ``index``."""
+        return int(np.searchsorted(self.ends, index, side="right"))
+
+    def along(self, index: int) -> float:
+        segment = min(int(np.searchsorted(self.ends, index)), len(self.ends) - 1)
+        inner = index - (self.ends[segment] - self.steps[segment])
+        return float(self.before[segment] + inner / self.steps[segment] * self.lengths[segment])
+
+
+def _accept(lines: LineChecks, candidates: list[_Line], options: ShortcutOptions, exact: bool) -> np.ndarray:
+    if exact:
+        return lines.verify(candidates)
+    return lines.accept(candidates, options.accept_spacing, options.short_line)
+
+
+def _hops(path, origins, lines: LineChecks, options: ShortcutOptions, termination: Termination, exact: bool,
+          backward: bool):
+    """Greedy hops to the farthest visible point (``backward``: ``path`` runs from the goal; the
+    lines are checked in the forward direction, the one the result is validated in)."""
+    space = lines.space
+    dense = _DensePath(space, path)
+    hops, hop_origins, i, here = [path[0]], [], 0, path[0]
+    while True:
+        own = dense.leaving(i)
+        if own >= len(path) - 2 or termination:        # the rest of the path as it is
+            hops.extend(path[own + 1:])
+            hop_origins.extend(origins[own:])
+            break
+        candidates, ends = _hop_candidates(path, dense.ends, dense.steps, dense.before, dense.lengths, here,
+                                           dense.along(i), own, options.hop_candidates, options.min_gain,
+                                           space.unit_weights)
+        start = here
+        i, here, origin = int(dense.ends[own]), path[own + 1], origins[own]     # unless a hop is free
+        if len(candidates):
+            starts = np.repeat(start[None, :], len(ends), axis=0)
+            a, b = (ends, starts) if backward else (starts, ends)
+            free, steps = lines.probe(a, b, options.probe_points)
+            for k in np.flatnonzero(free):
+                line = lines.candidate(a[k], b[k], int(steps[k]), options.probe_points)
+                if _accept(lines, [line], options, exact)[0]:
+                    i, here, origin = int(candidates[k]), ends[k], segment_key(line.a, line.b)
+                    break
+        hops.append(here)
+        hop_origins.append(origin)
+    return np.array(hops), hop_origins
+
+
+def _corner_cuts(dense: _DensePath, origins, lines: LineChecks, options: ShortcutOptions, exact: bool):
+    """One round of corner cuts; the new path (``dense.path`` itself if no cut was made) and
+    its origins."""
+    space, path = lines.space, dense.path
+    corner, starts, ends = _corner_candidates(path, dense.ends, dense.steps, dense.before, dense.lengths,
+                                              np.asarray(options.corner_fractions, dtype=float), options.min_gain,
+                                              space.unit_weights)
+    if not len(corner):
+        return path, origins
+    free, steps = lines.probe(starts, ends, options.probe_points)
+    queues: dict[int, list[int]] = {}
+    for k in np.flatnonzero(free).tolist():
+        queues.setdefault(int(corner[k]), []).append(k)
+    cuts: dict[int, _Line] = {}
+    while queues:                # the best candidate of every corner still open, in one batch
+        heads = {w: queue.pop(0) for w, queue in queues.items()}
+        tried = [lines.candidate(starts[k], ends[k], int(steps[k]), options.probe_points) for k in heads.values()]
+        for w, line, ok in zip(heads, tried, _accept(lines, tried, options, exact), strict=True):
+            if ok:
+                cuts[w] = line
+        queues = {w: queue for w, queue in queues.items() if w not in cuts and queue}
+    if not cuts:
+        return path, origins
+    points, new_origins = [path[0]], [origins[0]]
+    for w in range(1, len(path) - 1):
+        if w not in cuts:
+            points.append(path[w])
+            new_origins.append(origins[w])
+            continue
+        line = cuts[w]
+        if w - 1 in cuts and np.array_equal(points[-1], line.a):   # two cuts meet mid-segment
+            new_origins[-1] = segment_key(line.a, line.b)
+        else:
+            points.append(line.a)
+            new_origins.append(segment_key(line.a, line.b))
+        points.append(line.b)
+        new_origins.append(origins[w])
+    points.append(path[-1])
+    return np.array(points), new_origins
+
+
+def _without_repeats(path: np.ndarray) -> np.ndarray:
     keep = np.ones(len(path), dtype=bool)
-    keep[1:] = np.any(np.abs(path[1:] - path[:-1]) > 1e-12, axis=1)
+    keep[1:] = np.any(path[1:] != path[:-1], axis=1)
     return path[keep]

@@ -19,11 +19,15 @@ from itertools import pairwise
 import numpy as np
 
 from workbench.collision.checker import CollisionChecker
-from workbench.planning.local_planner import LocalPlanner
+from workbench.planning.local_planner import CheckedSegments, LocalPlanner
 from workbench.planning.planners import TREE_PLANNERS, GrowthObserver, make_planner
 from workbench.planning.problem import PlanResult, Problem, Status, Termination, path_length
-from workbench.planning.shortcut import CheckedSegments, ShortcutOptions, shortcut_path
+from workbench.planning.shortcut import ShortcutOptions, shortcut_path
 from workbench.planning.space import ConfigurationSpace
+
+PLANNER_LINES_KEPT = 4096
+"""Lines found free while planning that the re-validation may skip: the latest ones (a tree
+planner's path ends with the edges of its last join; a direct line is the first and only one)."""
 
 
 def make_termination(time_limit: float | None = None, cancel: threading.Event | None = None,
@@ -48,10 +52,11 @@ def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem
     whose roadmap should be reused) validates start and goals (``INVALID_START`` /
     ``INVALID_GOAL``) and plans until it succeeds or ``time_limit``, ``cancel`` or
     ``termination`` stops it. A found path is shortcut within what is left of the time limit
-    and then re-validated, densified at the resolution, before ``SUCCESS`` is reported (the
-    segments the shortcut step itself found free, at the same resolution with the same checker,
-    are the same points and are not checked twice); so are the paths to the other reached goals of a goal-set planner (``details["goals"]``,
-    not shortcut).
+    and then re-validated, densified at the resolution, before ``SUCCESS`` is reported; so are
+    the paths to the other reached goals of a goal-set planner (``details["goals"]``, not
+    shortcut). Lines that the planner's local planner or the shortcut found free as a whole, at
+    the same resolution with the same checker, are the same points and are not checked twice
+    (unless the checker's obstacles changed meanwhile).
     ``collision_checks`` counts every configuration checked during the call.
 
     Parameters
@@ -73,17 +78,18 @@ def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem
                 else dataclasses.replace(options, bidirectional=bidirectional)
         planner = make_planner(planner, space, checker, options=options, sampler=sampler, observer=observer)
     stop = make_termination(time_limit, cancel, termination)
-    result = planner.solve(problem, stop)
+    checked, versions = CheckedSegments(limit=PLANNER_LINES_KEPT), _versions(checker)
+    result = _solve_recording(planner, problem, stop, space, checker, checked)
     result.details["planner_time_s"] = result.planning_time_s
     if result.status is Status.SUCCESS:
         local_planner = LocalPlanner(space, checker)
         raw_length = result.path_length
         path = result.path
-        checked = CheckedSegments()
         if shortcut:
             remaining = None if time_limit is None else max(0.0, time_limit - (time.perf_counter() - started))
-            path = shortcut_path(path, local_planner, make_termination(remaining, cancel),
-                                 np.random.default_rng(problem.seed), shortcut_options, checked)
+            path = shortcut_path(path, local_planner, make_termination(remaining, cancel), shortcut_options, checked)
+        if _versions(checker) != versions:      # the world changed meanwhile: check everything again
+            checked = CheckedSegments()
         if not _path_is_valid(problem, local_planner, path, checked):
             if path is not result.path and _path_is_valid(problem, local_planner, result.path):
                 path = result.path
@@ -92,7 +98,8 @@ def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem
                 result.status = Status.INVALID_PATH
                 result.message = "the planned path failed re-validation at the resolution"
         returned = (result.goal_index, path) if result.status is Status.SUCCESS else None
-        invalid_goals = _invalid_goal_paths(problem, local_planner, result.details.get("goals", []), returned)
+        invalid_goals = _invalid_goal_paths(problem, local_planner, result.details.get("goals", []), returned,
+                                            checked)
         if invalid_goals:
             result.status = Status.INVALID_PATH
             result.message = f"the paths to goals {invalid_goals} failed re-validation at the resolution"
@@ -105,13 +112,36 @@ def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem
     return result
 
 
+def _solve_recording(planner, problem: Problem, termination: Termination, space: ConfigurationSpace,
+                     checker: CollisionChecker, checked: CheckedSegments) -> PlanResult:
+    """``planner.solve``, with the lines its local planner finds free as a whole added to
+    ``checked`` (when that local planner checks this space with this checker)."""
+    local_planner = getattr(planner, "local_planner", None)
+    if not isinstance(local_planner, LocalPlanner) or local_planner.space is not space \
+            or local_planner.checker is not checker:
+        return planner.solve(problem, termination)
+    previous, local_planner.free_lines = local_planner.free_lines, checked
+    try:
+        return planner.solve(problem, termination)
+    finally:
+        local_planner.free_lines = previous
+
+
+def _versions(checker) -> tuple:
+    """The checker's layer versions (they change when obstacles or voxels do)."""
+    version = getattr(checker, "version", None)
+    return () if version is None else tuple(version(layer) for layer in ("static", "movable", "voxels"))
+
+
 def _invalid_goal_paths(problem: Problem, local_planner: LocalPlanner, goals: list[dict],
-                        returned: tuple[int, np.ndarray] | None = None) -> list[int]:
+                        returned: tuple[int, np.ndarray] | None = None,
+                        validated: CheckedSegments | None = None) -> list[int]:
     """The indices of a goal-set planner's goal paths (``details["goals"]``) that fail
     re-validation. The paths run through the same trees, so an edge they share (bit for bit
-    the same end points) is checked once, for the first path that has it. ``returned``: the
-    chosen goal and the path returned to it, re-validated already; that goal's entry takes it."""
-    validated = CheckedSegments()
+    the same end points) is checked once, for the first path that has it; so are the edges in
+    ``validated`` on entry. ``returned``: the chosen goal and the path returned to it,
+    re-validated already; that goal's entry takes it."""
+    validated = validated if validated is not None else CheckedSegments()
     if returned is not None:
         for a, b in pairwise(returned[1]):
             validated.add(a, b)
