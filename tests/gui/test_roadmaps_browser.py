@@ -15,6 +15,7 @@ from tests.gui.test_workbench_browser import (
     near,
     open_gui,
     row_inputs,
+    save_as,
     tab,
     type_into,
     wait_text,
@@ -25,10 +26,7 @@ COPY = "roadmap_cell"
 
 def test_plan_on_a_roadmap_then_on_a_stale_one_re_validated(browser, live_server, artefacts):
     page = open_gui(browser, live_server)
-    tab(page, "Scene")
-    type_into(row_inputs(page, "Save as name").first, COPY)
-    page.get_by_role("button", name="Save as", exact=True).click()
-    wait_text(page, f"saved as {COPY}")
+    save_as(page, COPY)
     tab(page, "Roadmaps")
     before = canvas_pixels(page, artefacts / "40_roadmap_none.png")
 

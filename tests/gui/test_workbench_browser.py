@@ -52,6 +52,14 @@ def wait_text(page, text: str, timeout: int = WAIT_MS) -> None:
     page.get_by_text(text).first.wait_for(timeout=timeout)
 
 
+def save_as(page, name: str) -> None:
+    """Save the open scene as ``name`` from the Scene tab (it then is the open, editable one)."""
+    tab(page, "Scene")
+    type_into(row_inputs(page, "Save as name").first, name)
+    page.get_by_role("button", name="Save as", exact=True).click()
+    wait_text(page, f"saved as {name}")
+
+
 def canvas_pixels(page, path) -> np.ndarray:
     from PIL import Image
 
@@ -142,10 +150,7 @@ def test_plan_grows_a_tree_and_shows_the_path(browser, live_server, artefacts):
 
 def test_moving_an_obstacle_is_saved_and_seen_by_a_second_page(browser, live_server, artefacts):
     page = open_gui(browser, live_server)
-    tab(page, "Scene")
-    type_into(row_inputs(page, "Save as name").first, COPY)
-    page.get_by_role("button", name="Save as", exact=True).click()
-    wait_text(page, f"saved as {COPY}")
+    save_as(page, COPY)
     assert scene_data(live_server, COPY)["name"] == COPY
     choose(page, "Obstacle", "pillar")
     second = open_gui(browser, live_server, width=800, height=500)  # already open when the edit happens
