@@ -169,7 +169,7 @@ def test_probe_and_line_points_are_the_points_of_space_line_bit_for_bit(boxes):
     b = rng.uniform(space.lower, space.upper, (12, space.dof))
     steps, probes, probe_owner = _probe_batch(a, b, space.unit_weights, space.resolution, 3)
     begin = np.full(12, 2)
-    points, owner = _line_points(a, b, steps, begin, np.minimum(steps, 40), np.ones(12, dtype=bool))
+    points, owner = _line_points(a, b, np.stack([steps, begin, np.minimum(steps, 40), np.ones(12, dtype=np.int64)], axis=1))
     for k in range(12):
         assert steps[k] == space.steps(a[k], b[k])
         line = space.line(a[k], b[k])

@@ -45,19 +45,21 @@ from workbench.planning.space import ConfigurationSpace
 @dataclass
 class ShortcutOptions:
     """``hop_candidates``: points of the path tried as a hop's end, besides the waypoints;
+    ``probe_points``: bisection points of every candidate checked in one batch (the midpoint
+    first) before the best are checked further;
     ``corner_fractions``: where a corner cut leaves and rejoins the two segments, as fractions
     of each (at most 1/2, so that cuts at neighbouring corners never overlap);
-    ``corner_rounds``: rounds of corner cuts at most; ``accept_spacing``: a line is accepted
-    when its points about this many resolutions apart are free; ``short_line``: lines of at
-    most this many points are checked whole before they are accepted; ``reruns``: how often
-    the passes run again after a blocked final line; ``min_gain``: shortest improvement
-    taken, metric units."""
+    ``corner_rounds``: rounds of corner cuts at most (fewer once a round gains less than
+    ``round_gain`` of the length); ``accept_spacing``: a line is accepted when its points
+    about this many resolutions apart are free; ``short_line``: lines of at most this many
+    points are checked whole before they are accepted; ``reruns``: how often the passes run
+    again after a blocked final line; ``min_gain``: shortest improvement taken, metric units."""
 
     hop_candidates: int = 16
     probe_points: int = 1
     corner_fractions: tuple[float, ...] = (0.5, 0.25, 0.125)
     corner_rounds: int = 4
-    accept_spacing: int = 4
+    accept_spacing: int = 3
     short_line: int = 16
     reruns: int = 4
     min_gain: float = 1e-6
@@ -277,9 +279,11 @@ def _bisection_prefix(n, stop, out):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _line_points(starts, ends, steps, begin, stop, with_end):
-    """For every line k: its points ``order[begin[k]:stop[k]]`` of the bisection order, and
-    ``order[0]`` (its end point) when ``with_end[k]``; with the line each point belongs to."""
+def _line_points(starts, ends, numbers):
+    """For every line k, with ``steps, begin, stop, with_end = numbers[k]``: its points
+    ``order[begin:stop]`` of the bisection order, and ``order[0]`` (its end point) when
+    ``with_end``; with the line each point belongs to."""
+    steps, begin, stop, with_end = numbers[:, 0], numbers[:, 1], numbers[:, 2], numbers[:, 3] != 0
     lines, dof = starts.shape
     count = 0
     for k in range(lines):
@@ -314,6 +318,12 @@ class _Line:
         self.a, self.b = a, b
         self.steps, self.exact_steps = steps, exact_steps
         self.done, self.end_done, self.free = done, False, True
+
+
+def _acceptance(line: _Line, spacing: int, short: int) -> int:
+    """Bisection points after which a line is accepted: all for short lines, else those about
+    ``spacing`` resolutions apart."""
+    return line.steps if line.steps <= short else -(-line.steps // spacing) + 1
 
 
 class LineChecks:
@@ -362,11 +372,25 @@ class LineChecks:
         return line
 
     def accept(self, lines: list[_Line], spacing: int, short: int) -> np.ndarray:
-        targets = [line.steps if line.steps <= short else -(-line.steps // spacing) + 1 for line in lines]
-        return self.extend(lines, targets)
+        return self.extend(lines, [_acceptance(line, spacing, short) for line in lines])
+
+    def first_accepted(self, lines: list[_Line], options: ShortcutOptions, exact: bool) -> int:
+        """The first of ``lines`` (in order of preference) that is accepted (checked whole when
+        ``exact``), or -1; each checked on its own, stopping at its first collision."""
+        if exact:
+            self._exact_steps(lines)
+        for k, line in enumerate(lines):
+            target = line.steps if exact else _acceptance(line, options.accept_spacing, options.short_line)
+            if self.extend([line], [target], end=exact)[0]:
+                return k
+        return -1
 
     def verify(self, lines: list[_Line]) -> np.ndarray:
         """Check every point of every line (at their exact step counts); whether each is free."""
+        self._exact_steps(lines)
+        return self.extend(lines, [line.steps for line in lines], end=True)
+
+    def _exact_steps(self, lines: list[_Line]) -> None:
         for line in lines:
             if not line.exact_steps:
                 steps = self.space.steps(line.a, line.b)
@@ -374,7 +398,6 @@ class LineChecks:
                     line.steps, line.done, line.end_done = steps, 1, False
                     line.free = True
                 line.exact_steps = True
-        return self.extend(lines, [line.steps for line in lines], end=True)
 
     def extend(self, lines: list[_Line], targets: list[int], end: bool = False) -> np.ndarray:
         """Check each free line's bisection points up to ``targets[k]`` (and the end point when
@@ -383,11 +406,10 @@ class LineChecks:
                 if line.free and (min(line.steps, target) > line.done or (end and not line.end_done))]
         if todo:
             chosen = [lines[k] for k in todo]
+            numbers = np.array([(line.steps, line.done, min(line.steps, targets[k]), end and not line.end_done)
+                                for k, line in zip(todo, chosen, strict=True)], dtype=np.int64)
             points, owner = _line_points(np.array([line.a for line in chosen]), np.array([line.b for line in chosen]),
-                                         np.array([line.steps for line in chosen]),
-                                         np.array([line.done for line in chosen]),
-                                         np.array([min(line.steps, targets[k]) for k, line in zip(todo, chosen)]),
-                                         np.array([end and not line.end_done for line in chosen]))
+                                         numbers)
             if len(todo) == 1:
                 blocked = {0} if self.checker.first_invalid(points) >= 0 else set()
             else:
@@ -419,6 +441,7 @@ class _Passes:
         del self.starts[restart + 1:]
         lines, options = self.lines, self.options
         path, origins = self.starts[restart]
+        dense = None
         for number in range(restart, 2 + options.corner_rounds):
             if len(path) < 3 or self.termination:
                 break
@@ -429,22 +452,21 @@ class _Passes:
                                                         options, self.termination, exact, backward=True)
                 result = np.ascontiguousarray(reversed_path[::-1]), reversed_origins[::-1]
             else:
-                result = _corner_cuts(_DensePath(lines.space, path), origins, lines, options, exact)
+                dense = dense if dense is not None else _DensePath(lines.space, path)
+                result = _corner_cuts(dense, origins, lines, options, exact)
                 if result[0] is path:
                     break
             before = set(origins)
             self.accepted_in.update((key, number) for key in result[1] if key is not None and key not in before)
-            if number >= 2 and _length(lines.space, path) - _length(lines.space, result[0]) \
-                    < options.round_gain * _length(lines.space, path):
-                path, origins = result
-                break
             path, origins = result
+            if number >= 1:
+                shorter = _DensePath(lines.space, path)
+                small = dense is not None and dense.length - shorter.length < options.round_gain * dense.length
+                dense = shorter
+                if small:
+                    break
             self.starts.append(result)
         return path, origins
-
-
-def _length(space: ConfigurationSpace, path: np.ndarray) -> float:
-    return float(np.sum(space.distance(path[:-1], path[1:])))
 
 
 class _DensePath:
@@ -495,11 +517,12 @@ def _hops(path, origins, lines: LineChecks, options: ShortcutOptions, terminatio
             starts = np.repeat(start[None, :], len(ends), axis=0)
             a, b = (ends, starts) if backward else (starts, ends)
             free, steps = lines.probe(a, b, options.probe_points)
-            for k in np.flatnonzero(free):
-                line = lines.candidate(a[k], b[k], int(steps[k]), options.probe_points)
-                if _accept(lines, [line], options, exact)[0]:
-                    i, here, origin = int(candidates[k]), ends[k], segment_key(line.a, line.b)
-                    break
+            passed = np.flatnonzero(free)
+            tried = [lines.candidate(a[k], b[k], int(steps[k]), options.probe_points) for k in passed]
+            best = lines.first_accepted(tried, options, exact)
+            if best >= 0:
+                k = passed[best]
+                i, here, origin = int(candidates[k]), ends[k], segment_key(a[k], b[k])
         hops.append(here)
         hop_origins.append(origin)
     return np.array(hops), hop_origins
