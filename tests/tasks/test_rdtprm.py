@@ -125,12 +125,12 @@ def test_the_start_tree_grows_only_when_connections_are_blocked_near_it(planar, 
     # the start behind the post: lines from the goal trees are blocked next to the start
     behind = solve(planar.space, planar.checker, Problem(FAR, goal_set=[NEAR, START], seed=seed), "rdtprm",
                    time_limit=20.0, shortcut=False)
-    assert behind.solved and behind.details["tree_sizes"][0] > 1
+    assert behind.solved and behind.details["turns"][0] > 0
     planar.assert_free(behind.path, np.array(FAR), np.array([NEAR, START][behind.goal_index]))
     # the goals behind the post: the goal trees' own side blocks, the start in the open stays put
     open_start = solve(planar.space, planar.checker, Problem(START, goal_set=[FAR, [2.5, 0.3]], seed=seed), "rdtprm",
                        time_limit=20.0, shortcut=False)
-    assert open_start.solved and open_start.details["tree_sizes"][0] == 1
+    assert open_start.solved and open_start.details["turns"][0] == 0
     planar.assert_free(open_start.path, np.array(START), np.array([FAR, [2.5, 0.3]][open_start.goal_index]))
 
 

@@ -30,20 +30,21 @@ How the work is shared, and why (measured on the study's grasp scenes, docs/task
   a draw in collision is skipped after its one check (from inside a pocket the line toward
   it is nearly always blocked at once). A goal tree whose last extension reached its target
   is out in the open and grows toward the sampler's next sample instead.
-* **Connections are swept from the goal side and probed first.** After every extension the
-  new vertex and the nearest vertex of the start's component try to meet with the connect
-  rule, the line swept from the goal tree's end (a pocket blocks it within a few checks; from
-  the open side most of the line would be checked first). Before the sweep, points every
-  :attr:`RDTPRM.probe_spacing` metric units along the line are checked in bisection order:
-  most failed connections are blocked over long stretches and fail there in two or three
-  checks. A new vertex of the start's component is offered to every goal component; in
+* **Connections are probed first.** After every extension the new vertex and the nearest
+  vertex of the start's component try to meet with the connect rule. Points every
+  :attr:`RDTPRM.probe_spacing` metric units along the line are checked first, in bisection
+  order: most failed connections are blocked over long stretches (a grasp's pocket, the
+  object) and fail there in two or three checks, where a sweep from the open end would check
+  most of the line first. Only a line that passes is swept, from the start's side, so that a
+  line found free runs the way the path to the goal does (the re-validation of goal paths
+  skips it). A new vertex of the start's component is offered to every goal component; in
   connect-all a goal tree's new vertex is also offered to the nearest other goal component,
   and before the first extension every goal tries the straight line to its nearest goal, so
   neighbouring grasps merge and share one long connection to the start.
 
 The result's ``details["goals"]`` lists every goal of the problem with its fate
 (:class:`GoalFate`), with a path to every reached goal (connect-all) or to the chosen one
-(connect-break).
+(connect-break); ``details["turns"]`` the turns each tree took (0 the start tree).
 """
 
 from __future__ import annotations
@@ -58,7 +59,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from workbench.planning.local_planner import bisection_order
 from workbench.planning.options import RDTPRMOptions
-from workbench.planning.planners.rdt import RDTConnect, Tree, drop_repeats
+from workbench.planning.planners.rdt import RDT, Tree, drop_repeats
 from workbench.planning.problem import PlanResult, Problem, Status, Termination, check_endpoints, path_length
 from workbench.planning.union_find import UnionFind
 
@@ -99,7 +100,7 @@ def goal_fates(result: PlanResult) -> list[GoalFate]:
                      np.asarray(g["path"], dtype=float)) for g in result.details.get("goals", [])]
 
 
-class RDTPRM(RDTConnect):
+class RDTPRM(RDT):
     """One RDT-connect tree at the start and one at each goal; trees merge when they connect.
     See the module docstring; options: :class:`RDTPRMOptions`."""
 
@@ -111,6 +112,7 @@ class RDTPRM(RDTConnect):
         started = time.perf_counter()
         self._start_run(problem)
         self._near_goal_samples = 0
+        self._turns: list[int] = []    # turns each tree took
         goals = problem.goals
         qualities = self._qualities(len(goals))
         endpoints = check_endpoints(problem, self.space, self.checker)
@@ -134,6 +136,7 @@ class RDTPRM(RDTConnect):
 
         self._in_the_open: set[int] = set()   # trees whose last extension reached its target
         self._spent = [0] * count      # collision checks spent by each tree's turns
+        self._turns = [0] * count
         self._blocked = [0, 0]         # failed connections to the start since its last turn: (goal, start) half
         self._connect_directly(started, all_goals)
         while not self._done(all_goals) and not termination:
@@ -157,6 +160,7 @@ class RDTPRM(RDTConnect):
                 if new >= 0:
                     self._connect_components(tree, new, started, all_goals)
             self._spent[tree.tree_id] += self.checker.counter.configurations - before
+            self._turns[tree.tree_id] += 1
 
         for tree_id, goal_index in enumerate(usable, start=1):
             if tree_id in self._reached_at:
@@ -198,6 +202,13 @@ class RDTPRM(RDTConnect):
                             lower, upper)
         return q if self.checker.is_valid(q) else None
 
+    def _extend(self, tree: Tree, target: np.ndarray, termination: Termination) -> int:
+        """The study's connect rule: from the nearest vertex as far along the line to
+        ``target`` as it is free; the new vertex, or -1."""
+        near = tree.nearest(target)
+        q_free, fraction = self.local_planner.farthest_free(tree.vertices[near], target)
+        return tree.add(q_free, near) if fraction > 0.0 else -1
+
     def _samples_drawn(self) -> int:
         return super()._samples_drawn() + self._near_goal_samples
 
@@ -228,45 +239,37 @@ class RDTPRM(RDTConnect):
         long line to the start then serves several), then every goal not yet connected to
         the start, nearest first (connect-break stops at the first that is free)."""
         start = self.trees[0]
-        q = start.vertices[0]
         if all_goals:
             for tree in self.trees[1:]:
                 others = [t for t in self.trees[1:] if not self._sets.connected(t.tree_id, tree.tree_id)]
                 if others:
                     other = min(others, key=lambda t: self.space.distance(tree.vertices[0], t.vertices[0]))
-                    if self._connect(tree, 0, other.vertices[0])[0]:
-                        self._merge(tree, len(tree) - 1, other, 0, started)
-        for tree in sorted(self.trees[1:], key=lambda t: self.space.distance(q, t.vertices[0])):
-            if not self._sets.connected(tree.tree_id, 0) and self._connect(tree, 0, q)[0]:
-                self._merge(tree, len(tree) - 1, start, 0, started)
-                if not all_goals:
-                    return
+                    self._connect(tree, 0, other, 0, started)
+        for tree in sorted(self.trees[1:], key=lambda t: self.space.distance(start.vertices[0], t.vertices[0])):
+            if not self._sets.connected(tree.tree_id, 0) and self._connect(tree, 0, start, 0, started)[0] \
+                    and not all_goals:
+                return
 
     def _connect_components(self, tree: Tree, new: int, started: float, all_goals: bool) -> None:
         """Offer the new vertex to other components (see the module docstring): a start-side
         vertex to every goal component, a goal-side vertex to the start's component and, in
-        connect-all, to the nearest other goal component. Each line is swept from its goal end."""
+        connect-all, to the nearest other goal component."""
         q = tree.vertices[new]
         own, start_root = self._sets.find(tree.tree_id), self._sets.find(0)
         if own == start_root:
             for other, vertex in self._nearest_by_component(q, lambda root: root != own):
-                if self._connect(other, vertex, q)[0]:
-                    self._merge(tree, new, other, len(other) - 1, started)
-                    if not all_goals:
-                        return
+                if self._connect(other, vertex, tree, new, started)[0] and not all_goals:
+                    return
             return
         for other, vertex in self._nearest_by_component(q, lambda root: root == start_root):
-            connected, blocked_at = self._connect(tree, new, other.vertices[vertex])
-            if connected:
-                self._merge(tree, len(tree) - 1, other, vertex, started)
-                if not all_goals:
-                    return
-            elif blocked_at != 0.5:   # a collision at the middle tells neither side
+            connected, blocked_at = self._connect(tree, new, other, vertex, started)
+            if connected and not all_goals:
+                return
+            if not connected and blocked_at != 0.5:   # a collision at the middle tells neither side
                 self._blocked[int(blocked_at > 0.5)] += 1
         if all_goals:
             for other, vertex in self._nearest_by_component(q, lambda root: root not in (own, start_root))[:1]:
-                if self._connect(other, vertex, q)[0]:
-                    self._merge(tree, new, other, len(other) - 1, started)
+                self._connect(tree, new, other, vertex, started)
 
     def _nearest_by_component(self, q: np.ndarray, keep) -> list[tuple[Tree, int]]:
         """For every component whose root passes ``keep``, its tree and vertex nearest to
@@ -283,22 +286,30 @@ class RDTPRM(RDTConnect):
 
     probe_spacing = 16.0   # metric units between the points a connection is probed at first
 
-    def _connect(self, tree: Tree, vertex: int, target: np.ndarray) -> tuple[bool, float]:
-        """The connect rule from ``tree``'s ``vertex`` toward ``target``, after a probe:
-        whether the whole line is free (then the last vertex of ``tree`` is at ``target``) and,
-        if not, the fraction of the line at which a collision was found. A free stretch the
-        sweep found (the probe passed, the line did not) is added to the tree."""
-        q = tree.vertices[vertex]
+    def _connect(self, near: Tree, near_vertex: int, far: Tree, far_vertex: int, started: float) -> tuple[bool, float]:
+        """The connect rule between a vertex on the goal side (``near``'s) and one toward the
+        start (``far``'s), merging their trees if the line is free. Whether it was, and if not
+        where a collision was found (fraction of the line from the ``near`` end).
+
+        The line is probed first (points ``probe_spacing`` apart, in bisection order); only
+        a line that passes is swept, from the ``far`` end: on the grasp scenes no line that
+        passed the probe was then blocked, and a line found free in the direction a path to a
+        goal runs is one the re-validation need not check again. A free stretch the sweep
+        finds is added to ``far``; a reached ``near`` vertex becomes ``far``'s last vertex."""
+        q, target = near.vertices[near_vertex], far.vertices[far_vertex]
         probes = int(self.space.distance(q, target) // self.probe_spacing)
         if probes >= 2:
-            order = bisection_order(probes)[1:]   # the target itself is a vertex: known free
+            order = bisection_order(probes)[1:]   # the far vertex itself is known to be free
             hit = self.checker.first_invalid(self.space.interpolate(q, target, (order + 1) / probes))
             if hit >= 0:
                 return False, (order[hit] + 1) / probes
-        q_free, fraction = self.local_planner.farthest_free(q, target)
+        q_free, fraction = self.local_planner.farthest_free(target, q)
         if fraction > 0.0:
-            tree.add(q_free, vertex)
-        return fraction >= 1.0, fraction
+            far.add(q_free, far_vertex)
+        if fraction < 1.0:
+            return False, 1.0 - fraction
+        self._merge(far, len(far) - 1, near, near_vertex, started)
+        return True, 1.0
 
     def _merge(self, a: Tree, vertex_a: int, b: Tree, vertex_b: int, started: float) -> None:
         self.recorder.edge(a.ids[vertex_a], b.ids[vertex_b])
@@ -350,4 +361,4 @@ class RDTPRM(RDTConnect):
         counts = {fate.value: sum(f.fate is fate for f in ordered) for fate in Fate}
         return self._result(problem, status, started, path, goal_index, message,
                             details={"mode": self.options.mode, "goals": [f.to_dict(self.space) for f in ordered],
-                                     "goal_counts": counts})
+                                     "goal_counts": counts, "turns": list(self._turns)})
