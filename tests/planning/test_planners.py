@@ -16,6 +16,7 @@ import pytest
 from workbench.collision.checker import Obstacle
 from workbench.model.robot import Robot
 from workbench.planning.nearest import NearestNeighbors
+from workbench.planning.options import RDTOptions
 from workbench.planning.planners import PLANNERS, TREE_PLANNERS, PRMOptions, PRMVisibility, RDTConnect
 from workbench.planning.problem import PlanResult, Problem, Status, Termination
 from workbench.planning.shortcut import shortcut_path
@@ -86,6 +87,26 @@ def test_kr16_problem_solved(kr16, name, bidirectional):
     result = solve(kr16.space, kr16.checker, problem, planner=name, bidirectional=bidirectional, time_limit=10.0)
     assert result.status is Status.SUCCESS, result.message
     kr16.assert_path_free(result, problem)
+
+
+@pytest.mark.parametrize("options", [{"step_size": 40.0}, {"join": "visibility"}, {"step_size": 40.0, "join": "visibility"}],
+                         ids=["bounded-steps", "visibility-join", "both"])
+def test_rdt_connect_with_bounded_steps_or_visibility_joins(kr16, options):
+    problem = kr16_problem(kr16.robot, seed=1)
+    result = solve(kr16.space, kr16.checker, problem, planner="rdt-connect", options=options, time_limit=10.0,
+                   shortcut=False)
+    assert result.solved, result.message
+    kr16.assert_path_free(result, problem)
+    if options == {"step_size": 40.0}:     # every tree edge is one bounded step at most (joins too)
+        graph = result.graph
+        lengths = kr16.space.distance(graph.vertices[graph.edges[:, 0]], graph.vertices[graph.edges[:, 1]])
+        assert np.all(lengths <= options["step_size"] + 1e-9)
+
+
+@pytest.mark.parametrize("bad", [{"join": "sideways"}, {"step_size": 0.0}, {"step_size": -1.0}])
+def test_rdt_options_out_of_range_are_refused_by_name(bad):
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        RDTOptions(**bad)
 
 
 def test_active_joints_only_move(kr16):

@@ -15,11 +15,17 @@ from __future__ import annotations
 import numpy as np
 
 from workbench.model.robot import Robot
+from workbench.planning.planners import make_planner
+from workbench.planning.problem import Problem, Termination
 from workbench.scenes.schema import Scene, parse_scene
 from workbench.scenes.world import build_world
 
 KINDS = ("table", "shelf", "cage", "boxes")
 ARM = [f"panda_joint{i}" for i in range(1, 8)]
+PLANNER_OPTIONS = {"step_size": 250.0, "join": "visibility"}
+"""RDT-connect as the scenes state it: extensions of at most 250 metric units (about a tenth of
+the arm's diagonal of 2265) and joins only along whole free lines. On these scenes, against the
+unbounded connect rule: half the collision checks and under half the time (median)."""
 
 
 def _box(name: str, size, position, yaw: float = 0.0) -> dict:
@@ -95,15 +101,24 @@ def boxes(rng: np.random.Generator) -> list[dict]:
 GENERATORS = {"table": table, "shelf": shelf, "cage": cage, "boxes": boxes}
 
 
+SOLVABLE_WITHIN = 5000
+"""Iterations of RDT-connect (seeded) in which a drawn problem must be solved to be kept: about
+a hundred times what the median problem needs. A pair it cannot join in that many has its ends
+in different components of C_free, or behind passages so narrow that a one-second benchmark
+says nothing about it; it is drawn again. The test is deterministic (no clock)."""
+
+
 def generate_scene(kind: str, seed: int, time_limit: float = 1.0, attempts: int = 2000) -> Scene:
-    """One seeded scene of ``kind`` with a start and a goal that a straight line does not join."""
+    """One seeded scene of ``kind`` with a start and a goal that a straight line does not join
+    and that RDT-connect joins within :data:`SOLVABLE_WITHIN` iterations."""
     if kind not in GENERATORS:
         raise ValueError(f"unknown Panda scene kind {kind!r}; kinds: {list(GENERATORS)}")
     rng = np.random.default_rng(seed)
     data = {"version": 1, "name": f"panda_{kind}_{seed}", "description": f"Panda, MoveIt-style {kind} scene (seed {seed})",
             "robot": {"urdf": "panda"}, "obstacles": GENERATORS[kind](rng), "active_joints": "arm",
             "start": "default", "goal": "default",
-            "planner": {"planner": "rdt-connect", "bidirectional": True, "time_limit": time_limit, "seed": seed}}
+            "planner": {"planner": "rdt-connect", "bidirectional": True, "time_limit": time_limit, "seed": seed,
+                        "options": dict(PLANNER_OPTIONS)}}
     world = build_world(parse_scene(data, source=data["name"]))
     robot: Robot = world.robot
     arm = robot.indices(ARM)
@@ -112,16 +127,23 @@ def generate_scene(kind: str, seed: int, time_limit: float = 1.0, attempts: int 
     for _ in range(attempts):
         q = base.copy()
         q[arm] = rng.uniform(robot.lower[arm], robot.upper[arm])
-        if world.checker.is_valid(q):
-            if found and world.local.check_motion(found[0], q):
-                continue
-            found.append(q)
-            if len(found) == 2:
+        if not world.checker.is_valid(q) or (found and world.local.check_motion(found[0], q)):
+            continue
+        found.append(q)
+        if len(found) == 2:
+            if _solvable(world, found[0], found[1], seed):
                 break
+            found = []
     if len(found) < 2:
         raise RuntimeError(f"no start/goal pair found in {data['name']}")
     data["start"], data["goal"] = ({j: float(q[robot.joint_index[j]]) for j in ARM} for q in found)
     return parse_scene(data, source=data["name"])
+
+
+def _solvable(world, start: np.ndarray, goal: np.ndarray, seed: int) -> bool:
+    planner = make_planner("rdt-connect", world.space, world.checker, options=dict(PLANNER_OPTIONS))
+    problem = Problem(start, goal, active_joints=world.robot.indices(ARM), seed=seed)
+    return planner.solve(problem, Termination.iterations(SOLVABLE_WITHIN)).solved
 
 
 def panda_scenes(per_kind: int = 5, seed: int = 0, time_limit: float = 1.0) -> list[Scene]:

@@ -27,15 +27,30 @@ class RDTOptions(PlannerOptions):
     Parameters
     ----------
     bidirectional : grow a second tree from the goal(s) and alternate.
-    step_size : classic rule's step, metric units (default: 10 resolutions).
+    step_size : classic rule's step, metric units (default: 10 resolutions); for the connect
+        rule, how far an extension goes at most (default: along the whole line, the study's
+        rule; a bounded step checks less of lines toward far samples).
     goal_bias : probability of using a goal as the sample (unidirectional form only).
     sample_batch : samples drawn from the sampler per call.
+    join : how the connect rule's other tree tries to reach a new vertex: ``"connect"`` (as
+        far as the line is free, adding the vertex reached) or ``"visibility"`` (only if the
+        whole line is free; checked in bisection order, a blocked line costs a few checks).
     """
 
     bidirectional: bool = True
     step_size: float | None = None
     goal_bias: float = 0.05
     sample_batch: int = 64
+    join: str = "connect"
+
+    def __post_init__(self) -> None:
+        if self.join not in RDT_JOINS:
+            raise ValueError(f"rdt join must be one of {list(RDT_JOINS)}, got {self.join!r}")
+        if self.step_size is not None and not self.step_size > 0:
+            raise ValueError(f"rdt step_size must be a positive number of metric units, got {self.step_size!r}")
+
+
+RDT_JOINS = ("connect", "visibility")
 
 
 @dataclass

@@ -298,18 +298,30 @@ class RDTConnect(RDT):
 
     name = "rdt-connect"
 
-    def _reach(self, tree: Tree, target: np.ndarray) -> tuple[int, bool]:
-        near = tree.nearest(target)
-        q_free, fraction = self.local_planner.farthest_free(tree.vertices[near], target)
+    def _reach(self, tree: Tree, target: np.ndarray, near: int | None = None) -> tuple[int, bool, bool]:
+        """Extend from vertex ``near`` (default: the nearest) toward ``target``, at most
+        ``options.step_size`` when given: the new vertex (or -1), whether it is ``target`` and
+        whether a collision stopped it."""
+        near = tree.nearest(target) if near is None else near
+        q_near, goal = tree.vertices[near], target
+        step = getattr(self.options, "step_size", None)     # RDTPRM's options have none
+        if step is not None and self.space.distance(q_near, target) > step:
+            goal = q_near + (step / self.space.distance(q_near, target)) * (target - q_near)
+        q_free, fraction = self.local_planner.farthest_free(q_near, goal)
         if fraction <= 0.0:
-            return -1, False
-        return tree.add(q_free, near), fraction >= 1.0
+            return -1, False, True
+        return tree.add(q_free, near), fraction >= 1.0 and goal is target, fraction < 1.0
 
     def _extend(self, tree: Tree, target: np.ndarray, termination: Termination) -> int:
         return self._reach(tree, target)[0]
 
     def _join(self, tree: Tree, q: np.ndarray, termination: Termination) -> int:
-        vertex, reached = self._reach(tree, q)
+        if getattr(self.options, "join", "connect") == "visibility":
+            near = tree.nearest(q)
+            return tree.add(q, near) if self.local_planner.check_motion(tree.vertices[near], q) else -1
+        vertex, reached, blocked = self._reach(tree, q)
+        while not (reached or blocked or termination):    # bounded steps: repeat them (CONNECT)
+            vertex, reached, blocked = self._reach(tree, q, vertex)
         return vertex if reached else -1
 
 
