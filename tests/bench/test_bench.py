@@ -18,13 +18,16 @@ from workbench.scenes.files import load_scene
 from workbench.scenes.world import build_world
 
 SCENE = "kr16_cell_pillar"
+LIMIT_S = 120.0
 PLANNERS = ["rdt-connect", "rdt-classic:uni"]
 RUNS = 2
 
 
 @pytest.fixture(scope="module")
 def report() -> BenchmarkReport:
-    return run_benchmark([SCENE], PLANNERS, runs=RUNS, seed=3, time_limit=5.0, workers=2, progress=False)
+    # a limit no run reaches, even while a cold worker compiles the kernels: the shortcut then
+    # never stops on time, and a seed decides the whole result
+    return run_benchmark([SCENE], PLANNERS, runs=RUNS, seed=3, time_limit=LIMIT_S, workers=2, progress=False)
 
 
 def test_planner_names_parse():
@@ -68,7 +71,7 @@ def test_runs_have_distinct_seeds_and_consistent_statistics(report):
 
 
 def test_same_seed_gives_the_same_plan_in_process(report):
-    again = run_benchmark([load_scene(SCENE)], ["rdt-connect"], runs=1, seed=3, time_limit=5.0, workers=1,
+    again = run_benchmark([load_scene(SCENE)], ["rdt-connect"], runs=1, seed=3, time_limit=LIMIT_S, workers=1,
                           progress=False)
     pooled = report.runs_of(SCENE, "rdt-connect")[0]
     assert again.runs[0]["path_length"] == pytest.approx(pooled["path_length"])
@@ -101,7 +104,7 @@ def test_ompl_log_parses_with_ompl_benchmark_statistics(report, tmp_path):
                    check=True, capture_output=True, cwd=tmp_path)
     connection = sqlite3.connect(database)
     (name, runcount, timelimit), = connection.execute("SELECT name, runcount, timelimit FROM experiments")
-    assert (name, runcount, timelimit) == (SCENE, RUNS, 5.0)
+    assert (name, runcount, timelimit) == (SCENE, RUNS, LIMIT_S)
     rows = connection.execute(
         "SELECT plannerConfigs.name, time, solved, status, solution_length, collision_checks, samples, seed, "
         "planner_time "
