@@ -13,6 +13,17 @@ from workbench.collision.checker import Obstacle
 from workbench.model.robot import Robot
 
 
+@pytest.fixture
+def idle_engine(tmp_path):
+    """An engine over a fresh store, not started: scenes and notifications, no jobs."""
+    from workbench.server.engine import Engine
+    from workbench.server.store import Store
+
+    engine = Engine(Store(tmp_path / "data"), max_concurrent_jobs=1, warmup_scene=None)
+    yield engine
+    engine.store.close()
+
+
 @pytest.fixture(scope="session")
 def kr16() -> Robot:
     return Robot.load("kr16")

@@ -10,18 +10,15 @@ import numpy as np
 import pytest
 
 from workbench.gui.state import Workspace
-from workbench.server.engine import Engine
-from workbench.server.store import NotFoundError, Store
+from workbench.server.store import NotFoundError
 
 SCENE = "kr16_cell_pillar"
 COPY = "followed_cell"
 
 
 @pytest.fixture
-def engine(tmp_path):
-    engine = Engine(Store(tmp_path / "data"), max_concurrent_jobs=1, warmup_scene=None)  # not started: no jobs
-    yield engine
-    engine.store.close()
+def engine(idle_engine):
+    return idle_engine
 
 
 @pytest.fixture

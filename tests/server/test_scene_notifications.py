@@ -15,10 +15,8 @@ SCENE = "kr16_cell_pillar"
 
 
 @pytest.fixture
-def engine(tmp_path):
-    engine = Engine(Store(tmp_path / "data"), max_concurrent_jobs=1, warmup_scene=None)  # not started: no jobs
-    yield engine
-    engine.store.close()
+def engine(idle_engine):
+    return idle_engine
 
 
 def a_copy(engine: Engine, name: str) -> dict:
