@@ -218,10 +218,13 @@ class OmplSetup:
 
 
 def _reference_run(world, problem: Problem, time_limit: float) -> dict:
-    """Our RDT-connect, bidirectional, without shortcutting (OMPL's side is not simplified either)."""
+    """Our RDT-connect, bidirectional, with the scene's RDT-connect options (step size, join
+    rule) when it names that planner, without shortcutting (OMPL's side is not simplified either)."""
     from workbench.planning.planners import make_planner
 
-    planner = make_planner("rdt-connect", world.space, world.checker, options={"bidirectional": True})
+    settings = getattr(getattr(world, "scene", None), "planner", None)
+    options = dict(settings.options) if settings is not None and settings.planner == "rdt-connect" else {}
+    planner = make_planner("rdt-connect", world.space, world.checker, options={**options, "bidirectional": True})
     result = planner.solve(problem, Termination.time(time_limit))
     return {
         "planner": REFERENCE, "status": result.status.value, "solved": result.solved,

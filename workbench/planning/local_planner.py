@@ -21,6 +21,8 @@ import numpy as np
 from workbench.collision.checker import CollisionChecker
 from workbench.planning.space import ConfigurationSpace
 
+FIRST_CHUNK = 32
+
 
 @lru_cache(maxsize=4096)
 def bisection_order(n: int) -> np.ndarray:
@@ -95,20 +97,23 @@ class LocalPlanner:
         """The farthest configuration along q0 -> q1 up to which the line is free, and the
         fraction of the line it reaches (1.0: all of it; 0.0: no step is free).
 
-        The points are made and checked in chunks that double (16, 32, ...): a line blocked
-        near ``q0`` (a tree leaving a narrow pocket) costs neither the interpolation nor the
-        checks of the rest. The points are those of ``space.line``, bit for bit."""
+        The first ``FIRST_CHUNK`` points are made and checked on their own, then the rest: a
+        line blocked near ``q0`` (a tree leaving a narrow pocket) costs neither the
+        interpolation nor the checks of the rest, and a free line costs two checker calls at
+        most (each call has a fixed cost; on the mesh Panda, doubling chunks from 16 made
+        planning 8 % slower). The points are those of ``space.line``, bit for bit."""
         n = self.space.steps(q0, q1)
-        done, chunk, previous = 0, 16, np.array(q0, dtype=float)
-        while done < n:
-            stop = min(n, done + chunk)
+        done, previous = 0, np.array(q0, dtype=float)
+        for stop in (min(n, FIRST_CHUNK), n):
+            if stop <= done:
+                continue
             points = self.space.interpolate(q0, q1, np.arange(done + 1, stop + 1) / n)
             first = self.checker.first_invalid(points)
             if first == 0:
                 return previous, done / n
             if first > 0:
                 return points[first - 1], (done + first) / n
-            done, chunk, previous = stop, 2 * chunk, points[-1]
+            done, previous = stop, points[-1]
         if self.free_lines is not None:
             self.free_lines.add(q0, q1)
         return np.array(q1, dtype=float), 1.0
