@@ -63,7 +63,7 @@ class ShortcutOptions:
     short_line: int = 16
     reruns: int = 4
     min_gain: float = 1e-6
-    round_gain: float = 0.005
+    round_gain: float = 0.01
 
     def __post_init__(self):
         if not all(0.0 < f <= 0.5 for f in self.corner_fractions):
@@ -374,17 +374,6 @@ class LineChecks:
     def accept(self, lines: list[_Line], spacing: int, short: int) -> np.ndarray:
         return self.extend(lines, [_acceptance(line, spacing, short) for line in lines])
 
-    def first_accepted(self, lines: list[_Line], options: ShortcutOptions, exact: bool) -> int:
-        """The first of ``lines`` (in order of preference) that is accepted (checked whole when
-        ``exact``), or -1; each checked on its own, stopping at its first collision."""
-        if exact:
-            self._exact_steps(lines)
-        for k, line in enumerate(lines):
-            target = line.steps if exact else _acceptance(line, options.accept_spacing, options.short_line)
-            if self.extend([line], [target], end=exact)[0]:
-                return k
-        return -1
-
     def verify(self, lines: list[_Line]) -> np.ndarray:
         """Check every point of every line (at their exact step counts); whether each is free."""
         self._exact_steps(lines)
@@ -517,12 +506,11 @@ def _hops(path, origins, lines: LineChecks, options: ShortcutOptions, terminatio
             starts = np.repeat(start[None, :], len(ends), axis=0)
             a, b = (ends, starts) if backward else (starts, ends)
             free, steps = lines.probe(a, b, options.probe_points)
-            passed = np.flatnonzero(free)
-            tried = [lines.candidate(a[k], b[k], int(steps[k]), options.probe_points) for k in passed]
-            best = lines.first_accepted(tried, options, exact)
-            if best >= 0:
-                k = passed[best]
-                i, here, origin = int(candidates[k]), ends[k], segment_key(a[k], b[k])
+            for k in np.flatnonzero(free).tolist():        # the farthest first
+                line = lines.candidate(a[k], b[k], int(steps[k]), options.probe_points)
+                if _accept(lines, [line], options, exact)[0]:
+                    i, here, origin = int(candidates[k]), ends[k], segment_key(a[k], b[k])
+                    break
         hops.append(here)
         hop_origins.append(origin)
     return np.array(hops), hop_origins
