@@ -4,10 +4,13 @@ MoveIt-style scenes of primitives, generated from a seed.
 Four kinds of scene, each with 20-40 obstacles: a ``table`` with objects on it, a ``shelf``
 (boards, sides, back, objects on the boards), a ``cage`` (posts and top bars around the
 robot, boxes inside) and loose ``boxes``. Each generated scene holds one problem: a start and
-a goal of the arm group, both collision-free and not joined by a straight line. Every scene
-is planned ``runs`` times by each planner through :func:`workbench.bench.runs.run_benchmark`
-(the same statistics, tables and files as ``workbench bench``; ``--compare-ompl`` adds OMPL's
-RRTConnect behind the same checker).
+a goal of the arm group, both collision-free, not joined by a straight line, and joined by
+RDT-connect within :data:`SOLVABLE_WITHIN` seeded iterations (a pair it cannot join is drawn
+again: of the first twenty scenes only ``table`` seed 3 draws such pairs, eight of them, most
+likely with their ends on both sides of the table). The scenes state how RDT-connect plans them
+(:data:`PLANNER_OPTIONS`). Every scene is planned ``runs`` times by each planner through
+:func:`workbench.bench.runs.run_benchmark` (the same statistics, tables and files as
+``workbench bench``; ``--compare-ompl`` adds OMPL's RRTConnect behind the same checker).
 """
 
 from __future__ import annotations
