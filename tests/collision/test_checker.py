@@ -51,7 +51,7 @@ class YourdfpyFclReference:
             fcl.CollisionObject(geometry, _tf(self.urdf.get_transform(link) @ origin))
             for link, geometry, origin in self.elements
         ]
-        collide = lambda a, b: fcl.collide(a, b, fcl.CollisionRequest(), fcl.CollisionResult()) > 0  # noqa: E731
+        collide = lambda a, b: fcl.collide(a, b, fcl.CollisionRequest(), fcl.CollisionResult()) > 0
         if any(collide(o, obstacle) for o in objects for obstacle in self.obstacles):
             return False
         return not any(collide(objects[i], objects[j]) for i, j in self.self_pairs)
@@ -134,6 +134,43 @@ def test_first_invalid_respects_order_and_counts(kr16, cell):
     assert first == int(np.flatnonzero(~valid)[0])
     assert checker.counter.configurations == first + 1
     assert checker.first_invalid(Q[valid]) == -1
+
+
+def test_a_batch_records_the_undecided_pairs_of_a_single_query(kr16, cell):
+    """The pairs a batch hands to fcl for an undecided configuration are the ones a query of
+    that configuration alone finds."""
+    from workbench.collision import checker as module
+    from workbench.collision import kernels as gk
+
+    checker = CollisionChecker(kr16, cell, padding=0.01)
+    reference = ReferenceChecker(checker)
+    Q = random_and_near(reference, kr16, 0, 60, seed=3, near_seed=4)[1]
+    status = np.empty(len(Q), dtype=np.int64)
+    _, record, start = checker._classify(Q, status, stop_at_first=False)
+    undecided = np.flatnonzero(status == gk.UNDECIDED)
+    assert len(undecided) > 10
+    for n in undecided:
+        alone, rows, count = gk.undecided_pairs(Q[n], checker._kinematics, checker._robot_arrays,
+                                                checker._obstacle_arrays, checker._world_arrays, checker._self_arrays,
+                                                checker._voxel_arrays, checker.margin, 64)
+        assert alone == gk.UNDECIDED and count == len(rows)
+        np.testing.assert_array_equal(module._undecided_rows(record, start, n), rows)
+
+
+def test_a_full_record_falls_back_to_single_queries(kr16, cell, monkeypatch):
+    from workbench.collision import checker as module
+
+    monkeypatch.setattr(module, "_RECORD_ROWS", 0)    # a record of one row per four configurations
+    queries = []
+    single_query = module.gk.undecided_pairs
+    monkeypatch.setattr(module.gk, "undecided_pairs", lambda *args: queries.append(1) or single_query(*args))
+    checker = CollisionChecker(kr16, cell, padding=0.01)
+    reference = ReferenceChecker(checker)
+    near = random_and_near(reference, kr16, 0, 60, seed=3, near_seed=4)[1]
+    for Q in (near, *near[:, None]):
+        expected = assert_same_answers(checker, reference, Q)
+        assert checker.first_invalid(Q) == (-1 if expected.all() else int(np.argmin(expected)))
+    assert queries
 
 
 def test_collision_classes_select_links(kr16):

@@ -24,14 +24,21 @@ from workbench.collision import kernels as gk
 from workbench.collision.acm import DEFAULT_MARGIN, allowed_collisions, rigid_bodies
 from workbench.collision.layers import ObstacleLayers, RobotView, VoxelLayer
 from workbench.collision.obstacles import Obstacle, checked_pose
-from workbench.collision.robot_layout import (kinematics_arrays, pair_joint_masks, prim_clusters, reach_spheres,
-                                             robot_primitives, self_pair_arrays)
+from workbench.collision.robot_layout import (
+    kinematics_arrays,
+    pair_joint_masks,
+    prim_clusters,
+    reach_spheres,
+    robot_primitives,
+    self_pair_arrays,
+)
 from workbench.collision.shapes import kernel_arrays
 from workbench.model.robot import Robot
 from workbench.model.shapes import Shape
 
 __all__ = ["CheckCounter", "CollisionChecker", "Obstacle", "fcl_geometry", "transform"]
 _VOXEL_ROWS = 64   # first guess of undecided voxel pairs per exact check
+_RECORD_ROWS = 64  # rows for undecided pairs in a batch's record, plus one per 4 configurations
 # Self pairs beyond which clusters of links pay for their spheres (a humanoid: ~850 pairs; a
 # 6-DoF arm: ~20, slower with clusters)
 _CLUSTERED_PAIRS = 200
@@ -60,6 +67,12 @@ def fcl_geometry(shape: Shape, padding: float = 0.0):
 
 def transform(pose: np.ndarray) -> fcl.Transform:
     return fcl.Transform(pose[:3, :3], pose[:3, 3])
+
+
+def _undecided_rows(record: np.ndarray, start: np.ndarray, n: int) -> np.ndarray | None:
+    """The undecided pairs of configuration n of a batch (rows of ``record``, see
+    ``kernels.classify_batch``), or None when the record could not hold them."""
+    return record[start[n]:start[n + 1]] if start[n + 1] <= len(record) else None
 
 
 @dataclass
@@ -132,6 +145,7 @@ class CollisionChecker:
         self._voxels: VoxelLayer | None = None
         self._voxel_arrays = None
         self._voxel_version = 0
+        self._record, self._record_start = np.empty((0, 3), dtype=np.int64), np.empty(0, dtype=np.int64)
         self.set_obstacles(list(obstacles))
 
     def _useful_self_pair(self, a: int, b: int) -> bool:
@@ -234,16 +248,22 @@ class CollisionChecker:
 
     # -- queries
     def is_valid(self, q: np.ndarray) -> bool:
-        return bool(self.is_valid_batch(np.asarray(q, dtype=float)[None, :])[0])
+        Q = self._as_batch(np.asarray(q, dtype=float)[None, :])
+        status = np.empty(1, dtype=np.int64)
+        _, record, start = self._classify(Q, status, stop_at_first=False)
+        self.counter.configurations += 1
+        if status[0] == gk.UNDECIDED:
+            return not self._exact_in_collision(Q[0], _undecided_rows(record, start, 0))
+        return bool(status[0] == gk.FREE)
 
     def is_valid_batch(self, Q: np.ndarray) -> np.ndarray:
         """Validity of every configuration of Q (N, dof) -> bool (N,)."""
         Q = self._as_batch(Q)
         status = np.empty(len(Q), dtype=np.int64)
-        self._classify(Q, status, stop_at_first=False)
+        _, record, start = self._classify(Q, status, stop_at_first=False)
         undecided = np.flatnonzero(status == gk.UNDECIDED)
         for n in undecided:
-            status[n] = gk.HIT if self._exact_in_collision(Q[n]) else gk.FREE
+            status[n] = gk.HIT if self._exact_in_collision(Q[n], _undecided_rows(record, start, n)) else gk.FREE
         self.counter.configurations += len(Q)
         return status == gk.FREE
 
@@ -256,12 +276,13 @@ class CollisionChecker:
         status = np.empty(len(Q), dtype=np.int64)
         start = 0
         while start < len(Q):
-            evaluated = self._classify(Q[start:], status[start:], stop_at_first=True)
+            evaluated, record, record_start = self._classify(Q[start:], status[start:], stop_at_first=True)
             self.counter.configurations += evaluated
             last = start + evaluated - 1
             if status[last] == gk.FREE:
                 return -1
-            if status[last] == gk.HIT or self._exact_in_collision(Q[last]):
+            if status[last] == gk.HIT or self._exact_in_collision(Q[last],
+                                                                   _undecided_rows(record, record_start, evaluated - 1)):
                 return last
             start = last + 1
         return -1
@@ -272,25 +293,32 @@ class CollisionChecker:
             raise ValueError(f"configurations have {Q.shape[1]} values, robot {self.robot.name} has {self.robot.dof} joints")
         return Q
 
-    def _classify(self, Q: np.ndarray, out: np.ndarray, stop_at_first: bool) -> int:
+    def _classify(self, Q: np.ndarray, out: np.ndarray, stop_at_first: bool) -> tuple[int, np.ndarray, np.ndarray]:
+        """Classify Q into ``out``: (configurations evaluated, record, record starts) as
+        ``kernels.classify_batch`` fills them (in buffers kept for the next batch)."""
+        if len(self._record_start) <= len(Q) or len(self._record) < _RECORD_ROWS + len(Q) // 4:
+            self._record = np.empty((_RECORD_ROWS + len(Q) // 4, 3), dtype=np.int64)
+            self._record_start = np.zeros(len(Q) + 1, dtype=np.int64)
         if len(Q) == 0:
-            return 0
-        return gk.classify_batch(Q, self._kinematics, self._robot_arrays, self._obstacle_arrays, self._world_arrays,
-                                 self._self_arrays, self._voxel_arrays, self.margin, stop_at_first, out)
+            return 0, self._record, self._record_start
+        evaluated = gk.classify_batch(Q, self._kinematics, self._robot_arrays, self._obstacle_arrays,
+                                      self._world_arrays, self._self_arrays, self._voxel_arrays, self.margin,
+                                      stop_at_first, out, self._record, self._record_start)
+        return evaluated, self._record, self._record_start
 
-    def _exact_in_collision(self, q: np.ndarray) -> bool:
-        """Send the undecided pairs of one configuration to python-fcl."""
+    def _exact_in_collision(self, q: np.ndarray, rows: np.ndarray | None = None) -> bool:
+        """Send the undecided pairs of one configuration (``rows`` of the batch; None: found
+        here) to python-fcl."""
         self.counter.exact_configurations += 1
         layers, capacity = self._layers, _VOXEL_ROWS
-        while True:
-            status, rows, voxel_rows = gk.undecided_pairs(q, self._kinematics, self._robot_arrays,
-                                                          self._obstacle_arrays, self._world_arrays,
-                                                          self._self_arrays, self._voxel_arrays, self.margin, capacity)
-            if status == gk.HIT or voxel_rows <= capacity:
-                break
-            capacity = voxel_rows
-        if status == gk.HIT:
-            return True
+        while rows is None:
+            status, rows, count = gk.undecided_pairs(q, self._kinematics, self._robot_arrays, self._obstacle_arrays,
+                                                     self._world_arrays, self._self_arrays, self._voxel_arrays,
+                                                     self.margin, capacity)
+            if status == gk.HIT:
+                return True
+            if count > len(rows):
+                rows, capacity = None, count
         link_poses = self.robot.fk(q[None, :], self.base_pose)[0]
 
         def pose(shape: int) -> fcl.Transform:

@@ -27,17 +27,24 @@ SWEPT_SPHERE, BOX, CYLINDER_BOUND, CYLINDER_CORE, NO_SHAPE = 0, 1, 2, 3, -1
 # An inner kind only: the primitive is a triangle mesh's hull (see workbench.collision.mesh_cover)
 # and its witnesses are points on the mesh's surface, rows inner[a, 0] .. inner[a, 0] + inner[a, 1]
 # of ``points`` in the primitive's frame. A surface point inside a solid primitive proves
-# contact, since fcl tests the mesh's triangles.
+# contact, since fcl tests the mesh's triangles. inner[a, 2] is the mesh's dent (see HULL) when
+# its surface is one connected piece, else -1.
 WITNESS_POINTS = 4
 # An inner kind only: a sphere inside a closed robot mesh's solid (outer: the sphere; inner[a, 0]:
 # the reach, the largest distance from its centre to the mesh's vertices). Witness-only: it
 # proves contact of another mesh link's hull (see _inscribed_pair), never "free".
 INSCRIBED = 5
 # An outer kind of robot meshes: the convex hull of the points param[a, 0] .. + param[a, 1] of
-# ``points`` (in the primitive's frame). Only a lower bound on the distance is known
-# (_hull_separation), so it proves "free" and never "in contact" by itself.
+# ``points`` (rows x, y, z, 0 in the primitive's frame), inside the box whose half extents are
+# the row before them (centred at the frame's origin). Only lower bounds on the distance are
+# known (_box_around_hull, _hull_distance), so it proves "free" and never "in contact" by
+# itself. A closed mesh may have a core inside its solid: the param[a, 2] rows (n_x, n_y, n_z,
+# d) after its witness points, planes whose inner sides meet in a convex polytope that its
+# surface never enters; the hull's own planes lie the dent inner[a, 2] further out (see
+# _mesh_contact). The core holds the box about the origin whose half extents are two rows
+# before the hull's points (see _inner_box_contact).
 HULL = 6
-_HULL_ITERATIONS = 16
+_GJK_ITERATIONS = 24
 # A cylinder of radius r and half-length h is bounded by two shapes that contain it and
 # witnessed by two it contains; each pair is tested as swept sphere and as box:
 # CYLINDER_BOUND (outer; params (r, r, h)): capsule (r, h) and box (r, r, h). A lower bound on
@@ -311,7 +318,7 @@ def _point_inside(x, y, z, kind, param, T, j, margin):
     return lx * lx + ly * ly + axial * axial < (param[j, 0] - margin) ** 2
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _witness_pair(Tw, w, first, count, points, kind, param, exact, T, j, margin):
     """HIT when a witness point of mesh w (posed in Tw) lies inside solid j, else
     UNDECIDED (also when j is not a solid whose inside is known: a mesh bound, another mesh)."""
@@ -327,10 +334,11 @@ def _witness_pair(Tw, w, first, count, points, kind, param, exact, T, j, margin)
     return UNDECIDED
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _support(kind, param, T, j, points, nx, ny, nz):
-    """The point of shape j (posed in T) farthest in direction n: hull, box, swept sphere or
-    the cylinder of a CYLINDER_BOUND (other kinds: their box of param)."""
+    """The point of shape j (posed in T) farthest in direction n: hull, box, the segment of a
+    swept sphere (its radius is left to the caller) or the cylinder of a CYLINDER_BOUND
+    (other kinds: their box of param)."""
     cx, cy, cz = T[j, 0, 3], T[j, 1, 3], T[j, 2, 3]
     if kind == HULL:
         lx = T[j, 0, 0] * nx + T[j, 1, 0] * ny + T[j, 2, 0] * nz
@@ -351,9 +359,9 @@ def _support(kind, param, T, j, points, nx, ny, nz):
         along = T[j, 0, 2] * nx + T[j, 1, 2] * ny + T[j, 2, 2] * nz
         s = h if along >= 0.0 else -h
         x, y, z = cx + s * T[j, 0, 2], cy + s * T[j, 1, 2], cz + s * T[j, 2, 2]
-        r = param[j, 0]
         if kind == SWEPT_SPHERE:
-            return x + r * nx, y + r * ny, z + r * nz
+            return x, y, z
+        r = param[j, 0]
         px, py, pz = nx - along * T[j, 0, 2], ny - along * T[j, 1, 2], nz - along * T[j, 2, 2]
         norm = math.sqrt(px * px + py * py + pz * pz)
         if norm < 1e-12:
@@ -367,34 +375,333 @@ def _support(kind, param, T, j, points, nx, ny, nz):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _hull_separation(kind_a, param_a, Ta, a, kind_b, param_b, Tb, b, points, margin):
-    """A certified lower bound on the distance between shapes a and b (one a HULL): Gilbert's
-    iteration (Frank-Wolfe on the Minkowski difference B - A) from the centres' difference;
-    every direction v gives the bound v·w/|v| with w the difference's support point against v
-    (Gilbert, "An iterative procedure for computing the minimum of a quadratic form on a
-    convex set", 1966; Gilbert, Johnson, Keerthi 1988). Stops once the bound exceeds
-    ``margin`` or the gap closes."""
-    vx, vy, vz = Tb[b, 0, 3] - Ta[a, 0, 3], Tb[b, 1, 3] - Ta[a, 1, 3], Tb[b, 2, 3] - Ta[a, 2, 3]
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _minus(a, b):
+    return a[0] - b[0], a[1] - b[1], a[2] - b[2]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _along(a, t, b):
+    """a + t b"""
+    return a[0] + t * b[0], a[1] + t * b[1], a[2] + t * b[2]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _cross(a, b):
+    return a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _closest_on_triangle(a, b, c):
+    """The point of triangle abc closest to the origin and the corners it depends on (bits
+    1, 2, 4 for a, b, c): Ericson, "Real-Time Collision Detection" (2005), §5.1.5."""
+    ab, ac = _minus(b, a), _minus(c, a)
+    d1, d2 = -_dot(ab, a), -_dot(ac, a)
+    if d1 <= 0.0 and d2 <= 0.0:
+        return a, 1
+    d3, d4 = -_dot(ab, b), -_dot(ac, b)
+    if d3 >= 0.0 and d4 <= d3:
+        return b, 2
+    vc = d1 * d4 - d3 * d2
+    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+        return _along(a, d1 / (d1 - d3), ab), 3
+    d5, d6 = -_dot(ab, c), -_dot(ac, c)
+    if d6 >= 0.0 and d5 <= d6:
+        return c, 4
+    vb = d5 * d2 - d1 * d6
+    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+        return _along(a, d2 / (d2 - d6), ac), 5
+    va = d3 * d6 - d5 * d4
+    if va <= 0.0 and d4 - d3 >= 0.0 and d5 - d6 >= 0.0:
+        return _along(b, (d4 - d3) / ((d4 - d3) + (d5 - d6)), _minus(c, b)), 6
+    denom = 1.0 / (va + vb + vc)
+    return _along(_along(a, vb * denom, ab), vc * denom, ac), 7
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _origin_beyond(p, q, r, s):
+    """Whether the origin is not strictly on the side of plane pqr where s is."""
+    n = _cross(_minus(q, p), _minus(r, p))
+    return -_dot(p, n) * _dot(_minus(s, p), n) <= 0.0
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _pick(mask, p0, p1, p2, p3):
+    """The count and corners (in order) of the face of at most three corners whose bits are
+    set in ``mask``."""
+    q0, q1, q2 = p0, p0, p0
+    count = 0
+    for i in range(4):
+        if mask & (1 << i):
+            p = p0 if i == 0 else p1 if i == 1 else p2 if i == 2 else p3
+            if count == 0:
+                q0 = p
+            elif count == 1:
+                q1 = p
+            else:
+                q2 = p
+            count += 1
+    return count, q0, q1, q2, p3
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _closest_on_simplex(count, p0, p1, p2, p3):
+    """The point of the simplex (``count`` corners) closest to the origin, and the bits of
+    the corners of the smallest face holding it (15 with the origin inside a tetrahedron)."""
+    if count == 1:
+        return p0, 1
+    if count == 2:
+        d = _minus(p1, p0)
+        dd = _dot(d, d)
+        t = -_dot(p0, d) / dd if dd > 0.0 else 0.0
+        if t <= 0.0:
+            return p0, 1
+        if t >= 1.0:
+            return p1, 2
+        return _along(p0, t, d), 3
+    if count == 3:
+        return _closest_on_triangle(p0, p1, p2)
+    best, mask, best_sq = p0, 0, np.inf
+    if _origin_beyond(p0, p1, p2, p3):
+        v, m = _closest_on_triangle(p0, p1, p2)
+        best, mask, best_sq = v, m, _dot(v, v)
+    if _origin_beyond(p0, p2, p3, p1):
+        v, m = _closest_on_triangle(p0, p2, p3)
+        if _dot(v, v) < best_sq:
+            best, mask, best_sq = v, (m & 1) | ((m & 2) << 1) | ((m & 4) << 1), _dot(v, v)
+    if _origin_beyond(p0, p3, p1, p2):
+        v, m = _closest_on_triangle(p0, p3, p1)
+        if _dot(v, v) < best_sq:
+            best, mask, best_sq = v, (m & 1) | ((m & 2) << 2) | ((m & 4) >> 1), _dot(v, v)
+    if _origin_beyond(p1, p3, p2, p0):
+        v, m = _closest_on_triangle(p1, p3, p2)
+        if _dot(v, v) < best_sq:
+            best, mask = v, ((m & 1) << 1) | ((m & 2) << 2) | (m & 4)
+    if mask == 0:
+        return (0.0, 0.0, 0.0), 15
+    return best, mask
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _hull_distance(kind_a, param_a, Ta, a, kind_b, param_b, Tb, b, points, margin):
+    """A certified lower bound on the distance between shapes a and b (one a HULL), with the
+    last support points of a and of b.
+
+    GJK on the Minkowski difference B - A (Gilbert, Johnson, Keerthi: "A fast procedure for
+    computing the distance between complex objects in three-dimensional space", 1988), from
+    the centres' difference. Each direction v gives the bound v·w/|v| with w the difference's
+    support point against v, whatever the simplex arithmetic did; swept spheres are their
+    segments, less the radius. Stops once the bound exceeds ``margin``, the iteration
+    converges, or the origin lies in the simplex (the hulls overlap)."""
+    radius = (param_a[a, 0] if kind_a == SWEPT_SPHERE else 0.0) + (param_b[b, 0] if kind_b == SWEPT_SPHERE else 0.0)
+    v = (Tb[b, 0, 3] - Ta[a, 0, 3], Tb[b, 1, 3] - Ta[a, 1, 3], Tb[b, 2, 3] - Ta[a, 2, 3])
+    if _dot(v, v) < 1e-24:
+        v = (1.0, 0.0, 0.0)
+    zero = (0.0, 0.0, 0.0)
+    p0, p1, p2, p3, count = zero, zero, zero, zero, 0
     best = -np.inf
-    for _ in range(_HULL_ITERATIONS):
-        norm = math.sqrt(vx * vx + vy * vy + vz * vz)
-        if norm < 1e-12:
-            return best
-        nx, ny, nz = vx / norm, vy / norm, vz / norm
-        bx, by, bz = _support(kind_b, param_b, Tb, b, points, -nx, -ny, -nz)
-        ax, ay, az = _support(kind_a, param_a, Ta, a, points, nx, ny, nz)
-        wx, wy, wz = bx - ax, by - ay, bz - az
-        lower = nx * wx + ny * wy + nz * wz
-        best = max(best, lower)
-        if best > margin or norm - lower < 1e-7:
-            return best
-        dx, dy, dz = wx - vx, wy - vy, wz - vz
-        dd = dx * dx + dy * dy + dz * dz
-        if dd < 1e-24:
-            return best
-        t = min(max(-(vx * dx + vy * dy + vz * dz) / dd, 0.0), 1.0)
-        vx, vy, vz = vx + t * dx, vy + t * dy, vz + t * dz
+    sa, sb = zero, zero
+    for _ in range(_GJK_ITERATIONS):
+        vv = _dot(v, v)
+        if not vv > 1e-24:      # also NaN from a degenerate simplex: the bound so far stands
+            break
+        sa = _support(kind_a, param_a, Ta, a, points, v[0], v[1], v[2])
+        sb = _support(kind_b, param_b, Tb, b, points, -v[0], -v[1], -v[2])
+        w = _minus(sb, sa)
+        vw = _dot(v, w)
+        norm = math.sqrt(vv)
+        best = max(best, vw / norm - radius)
+        if best > margin or (count > 0 and vv - vw <= 1e-12 * vv):
+            break
+        if count == 0:
+            p0 = w
+        elif count == 1:
+            p1 = w
+        elif count == 2:
+            p2 = w
+        else:
+            p3 = w
+        v, mask = _closest_on_simplex(count + 1, p0, p1, p2, p3)
+        if mask == 15:
+            break
+        count, p0, p1, p2, p3 = _pick(mask, p0, p1, p2, p3)
+    return best, sa, sb
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _box_around_hull(kind_a, param_a, Ta, a, kind_b, param_b, Tb, b, points, margin):
+    """A lower bound on the distance between shapes a and b (one a HULL) from the box around
+    each hull: the separating-axis test against a box or another hull's box, the segment
+    search against a swept sphere; -inf for other shapes."""
+    if kind_a == HULL and kind_b == HULL:
+        return box_box_separation(Ta, a, points, int(param_a[a, 0]) - 1, Tb, b, points, int(param_b[b, 0]) - 1)
+    if kind_a == HULL:
+        return _box_around_hull_of(Ta, a, int(param_a[a, 0]) - 1, kind_b, param_b, Tb, b, points, margin)
+    return _box_around_hull_of(Tb, b, int(param_b[b, 0]) - 1, kind_a, param_a, Ta, a, points, margin)
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _box_around_hull_of(Th, h, row, kind, param, T, j, points, margin):
+    if kind == BOX:
+        return box_box_separation(Th, h, points, row, T, j, param, j)
+    if kind == SWEPT_SPHERE:
+        r = param[j, 0]
+        lo, _ = segment_box_bounds(T, j, param[j, 1], Th, h, points, row, r + margin, r - margin)
+        return lo - r
+    return -np.inf
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _sticks_out(Ts, s, hx, hy, hz, radius, To, o, H, row, margin):
+    """Whether the box of half extents (hx, hy, hz) posed in Ts[s], grown by ``radius``, has a
+    point more than ``margin`` outside the box H[row] posed in To[o] (both about their
+    frames' origins): along some axis of the second box, its support passes the face."""
+    dx, dy, dz = Ts[s, 0, 3] - To[o, 0, 3], Ts[s, 1, 3] - To[o, 1, 3], Ts[s, 2, 3] - To[o, 2, 3]
+    for k in range(3):
+        ux, uy, uz = To[o, 0, k], To[o, 1, k], To[o, 2, k]
+        reach = (abs(ux * Ts[s, 0, 0] + uy * Ts[s, 1, 0] + uz * Ts[s, 2, 0]) * hx
+                 + abs(ux * Ts[s, 0, 1] + uy * Ts[s, 1, 1] + uz * Ts[s, 2, 1]) * hy
+                 + abs(ux * Ts[s, 0, 2] + uy * Ts[s, 1, 2] + uz * Ts[s, 2, 2]) * hz)
+        if abs(ux * dx + uy * dy + uz * dz) + reach + radius > H[row, k] + margin:
+            return True
+    return False
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _inner_box_contact(kind_a, param_a, inner_a, exact_a, Ta, a, kind_b, param_b, inner_b, exact_b, Tb, b, points,
+                       margin):
+    """Contact from the boxes of a mesh with a core (one of a, b is a HULL): the box inside its
+    core overlaps the other shape by more than ``margin``, and the other shape has a point
+    outside the box around the mesh, so it reaches from inside the mesh's solid to outside
+    and crosses its surface. Against another mesh both must do so, and both surfaces be
+    connected: then neither solid holds the other, and the surfaces meet. Other shapes: no
+    proof."""
+    if kind_a == HULL:
+        return _inner_box_contact_of(param_a, inner_a, Ta, a, kind_b, param_b, inner_b, exact_b, Tb, b, points, margin)
+    return _inner_box_contact_of(param_b, inner_b, Tb, b, kind_a, param_a, inner_a, exact_a, Ta, a, points, margin)
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _inner_box_contact_of(param_a, inner_a, Ta, a, kind_b, param_b, inner_b, exact_b, Tb, b, points, margin):
+    if param_a[a, 2] < 1.0:
+        return False
+    core_a, around_a = int(param_a[a, 0]) - 2, int(param_a[a, 0]) - 1
+    if kind_b == HULL:
+        if param_b[b, 2] < 1.0 or inner_a[a, 2] < 0.0 or inner_b[b, 2] < 0.0:
+            return False
+        core_b, around_b = int(param_b[b, 0]) - 2, int(param_b[b, 0]) - 1
+        return (box_box_separation(Ta, a, points, core_a, Tb, b, points, core_b) < -margin
+                and _sticks_out(Ta, a, points[core_a, 0], points[core_a, 1], points[core_a, 2], 0.0, Tb, b, points,
+                                around_b, margin)
+                and _sticks_out(Tb, b, points[core_b, 0], points[core_b, 1], points[core_b, 2], 0.0, Ta, a, points,
+                                around_a, margin))
+    if not exact_b:
+        return False
+    if kind_b == BOX:
+        return (box_box_separation(Ta, a, points, core_a, Tb, b, param_b, b) < -margin
+                and _sticks_out(Tb, b, param_b[b, 0], param_b[b, 1], param_b[b, 2], 0.0, Ta, a, points, around_a,
+                                margin))
+    if kind_b == SWEPT_SPHERE:
+        r = param_b[b, 0]
+        _, hi = segment_box_bounds(Tb, b, param_b[b, 1], Ta, a, points, core_a, r + margin, r - margin)
+        return hi - r < -margin and _sticks_out(Tb, b, 0.0, 0.0, param_b[b, 1], r, Ta, a, points, around_a, margin)
+    return False
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _core_excess(x, y, z, T, j, param, inner, points, stop_above):
+    """The largest excess n·p - d of point (x, y, z) over the core planes of mesh j (posed in
+    T): negative inside the core (the distance to its boundary); the scan stops as soon as
+    the excess passes ``stop_above``."""
+    dx, dy, dz = x - T[j, 0, 3], y - T[j, 1, 3], z - T[j, 2, 3]
+    lx = T[j, 0, 0] * dx + T[j, 1, 0] * dy + T[j, 2, 0] * dz
+    ly = T[j, 0, 1] * dx + T[j, 1, 1] * dy + T[j, 2, 1] * dz
+    lz = T[j, 0, 2] * dx + T[j, 1, 2] * dy + T[j, 2, 2] * dz
+    first = int(inner[j, 0] + inner[j, 1])
+    best = -np.inf
+    for i in range(first, first + int(param[j, 2])):
+        excess = points[i, 0] * lx + points[i, 1] * ly + points[i, 2] * lz - points[i, 3]
+        if excess > best:
+            best = excess
+            if best > stop_above:
+                return best
     return best
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _crosses_core(T, j, param, inner, points, radius, margin, x, y, z, inside, outside):
+    """Fold one key point of a convex solid (a box corner, a swept sphere's end, grown by
+    ``radius``) into (inside, outside): whether the solid has a point in mesh j's core by
+    more than ``margin``, and one beyond its hull by more than ``margin``."""
+    stop = -margin if outside else margin + inner[j, 2] - radius
+    excess = _core_excess(x, y, z, T, j, param, inner, points, stop)
+    return inside or excess < -margin, outside or excess + radius > margin + inner[j, 2]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _solid_crosses_mesh(Tm, m, param_m, inner_m, kind, param, T, j, points, margin):
+    """Whether the box or swept sphere j has a point in the core of mesh m and one beyond its
+    hull: being connected, it then meets the mesh's surface, and fcl the triangles there."""
+    inside, outside = False, False
+    if kind[j] == BOX:
+        for corner in range(8):
+            x, y, z = T[j, 0, 3], T[j, 1, 3], T[j, 2, 3]
+            for k in range(3):
+                s = param[j, k] if corner & (1 << k) else -param[j, k]
+                x, y, z = x + s * T[j, 0, k], y + s * T[j, 1, k], z + s * T[j, 2, k]
+            inside, outside = _crosses_core(Tm, m, param_m, inner_m, points, 0.0, margin, x, y, z, inside, outside)
+            if inside and outside:
+                return True
+        return False
+    h, r = param[j, 1], param[j, 0]
+    for end in (-h, h):
+        x, y, z = T[j, 0, 3] + end * T[j, 0, 2], T[j, 1, 3] + end * T[j, 1, 2], T[j, 2, 3] + end * T[j, 2, 2]
+        inside, outside = _crosses_core(Tm, m, param_m, inner_m, points, r, margin, x, y, z, inside, outside)
+        if inside and outside:
+            return True
+    return False
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _surface_crosses_mesh(Tw, w, param_w, inner_w, sw, Tm, m, param_m, inner_m, points, margin):
+    """Whether mesh w's surface (one connected piece) has a point in the core of mesh m and
+    one beyond m's hull: it then crosses m's surface, and fcl finds the triangles there. The
+    candidates: w's support vertex ``sw`` towards m, and w's vertex farthest from m."""
+    if inner_w[w, 2] < 0.0 or param_m[m, 2] < 1.0:
+        return False
+    if _core_excess(sw[0], sw[1], sw[2], Tm, m, param_m, inner_m, points, -margin) >= -margin:
+        return False
+    far = _support(HULL, param_w, Tw, w, points, Tw[w, 0, 3] - Tm[m, 0, 3], Tw[w, 1, 3] - Tm[m, 1, 3],
+                   Tw[w, 2, 3] - Tm[m, 2, 3])
+    bound = margin + inner_m[m, 2]
+    return _core_excess(far[0], far[1], far[2], Tm, m, param_m, inner_m, points, bound) > bound
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _mesh_contact(Tw, w, param_w, inner_w, sw, kind, param, inner, exact, T, j, sj, points, margin):
+    """HIT when mesh w (posed in Tw, ``sw`` its GJK support vertex) provably touches shape j
+    of the other set (``sj`` its support point), else UNDECIDED. Against a solid primitive: a
+    vertex or witness point of w's surface inside it, or the primitive crossing w's core
+    (_solid_crosses_mesh); against another mesh: either surface crossing the other's core
+    (_surface_crosses_mesh)."""
+    if kind[j] == HULL:
+        if (_surface_crosses_mesh(Tw, w, param_w, inner_w, sw, T, j, param, inner, points, margin)
+                or _surface_crosses_mesh(T, j, param, inner, sj, Tw, w, param_w, inner_w, points, margin)):
+            return HIT
+        return UNDECIDED
+    if not (exact[j] or kind[j] == CYLINDER_BOUND):
+        return UNDECIDED
+    if _point_inside(sw[0], sw[1], sw[2], kind[j], param, T, j, margin):
+        return HIT
+    if _witness_pair(Tw, w, int(inner_w[w, 0]), int(inner_w[w, 1]), points, kind, param, exact, T, j, margin) == HIT:
+        return HIT
+    crossing = (param_w[w, 2] > 0.0 and (kind[j] == BOX or kind[j] == SWEPT_SPHERE)
+                and _solid_crosses_mesh(Tw, w, param_w, inner_w, kind, param, T, j, points, margin))
+    return HIT if crossing else UNDECIDED
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -403,7 +710,7 @@ def _inscribed_pair(Tw, w, inner_w, points, Ts, j, radius, reach, margin):
     inside mesh B's solid and another one beyond B's reach (so outside B's solid): A's surface,
     when it is one connected piece (inner_w[w, 2]), then passes from inside B to outside and
     crosses B's surface, where fcl finds intersecting triangles. Otherwise FREE (no proof)."""
-    if inner_w[w, 2] < 0.5:
+    if inner_w[w, 2] < 0.0:
         return FREE
     inside, outside = False, False
     cx, cy, cz = Ts[j, 0, 3], Ts[j, 1, 3], Ts[j, 2, 3]
@@ -421,6 +728,30 @@ def _inscribed_pair(Tw, w, inner_w, points, Ts, j, radius, reach, margin):
     return FREE
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _hull_pair(kind_a, param_a, inner_kind_a, inner_a, exact_a, Ta, a,
+               kind_b, param_b, inner_kind_b, inner_b, exact_b, Tb, b, margin, points):
+    """:func:`classify_pair` when a or b is a mesh's HULL: its box, the boxes' contact test,
+    GJK, then the witnesses of contact."""
+    if _box_around_hull(kind_a[a], param_a, Ta, a, kind_b[b], param_b, Tb, b, points, margin) > margin:
+        return FREE
+    if _inner_box_contact(kind_a[a], param_a, inner_a, exact_a[a], Ta, a, kind_b[b], param_b, inner_b, exact_b[b],
+                          Tb, b, points, margin):
+        return HIT
+    lower, sa, sb = _hull_distance(kind_a[a], param_a, Ta, a, kind_b[b], param_b, Tb, b, points, margin)
+    if lower > margin:
+        return FREE
+    if inner_kind_a[a] == INSCRIBED:
+        return _inscribed_pair(Tb, b, inner_b, points, Ta, a, param_a[a, 0], inner_a[a, 0], margin)
+    if inner_kind_b[b] == INSCRIBED:
+        return _inscribed_pair(Ta, a, inner_a, points, Tb, b, param_b[b, 0], inner_b[b, 0], margin)
+    if lower > 0.0:
+        return UNDECIDED    # apart, but by less than the margin
+    if kind_a[a] == HULL:
+        return _mesh_contact(Ta, a, param_a, inner_a, sa, kind_b, param_b, inner_b, exact_b, Tb, b, sb, points, margin)
+    return _mesh_contact(Tb, b, param_b, inner_b, sb, kind_a, param_a, inner_a, exact_a, Ta, a, sa, points, margin)
+
+
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def classify_pair(kind_a, param_a, inner_kind_a, inner_a, exact_a, Ta, a,
                   kind_b, param_b, inner_kind_b, inner_b, exact_b, Tb, b, margin, points):
@@ -430,27 +761,13 @@ def classify_pair(kind_a, param_a, inner_kind_a, inner_a, exact_a, Ta, a,
     the outer shape is exact; ``points`` holds the hull vertices and witness points of meshes.
     """
     if kind_a[a] == HULL or kind_b[b] == HULL:
-        if _hull_separation(kind_a[a], param_a, Ta, a, kind_b[b], param_b, Tb, b, points, margin) > margin:
-            return FREE
-        hi = 0.0   # a hull has witness points: the pair is decided by them below
-    else:
-        lo, hi = pair_bounds(kind_a[a], param_a, Ta, a, kind_b[b], param_b, Tb, b, margin)
-        if lo > margin:
-            return FREE
-    if inner_kind_a[a] == INSCRIBED or inner_kind_b[b] == INSCRIBED:
-        if inner_kind_a[a] == WITNESS_POINTS:
-            return _inscribed_pair(Ta, a, inner_a, points, Tb, b, param_b[b, 0], inner_b[b, 0], margin)
-        if inner_kind_b[b] == WITNESS_POINTS:
-            return _inscribed_pair(Tb, b, inner_b, points, Ta, a, param_a[a, 0], inner_a[a, 0], margin)
+        return _hull_pair(kind_a, param_a, inner_kind_a, inner_a, exact_a, Ta, a,
+                          kind_b, param_b, inner_kind_b, inner_b, exact_b, Tb, b, margin, points)
+    lo, hi = pair_bounds(kind_a[a], param_a, Ta, a, kind_b[b], param_b, Tb, b, margin)
+    if lo > margin:
         return FREE
-    if inner_kind_a[a] == WITNESS_POINTS:
-        if inner_kind_b[b] == WITNESS_POINTS:
-            return UNDECIDED
-        return _witness_pair(Ta, a, int(inner_a[a, 0]), int(inner_a[a, 1]), points, kind_b, param_b, exact_b, Tb, b,
-                             margin)
-    if inner_kind_b[b] == WITNESS_POINTS:
-        return _witness_pair(Tb, b, int(inner_b[b, 0]), int(inner_b[b, 1]), points, kind_a, param_a, exact_a, Ta, a,
-                             margin)
+    if inner_kind_a[a] == INSCRIBED or inner_kind_b[b] == INSCRIBED:
+        return FREE     # a witness-only sphere against anything but a mesh hull
     if (exact_a[a] and exact_b[b]) or _exact_cylinder_pair(kind_a[a], exact_a[a], kind_b[b], exact_b[b]):
         return HIT if hi < -margin else UNDECIDED
     if inner_kind_a[a] == NO_SHAPE or inner_kind_b[b] == NO_SHAPE:
@@ -512,10 +829,10 @@ def _world_pair(a, o, centres, prim_link, prim_local, link_T, prim_T, posed,
     """Classify robot primitive a against obstacle o once their bounding spheres overlap."""
     # a's bounding sphere against the obstacle itself (box or cylinder): certified, needs only
     # a's centre, and much tighter than the obstacle's bounding sphere for walls and pillars
-    if okind[o] == BOX or okind[o] == CYLINDER_BOUND:
-        if _point_convex_distance(centres[0, a], centres[1, a], centres[2, a], obstacle_T, o, oparam, o,
-                                  okind[o] == CYLINDER_BOUND) - radius[a] > margin:
-            return FREE
+    if (okind[o] == BOX or okind[o] == CYLINDER_BOUND) and _point_convex_distance(
+            centres[0, a], centres[1, a], centres[2, a], obstacle_T, o, oparam, o,
+            okind[o] == CYLINDER_BOUND) - radius[a] > margin:
+        return FREE
     _ensure_pose(a, prim_link, prim_local, link_T, prim_T, posed)
     return classify_pair(kind, param, inner_kind, inner, exact, prim_T, a,
                          okind, oparam, oinner_kind, oinner, oexact, obstacle_T, o, margin, points)
@@ -538,14 +855,14 @@ def _close(centres, a, x, y, z, reach2):
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _tally(result, status, record, rows, pair_kind, a, b):
-    """Fold one pair's result into the configuration's status; record an undecided pair
-    (when recording) as the row (pair_kind, a, b)."""
+    """Fold one pair's result into the configuration's status; an undecided pair is recorded
+    as row ``rows`` (pair_kind, a, b) of ``record`` (past its capacity: counted, not written)."""
     if result == HIT:
         return HIT, rows
     if result == UNDECIDED:
-        if record.shape[0] > 0:
+        if rows < record.shape[0]:
             record[rows, 0], record[rows, 1], record[rows, 2] = pair_kind, a, b
-            rows += 1
+        rows += 1
         if status == FREE:
             return UNDECIDED, rows
     return status, rows
@@ -555,7 +872,7 @@ def _tally(result, status, record, rows, pair_kind, a, b):
 def _self_pass(start, stop, self_pairs, self_reach2, centres, prim_link, prim_local, link_T, prim_T, posed, kind,
                param, inner_kind, inner, exact, margin, points, status, record, rows):
     """Self pairs ``start`` to ``stop`` folded into ``status``: (status, rows, all of them FREE).
-    Stops at the first HIT unless recording."""
+    Stops at the first HIT."""
     free = True
     for s in range(start, stop):
         a, b = self_pairs[s, 0], self_pairs[s, 1]
@@ -563,10 +880,10 @@ def _self_pass(start, stop, self_pairs, self_reach2, centres, prim_link, prim_lo
             continue
         result = _self_pair(a, b, prim_link, prim_local, link_T, prim_T, posed, kind, param, inner_kind, inner,
                             exact, margin, points)
+        if result == HIT:
+            return HIT, rows, False
         free = free and result == FREE
         status, rows = _tally(result, status, record, rows, 1, a, b)
-        if result == HIT and record.shape[0] == 0:
-            return HIT, rows, False
     return status, rows, free
 
 
@@ -577,24 +894,23 @@ def classify_configuration(link_T, centres, prim_T, posed,
                            prim_link, prim_local, kind, param, inner_kind, inner, exact, radius,
                            okind, oparam, oinner_kind, oinner, oexact, obstacle_T,
                            world_prim, world_start, pair_obstacle, pair_sphere,
-                           self_pairs, self_reach2, group_start, group_free, margin, record, points):
-    """Classify one configuration whose link poses are in ``link_T`` (centres already posed).
+                           self_pairs, self_reach2, group_start, group_free, margin, record, rows, points):
+    """Classify one configuration whose link poses are in ``link_T`` (centres already posed);
+    it stops at the first HIT.
 
     Self pairs come in groups (rows ``group_start[g]`` to ``group_start[g + 1]``); a group with
     ``group_free[g]`` set is known free and skipped. On return ``group_free[g]`` says whether
-    every pair of group g is proven free in this configuration.
-    With a non-empty ``record`` (int array), undecided pairs are written there as rows
-    (kind, i, j): kind 0 = robot primitive i vs obstacle j, 1 = robot primitives i and j; the
-    search then does not stop at the first hit. Returns (FREE | HIT | UNDECIDED, rows).
+    every pair of group g is proven free in this configuration (of the groups reached).
+    Undecided pairs are recorded from row ``rows`` of ``record`` (int array) on, as rows
+    (kind, i, j): kind 0 = robot primitive i vs obstacle j, 1 = robot primitives i and j.
+    Returns (FREE | HIT | UNDECIDED, rows after the last recorded).
     """
-    recording = record.shape[0] > 0
     status = FREE
-    rows = 0
     if group_free.shape[0] <= 1:   # one group (a small arm): no group bookkeeping, measured ~10 % faster
         status, rows, _ = _self_pass(0, self_pairs.shape[0], self_pairs, self_reach2, centres, prim_link, prim_local,
                                      link_T, prim_T, posed, kind, param, inner_kind, inner, exact, margin, points,
                                      status, record, rows)
-        if status == HIT and not recording:
+        if status == HIT:
             return HIT, rows
     else:
         for g in range(group_free.shape[0]):
@@ -604,7 +920,7 @@ def classify_configuration(link_T, centres, prim_T, posed,
                                                      centres, prim_link, prim_local, link_T, prim_T, posed, kind,
                                                      param, inner_kind, inner, exact, margin, points, status, record,
                                                      rows)
-            if status == HIT and not recording:
+            if status == HIT:
                 return HIT, rows
     for g in range(world_prim.shape[0]):
         a = world_prim[g]
@@ -624,7 +940,7 @@ def classify_configuration(link_T, centres, prim_T, posed,
             result = _world_pair(a, o, centres, prim_link, prim_local, link_T, prim_T, posed, kind, param,
                                  inner_kind, inner, exact, radius, okind, oparam, oinner_kind, oinner, oexact,
                                  obstacle_T, margin, points)
-            if result == HIT and not recording:
+            if result == HIT:
                 return HIT, rows
             status, rows = _tally(result, status, record, rows, 0, a, o)
     return status, rows
@@ -786,29 +1102,37 @@ def _prove_separated_groups(centres, radius, cluster_start, cluster_prims, group
         if dx * dx + dy * dy + dz * dz > reach * reach:
             group_free[g] = True
 
+@numba.njit(cache=True, error_model="numpy")
+def _scratch(parent, n_prims, n_clusters, n_groups):
+    """Work arrays of a batch: cluster spheres, link poses, primitive poses and centres, which
+    primitives are posed, which self-pair groups are known free."""
+    return (np.empty((4, n_clusters)), np.empty((parent.shape[0], 4, 4)), np.empty((n_prims, 4, 4)),
+            np.empty((3, n_prims)), np.zeros(n_prims, dtype=np.bool_), np.zeros(n_groups, dtype=np.bool_))
+
+
 @numba.njit(cache=True, boundscheck=False, error_model="numpy")
-def classify_batch(Q, kinematics, robot, obstacles, world, self_pairs, voxels, margin, stop_at_first, out):
+def classify_batch(Q, kinematics, robot, obstacles, world, self_pairs, voxels, margin, stop_at_first, out, record,
+                   record_start):
     """Classify configurations in order into ``out``; returns how many were evaluated.
 
     ``robot``/``obstacles``/``world``/``self_pairs``/``voxels`` are the tuples built by
     :mod:`workbench.collision.checker`; ``voxels`` is None without a grid (numba then
     compiles the voxel pass away). A configuration with a non-finite value is HIT (never
     valid). With ``stop_at_first`` it stops after the first configuration that is not FREE.
+    The undecided pairs of an UNDECIDED configuration n (the ones the exact checker must
+    test) are rows ``record_start[n]`` to ``record_start[n + 1]`` of ``record``, as for
+    :func:`classify_configuration`; rows past the record's capacity are counted, not written.
     """
     base, parent, origin, axis, joint_type, source, multiplier, offset = kinematics
     prim_link, prim_local, kind, param, inner_kind, inner, exact, radius, points = robot
-    okind, oparam, oinner_kind, oinner, oexact, oradius, obstacle_T = obstacles
+    okind, oparam, oinner_kind, oinner, oexact, _, obstacle_T = obstacles
     world_prim, world_start, pair_obstacle, pair_sphere = world
     self_index, self_reach2, group_start, group_mask, group_cluster, cluster_start, cluster_prims = self_pairs
-    n_prims = prim_link.shape[0]
-    spheres = np.empty((4, cluster_start.shape[0] - 1))
-    link_T = np.empty((parent.shape[0], 4, 4))
-    prim_T = np.empty((n_prims, 4, 4))
-    centres = np.empty((3, n_prims))
-    posed = np.zeros(n_prims, dtype=np.bool_)
-    no_record = np.empty((0, 3), dtype=np.int64)
-    group_free = np.zeros(group_mask.shape[0], dtype=np.bool_)
+    spheres, link_T, prim_T, centres, posed, group_free = _scratch(parent, prim_link.shape[0],
+                                                                   cluster_start.shape[0] - 1, group_mask.shape[0])
     grouped = group_mask.shape[0] > 1
+    rows = 0
+    record_start[0] = 0
     for n in range(Q.shape[0]):
         if not _finite_row(Q, n):
             out[n] = HIT
@@ -821,18 +1145,21 @@ def classify_batch(Q, kinematics, robot, obstacles, world, self_pairs, voxels, m
             if grouped:
                 _prove_separated_groups(centres, radius, cluster_start, cluster_prims, group_cluster, group_free,
                                         margin, spheres)
-            out[n], _ = classify_configuration(
+            out[n], found = classify_configuration(
                 link_T, centres, prim_T, posed, prim_link, prim_local, kind, param, inner_kind, inner, exact, radius,
                 okind, oparam, oinner_kind, oinner, oexact, obstacle_T,
                 world_prim, world_start, pair_obstacle, pair_sphere, self_index, self_reach2, group_start, group_free,
-                margin, no_record, points)
+                margin, record, rows, points)
             if voxels is not None and out[n] != HIT:
                 states, coarse, geometry, unknown_prims, voxel_prims = voxels
                 vkind, vparam, vexact, voxel_T = _voxel_box(geometry)
-                out[n], _ = classify_voxels(
+                out[n], found = classify_voxels(
                     centres, prim_T, posed, prim_link, prim_local, link_T, kind, param, inner_kind, inner, exact,
                     radius, voxel_prims, unknown_prims, states, coarse, geometry,
-                    vkind, vparam, vkind, vparam, vexact, voxel_T, margin, out[n], no_record, 0, points)
+                    vkind, vparam, vkind, vparam, vexact, voxel_T, margin, out[n], record, found, points)
+            if out[n] == UNDECIDED:
+                rows = found
+        record_start[n + 1] = rows
         if stop_at_first and out[n] != FREE:
             return n + 1
     return Q.shape[0]
@@ -841,45 +1168,16 @@ def classify_batch(Q, kinematics, robot, obstacles, world, self_pairs, voxels, m
 @numba.njit(cache=True, error_model="numpy")
 def undecided_pairs(q, kinematics, robot, obstacles, world, self_pairs, voxels, margin, voxel_capacity):
     """Status, undecided pair rows of configuration ``q`` (only these go to the exact checker)
-    and the number of undecided voxel pairs (rows past ``voxel_capacity`` are left out: call
-    again with a larger capacity). ``voxels`` as for :func:`classify_batch`."""
-    base, parent, origin, axis, joint_type, source, multiplier, offset = kinematics
-    prim_link, prim_local, kind, param, inner_kind, inner, exact, radius, points = robot
-    okind, oparam, oinner_kind, oinner, oexact, oradius, obstacle_T = obstacles
-    world_prim, world_start, pair_obstacle, pair_sphere = world
-    self_index, self_reach2, group_start, group_mask, group_cluster, cluster_start, cluster_prims = self_pairs
-    n_prims = prim_link.shape[0]
-    spheres = np.empty((4, cluster_start.shape[0] - 1))
-    link_T = np.empty((parent.shape[0], 4, 4))
-    prim_T = np.empty((n_prims, 4, 4))
-    centres = np.empty((3, n_prims))
-    posed = np.zeros(n_prims, dtype=np.bool_)
-    group_free = np.zeros(group_mask.shape[0], dtype=np.bool_)
-    Q = q.reshape(1, -1)
-    if not _finite_row(Q, 0):
-        return HIT, np.empty((0, 3), dtype=np.int64), 0
-    fk_links_into(Q, 0, base, parent, origin, axis, joint_type, source, multiplier, offset, link_T)
-    _pose_centres(prim_link, prim_local, link_T, centres, posed)
-    record = np.empty((self_index.shape[0] + pair_obstacle.shape[0] + 1, 3), dtype=np.int64)
-    status, rows = classify_configuration(
-        link_T, centres, prim_T, posed, prim_link, prim_local, kind, param, inner_kind, inner, exact, radius,
-        okind, oparam, oinner_kind, oinner, oexact, obstacle_T,
-        world_prim, world_start, pair_obstacle, pair_sphere, self_index, self_reach2, group_start, group_free,
-        margin, record, points)
-    voxel_rows = 0
-    voxel_record = np.empty((max(voxel_capacity, 1), 3), dtype=np.int64)
-    if voxels is not None and status != HIT:
-        states, coarse, geometry, unknown_prims, voxel_prims = voxels
-        vkind, vparam, vexact, voxel_T = _voxel_box(geometry)
-        status, voxel_rows = classify_voxels(
-            centres, prim_T, posed, prim_link, prim_local, link_T, kind, param, inner_kind, inner, exact,
-            radius, voxel_prims, unknown_prims, states, coarse, geometry,
-            vkind, vparam, vkind, vparam, vexact, voxel_T, margin, status, voxel_record, 0, points)
-    kept = min(voxel_rows, voxel_capacity)
-    out = np.empty((rows + kept, 3), dtype=np.int64)
-    out[:rows] = record[:rows]
-    out[rows:] = voxel_record[:kept]
-    return status, out, voxel_rows
+    and their number, which exceeds the rows returned when more than ``voxel_capacity`` voxel
+    pairs are undecided (call again with a larger capacity). Arguments as for
+    :func:`classify_batch`."""
+    out = np.empty(1, dtype=np.int64)
+    record_start = np.empty(2, dtype=np.int64)
+    record = np.empty((self_pairs[0].shape[0] + world[2].shape[0] + voxel_capacity + 1, 3), dtype=np.int64)
+    classify_batch(q.reshape(1, -1), kinematics, robot, obstacles, world, self_pairs, voxels, margin, False, out,
+                   record, record_start)
+    rows = record_start[1]
+    return out[0], record[:min(rows, record.shape[0])].copy(), rows
 
 
 @numba.njit(cache=True, boundscheck=False, error_model="numpy")
@@ -888,13 +1186,9 @@ def self_pair_contacts(Q, kinematics, robot, self_pairs, margin, counts):
     which it is not proven free (``counts[s, 0]``) and those in which it is proven in contact
     (``counts[s, 1]``)."""
     base, parent, origin, axis, joint_type, source, multiplier, offset = kinematics
-    prim_link, prim_local, kind, param, inner_kind, inner, exact, radius, points = robot
+    prim_link, prim_local, kind, param, inner_kind, inner, exact, _, points = robot
     self_index, self_reach2 = self_pairs[0], self_pairs[1]
-    n_prims = prim_link.shape[0]
-    link_T = np.empty((parent.shape[0], 4, 4))
-    prim_T = np.empty((n_prims, 4, 4))
-    centres = np.empty((3, n_prims))
-    posed = np.zeros(n_prims, dtype=np.bool_)
+    _, link_T, prim_T, centres, posed, _ = _scratch(parent, prim_link.shape[0], 0, 0)
     for n in range(Q.shape[0]):
         fk_links_into(Q, n, base, parent, origin, axis, joint_type, source, multiplier, offset, link_T)
         _pose_centres(prim_link, prim_local, link_T, centres, posed)

@@ -29,24 +29,24 @@ class Obstacle:
         object.__setattr__(self, "pose", checked_pose(self.pose, f"obstacle {self.name!r}"))
         check_shape(self.shape, f"obstacle {self.name!r}")
 
-    def moved(self, pose: np.ndarray) -> "Obstacle":
+    def moved(self, pose: np.ndarray) -> Obstacle:
         """The same obstacle at another pose."""
         return Obstacle(self.name, self.shape, pose)
 
     @classmethod
-    def box(cls, name: str, size, position, rotation=None) -> "Obstacle":
+    def box(cls, name: str, size, position, rotation=None) -> Obstacle:
         return cls(name, Shape("box", size=tuple(float(s) for s in size)), pose_of(position, rotation))
 
     @classmethod
-    def sphere(cls, name: str, radius: float, position) -> "Obstacle":
+    def sphere(cls, name: str, radius: float, position) -> Obstacle:
         return cls(name, Shape("sphere", radius=float(radius)), pose_of(position))
 
     @classmethod
-    def cylinder(cls, name: str, radius: float, length: float, position, rotation=None) -> "Obstacle":
+    def cylinder(cls, name: str, radius: float, length: float, position, rotation=None) -> Obstacle:
         return cls(name, Shape("cylinder", radius=float(radius), length=float(length)), pose_of(position, rotation))
 
     @classmethod
-    def capsule(cls, name: str, radius: float, length: float, position, rotation=None) -> "Obstacle":
+    def capsule(cls, name: str, radius: float, length: float, position, rotation=None) -> Obstacle:
         return cls(name, Shape("capsule", radius=float(radius), length=float(length)), pose_of(position, rotation))
 
 

@@ -38,7 +38,7 @@ class RobotPrimitives:
     shape_of: np.ndarray     # primitive -> index into robot.shapes
     link_of: np.ndarray      # primitive -> link index
     local: np.ndarray        # primitive's kernel frame in its link, (n, 4, 4)
-    points: np.ndarray       # hull vertices and witness points of meshes, (m, 3)
+    points: np.ndarray       # meshes' inner and outer box, hull vertices, witness points (x, y, z, 0), core planes
     witness_only: np.ndarray  # primitive proves contact only (spheres inside a mesh): no world pairs
 
     def arrays(self) -> tuple:
@@ -47,11 +47,17 @@ class RobotPrimitives:
         return (self.link_of, self.local, *kernel_arrays(self.shapes), self.points)
 
 
+def _rows(points: np.ndarray) -> np.ndarray:
+    """Points as rows (x, y, z, 0) of the kernels' point array."""
+    return np.column_stack([points, np.zeros(len(points))])
+
+
 def robot_primitives(robot: Robot, cover_meshes: bool = True) -> RobotPrimitives:
     """Kernel primitives of every robot shape; a mesh becomes its hull with surface witness
-    points plus witness-only spheres inside it (or, without ``cover_meshes``, one bounding
-    box that proves nothing in contact)."""
-    shapes, shape_of, link_of, local, points, witness_only = [], [], [], [], [np.zeros((0, 3))], []
+    points and the planes of its core (:mod:`workbench.collision.mesh_cover`), plus
+    witness-only spheres inside it when it has no core (or, without ``cover_meshes``, one
+    bounding box that proves nothing in contact)."""
+    shapes, shape_of, link_of, local, points, witness_only = [], [], [], [], [np.zeros((0, 4))], []
     count = 0
 
     def add(shape: KernelShape, index: int, link: int, frame: np.ndarray, only_witness: bool = False) -> None:
@@ -65,17 +71,17 @@ def robot_primitives(robot: Robot, cover_meshes: bool = True) -> RobotPrimitives
         link = robot.link_index[link_shape.link]
         if link_shape.shape.kind == "mesh" and cover_meshes:
             cover = _cover(link_shape.shape)
-            frame = np.eye(4)
-            frame[:3, 3] = cover.centre
-            hull = np.array([count, len(cover.hull), 0.0])
-            inner = np.array([count + len(cover.hull), len(cover.points), float(cover.connected)])
+            frame = cover.frame
+            first = count + 2                                  # after the two boxes
+            hull = np.array([first, len(cover.hull), len(cover.core)])
+            inner = np.array([first + len(cover.hull), len(cover.points), cover.dent if cover.connected else -1.0])
             add(KernelShape(gk.HULL, hull, gk.WITNESS_POINTS, inner, False, cover.radius, frame),
                 index, link, link_shape.origin @ frame)
-            points += [cover.hull, cover.points]
-            count += len(cover.hull) + len(cover.points)
+            points += [_rows(np.array([cover.inner_half, cover.half])), _rows(cover.hull), _rows(cover.points), cover.core]
+            count = first + len(cover.hull) + len(cover.points) + len(cover.core)
             for x, y, z, radius, reach in cover.spheres:
                 centre = frame.copy()
-                centre[:3, 3] += (x, y, z)
+                centre[:3, 3] = frame[:3, :3] @ (x, y, z) + frame[:3, 3]     # the spheres are in the cover's frame
                 add(KernelShape(gk.SWEPT_SPHERE, np.array([radius, 0.0, 0.0]), gk.INSCRIBED, np.array([reach, 0.0, 0.0]),
                                 False, radius, centre), index, link, link_shape.origin @ centre, only_witness=True)
             continue
@@ -91,10 +97,11 @@ def _cover_of(vertices: bytes, faces: bytes, shape: tuple) -> MeshCover:
     """The cover of one mesh, from the disk cache (keyed by the mesh's bytes) when there."""
     digest = hashlib.sha256(vertices + faces + f"{shape}:{COVER_VERSION}".encode()).hexdigest()[:20]
     path = CACHE_DIR / "mesh_cover" / f"{digest}.npz"
-    fields = ("centre", "hull", "points", "spheres", "connected")
+    fields = ("frame", "half", "inner_half", "hull", "points", "spheres", "connected", "core", "dent")
     try:
         with np.load(path) as stored:
-            return MeshCover(*(stored[name] for name in fields[:4]), bool(stored["connected"]))
+            return MeshCover(*(stored[name] for name in fields[:6]), bool(stored["connected"]), stored["core"],
+                             float(stored["dent"]))
     except (OSError, ValueError, KeyError):
         pass
     cover = cover_mesh(np.frombuffer(vertices).reshape(shape), np.frombuffer(faces, dtype=np.int64).reshape(-1, 3))
