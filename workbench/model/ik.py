@@ -3,7 +3,8 @@ axes aligned to world directions, by moving a subset of the joints.
 
 Damped least squares on the forward kinematics (scipy's trust-region-reflective solver,
 which keeps the joints inside their limits), restarted from the given configuration and
-from seeded random ones. The Jacobian is a forward difference computed with one batched FK
+from seeded random ones; optionally every start is tried and the solution nearest to the
+given configuration is kept (a redundant chain has many). The Jacobian is a forward difference computed with one batched FK
 call (all perturbed configurations at once), which costs about as much as two single FK
 calls. The result says why a target failed: no start reached it (``unreachable``), or every
 configuration that reached it was rejected (``rejected``: wrong facing or, with a validity
@@ -62,7 +63,8 @@ class IKResult:
 def solve_ik(robot: Robot, target: Target, base: np.ndarray, joints: Sequence[str] | str | None = None,
              base_pose: np.ndarray | None = None, is_valid: Callable[[np.ndarray], bool] | None = None,
              seed: int = 0, attempts: int = 40, tolerance: float = 2e-3,
-             regularization: float = 0.05) -> IKResult:
+             regularization: float = 0.05, nearest: bool = False,
+             weights: np.ndarray | None = None) -> IKResult:
     """A configuration meeting ``target`` by moving ``joints`` (a group name, joint names,
     or all planned joints) from ``base``; the other joints keep their values.
 
@@ -70,6 +72,14 @@ def solve_ik(robot: Robot, target: Target, base: np.ndarray, joints: Sequence[st
     joint unit) so the solution stays in the start's posture family, and a second pass
     polishes without the pull. ``is_valid`` (e.g. a collision checker's) rejects solutions;
     the first accepted one is returned. Deterministic for a given ``seed``.
+
+    ``nearest``: every start is tried and the accepted solution nearest to ``base`` is
+    returned, by the weighted L1 distance over the moved joints (``weights``, one per joint
+    of the robot, e.g. a configuration space's metric weights; default 1). The first pass of
+    each start then pulls toward ``base`` instead of toward the start, weighted the same way
+    and relaxed in steps (``regularization`` times 2, 0.6, 0.2, 0.06, 0.02), so the solver
+    slides along the target's solutions (the self-motion of a redundant chain) toward the
+    posture of ``base`` — for a grasp, the one that moves the heavy joints (a torso) least.
     """
     if target.link not in robot.link_index:
         raise ValueError(f"IK target link {target.link!r} is not a link of robot {robot.name}")
@@ -81,12 +91,24 @@ def solve_ik(robot: Robot, target: Target, base: np.ndarray, joints: Sequence[st
     upper = np.nan_to_num(robot.upper[indices], posinf=np.pi)
     residuals = _Residuals(robot, target, base, indices, base_pose)
     rng = np.random.default_rng(seed)
-    starts = [np.clip(base[indices], lower, upper)] + [rng.uniform(lower, upper) for _ in range(attempts - 1)]
+    anchor = np.clip(base[indices], lower, upper)
+    starts = [anchor] + [rng.uniform(lower, upper) for _ in range(attempts - 1)]
+    joint_weights = np.ones(len(indices)) if weights is None else np.asarray(weights, dtype=float)[indices]
+    if np.any(joint_weights < 0) or not np.any(joint_weights > 0):
+        raise ValueError("IK weights must be non-negative and not all zero over the moved joints")
+    pull = np.sqrt(joint_weights / joint_weights.max())
     best_q, best_error, reached = base.copy(), np.inf, False
+    chosen: tuple[float, np.ndarray, float] | None = None   # (distance to base, configuration, residual)
     for x0 in starts:
-        near = least_squares(residuals.pulled, x0, jac=residuals.pulled_jacobian, bounds=(lower, upper),
-                             args=(x0, regularization))
-        solution = least_squares(residuals.plain, near.x, jac=residuals.jacobian, bounds=(lower, upper),
+        if nearest:
+            x = x0
+            for step in _RELAXATION:
+                x = least_squares(residuals.pulled, x, jac=residuals.pulled_jacobian, bounds=(lower, upper),
+                                  args=(anchor, regularization * step * pull)).x
+        else:
+            x = least_squares(residuals.pulled, x0, jac=residuals.pulled_jacobian, bounds=(lower, upper),
+                              args=(x0, regularization)).x
+        solution = least_squares(residuals.plain, x, jac=residuals.jacobian, bounds=(lower, upper),
                                  xtol=1e-10, ftol=1e-10)
         error = float(np.linalg.norm(solution.fun))
         q = residuals.configuration(solution.x)
@@ -96,8 +118,17 @@ def solve_ik(robot: Robot, target: Target, base: np.ndarray, joints: Sequence[st
             continue
         reached = True
         if target.faces(residuals.pose(q)) and (is_valid is None or is_valid(q)):
-            return IKResult(True, q, error, "solved", len(starts))
+            if not nearest:
+                return IKResult(True, q, error, "solved", len(starts))
+            distance = float(np.abs(solution.x - anchor) @ joint_weights)
+            if chosen is None or distance < chosen[0]:
+                chosen = (distance, q, error)
+    if chosen is not None:
+        return IKResult(True, chosen[1], chosen[2], "solved", len(starts))
     return IKResult(False, best_q, best_error, "rejected" if reached else "unreachable", len(starts))
+
+
+_RELAXATION = (2.0, 0.6, 0.2, 0.06, 0.02)   # the pull toward the base of a ``nearest`` search, times regularization
 
 
 class _Residuals:
@@ -138,8 +169,9 @@ class _Residuals:
         values = self._of_poses(self.robot.fk(Q, self.base_pose)[:, self.link])
         return ((values[1:] - values[0]) / _STEP).T
 
-    def pulled(self, x: np.ndarray, x0: np.ndarray, weight: float) -> np.ndarray:
+    def pulled(self, x: np.ndarray, x0: np.ndarray, weight) -> np.ndarray:
+        """The residuals and ``weight`` (a number or one per joint) times the offset from ``x0``."""
         return np.concatenate([self.plain(x), weight * (x - x0)])
 
-    def pulled_jacobian(self, x: np.ndarray, x0: np.ndarray, weight: float) -> np.ndarray:
-        return np.vstack([self.jacobian(x), weight * np.eye(len(x))])
+    def pulled_jacobian(self, x: np.ndarray, x0: np.ndarray, weight) -> np.ndarray:
+        return np.vstack([self.jacobian(x), np.diag(np.broadcast_to(weight, x.shape).astype(float))])
