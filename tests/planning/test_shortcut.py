@@ -20,6 +20,7 @@ from workbench.planning.shortcut import (
     _bisection_prefix,
     _line_points,
     _probe_batch,
+    _single_line_points,
     shortcut_path,
 )
 from workbench.planning.solve import _path_is_valid, solve
@@ -128,6 +129,35 @@ def test_revalidation_skips_recorded_segments_and_agrees_with_a_full_one(boxes, 
             _path_is_valid(problem, boxes.local_planner, short)
 
 
+def test_a_shortcut_path_records_its_start_and_is_revalidated_without_a_check(boxes, raw_paths):
+    """The final batch checks the start too and records it as the segment (start, start),
+    whose space.line is the start alone; the re-validation then has nothing left to check."""
+    assert np.array_equal(boxes.space.line(raw_paths[0][1][0], raw_paths[0][1][0]), raw_paths[0][1][:1])
+    for problem, raw in raw_paths:
+        checked = CheckedSegments()
+        short = shortcut_path(raw, boxes.local_planner, Termination.never(), None, checked)
+        assert not np.array_equal(short, raw)
+        assert (short[0], short[0]) in checked
+        checks = boxes.checker.counter.configurations
+        assert _path_is_valid(problem, boxes.local_planner, short, checked)
+        assert boxes.checker.counter.configurations == checks
+
+
+def test_a_colliding_start_is_not_recorded_and_fails_the_revalidation(boxes, raw_paths):
+    problem, raw = raw_paths[0]
+    rng = np.random.default_rng(2)
+    while True:
+        q = rng.uniform(boxes.space.lower, boxes.space.upper)
+        if not boxes.checker.is_valid(q):
+            break
+    path = np.concatenate([q[None, :], raw])        # a detour through a colliding start
+    checked = CheckedSegments()
+    checked.add(q, raw[0])                          # taken as free on entry: only the start is checked
+    short = shortcut_path(path, boxes.local_planner, Termination.never(), None, checked)
+    assert (q, q) not in checked
+    assert not _path_is_valid(Problem(q, problem.goal), boxes.local_planner, short, checked)
+
+
 def test_revalidation_with_checked_segments_still_finds_a_collision(boxes, raw_paths):
     """A segment not recorded as checked is re-checked: a blocked one fails the path."""
     problem, raw = raw_paths[0]
@@ -177,3 +207,7 @@ def test_probe_and_line_points_are_the_points_of_space_line_bit_for_bit(boxes):
         np.testing.assert_array_equal(probes[probe_owner == k], line[order[1:4]])
         expected = line[np.concatenate([order[2:min(len(line), 40)], order[:1]])]
         np.testing.assert_array_equal(points[owner == k], expected)
+        for begin, stop, with_end in ((2, min(steps[k], 40), True), (1, steps[k], False), (5, 3, True)):
+            one = _single_line_points(a[k], b[k], int(steps[k]), begin, int(stop), with_end)
+            many, _ = _line_points(a[k:k + 1], b[k:k + 1], np.array([[steps[k], begin, stop, with_end]]))
+            np.testing.assert_array_equal(one, many)

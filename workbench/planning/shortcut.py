@@ -15,8 +15,7 @@ high-quality paths for motion planning"):
    to a point of the segment after (at 1/2, 1/4, 1/8 of each); the free one of largest gain
    replaces the corner.
 
-Candidates are probed in one batch per hop or round (midpoint and quarter points; most
-blocked lines fail there). Checking is lazy, as in lazy PRM (Bohlin & Kavraki 2000): most
+Candidates are probed in one batch per hop or round (their midpoints, ``probe_points``). Checking is lazy, as in lazy PRM (Bohlin & Kavraki 2000): most
 lines accepted are superseded by later ones, so a line is *accepted* once its points about
 ``accept_spacing`` resolutions apart are free (all of them for short lines), and only the
 lines of the final path are checked whole. If one of them collides, it is marked blocked and
@@ -25,7 +24,9 @@ only what it has not seen. The last allowed rerun checks every line whole before
 
 Every segment of the returned path has been checked at the resolution, point for point as
 :meth:`ConfigurationSpace.line` makes them, and is added to a :class:`CheckedSegments` (keyed
-by the bits of its end points) so that a later re-validation can skip it.
+by the bits of its end points) so that a later re-validation can skip it. The final batch
+checks the start too and records it as the segment (start, start), whose ``space.line`` is
+the start alone: the re-validation of a shortened path then needs no checker call.
 """
 
 from __future__ import annotations
@@ -94,15 +95,20 @@ def shortcut_path(path: np.ndarray, local_planner: LocalPlanner, termination: Te
         return path                     # no line can be shorter than the path
     lines = LineChecks(space, local_planner.checker, checked)
     passes = _Passes(path, lines, options, termination)
+    start = lines.line(path[0], path[0])     # space.line(a, a) is [a]: the start point itself
     restart = 0
     for attempt in range(options.reruns + 1):
         exact = attempt == options.reruns          # the last run checks every line it accepts whole
         short, origins = passes.run(0 if exact else restart, exact)
         final = [lines.line(a, b) for a, b in pairwise(short)]
-        free = lines.verify(final)
+        free = lines.verify([start, *final])       # the start too, in the same batch
+        if not free[0]:
+            return path                 # the start collides: the re-validation will say so
+        free = free[1:]
         if free.all():
             if float(np.sum(space.distance(short[:-1], short[1:]))) > length:
                 return path
+            checked.add(path[0], path[0])
             for a, b in pairwise(short):
                 checked.add(a, b)
             return short
@@ -307,6 +313,27 @@ def _line_points(starts, ends, numbers):
     return points[:row], owner[:row]
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _single_line_points(a, b, steps, begin, stop, with_end):
+    """:func:`_line_points` for one line (the same points in the same order)."""
+    order = np.empty(steps + 1, dtype=np.int64)
+    made = _bisection_prefix(steps, max(stop, 1), order)
+    first, last = max(begin, 1), min(stop, made)
+    count = max(0, last - first) + (1 if with_end else 0)
+    points = np.empty((count, a.shape[0]))
+    row = 0
+    for slot in range(first, last):
+        fraction = (order[slot] + 1) / steps
+        for j in range(a.shape[0]):
+            points[row, j] = a[j] + fraction * (b[j] - a[j])
+        row += 1
+    if with_end:
+        fraction = (order[0] + 1) / steps
+        for j in range(a.shape[0]):
+            points[row, j] = a[j] + fraction * (b[j] - a[j])
+    return points
+
+
 # ---------------------------------------------------------------------- checking lines
 class _Line:
     """A straight line and how much of it is checked: the bisection order's ``order[1:done]``
@@ -391,25 +418,29 @@ class LineChecks:
     def extend(self, lines: list[_Line], targets: list[int], end: bool = False) -> np.ndarray:
         """Check each free line's bisection points up to ``targets[k]`` (and the end point when
         ``end``) in one checker call; one line alone stops at its first collision."""
-        todo = [k for k, (line, target) in enumerate(zip(lines, targets, strict=True))
-                if line.free and (min(line.steps, target) > line.done or (end and not line.end_done))]
-        if todo:
-            chosen = [lines[k] for k in todo]
-            numbers = np.array([(line.steps, line.done, min(line.steps, targets[k]), end and not line.end_done)
-                                for k, line in zip(todo, chosen, strict=True)], dtype=np.int64)
-            points, owner = _line_points(np.array([line.a for line in chosen]), np.array([line.b for line in chosen]),
-                                         numbers)
-            if len(todo) == 1:
-                blocked = {0} if self.checker.first_invalid(points) >= 0 else set()
+        todo, numbers = [], []
+        for line, target in zip(lines, targets, strict=True):
+            if line.free:
+                stop, with_end = min(line.steps, target), end and not line.end_done
+                if stop > line.done or with_end:
+                    todo.append(line)
+                    numbers.append((line.steps, line.done, stop, with_end))
+        if len(todo) == 1:
+            line = todo[0]
+            points = _single_line_points(line.a, line.b, *numbers[0])
+            if self.checker.first_invalid(points) >= 0:
+                line.free = False
             else:
-                blocked = set(owner[~self.checker.is_valid_batch(points)].tolist())
-            for position, k in enumerate(todo):
-                line = lines[k]
+                line.done, line.end_done = max(line.done, numbers[0][2]), line.end_done or end
+        elif todo:
+            points, owner = _line_points(np.array([line.a for line in todo]), np.array([line.b for line in todo]),
+                                         np.array(numbers, dtype=np.int64))
+            blocked = set(owner[~self.checker.is_valid_batch(points)].tolist())
+            for position, line in enumerate(todo):
                 if position in blocked:
                     line.free = False
                 else:
-                    line.done = max(line.done, min(line.steps, targets[k]))
-                    line.end_done = line.end_done or end
+                    line.done, line.end_done = max(line.done, numbers[position][2]), line.end_done or end
         return np.array([line.free for line in lines], dtype=bool)
 
 

@@ -176,5 +176,6 @@ def _path_is_valid(problem: Problem, local_planner: LocalPlanner, path: np.ndarr
     if checked is None:
         return local_planner.path_is_valid(path)
     space = local_planner.space
-    pieces = [path[:1]] + [space.line(a, b) for a, b in pairwise(path) if (a, b) not in checked]
-    return local_planner.checker.first_invalid(np.concatenate(pieces)) < 0
+    pieces = [] if (path[0], path[0]) in checked else [path[:1]]      # the start, unless checked already
+    pieces += [space.line(a, b) for a, b in pairwise(path) if (a, b) not in checked]
+    return not pieces or local_planner.checker.first_invalid(np.concatenate(pieces)) < 0
