@@ -71,6 +71,13 @@ class WorkbenchGui:
         server.scene.set_up_direction("+z")
         # shadows double the cost of every frame; a growing tree asks for ten frames a second
         server.scene.configure_default_lights(enabled=True, cast_shadow=False)
+        # no environment map (image-based lighting samples a texture in every lit pixel: it
+        # halved the frame rate of a software renderer, docs/gui.md); a sky/ground light and a
+        # fill light from the camera's side light the cell about as it did
+        server.scene.configure_environment_map(None)
+        server.scene.add_light_hemisphere("/lights/sky", sky_color=(255, 255, 255), ground_color=(120, 120, 130),
+                                          intensity=1.0)
+        server.scene.add_light_directional("/lights/fill", intensity=1.2, position=(-2.5, -3.5, 3.0))
         self._aim_camera()
         self.workspace.on("opened", self._aim_camera)
         server.scene.add_grid("/floor", width=6.0, height=6.0, cell_size=0.25, section_size=1.0, shadow_opacity=0.0)
