@@ -273,22 +273,27 @@ class CollisionChecker:
         Stops at the first collision, so only the configurations up to it are counted.
         """
         Q = self._as_batch(Q)
-        status = np.empty(len(Q), dtype=np.int64)
+        count = len(Q)
+        status = np.empty(count, dtype=np.int64)
         start = 0
-        while start < len(Q):
-            evaluated, record, record_start = self._classify(Q[start:], status[start:], stop_at_first=True)
+        while start < count:
+            rest, out = (Q, status) if start == 0 else (Q[start:], status[start:])
+            evaluated, record, record_start = self._classify(rest, out, stop_at_first=True)
             self.counter.configurations += evaluated
             last = start + evaluated - 1
-            if status[last] == gk.FREE:
+            result = int(status[last])
+            if result == gk.FREE:
                 return -1
-            if status[last] == gk.HIT or self._exact_in_collision(Q[last],
-                                                                   _undecided_rows(record, record_start, evaluated - 1)):
+            if result == gk.HIT or self._exact_in_collision(Q[last], _undecided_rows(record, record_start, evaluated - 1)):
                 return last
             start = last + 1
         return -1
 
     def _as_batch(self, Q: np.ndarray) -> np.ndarray:
-        Q = np.ascontiguousarray(np.atleast_2d(Q), dtype=np.float64)
+        # the planners' batches are already C-contiguous float64 rows: test that before copying
+        # (the per-call cost in Python counts on small batches, see docs/algorithms.md)
+        if not (type(Q) is np.ndarray and Q.ndim == 2 and Q.dtype == np.float64 and Q.flags.c_contiguous):
+            Q = np.ascontiguousarray(np.atleast_2d(Q), dtype=np.float64)
         if Q.shape[1] != self.robot.dof:
             raise ValueError(f"configurations have {Q.shape[1]} values, robot {self.robot.name} has {self.robot.dof} joints")
         return Q
@@ -296,10 +301,11 @@ class CollisionChecker:
     def _classify(self, Q: np.ndarray, out: np.ndarray, stop_at_first: bool) -> tuple[int, np.ndarray, np.ndarray]:
         """Classify Q into ``out``: (configurations evaluated, record, record starts) as
         ``kernels.classify_batch`` fills them (in buffers kept for the next batch)."""
-        if len(self._record_start) <= len(Q) or len(self._record) < _RECORD_ROWS + len(Q) // 4:
-            self._record = np.empty((_RECORD_ROWS + len(Q) // 4, 3), dtype=np.int64)
-            self._record_start = np.zeros(len(Q) + 1, dtype=np.int64)
-        if len(Q) == 0:
+        count = len(Q)
+        if len(self._record_start) <= count or len(self._record) < _RECORD_ROWS + count // 4:
+            self._record = np.empty((_RECORD_ROWS + count // 4, 3), dtype=np.int64)
+            self._record_start = np.zeros(count + 1, dtype=np.int64)
+        if count == 0:
             return 0, self._record, self._record_start
         evaluated = gk.classify_batch(Q, self._kinematics, self._robot_arrays, self._obstacle_arrays,
                                       self._world_arrays, self._self_arrays, self._voxel_arrays, self.margin,
