@@ -11,8 +11,9 @@ the engine and the GUI as ``workbench serve`` does:
   the time limit;
 * a large tree (20,000 edges) reaching the browser: how long after the job ended the
   browser shows the final count (the chunks are sent before that text, in order);
-* the latency of a click while a job runs, measured in the browser: from ``Go to goal`` /
-  ``Go to start`` to the joint value changing in the page (a round trip through the server).
+* the latency of a click while a job runs and its trees have 20,000 edges, measured in the
+  browser: from ``Go to goal`` / ``Go to start`` to the server's answer reaching the page's
+  websocket, to the joint value changing in the page, and to the end of the frame that shows it.
 """
 
 from __future__ import annotations
@@ -37,24 +38,73 @@ VIEWPORT = {"width": 1400, "height": 850}
 JUSTIN = "justin_wall_1.0"
 JUSTIN_OPTIONS = '{"improve_samples": null}'  # PRM* keeps improving its roadmap until the time limit
 
-# the value of joint A1 as the page shows it, and how long a click takes to change it
+# click a button and wait until joint A1's value changes in the page; returns the page's clock
+# (ms since the epoch) at the click, at the change and after the next frame (the frame that
+# shows the change: a task queued from requestAnimationFrame runs after that frame's main-thread
+# work, WebGL read-back included); null after 10 s
 _CLICK_LATENCY_JS = """
 async ([button, joint]) => {
+  const now = () => performance.timeOrigin + performance.now();
   const label = [...document.querySelectorAll('label')].find(l => l.textContent.trim() === joint);
   let row = label;
   while (row && !row.querySelector('input[inputmode=decimal]')) row = row.parentElement;
   const input = row.querySelector('input[inputmode=decimal]');
   const before = input.value;
   const target = [...document.querySelectorAll('button')].find(b => b.textContent.trim() === button);
-  const started = performance.now();
+  const clicked = now();
   target.click();
   while (input.value === before) {
     await new Promise(resolve => setTimeout(resolve, 1));
-    if (performance.now() - started > 10000) return -1;
+    if (now() - clicked > 10000) return null;
   }
-  return performance.now() - started;
+  const changed = now();
+  await new Promise(resolve => requestAnimationFrame(() => setTimeout(resolve, 0)));
+  return [clicked, changed, now()];
 }
 """
+
+
+def decode_viser_frame(payload: bytes) -> list[dict]:
+    """The messages of one websocket frame viser sent (zstd-compressed msgpack after two
+    little-endian sizes; binary arrays follow uncompressed and are not decoded)."""
+    import msgspec
+    import zstandard
+
+    size, packed = int.from_bytes(payload[:8], "little"), int.from_bytes(payload[8:16], "little")
+    inner = zstandard.ZstdDecompressor().decompress(payload[16:16 + packed], max_output_size=size)
+    return msgspec.msgpack.decode(inner)["messages"]
+
+
+def zstd_error() -> type[Exception]:
+    import zstandard
+
+    return zstandard.ZstdError
+
+
+class AnswerClock:
+    """When websocket frames that update a GUI element reach the browser: Playwright reports
+    each frame the page's websocket receives (viser's socket lives in a web worker, whose
+    thread a busy page does not block), stamped here on arrival (``time.time()``, the clock
+    ``performance.timeOrigin + performance.now()`` follows in the page). The stamp is late by
+    the way through Playwright's driver, a few ms while the sync API waits in a call."""
+
+    def __init__(self, page):
+        self.frames: list[tuple[float, set[str]]] = []  # (arrival ms, uuids of GUI updates)
+        page.on("websocket", lambda socket: socket.on("framereceived", self._received))
+
+    def _received(self, payload) -> None:
+        arrived = 1000.0 * time.time()
+        if isinstance(payload, str):
+            return
+        try:
+            messages = decode_viser_frame(payload)
+        except (ValueError, KeyError, TypeError, zstd_error()):
+            return  # not a frame of viser's format
+        self.frames.append((arrived, {m["uuid"] for m in messages if m.get("type") == "GuiUpdateMessage"}))
+
+    def first_update(self, uuid: str, after_ms: float) -> float | None:
+        """Arrival of the first frame after ``after_ms`` that updates GUI element ``uuid``."""
+        return next((at for at, uuids in self.frames if at >= after_ms and uuid in uuids), None)
 
 
 def _process_tree() -> dict[str, list[int]]:
@@ -282,42 +332,76 @@ def large_tree(bench: Bench, browser, edges: int = 20_000) -> dict:
             "grown_in_s": round(grown, 1), "shown_after_job_end_s": round(shown, 3)}
 
 
-def click_latency(bench: Bench, browser, clicks: int, time_limit: float, block: int = 5) -> dict:
-    """Milliseconds from a click to the page showing the server's answer, while a plan runs; in
-    alternating blocks of ``block`` clicks with the tree's edges drawn and hidden ("Draw edges":
-    the software renderer's frame time grows with every line segment)."""
+def _summary(values: list[float | None]) -> dict:
+    valid = sorted(v for v in values if v is not None)
+    if not valid:
+        return {"timeouts": len(values)}
+    return {"median_ms": round(statistics.median(valid), 1), "p90_ms": round(valid[int(0.9 * (len(valid) - 1))], 1),
+            "max_ms": round(valid[-1], 1), "timeouts": len(values) - len(valid)}
+
+
+def click_latency(bench: Bench, browser, clicks: int, time_limit: float, block: int = 5,
+                  min_edges: int = 20_000, grow: bool = False) -> dict:
+    """A click while a plan runs, timed in the browser, once the live trees have ``min_edges``
+    edges; in alternating blocks of ``block`` clicks with the edges drawn and hidden ("Draw
+    edges": the software renderer's frame time grows with every line segment). Unless
+    ``grow``, the drawing then stops taking the job's growth (the job runs on, with its
+    progress in the page), so every click sees a tree of about ``min_edges`` edges; with
+    ``grow`` the trees keep growing in the page during the clicks. Per click:
+
+    * ``answer``: from the click to the server's answer (A1's new value) reaching the page's
+      websocket (:class:`AnswerClock`);
+    * ``shown``: to A1's value changing in the page's DOM;
+    * ``painted``: to the end of the frame after that change (the change on screen).
+    """
     bench.open(BLOCKED, None, "rdt-connect", time_limit)
-    page = open_page(browser, bench.url)
+    slider = next(p for p in bench.gui.panels if p.title == "Robot").sliders["A1"]
+    page = browser.new_page(viewport=dict(VIEWPORT))
+    clock = AnswerClock(page)
+    page.goto(bench.url)
+    page.get_by_role("tab", name="Plan").wait_for(timeout=60_000)
     click_plan(page)
-    time.sleep(1.0)
-    page.get_by_role("tab", name="Robot").click()
-    page.wait_for_timeout(500)
-    latencies: dict[str, list[float]] = {"edges_drawn": [], "edges_hidden": []}
+    run = bench.plan_panel.run
+    deadline = time.monotonic() + time_limit
+    page.wait_for_timeout(1000)
+    while (run.drawing is None or run.drawing.edge_count < min_edges) and run.running and time.monotonic() < deadline:
+        page.wait_for_timeout(500)
+    if not grow and run.drawing is not None:
+        run.drawing.add = lambda batch: None  # the drawn tree stays as it is
+    # a page busy with seconds-long frames: no wait for navigations after the click
+    page.get_by_role("tab", name="Robot").click(no_wait_after=True, timeout=300_000)
+    page.get_by_text("Go to goal").first.wait_for(timeout=300_000)
+    settings = ("edges_drawn", "edges_hidden")
+    figures = {setting: {"answer": [], "shown": [], "painted": []} for setting in settings}
     running, edges = [], []
     for index in range(clicks):
-        setting = "edges_drawn" if (index // block) % 2 == 0 else "edges_hidden"
+        setting = settings[(index // block) % 2]
         if bench.plan_panel.draw_edges.value != (setting == "edges_drawn"):
             bench.plan_panel.draw_edges.value = setting == "edges_drawn"
-            page.wait_for_timeout(1000)
+            page.wait_for_timeout(1500)
         button = "Go to goal" if index % 2 == 0 else "Go to start"
-        running.append(bench.plan_panel.run.running)
-        drawing = bench.plan_panel.run.drawing
-        edges.append(drawing.edge_count if drawing is not None else 0)
-        latencies[setting].append(page.evaluate(_CLICK_LATENCY_JS, [button, "A1"]))
-        page.wait_for_timeout(100)
+        running.append(run.running)
+        edges.append(run.drawing.edge_count if run.drawing is not None else 0)
+        times = page.evaluate(_CLICK_LATENCY_JS, [button, "A1"])
+        page.wait_for_timeout(300)  # Playwright reports the frames that arrived meanwhile
+        if times is None:
+            for values in figures[setting].values():
+                values.append(None)
+            continue
+        clicked, changed, painted = times
+        answered = clock.first_update(slider._impl.uuid, clicked)
+        figures[setting]["answer"].append(None if answered is None else answered - clicked)
+        figures[setting]["shown"].append(changed - clicked)
+        figures[setting]["painted"].append(painted - clicked)
     page.close()
     bench.plan_panel.draw_edges.value = True
     job_id = bench.engine.jobs(limit=1)[0]["id"]
     if bench.engine.job(job_id)["state"] == "running":
         bench.engine.cancel(job_id)
-    report = {"clicks": clicks, "while_running": sum(running), "edges_drawn_at_clicks": f"{min(edges)}-{max(edges)}"}
-    for setting, values in latencies.items():
-        valid = sorted(value for value in values if value >= 0)
-        if not valid:
-            report[setting] = {"timeouts": len(values)}
-            continue
-        report[setting] = {"median_ms": round(statistics.median(valid), 1), "p90_ms": round(valid[int(0.9 * (len(valid) - 1))], 1),
-                           "max_ms": round(valid[-1], 1), "timeouts": len(values) - len(valid)}
+    report = {"clicks": clicks, "while_running": sum(running), "growing": grow, "edges_at_clicks": f"{min(edges)}-{max(edges)}",
+              "viewport": f"{VIEWPORT['width']}x{VIEWPORT['height']}"}
+    for setting in settings:
+        report[setting] = {kind: _summary(values) for kind, values in figures[setting].items()}
     return report
 
 
@@ -329,6 +413,10 @@ def main(argv: list[str] | None = None) -> int:
                         help="run only these parts (repeatable)")
     parser.add_argument("--viewport", default="1400x850", help="browser window WIDTHxHEIGHT (software rendering: "
                         "the frame time, and with it the click latency, grows with the window)")
+    parser.add_argument("--clicks", type=int, default=20, help="clicks of the click-latency part (half with "
+                        "edges drawn, half hidden, in blocks of five)")
+    parser.add_argument("--click-growing", action="store_true", help="click while the drawn trees keep growing "
+                        "(default: the drawing stays at 20,000 edges while the job runs on)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     width, height = (int(v) for v in args.viewport.split("x"))
@@ -344,7 +432,7 @@ def main(argv: list[str] | None = None) -> int:
         if "large_tree" in parts:
             report["large_tree"] = large_tree(bench, browser)
         if "click_latency" in parts:
-            report["click_latency"] = click_latency(bench, browser, 20, 60.0)
+            report["click_latency"] = click_latency(bench, browser, args.clicks, 600.0, grow=args.click_growing)
     if args.json:
         json.dump(report, sys.stdout, indent=2)
         sys.stdout.write("\n")
