@@ -284,11 +284,25 @@ def _bisection_prefix(n, stop, out):
     return count
 
 
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _write_line(a, b, n, begin, stop, with_end, order, points, row):
+    """The points of the line from a to b: ``order[begin:stop]`` of its bisection order over
+    ``n`` steps, then ``order[0]`` (its end point) when ``with_end``, into ``points`` from
+    ``row`` on; returns the row after the last written."""
+    made = _bisection_prefix(n, max(stop, 1), order)
+    first, last = max(begin, 1), min(stop, made)
+    for i in range(first, last + (1 if with_end else 0)):
+        fraction = (order[i if i < last else 0] + 1) / n
+        for j in range(a.shape[0]):
+            points[row, j] = a[j] + fraction * (b[j] - a[j])
+        row += 1
+    return row
+
+
 @numba.njit(cache=True, error_model="numpy")
 def _line_points(starts, ends, numbers):
-    """For every line k, with ``steps, begin, stop, with_end = numbers[k]``: its points
-    ``order[begin:stop]`` of the bisection order, and ``order[0]`` (its end point) when
-    ``with_end``; with the line each point belongs to."""
+    """For every line k, with ``steps, begin, stop, with_end = numbers[k]``: its points as
+    :func:`_write_line` makes them, with the line each point belongs to."""
     steps, begin, stop, with_end = numbers[:, 0], numbers[:, 1], numbers[:, 2], numbers[:, 3] != 0
     lines, dof = starts.shape
     count = 0
@@ -299,39 +313,20 @@ def _line_points(starts, ends, numbers):
     order = np.empty(steps.max() + 1 if lines else 1, dtype=np.int64)
     row = 0
     for k in range(lines):
-        n = steps[k]
-        made = _bisection_prefix(n, max(stop[k], 1), order)
-        slots = list(range(max(begin[k], 1), min(stop[k], made)))
-        if with_end[k]:
-            slots.append(0)
-        for slot in slots:
-            fraction = (order[slot] + 1) / n
-            for j in range(dof):
-                points[row, j] = starts[k, j] + fraction * (ends[k, j] - starts[k, j])
-            owner[row] = k
-            row += 1
+        end = _write_line(starts[k], ends[k], steps[k], begin[k], stop[k], with_end[k], order, points, row)
+        owner[row:end] = k
+        row = end
     return points[:row], owner[:row]
 
 
 @numba.njit(cache=True, error_model="numpy")
 def _single_line_points(a, b, steps, begin, stop, with_end):
-    """:func:`_line_points` for one line (the same points in the same order)."""
+    """:func:`_line_points` for one line (the same points in the same order), without the
+    arrays of many lines."""
     order = np.empty(steps + 1, dtype=np.int64)
-    made = _bisection_prefix(steps, max(stop, 1), order)
-    first, last = max(begin, 1), min(stop, made)
-    count = max(0, last - first) + (1 if with_end else 0)
-    points = np.empty((count, a.shape[0]))
-    row = 0
-    for slot in range(first, last):
-        fraction = (order[slot] + 1) / steps
-        for j in range(a.shape[0]):
-            points[row, j] = a[j] + fraction * (b[j] - a[j])
-        row += 1
-    if with_end:
-        fraction = (order[0] + 1) / steps
-        for j in range(a.shape[0]):
-            points[row, j] = a[j] + fraction * (b[j] - a[j])
-    return points
+    points = np.empty((max(0, stop - begin) + (1 if with_end else 0), a.shape[0]))
+    row = _write_line(a, b, steps, begin, stop, with_end, order, points, 0)
+    return points[:row]
 
 
 # ---------------------------------------------------------------------- checking lines
