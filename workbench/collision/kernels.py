@@ -887,9 +887,10 @@ def _self_pass(start, stop, self_pairs, self_reach2, centres, prim_link, prim_lo
     return status, rows, free
 
 
-# No reference counting here (_nrt=False): numba would otherwise count references to each of
-# these arrays on every call, which cost more than the whole sphere pass (measured 2x slower).
-@numba.njit(cache=True, _nrt=False, boundscheck=False, error_model="numpy")
+# Inlined into _classify_rows, which runs without reference counting: numba would otherwise
+# count references to each of these arrays on every configuration, which cost more than the
+# whole sphere pass (measured 2x slower).
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def classify_configuration(link_T, centres, prim_T, posed,
                            prim_link, prim_local, kind, param, inner_kind, inner, exact, radius,
                            okind, oparam, oinner_kind, oinner, oexact, obstacle_T,
@@ -1123,20 +1124,38 @@ def classify_batch(Q, kinematics, robot, obstacles, world, self_pairs, voxels, m
     test) are rows ``record_start[n]`` to ``record_start[n + 1]`` of ``record``, as for
     :func:`classify_configuration`; rows past the record's capacity are counted, not written.
     """
+    parent, prim_link = kinematics[1], robot[0]
+    cluster_start, group_mask = self_pairs[5], self_pairs[3]
+    scratch = _scratch(parent, prim_link.shape[0], cluster_start.shape[0] - 1, group_mask.shape[0])
+    if voxels is not None:
+        return _classify_rows(Q, kinematics, robot, obstacles, world, self_pairs, voxels, _voxel_box(voxels[2]),
+                              margin, stop_at_first, out, record, record_start, scratch)
+    return _classify_rows(Q, kinematics, robot, obstacles, world, self_pairs, None, None, margin, stop_at_first,
+                          out, record, record_start, scratch)
+
+
+# The loop over configurations, without reference counting (_nrt=False; every array it reads
+# belongs to classify_batch for the whole call), with classify_configuration inlined into it.
+# A call of classify_configuration per configuration passed about 230 machine words (each array
+# is a pointer, sizes and strides): on the small arms that cost 4-5 % of the batch (perf, see
+# docs/algorithms.md), and inlining it made the batch 10-15 % faster than before.
+@numba.njit(cache=True, _nrt=False, boundscheck=False, error_model="numpy")
+def _classify_rows(Q, kinematics, robot, obstacles, world, self_pairs, voxels, voxel_box, margin, stop_at_first,
+                   out, record, record_start, scratch):
     base, parent, origin, axis, joint_type, source, multiplier, offset = kinematics
     prim_link, prim_local, kind, param, inner_kind, inner, exact, radius, points = robot
     okind, oparam, oinner_kind, oinner, oexact, _, obstacle_T = obstacles
     world_prim, world_start, pair_obstacle, pair_sphere = world
     self_index, self_reach2, group_start, group_mask, group_cluster, cluster_start, cluster_prims = self_pairs
-    spheres, link_T, prim_T, centres, posed, group_free = _scratch(parent, prim_link.shape[0],
-                                                                   cluster_start.shape[0] - 1, group_mask.shape[0])
+    spheres, link_T, prim_T, centres, posed, group_free = scratch
     grouped = group_mask.shape[0] > 1
     rows = 0
     record_start[0] = 0
     for n in range(Q.shape[0]):
         if not _finite_row(Q, n):
             out[n] = HIT
-            group_free[:] = False
+            for g in range(group_free.shape[0]):
+                group_free[g] = False
         else:
             if n > 0 and grouped:
                 _keep_unmoved_groups(Q, n, group_mask, group_free)
@@ -1152,7 +1171,7 @@ def classify_batch(Q, kinematics, robot, obstacles, world, self_pairs, voxels, m
                 margin, record, rows, points)
             if voxels is not None and out[n] != HIT:
                 states, coarse, geometry, unknown_prims, voxel_prims = voxels
-                vkind, vparam, vexact, voxel_T = _voxel_box(geometry)
+                vkind, vparam, vexact, voxel_T = voxel_box
                 out[n], found = classify_voxels(
                     centres, prim_T, posed, prim_link, prim_local, link_T, kind, param, inner_kind, inner, exact,
                     radius, voxel_prims, unknown_prims, states, coarse, geometry,
