@@ -250,7 +250,7 @@ def cmd_bench(args) -> int:
     try:
         report = run_benchmark(targets, planners, runs=args.runs, seed=args.seed, time_limit=args.time_limit,
                                workers=args.workers, progress=not args.json, compare_ompl=args.compare_ompl,
-                               backend=args.backend, address=args.address)
+                               backend=args.backend, address=args.address, ompl_plain_fcl=args.ompl_plain_fcl)
     except (OmplMissingError, RayMissingError) as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_ERROR
@@ -438,6 +438,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--address", help="with --backend ray: the cluster (auto, HOST:6379, ray://HOST:10001); "
                                          "default: a local Ray instance with --workers CPUs for the sweep")
     bench.add_argument("--compare-ompl", action="store_true", help="also run OMPL's RRTConnect and PRM")
+    bench.add_argument("--ompl-plain-fcl", action="store_true",
+                       help="also run OMPL's RRTConnect behind plain python-fcl, no filters (implies --compare-ompl)")
     bench.add_argument("--output", help="write STEM.json, STEM.csv, STEM.summary.csv and OMPL's STEM.log")
     bench.add_argument("--configurations", type=int, default=1000, help="batch size (checker)")
     bench.add_argument("--repeats", type=int, default=7, help="repeats (checker)")

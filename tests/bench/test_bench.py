@@ -173,6 +173,25 @@ def test_compare_ompl_returns_ratios():
     assert len(comparison["runs"]) == 2 * 3
 
 
+def test_ompl_behind_plain_fcl_checks_with_fcl_alone():
+    pytest.importorskip("ompl")
+    from workbench.bench.ompl import PLAIN_FCL, OmplSetup, compare
+
+    world = build_world(load_scene(SCENE))
+    problem = problem_from_scene(world)
+    setup = OmplSetup(world, problem)
+    ours_before = world.checker.counter.configurations
+    record = setup.solve("RRTConnect", 5.0, plain_fcl=True)
+    assert record["planner"] == f"ompl:RRTConnect{PLAIN_FCL}" and record["solved"]
+    assert world.checker.counter.configurations == ours_before     # not one check went through ours
+    assert record["collision_checks"] == setup.plain_checks > 0
+    comparison = compare(world, problem, runs=1, time_limit=5.0, seed=0, planners=(), plain_fcl=("RRTConnect",))
+    entry = comparison["planners"][f"ompl:RRTConnect{PLAIN_FCL}"]
+    assert entry["success_rate"] == 1.0 and entry["median_collision_checks"] > 0
+    with pytest.raises(ValueError, match="unknown OMPL planner"):
+        compare(world, problem, runs=1, time_limit=1.0, planners=(), plain_fcl=("RRT*",))
+
+
 def test_benchmark_with_ompl_comparison_prints_ratios(tmp_path):
     pytest.importorskip("ompl")
     report = run_benchmark([SCENE], ["rdt-connect:bi"], runs=1, time_limit=5.0, workers=1, progress=False,

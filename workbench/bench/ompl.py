@@ -7,7 +7,10 @@ How the comparison is made fair
 -------------------------------
 * **Same validity test.** OMPL's state-validity callback is the workbench's
   ``world.checker.is_valid`` (same robot model, padded obstacles, self-collision matrix), so
-  every collision check OMPL makes is counted by ``checker.counter`` like ours.
+  every collision check OMPL makes is counted by ``checker.counter`` like ours. On request
+  (``plain_fcl``) an OMPL planner also runs behind plain python-fcl, the
+  :class:`~workbench.collision.reference.ReferenceChecker` of the same world (no filters: what
+  a user without this checker would have); those runs are named ``ompl:<planner>+plain-fcl``.
 * **Same space.** OMPL plans over the problem's active joints only, inside the same joint
   limits; the inactive joints keep the start's values, as in our planners.
 * **Same checking density.** OMPL measures L2 distance and checks motions every
@@ -60,6 +63,7 @@ from workbench.planning.local_planner import bisection_order
 from workbench.planning.problem import Problem, Termination, path_length
 
 OMPL_PLANNERS = ("RRTConnect", "PRM")
+PLAIN_FCL = "+plain-fcl"    # suffix of the runs behind plain python-fcl
 MOTION_CHECKS = ("discrete", "matched")
 REFERENCE = "rdt-connect:bi"
 WARMUP_TIME_LIMIT = 0.2  # seconds
@@ -105,6 +109,8 @@ class OmplSetup:
         self.resolution = world.space.resolution
         self.longest_segment = self.resolution / math.sqrt(self.dimension)
         self._template = problem.start.copy()
+        self._reference = None          # the plain python-fcl checker, made on first use
+        self.plain_checks = 0           # configurations it has checked
 
     # -- conversions between OMPL states (scaled active joints) and configurations
     def configuration(self, state) -> np.ndarray:
@@ -140,6 +146,24 @@ class OmplSetup:
             q[active] = [state[i] for i in range(dimension)]
             q[active] /= scale
             return checker.is_valid(q)
+
+        return is_valid
+
+    def _plain_validity(self) -> Callable:
+        """The validity callback behind plain python-fcl, counting into ``plain_checks``."""
+        if self._reference is None:
+            from workbench.collision.reference import ReferenceChecker
+
+            self._reference = ReferenceChecker(self.world.checker)
+        reference = self._reference
+        template, active, scale, dimension = self._template, self.active, self.scale, self.dimension
+
+        def is_valid(state) -> bool:
+            q = template.copy()
+            q[active] = [state[i] for i in range(dimension)]
+            q[active] /= scale
+            self.plain_checks += 1
+            return reference.is_valid(q)
 
         return is_valid
 
@@ -190,19 +214,21 @@ class OmplSetup:
             setup.setGoal(goal)
         return setup, space, validator
 
-    def solve(self, planner: str, time_limit: float) -> dict:
-        """One OMPL run: a record with the same fields as a benchmark run."""
+    def solve(self, planner: str, time_limit: float, plain_fcl: bool = False) -> dict:
+        """One OMPL run: a record with the same fields as a benchmark run. With ``plain_fcl``
+        the states are checked by plain python-fcl instead of the workbench's checker."""
         if planner not in OMPL_PLANNERS:
             raise ValueError(f"unknown OMPL planner {planner!r}; known: {OMPL_PLANNERS}")
-        setup, _, _validator = self.simple_setup()  # the validator stays referenced until we return
+        # the validator stays referenced until we return
+        setup, _, _validator = self.simple_setup(self._plain_validity() if plain_fcl else None)
         si = setup.getSpaceInformation()
         setup.setPlanner(getattr(self.og, planner)(si))
         setup.setup()
         counter = self.world.checker.counter
-        checks_before = counter.configurations
+        checks_before = self.plain_checks if plain_fcl else counter.configurations
         status = setup.solve(float(time_limit))
         elapsed = setup.getLastPlanComputationTime()
-        checks = counter.configurations - checks_before
+        checks = (self.plain_checks if plain_fcl else counter.configurations) - checks_before
         solved = bool(setup.haveExactSolutionPath())
         length = 0.0
         if solved:
@@ -210,7 +236,7 @@ class OmplSetup:
             path = np.array([self.configuration(solution.getState(i)) for i in range(solution.getStateCount())])
             length = path_length(self.world.space, path)
         return {
-            "planner": f"ompl:{planner}", "status": "success" if solved else _STATUS.get(status.asString(), "no_path"),
+            "planner": f"ompl:{planner}{PLAIN_FCL if plain_fcl else ''}", "status": "success" if solved else _STATUS.get(status.asString(), "no_path"),
             "ompl_status": status.asString(), "solved": solved, "time_s": float(elapsed),
             "path_length": float(length), "collision_checks": int(checks), "samples": 0,
             "iterations": 0, "graph_vertices": 0,
@@ -259,9 +285,11 @@ def _ratio(value: float | None, reference: float | None) -> float | None:
 
 
 def compare(world, problem: Problem, runs: int = 10, time_limit: float = 5.0, seed: int = 0,
-            planners: tuple[str, ...] = OMPL_PLANNERS, motion_check: str = "discrete") -> dict:
+            planners: tuple[str, ...] = OMPL_PLANNERS, motion_check: str = "discrete",
+            plain_fcl: tuple[str, ...] = ()) -> dict:
     """Solve ``problem`` ``runs`` times with our RDT-connect (bidirectional) and each OMPL
-    planner; per planner the success rate, medians of time, collision checks and path length,
+    planner, and each planner of ``plain_fcl`` once more behind plain python-fcl; per planner
+    the success rate, medians of time, collision checks and path length,
     ``time_ratio`` = its median time / ours (above 1: ours is faster) and ``check_ratio`` =
     its median collision checks / ours (the planners' work, free of the callback overhead).
     Our runs use seeds ``seed, seed + 1, ...``; OMPL's random generator is seeded once per
@@ -274,17 +302,21 @@ def compare(world, problem: Problem, runs: int = 10, time_limit: float = 5.0, se
     # one unrecorded run each loads compiled code and OMPL's planners before timing starts
     warmup = min(WARMUP_TIME_LIMIT, time_limit)
     _reference_run(world, problem, warmup)
-    for planner in planners:
-        setup.solve(planner, warmup)
+    unknown = sorted(set(plain_fcl) - set(OMPL_PLANNERS))
+    if unknown:
+        raise ValueError(f"unknown OMPL planner(s) {unknown} for plain fcl; known: {OMPL_PLANNERS}")
+    sides = [(planner, False) for planner in planners] + [(planner, True) for planner in plain_fcl]
+    for planner, plain in sides:
+        setup.solve(planner, warmup, plain)
     records: list[dict] = []
     for run in range(runs):
         run_problem = Problem(problem.start, problem.goal, problem.goal_set, problem.active_joints, seed + run)
         records.append({**_reference_run(world, run_problem, time_limit), "seed": seed + run})
-        for planner in planners:
-            records.append({**setup.solve(planner, time_limit), "seed": seed + run})
+        for planner, plain in sides:
+            records.append({**setup.solve(planner, time_limit, plain), "seed": seed + run})
     per_call, per_batched = checker_call_costs(world, problem)
     summary = {}
-    for name in [REFERENCE] + [f"ompl:{p}" for p in planners]:
+    for name in [REFERENCE] + [f"ompl:{p}{PLAIN_FCL if plain else ''}" for p, plain in sides]:
         mine = [r for r in records if r["planner"] == name]
         solved = [r for r in mine if r["solved"]]
         summary[name] = {
@@ -328,11 +360,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--time-limit", type=float, default=10.0)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--motion-check", choices=MOTION_CHECKS, default="discrete")
+    parser.add_argument("--plain-fcl", action="store_true", help="also run RRTConnect behind plain python-fcl")
     parser.add_argument("--json", action="store_true", help="print the whole result as JSON")
     args = parser.parse_args(argv)
     world = build_world(load_scene(args.scene))
     result = compare(world, problem_from_scene(world, seed=args.seed), runs=args.runs,
-                     time_limit=args.time_limit, seed=args.seed, motion_check=args.motion_check)
+                     time_limit=args.time_limit, seed=args.seed, motion_check=args.motion_check,
+                     plain_fcl=("RRTConnect",) if args.plain_fcl else ())
     if args.json:
         print(json.dumps(result, indent=2))
         return 0

@@ -10,7 +10,8 @@ again: of the first twenty scenes only ``table`` seed 3 draws such pairs, eight 
 likely with their ends on both sides of the table). The scenes state how RDT-connect plans them
 (:data:`PLANNER_OPTIONS`). Every scene is planned ``runs`` times by each planner through
 :func:`workbench.bench.runs.run_benchmark` (the same statistics, tables and files as
-``workbench bench``; ``--compare-ompl`` adds OMPL's RRTConnect behind the same checker).
+``workbench bench``; ``--compare-ompl`` adds OMPL's RRTConnect behind the same checker,
+``--ompl-plain-fcl`` OMPL's RRTConnect behind plain python-fcl as well).
 """
 
 from __future__ import annotations

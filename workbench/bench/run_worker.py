@@ -54,10 +54,12 @@ def plan_run(key: str, choice: PlannerChoice, seed: int, time_limit: float) -> d
             "iterations": int(result.iterations), "graph_vertices": int(result.graph_size)}
 
 
-def compare_with_ompl(key: str, runs: int, time_limit: float, seed: int) -> dict:
-    """:func:`workbench.bench.ompl.compare` on one scene's world."""
+def compare_with_ompl(key: str, runs: int, time_limit: float, seed: int, plain_fcl: bool = False) -> dict:
+    """:func:`workbench.bench.ompl.compare` on one scene's world (``plain_fcl``: RRTConnect also
+    behind plain python-fcl)."""
     from workbench import problem_from_scene
     from workbench.bench.ompl import compare
 
     world = _worlds[key]
-    return compare(world, problem_from_scene(world, seed=seed), runs=runs, time_limit=time_limit, seed=seed)
+    return compare(world, problem_from_scene(world, seed=seed), runs=runs, time_limit=time_limit, seed=seed,
+                   plain_fcl=("RRTConnect",) if plain_fcl else ())

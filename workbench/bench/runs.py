@@ -391,7 +391,8 @@ def _executor(backend: str, workers: int | None, calls: int, address: str | None
 
 def run_benchmark(scenes: list, planners: list[str], runs: int = 20, seed: int = 0,
                   time_limit: float | None = None, workers: int | None = None, progress: bool = True,
-                  compare_ompl: bool = False, backend: str = "pool", address: str | None = None) -> BenchmarkReport:
+                  compare_ompl: bool = False, backend: str = "pool", address: str | None = None,
+                  ompl_plain_fcl: bool = False) -> BenchmarkReport:
     """Plan every (scene, planner) pair ``runs`` times with seeds ``seed, seed + 1, ...``.
 
     Parameters
@@ -404,6 +405,8 @@ def run_benchmark(scenes: list, planners: list[str], runs: int = 20, seed: int =
     progress : show a progress bar (it appears only on runs longer than two seconds).
     compare_ompl : also run :func:`workbench.bench.ompl.compare` on each scene with the same
         ``runs``, time limit and seed (needs OMPL; one task per scene, runs interleaved inside it).
+    ompl_plain_fcl : in that comparison, also run OMPL's RRTConnect behind plain python-fcl
+        (implies ``compare_ompl``).
     backend : ``"pool"`` (local processes) or ``"ray"`` (Ray actors, see
         :mod:`workbench.bench.ray_backend`); both plan the same runs with the same seeds.
     address : the Ray cluster to connect to (``ray.init(address=...)``); ``None`` starts a
@@ -418,6 +421,7 @@ def run_benchmark(scenes: list, planners: list[str], runs: int = 20, seed: int =
     choices = [PlannerChoice.parse(p) for p in planners]
     if not choices:
         raise ValueError("no planners given")
+    compare_ompl = compare_ompl or ompl_plain_fcl
     if compare_ompl:
         from workbench.bench.ompl import require_ompl
 
@@ -427,8 +431,8 @@ def run_benchmark(scenes: list, planners: list[str], runs: int = 20, seed: int =
     tasks = [(k, c, seed + i, time_limits[k]) for k in keyed for c in choices for i in range(runs)]
     comparisons = list(keyed) if compare_ompl else []
     # comparisons first: each is one long task, so the short runs fill in around them
-    calls: list[Call] = [("ompl", key, run_worker.compare_with_ompl, (key, runs, time_limits[key], seed))
-                         for key in comparisons]
+    calls: list[Call] = [("ompl", key, run_worker.compare_with_ompl,
+                          (key, runs, time_limits[key], seed, ompl_plain_fcl)) for key in comparisons]
     calls += [("run", index, run_worker.plan_run, task) for index, task in enumerate(tasks)]
     started_at, started = datetime.now(), time.perf_counter()
     results: dict[int, dict] = {}
