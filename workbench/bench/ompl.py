@@ -73,6 +73,11 @@ _STATUS = {"Timeout": "timeout", "Approximate solution": "timeout", "Invalid sta
 _seeded = False
 
 
+def run_name(planner: str, plain_fcl: bool = False) -> str:
+    """The name of an OMPL planner's runs: ``ompl:<planner>``, plus ``+plain-fcl`` behind plain fcl."""
+    return f"ompl:{planner}{PLAIN_FCL if plain_fcl else ''}"
+
+
 class OmplMissingError(ImportError):
     """OMPL's Python bindings are not installed."""
 
@@ -137,35 +142,33 @@ class OmplSetup:
         space.setBounds(bounds)
         return space
 
-    def _validity(self) -> Callable:
-        checker = self.world.checker
+    def _validity(self, check: Callable[[np.ndarray], bool] | None = None) -> Callable:
+        """OMPL's state-validity callback: the state as a configuration, tested by ``check``
+        (default: the workbench's checker)."""
+        check = check or self.world.checker.is_valid
         template, active, scale, dimension = self._template, self.active, self.scale, self.dimension
 
         def is_valid(state) -> bool:
             q = template.copy()
             q[active] = [state[i] for i in range(dimension)]
             q[active] /= scale
-            return checker.is_valid(q)
+            return check(q)
 
         return is_valid
 
-    def _plain_validity(self) -> Callable:
-        """The validity callback behind plain python-fcl, counting into ``plain_checks``."""
+    def _plain_check(self) -> Callable[[np.ndarray], bool]:
+        """Plain python-fcl's test of a configuration, counting into ``plain_checks``."""
         if self._reference is None:
             from workbench.collision.reference import ReferenceChecker
 
             self._reference = ReferenceChecker(self.world.checker)
         reference = self._reference
-        template, active, scale, dimension = self._template, self.active, self.scale, self.dimension
 
-        def is_valid(state) -> bool:
-            q = template.copy()
-            q[active] = [state[i] for i in range(dimension)]
-            q[active] /= scale
+        def check(q: np.ndarray) -> bool:
             self.plain_checks += 1
             return reference.is_valid(q)
 
-        return is_valid
+        return check
 
     def _matched_validator(self, si, space, is_valid: Callable):
         """Checks exactly our points of a motion (count and order), one callback each."""
@@ -220,15 +223,16 @@ class OmplSetup:
         if planner not in OMPL_PLANNERS:
             raise ValueError(f"unknown OMPL planner {planner!r}; known: {OMPL_PLANNERS}")
         # the validator stays referenced until we return
-        setup, _, _validator = self.simple_setup(self._plain_validity() if plain_fcl else None)
+        setup, _, _validator = self.simple_setup(self._validity(self._plain_check()) if plain_fcl else None)
         si = setup.getSpaceInformation()
         setup.setPlanner(getattr(self.og, planner)(si))
         setup.setup()
         counter = self.world.checker.counter
-        checks_before = self.plain_checks if plain_fcl else counter.configurations
+        checks_made = (lambda: self.plain_checks) if plain_fcl else (lambda: counter.configurations)
+        checks_before = checks_made()
         status = setup.solve(float(time_limit))
         elapsed = setup.getLastPlanComputationTime()
-        checks = (self.plain_checks if plain_fcl else counter.configurations) - checks_before
+        checks = checks_made() - checks_before
         solved = bool(setup.haveExactSolutionPath())
         length = 0.0
         if solved:
@@ -236,7 +240,7 @@ class OmplSetup:
             path = np.array([self.configuration(solution.getState(i)) for i in range(solution.getStateCount())])
             length = path_length(self.world.space, path)
         return {
-            "planner": f"ompl:{planner}{PLAIN_FCL if plain_fcl else ''}", "status": "success" if solved else _STATUS.get(status.asString(), "no_path"),
+            "planner": run_name(planner, plain_fcl), "status": "success" if solved else _STATUS.get(status.asString(), "no_path"),
             "ompl_status": status.asString(), "solved": solved, "time_s": float(elapsed),
             "path_length": float(length), "collision_checks": int(checks), "samples": 0,
             "iterations": 0, "graph_vertices": 0,
@@ -295,6 +299,9 @@ def compare(world, problem: Problem, runs: int = 10, time_limit: float = 5.0, se
     Our runs use seeds ``seed, seed + 1, ...``; OMPL's random generator is seeded once per
     process (with ``seed + 1``). ``runs`` holds every run's record."""
     global _seeded
+    unknown = sorted(set(plain_fcl) - set(OMPL_PLANNERS))
+    if unknown:
+        raise ValueError(f"unknown OMPL planner(s) {unknown} for plain fcl; known: {OMPL_PLANNERS}")
     setup = OmplSetup(world, problem, motion_check)
     if not _seeded:
         setup.ou.RNG.setSeed(int(seed) + 1)  # OMPL rejects seed 0
@@ -302,9 +309,6 @@ def compare(world, problem: Problem, runs: int = 10, time_limit: float = 5.0, se
     # one unrecorded run each loads compiled code and OMPL's planners before timing starts
     warmup = min(WARMUP_TIME_LIMIT, time_limit)
     _reference_run(world, problem, warmup)
-    unknown = sorted(set(plain_fcl) - set(OMPL_PLANNERS))
-    if unknown:
-        raise ValueError(f"unknown OMPL planner(s) {unknown} for plain fcl; known: {OMPL_PLANNERS}")
     sides = [(planner, False) for planner in planners] + [(planner, True) for planner in plain_fcl]
     for planner, plain in sides:
         setup.solve(planner, warmup, plain)
@@ -316,7 +320,7 @@ def compare(world, problem: Problem, runs: int = 10, time_limit: float = 5.0, se
             records.append({**setup.solve(planner, time_limit, plain), "seed": seed + run})
     per_call, per_batched = checker_call_costs(world, problem)
     summary = {}
-    for name in [REFERENCE] + [f"ompl:{p}{PLAIN_FCL if plain else ''}" for p, plain in sides]:
+    for name in [REFERENCE] + [run_name(p, plain) for p, plain in sides]:
         mine = [r for r in records if r["planner"] == name]
         solved = [r for r in mine if r["solved"]]
         summary[name] = {
