@@ -21,10 +21,12 @@ import fcl
 import numpy as np
 
 from workbench.collision import kernels as gk
+from workbench.collision import line_kernels
 from workbench.collision.acm import DEFAULT_MARGIN, allowed_collisions, rigid_bodies
 from workbench.collision.layers import ObstacleLayers, RobotView, VoxelLayer
 from workbench.collision.obstacles import Obstacle, checked_pose
 from workbench.collision.robot_layout import (
+    cover_spheres,
     kinematics_arrays,
     pair_joint_masks,
     prim_clusters,
@@ -33,6 +35,7 @@ from workbench.collision.robot_layout import (
     self_pair_arrays,
 )
 from workbench.collision.shapes import kernel_arrays
+from workbench.model.kinematics import link_reach, resolve_driver
 from workbench.model.robot import Robot
 from workbench.model.shapes import Shape
 
@@ -139,6 +142,7 @@ class CollisionChecker:
                                              pair_joint_masks(robot, self._prims.link_of, self._self_pairs),
                                              prim_clusters(robot, self._prims, self._shape_arrays[5])
                                              if len(self._self_pairs) > _CLUSTERED_PAIRS else None)
+        self._reach = self._line_reach()
         self._layers = ObstacleLayers(self._robot_view(), self.padding)
         self._fcl_obstacles: dict[str, list] = {}
         self._fcl_flat: list = []
@@ -156,6 +160,34 @@ class CollisionChecker:
         if only[a] or only[b]:
             return inner_kind[b if only[a] else a] == gk.WITNESS_POINTS
         return True
+
+    def _line_reach(self) -> tuple:
+        """For the line kernel: per link and planned joint, how far a unit of the joint moves
+        the link's points; per self pair (rows of the kernel's pair array), how far it moves
+        the pair's points relative to each other: nothing for a joint on both links' chain
+        (it moves them together), unless it also drives mimic joints; per primitive that is not
+        witness-only, the rows of the spheres covering its shape (link frame; x, y, z, r)."""
+        reach, on_chain = link_reach(self.robot)
+        drives_mimic = np.zeros(self.robot.dof, dtype=bool)
+        for joint in self.robot.joints.values():
+            if joint.mimic is not None and joint.type != "fixed":
+                driver = resolve_driver(self.robot, joint.name)[0]
+                if driver is not None:
+                    drives_mimic[self.robot.joint_index[driver]] = True
+        links = self._prims.link_of[self._self_arrays[0]].reshape(-1, 2)
+        la, lb = links[:, 0], links[:, 1]
+        pair = reach[:, la] + reach[:, lb]
+        pair[on_chain[:, la] & on_chain[:, lb] & ~drives_mimic[:, None]] = 0.0
+        start, rows = [0], []
+        for p, shape_index in enumerate(self._prims.shape_of):
+            if not self._prims.witness_only[p]:
+                item = self.robot.shapes[shape_index]
+                centres, radii = cover_spheres(item.shape)
+                centres = centres @ item.origin[:3, :3].T + item.origin[:3, 3]
+                rows += [(*c, r) for c, r in zip(centres, radii, strict=True)]
+            start.append(len(rows))
+        cover = np.ascontiguousarray(np.array(rows, dtype=np.float64).reshape(-1, 4))
+        return (np.ascontiguousarray(reach.T), np.ascontiguousarray(pair.T), np.array(start, dtype=np.int64), cover)
 
     def _robot_view(self) -> RobotView:
         world = np.array(self._world_prims, dtype=np.int64)
@@ -288,6 +320,39 @@ class CollisionChecker:
                 return last
             start = last + 1
         return -1
+
+    @property
+    def checks_lines(self) -> bool:
+        """Whether :meth:`check_lines` can certify clearance here (not with a voxel grid,
+        whose voxels have no bounding spheres in the line kernel)."""
+        return self._voxels is None
+
+    def check_lines(self, A: np.ndarray, B: np.ndarray, steps: np.ndarray, sweep: bool = False) -> np.ndarray:
+        """Per line A[k] -> B[k] of ``steps[k]`` steps, the index (1..n) of an invalid point
+        among a + (i / n)(b - a), i = 1..n, or -1 when every one is valid; with ``sweep`` the
+        first invalid one. Points proven free by the clearance of a checked neighbour are not
+        checked (:mod:`workbench.collision.line_kernels`); only checked points are counted."""
+        if not self.checks_lines:
+            raise ValueError("check_lines needs a world without a voxel grid")
+        A, B = self._as_batch(A), self._as_batch(B)
+        steps = np.ascontiguousarray(steps, dtype=np.int64)
+        if len(A) != len(B) or len(steps) != len(A) or (len(steps) and steps.min() < 1):
+            raise ValueError("check_lines needs as many end points as starts and a step count >= 1 per line")
+        if not (np.isfinite(A).all() and np.isfinite(B).all()):
+            raise ValueError("check_lines needs finite end points")
+        first, pending, pending_start, checked = line_kernels.check_lines(
+            A, B, steps, self._reach, sweep, self._kinematics, self._robot_arrays, self._obstacle_arrays,
+            self._world_arrays, self._self_arrays, self.margin)
+        self.counter.configurations += int(checked)
+        for k in np.flatnonzero(pending_start[1:] > pending_start[:-1]):
+            if first[k] >= 0 and not sweep:
+                continue                   # already blocked: its undecided points do not matter
+            a, b, n = A[k], B[k], steps[k]
+            for i in pending[pending_start[k]:pending_start[k + 1]]:
+                if self._exact_in_collision(a + (i / n) * (b - a)):
+                    first[k] = i
+                    break
+        return first
 
     def _as_batch(self, Q: np.ndarray) -> np.ndarray:
         # the planners' batches are already C-contiguous float64 rows: test that before copying

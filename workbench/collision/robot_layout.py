@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import hashlib
 import io
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -246,3 +247,37 @@ def reach_spheres(robot: Robot, base_pose: np.ndarray, prims: RobotPrimitives) -
         centres.append(link_T[k.parent[anchor]] @ k.origin[anchor][:, 3])
         radii.append(reach)
     return np.array(centres)[:, :3].reshape(-1, 3), np.array(radii)
+
+
+def cover_spheres(shape: Shape, most: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """Spheres whose union contains ``shape`` (in its own frame): centres (m, 3) and radii.
+
+    The shape lies inside the cylinder of radius rho about its long axis (for a mesh: the
+    principal axis of its vertices, rho their largest distance from it, which bounds their
+    convex hull too); cut into m equal slabs along the axis, the slab of length L lies in the
+    sphere of radius sqrt(rho^2 + (L/2)^2) about its middle. The line kernel uses them as a
+    tighter clearance bound than one sphere for long links."""
+    if shape.kind == "sphere":
+        return np.zeros((1, 3)), np.array([shape.radius + 1e-9])
+    if shape.kind == "box":
+        half = np.asarray(shape.size, dtype=float) / 2
+        long = int(np.argmax(half))
+        axis = np.eye(3)[long]
+        rho = float(np.linalg.norm(np.delete(half, long)))
+        low, high, middle = -half[long], half[long], np.zeros(3)
+    elif shape.kind in ("capsule", "cylinder"):
+        axis, rho, middle = np.array([0.0, 0.0, 1.0]), shape.radius, np.zeros(3)
+        high = shape.length / 2 + (shape.radius if shape.kind == "capsule" else 0.0)
+        low = -high
+    else:
+        vertices = np.asarray(shape.vertices, dtype=float)
+        middle = vertices.mean(axis=0)
+        axis = np.linalg.svd(vertices - middle, full_matrices=False)[2][0]
+        along = (vertices - middle) @ axis
+        rho = float(np.linalg.norm((vertices - middle) - np.outer(along, axis), axis=1).max())
+        low, high = float(along.min()), float(along.max())
+    count = int(min(most, max(1, math.ceil((high - low) / max(2.0 * rho, 1e-9)))))
+    length = (high - low) / count
+    centres = middle + np.outer(low + length * (np.arange(count) + 0.5), axis)
+    # 1 nm more against rounding, as the cluster spheres
+    return centres, np.full(count, math.sqrt(rho * rho + (length / 2) ** 2) + 1e-9)

@@ -169,3 +169,81 @@ def reference_fk(kinematics: KinematicArrays, q: np.ndarray, base: np.ndarray) -
             motion[:3, 3] = k.axis[i] * value
         poses.append(poses[k.parent[i]] @ k.origin[i] @ motion)
     return poses
+
+
+def joint_reach(robot: Robot) -> np.ndarray:
+    """Per joint, the largest distance a unit of its motion moves any point of the robot's
+    shapes (metres per radian or per metre): the distance from the joint's axis of any point
+    of the parts it moves, bounded along the kinematic chain so that it holds in every
+    configuration; a prismatic joint gives 1, a joint driving mimic joints adds theirs. A
+    motion that changes joint j by dq_j moves no point by more than sum_j |dq_j| reach_j."""
+    children: dict[str, list] = {link: [] for link in robot.links}
+    for joint in robot.joints.values():
+        children[joint.parent].append(joint)
+    shape_reach = {link: 0.0 for link in robot.links}
+    for item in robot.shapes:
+        reach = float(np.linalg.norm(item.origin[:3, 3])) + item.shape.bounding_radius()
+        shape_reach[item.link] = max(shape_reach[item.link], reach)
+
+    def travel(joint) -> float:
+        if joint.type != "prismatic" or joint.name in robot.locked_joints:
+            return 0.0
+        return max(abs(joint.lower), abs(joint.upper)) if math.isfinite(joint.lower) else 0.0
+
+    def reach_below(link: str) -> float:
+        """Largest distance of any point at or below ``link`` from its frame origin."""
+        best = shape_reach[link]
+        for joint in children[link]:
+            step = float(np.linalg.norm(joint.origin[:3, 3])) + travel(joint)
+            best = max(best, step + reach_below(joint.child))
+        return best
+
+    def own_weight(joint) -> float:
+        return 1.0 if joint.type == "prismatic" else reach_below(joint.child)
+
+    weights = np.zeros(robot.dof)
+    for i, name in enumerate(robot.joint_names):
+        weights[i] = own_weight(robot.joints[name])
+    # a joint that drives mimic joints moves their subtrees too (triangle inequality)
+    for joint in robot.joints.values():
+        if joint.mimic is None or joint.type == "fixed":
+            continue
+        driver, scale, _ = resolve_driver(robot, joint.name)
+        if driver is not None:
+            weights[robot.joint_index[driver]] += abs(scale) * own_weight(joint)
+    return weights
+
+
+def link_reach(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """Per planned joint j and link l, the largest distance a unit of j's motion moves a point
+    of l's shapes, in any configuration (``reach[j, l]``, metres per radian or per metre; 0
+    when j does not move l), and whether j lies on l's chain itself (``on_chain[j, l]``; a
+    joint that moves l through a mimic joint only does not). The bound of :func:`joint_reach`
+    for one link at a time: a motion moves l's points by at most sum_j |dq_j| reach[j, l]."""
+    parent_joint = {joint.child: joint for joint in robot.joints.values()}
+    shape_reach = {link: 0.0 for link in robot.links}
+    for item in robot.shapes:
+        shape_reach[item.link] = max(shape_reach[item.link],
+                                     float(np.linalg.norm(item.origin[:3, 3])) + item.shape.bounding_radius())
+    index = robot.joint_index
+    reach = np.zeros((robot.dof, len(robot.links)))
+    on_chain = np.zeros((robot.dof, len(robot.links)), dtype=bool)
+    for l, link in enumerate(robot.links):
+        distance, node = shape_reach[link], link      # farthest point of l from node's frame origin
+        while node in parent_joint:
+            joint = parent_joint[node]
+            if joint.type != "fixed":
+                moved = 1.0 if joint.type == "prismatic" else distance   # its axis passes through node's origin
+                if joint.name in index:
+                    reach[index[joint.name], l] += moved
+                    on_chain[index[joint.name], l] = True
+                elif joint.mimic is not None:
+                    driver, scale, _ = resolve_driver(robot, joint.name)
+                    if driver is not None:
+                        reach[index[driver], l] += abs(scale) * moved
+            travel = 0.0
+            if joint.type == "prismatic" and joint.name not in robot.locked_joints and math.isfinite(joint.lower):
+                travel = max(abs(joint.lower), abs(joint.upper))
+            distance += float(np.linalg.norm(joint.origin[:3, 3])) + travel
+            node = joint.parent
+    return reach, on_chain

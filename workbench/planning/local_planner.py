@@ -87,8 +87,12 @@ class LocalPlanner:
 
     def check_motion(self, q0: np.ndarray, q1: np.ndarray) -> bool:
         """Whether the line q0 -> q1 is free (q0 itself is assumed valid)."""
-        points = self.space.line(q0, q1)
-        free = self.checker.first_invalid(points[bisection_order(len(points))]) < 0
+        if getattr(self.checker, "checks_lines", False):       # clearance-certified, one compiled call
+            steps = np.array([self.space.steps(q0, q1)], dtype=np.int64)
+            free = self.checker.check_lines(np.atleast_2d(q0), np.atleast_2d(q1), steps)[0] < 0
+        else:
+            points = self.space.line(q0, q1)
+            free = self.checker.first_invalid(points[bisection_order(len(points))]) < 0
         if free and self.free_lines is not None:
             self.free_lines.add(q0, q1)
         return free

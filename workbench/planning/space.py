@@ -15,47 +15,15 @@ import math
 
 import numpy as np
 
-from workbench.model.kinematics import resolve_driver
+from workbench.model.kinematics import joint_reach
 from workbench.model.robot import Robot
 
 
 def automatic_weights(robot: Robot) -> np.ndarray:
-    """Metres moved per unit of each planned joint, at most (see the module docstring);
-    the robot's groups file may override single weights."""
-    children: dict[str, list] = {link: [] for link in robot.links}
-    for joint in robot.joints.values():
-        children[joint.parent].append(joint)
-    shape_reach = {link: 0.0 for link in robot.links}
-    for item in robot.shapes:
-        reach = float(np.linalg.norm(item.origin[:3, 3])) + item.shape.bounding_radius()
-        shape_reach[item.link] = max(shape_reach[item.link], reach)
-
-    def travel(joint) -> float:
-        if joint.type != "prismatic" or joint.name in robot.locked_joints:
-            return 0.0
-        return max(abs(joint.lower), abs(joint.upper)) if math.isfinite(joint.lower) else 0.0
-
-    def reach_below(link: str) -> float:
-        """Largest distance of any point at or below ``link`` from its frame origin."""
-        best = shape_reach[link]
-        for joint in children[link]:
-            step = float(np.linalg.norm(joint.origin[:3, 3])) + travel(joint)
-            best = max(best, step + reach_below(joint.child))
-        return best
-
-    def own_weight(joint) -> float:
-        return 1.0 if joint.type == "prismatic" else reach_below(joint.child)
-
-    weights = np.zeros(robot.dof)
-    for i, name in enumerate(robot.joint_names):
-        weights[i] = own_weight(robot.joints[name])
-    # a joint that drives mimic joints moves their subtrees too (triangle inequality)
-    for joint in robot.joints.values():
-        if joint.mimic is None or joint.type == "fixed":
-            continue
-        driver, scale, _ = resolve_driver(robot, joint.name)
-        if driver is not None:
-            weights[robot.joint_index[driver]] += abs(scale) * own_weight(joint)
+    """Metres moved per unit of each planned joint, at most (see the module docstring):
+    :func:`~workbench.model.kinematics.joint_reach`; the robot's groups file may override
+    single weights."""
+    weights = joint_reach(robot)
     for name, weight in robot.weight_overrides.items():
         weights[robot.joint_index[name]] = weight
     return weights

@@ -1,0 +1,257 @@
+"""Compiled line checks with certified clearance: one call checks whole straight lines in C.
+
+A line a -> b of ``n`` steps is checked at its points a + (i / n)(b - a), i = 1..n, as
+:meth:`ConfigurationSpace.line` makes them. At every point found free, a lower bound on how
+many steps every pair stays apart is computed: the distance of each robot shape's covering
+spheres (:func:`workbench.collision.robot_layout.cover_spheres`) to each padded obstacle
+(boxes and cylinders: from the sphere's centre to the solid) and of each self pair's, less
+the margin, divided by the most one step can move that pair
+(:func:`workbench.model.kinematics.link_reach`; a joint on both chains of a self pair moves
+it rigidly and does not count). The points that many steps away are free without being
+checked: clearance-certified motion checking (Schwarzer, Saha & Latombe, "Exact collision
+checking of robot paths", WAFR 2002; IEEE T-RO 2005), used here only to skip points of the
+fixed resolution, so the answer is the same as checking every point (docs/algorithms.md,
+"Lines with certified clearance").
+
+Two orders: ``sweep`` from the start (the first invalid point), or the end point, then
+breadth-first bisection of what is not yet certified (a collision in the middle of a line is
+found sooner). Points the filters leave undecided are returned as *pending* for the exact
+checker; a sweep stops at the first proven collision, so its pending points all lie before it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from workbench.collision.kernels import (
+    BOX,
+    CYLINDER_BOUND,
+    FREE,
+    HIT,
+    INSCRIBED,
+    _point_convex_distance,
+    _pose_centres,
+    _prove_separated_groups,
+    _scratch,
+    classify_configuration,
+)
+from workbench.model.kinematics import fk_links_into
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _certified_steps(centres, radius, prim_link, inner_kind, okind, oparam, obstacle_T, world_prim, world_start,
+                     pair_sphere, world_reach, pair_obstacle, self_index, self_reach, group_start, group_cluster, spheres,
+                     grouped, link_step, pair_step, group_step, cover_start, cover, margin, enough):
+    """How many steps along the line every pair stays apart, at least: the minimum over the
+    obstacle pairs and self pairs of (distance lower bound - margin) / (the most a step
+    moves the pair), from bounding spheres, or ``enough`` if that is less (pairs apart by more
+    are not refined). Stops as soon as it is below 1 (nothing certified). Witness-only
+    spheres (inside a mesh whose hull is tested) are left out."""
+    best = enough
+    for g in range(world_prim.shape[0]):
+        a = world_prim[g]
+        step = link_step[prim_link[a]]
+        if step <= 0.0:
+            continue
+        x, y, z = centres[0, a], centres[1, a], centres[2, a]
+        for w in range(world_start[g], world_start[g + 1]):
+            dx, dy, dz = x - pair_sphere[0, w], y - pair_sphere[1, w], z - pair_sphere[2, w]
+            # the two bounding spheres' distance - margin, world_reach[w] - (r_a + r_o + margin), is
+            # below best * step only if the squared centre distance is below limit^2
+            limit = world_reach[w] + best * step
+            if limit < 0.0 or dx * dx + dy * dy + dz * dz >= limit * limit:
+                continue
+            o = pair_obstacle[w]
+            solid = okind[o] == BOX or okind[o] == CYLINDER_BOUND
+            other = world_reach[w] - radius[a] - margin     # the obstacle's radius
+            d = math.inf                  # the spheres covering a's shape, each never below the first bound
+            for c in range(cover_start[a], cover_start[a + 1]):
+                cx, cy, cz = cover[0, c], cover[1, c], cover[2, c]
+                if solid:
+                    e = _point_convex_distance(cx, cy, cz, obstacle_T, o, oparam, o, okind[o] == CYLINDER_BOUND)
+                else:
+                    ex, ey, ez = cx - pair_sphere[0, w], cy - pair_sphere[1, w], cz - pair_sphere[2, w]
+                    e = math.sqrt(ex * ex + ey * ey + ez * ez) - other
+                d = min(d, e - cover[3, c] - margin)
+            if d < best * step:
+                best = d / step
+                if best < 1.0:
+                    return best
+    for g in range(group_start.shape[0] - 1):
+        if group_step[g] <= 0.0:
+            continue
+        if grouped:
+            ca, cb = group_cluster[g, 0], group_cluster[g, 1]
+            if ca != cb:
+                dx, dy, dz = spheres[0, ca] - spheres[0, cb], spheres[1, ca] - spheres[1, cb], \
+                    spheres[2, ca] - spheres[2, cb]
+                if math.sqrt(dx * dx + dy * dy + dz * dz) - spheres[3, ca] - spheres[3, cb] - margin \
+                        >= best * group_step[g]:
+                    continue
+        for s in range(group_start[g], group_start[g + 1]):
+            a, b = self_index[s, 0], self_index[s, 1]
+            if pair_step[s] <= 0.0 or inner_kind[a] == INSCRIBED or inner_kind[b] == INSCRIBED:
+                continue
+            dx, dy, dz = centres[0, a] - centres[0, b], centres[1, a] - centres[1, b], centres[2, a] - centres[2, b]
+            limit = self_reach[s] + best * pair_step[s]
+            if limit < 0.0 or dx * dx + dy * dy + dz * dz >= limit * limit:
+                continue
+            d = math.inf
+            for c in range(cover_start[a], cover_start[a + 1]):
+                for e in range(cover_start[b], cover_start[b + 1]):
+                    ex, ey, ez = cover[0, c] - cover[0, e], cover[1, c] - cover[1, e], cover[2, c] - cover[2, e]
+                    d = min(d, math.sqrt(ex * ex + ey * ey + ez * ez) - cover[3, c] - cover[3, e] - margin)
+            if d < best * pair_step[s]:
+                best = d / pair_step[s]
+                if best < 1.0:
+                    return best
+    return best
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _pose_cover(cover_local, cover_link, link_T, cover):
+    """World centres of the cover spheres (rows x, y, z, r of ``cover``)."""
+    for c in range(cover_local.shape[0]):
+        k = cover_link[c]
+        x, y, z = cover_local[c, 0], cover_local[c, 1], cover_local[c, 2]
+        cover[0, c] = link_T[k, 0, 0] * x + link_T[k, 0, 1] * y + link_T[k, 0, 2] * z + link_T[k, 0, 3]
+        cover[1, c] = link_T[k, 1, 0] * x + link_T[k, 1, 1] * y + link_T[k, 1, 2] * z + link_T[k, 1, 3]
+        cover[2, c] = link_T[k, 2, 0] * x + link_T[k, 2, 1] * y + link_T[k, 2, 2] * z + link_T[k, 2, 3]
+        cover[3, c] = cover_local[c, 3]
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _line_steps(A, B, k, n, link_reach, pair_reach, group_start, link_step, pair_step, group_step):
+    """The most one step of line k (``n`` steps) moves a point of each link, each self pair's
+    points relative to each other, and any pair of each self-pair group."""
+    dof = A.shape[1]
+    for l in range(link_reach.shape[0]):
+        total = 0.0
+        for j in range(dof):
+            total += abs(B[k, j] - A[k, j]) * link_reach[l, j]
+        link_step[l] = total / n
+    for s in range(pair_reach.shape[0]):
+        total = 0.0
+        for j in range(dof):
+            total += abs(B[k, j] - A[k, j]) * pair_reach[s, j]
+        pair_step[s] = total / n
+    for g in range(group_start.shape[0] - 1):
+        most = 0.0
+        for s in range(group_start[g], group_start[g + 1]):
+            most = max(most, pair_step[s])
+        group_step[g] = most
+
+
+@numba.njit(cache=True, error_model="numpy")
+def check_lines(A, B, steps, reach, sweep, kinematics, robot, obstacles, world, self_pairs, margin):
+    """Check the lines A[k] -> B[k] of ``steps[k]`` steps (see the module docstring).
+
+    Returns (first, pending, pending_start, checked): ``first[k]`` is the index (1..n) of a
+    point of line k proven in collision (with ``sweep``: the first such point), or -1;
+    the undecided points of line k are ``pending[pending_start[k]:pending_start[k + 1]]``
+    (ascending for a sweep); ``checked`` counts the points classified.
+    """
+    parent, prim_link = kinematics[1], robot[0]
+    cluster_start, group_mask = self_pairs[5], self_pairs[3]
+    scratch = _scratch(parent, prim_link.shape[0], cluster_start.shape[0] - 1, group_mask.shape[0])
+    lines = A.shape[0]
+    total, longest = 0, 1
+    for k in range(lines):
+        total += steps[k]
+        longest = max(longest, steps[k])
+    first = np.full(lines, -1, dtype=np.int64)
+    pending = np.empty(total, dtype=np.int64)
+    pending_start = np.zeros(lines + 1, dtype=np.int64)
+    queue = np.empty((2 * longest + 2, 2), dtype=np.int64)
+    row = np.empty((1, A.shape[1]))
+    record = np.empty((0, 3), dtype=np.int64)
+    link_reach, pair_reach, cover_start, cover_local = reach
+    cover_link = np.empty(cover_local.shape[0], dtype=np.int64)
+    for p in range(prim_link.shape[0]):
+        for c in range(cover_start[p], cover_start[p + 1]):
+            cover_link[c] = prim_link[p]
+    moves = (np.empty(link_reach.shape[0]), np.empty(pair_reach.shape[0]), np.empty(group_mask.shape[0]))
+    covers = (cover_start, cover_local, cover_link, np.empty((4, cover_local.shape[0])))
+    reaches = (np.sqrt(world[3][3]), np.sqrt(self_pairs[1]))      # r_a + r_b + margin of every pair
+    checked = _walk(A, B, steps, link_reach, pair_reach, moves, covers, reaches, sweep, kinematics, robot, obstacles, world,
+                    self_pairs, margin, first, pending, pending_start, queue, row, record, scratch)
+    return first, pending, pending_start, checked
+
+
+@numba.njit(cache=True, _nrt=False, boundscheck=False, error_model="numpy")
+def _walk(A, B, steps, link_reach, pair_reach, moves, covers, reaches, sweep, kinematics, robot, obstacles, world, self_pairs,
+          margin, first, pending, pending_start, queue, row, record, scratch):
+    base, parent, origin, axis, joint_type, source, multiplier, offset = kinematics
+    prim_link, prim_local, kind, param, inner_kind, inner, exact, radius, points = robot
+    okind, oparam, oinner_kind, oinner, oexact, _, obstacle_T = obstacles
+    world_prim, world_start, pair_obstacle, pair_sphere = world
+    self_index, self_reach2, group_start, group_mask, group_cluster, cluster_start, cluster_prims = self_pairs
+    spheres, link_T, prim_T, centres, posed, group_free = scratch
+    link_step, pair_step, group_step = moves
+    cover_start, cover_local, cover_link, cover = covers
+    world_reach, self_reach = reaches
+    grouped = group_mask.shape[0] > 1
+    dof = A.shape[1]
+    checked, held = 0, 0
+    for k in range(A.shape[0]):
+        n = steps[k]
+        _line_steps(A, B, k, n, link_reach, pair_reach, group_start, link_step, pair_step, group_step)
+        queue[0, 0], queue[0, 1] = 1, n
+        head, tail, initial = 0, 1, not sweep        # bisection checks the end point first
+        while head < tail:
+            low, high = queue[head, 0], queue[head, 1]
+            head += 1
+            if sweep or initial or low == high:
+                i = low if sweep else high
+            else:
+                i = (low + high) // 2
+            initial = False
+            fraction = i / n
+            for j in range(dof):
+                row[0, j] = A[k, j] + fraction * (B[k, j] - A[k, j])
+            checked += 1
+            for g in range(group_free.shape[0]):
+                group_free[g] = False
+            fk_links_into(row, 0, base, parent, origin, axis, joint_type, source, multiplier, offset, link_T)
+            _pose_centres(prim_link, prim_local, link_T, centres, posed)
+            if grouped:
+                _prove_separated_groups(centres, radius, cluster_start, cluster_prims, group_cluster, group_free,
+                                        margin, spheres)
+            status, _ = classify_configuration(
+                link_T, centres, prim_T, posed, prim_link, prim_local, kind, param, inner_kind, inner, exact, radius,
+                okind, oparam, oinner_kind, oinner, oexact, obstacle_T,
+                world_prim, world_start, pair_obstacle, pair_sphere, self_index, self_reach2, group_start, group_free,
+                margin, record, 0, points)
+            if status == HIT:
+                first[k] = i
+                break
+            near = 0
+            if status == FREE:
+                _pose_cover(cover_local, cover_link, link_T, cover)
+                certified = _certified_steps(centres, radius, prim_link, inner_kind, okind, oparam, obstacle_T,
+                                             world_prim, world_start, pair_sphere, world_reach, pair_obstacle,
+                                             self_index, self_reach, group_start, group_cluster, spheres, grouped, link_step,
+                                             pair_step, group_step, cover_start, cover, margin,
+                                             max(i - low, high - i) + 1.0)
+                if certified > 1.0:     # the largest whole number of steps below it
+                    near = n if certified > n else math.ceil(certified) - 1
+            else:
+                pending[held] = i
+                held += 1
+            # i - near .. i + near are free; what is left of low..high goes back to the queue
+            if low <= i - near - 1:
+                queue[tail, 0], queue[tail, 1] = low, i - near - 1
+                tail += 1
+            if i + near + 1 <= high:
+                queue[tail, 0], queue[tail, 1] = i + near + 1, high
+                tail += 1
+            if tail + 2 > queue.shape[0]:            # reuse the consumed front of the queue
+                for r in range(head, tail):
+                    queue[r - head, 0], queue[r - head, 1] = queue[r, 0], queue[r, 1]
+                tail -= head
+                head = 0
+        pending_start[k + 1] = held
+    return checked
