@@ -143,6 +143,7 @@ class CollisionChecker:
                                              prim_clusters(robot, self._prims, self._shape_arrays[5])
                                              if len(self._self_pairs) > _CLUSTERED_PAIRS else None)
         self._reach = self._line_reach()
+        self._line_points = self._line_checked = 0
         self._layers = ObstacleLayers(self._robot_view(), self.padding)
         self._fcl_obstacles: dict[str, list] = {}
         self._fcl_flat: list = []
@@ -327,6 +328,14 @@ class CollisionChecker:
         whose voxels have no bounding spheres in the line kernel)."""
         return self._voxels is None
 
+    @property
+    def certified_lines_pay(self) -> bool:
+        """Whether :meth:`check_lines` has skipped enough points here to pay for its bounds: a
+        point it checks costs about twice a point of a batch (Panda), so it is worth it while
+        its lines hold at least twice the points it checks (on the 43-DoF humanoid, whose
+        hands' self pairs stay close, it does not; judged after the first 256 points)."""
+        return self._line_points < 256 or self._line_points >= 2 * self._line_checked
+
     def check_lines(self, A: np.ndarray, B: np.ndarray, steps: np.ndarray, sweep: bool = False) -> np.ndarray:
         """Per line A[k] -> B[k] of ``steps[k]`` steps, the index (1..n) of an invalid point
         among a + (i / n)(b - a), i = 1..n, or -1 when every one is valid; with ``sweep`` the
@@ -344,6 +353,8 @@ class CollisionChecker:
             A, B, steps, self._reach, sweep, self._kinematics, self._robot_arrays, self._obstacle_arrays,
             self._world_arrays, self._self_arrays, self.margin)
         self.counter.configurations += int(checked)
+        self._line_points += int(steps.sum())
+        self._line_checked += int(checked)
         for k in np.flatnonzero(pending_start[1:] > pending_start[:-1]):
             if first[k] >= 0 and not sweep:
                 continue                   # already blocked: its undecided points do not matter

@@ -87,7 +87,7 @@ class LocalPlanner:
 
     def check_motion(self, q0: np.ndarray, q1: np.ndarray) -> bool:
         """Whether the line q0 -> q1 is free (q0 itself is assumed valid)."""
-        if getattr(self.checker, "checks_lines", False):       # clearance-certified, one compiled call
+        if getattr(self.checker, "checks_lines", False) and self.checker.certified_lines_pay:   # clearance-certified
             steps = np.array([self.space.steps(q0, q1)], dtype=np.int64)
             free = self.checker.check_lines(np.atleast_2d(q0), np.atleast_2d(q1), steps)[0] < 0
         else:

@@ -362,7 +362,6 @@ class LineChecks:
         self.checker = checker
         self.known_free = known_free if known_free is not None else CheckedSegments()
         self.lines: dict[bytes, _Line] = {}
-        self.certified = getattr(checker, "checks_lines", False)
 
     def line(self, a: np.ndarray, b: np.ndarray) -> _Line:
         key = segment_key(a, b)
@@ -400,16 +399,6 @@ class LineChecks:
     def verify(self, lines: list[_Line]) -> np.ndarray:
         """Check every point of every line (at their exact step counts); whether each is free."""
         self._exact_steps(lines)
-        if self.certified:       # clearance-certified, one compiled call
-            todo = [line for line in lines if line.free and (line.done < line.steps or not line.end_done)]
-            if todo:
-                first = self.checker.check_lines(np.array([line.a for line in todo]), np.array([line.b for line in todo]),
-                                                 np.array([line.steps for line in todo], dtype=np.int64))
-                for line, hit in zip(todo, first, strict=True):
-                    line.free = bool(hit < 0)
-                    if line.free:
-                        line.done, line.end_done = line.steps, True
-            return np.array([line.free for line in lines], dtype=bool)
         return self.extend(lines, [line.steps for line in lines], end=True)
 
     def _exact_steps(self, lines: list[_Line]) -> None:
