@@ -144,6 +144,7 @@ class CollisionChecker:
                                              if len(self._self_pairs) > _CLUSTERED_PAIRS else None)
         self._reach = self._line_reach()
         self._line_points = self._line_checked = 0
+        self._clustered = len(self._self_pairs) > _CLUSTERED_PAIRS
         self._layers = ObstacleLayers(self._robot_view(), self.padding)
         self._fcl_obstacles: dict[str, list] = {}
         self._fcl_flat: list = []
@@ -333,7 +334,11 @@ class CollisionChecker:
         """Whether :meth:`check_lines` has skipped enough points here to pay for its bounds: a
         point it checks costs about twice a point of a batch (Panda), so it is worth it while
         its lines hold at least twice the points it checks (on the 43-DoF humanoid, whose
-        hands' self pairs stay close, it does not; judged after the first 256 points)."""
+        hands' self pairs stay close, it does not; judged after the first 256 points). Never
+        for a robot whose self pairs come in clustered groups (a humanoid): each checked point
+        would pay for the bounds of all of its hundreds of pairs."""
+        if self._clustered:
+            return False
         return self._line_points < 256 or self._line_points >= 2 * self._line_checked
 
     def check_lines(self, A: np.ndarray, B: np.ndarray, steps: np.ndarray, sweep: bool = False) -> np.ndarray:

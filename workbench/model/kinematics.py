@@ -171,6 +171,24 @@ def reference_fk(kinematics: KinematicArrays, q: np.ndarray, base: np.ndarray) -
     return poses
 
 
+def _shape_reach(robot: Robot) -> dict[str, float]:
+    """Per link, the largest distance of a point of its shapes from the link's frame origin."""
+    reach = {link: 0.0 for link in robot.links}
+    for item in robot.shapes:
+        reach[item.link] = max(reach[item.link],
+                               float(np.linalg.norm(item.origin[:3, 3])) + item.shape.bounding_radius())
+    return reach
+
+
+def _joint_offset(robot: Robot, joint) -> float:
+    """The largest distance of a joint's child frame origin from its parent's: the joint's
+    offset plus, for a prismatic joint that is not locked, its largest travel."""
+    travel = 0.0
+    if joint.type == "prismatic" and joint.name not in robot.locked_joints and math.isfinite(joint.lower):
+        travel = max(abs(joint.lower), abs(joint.upper))
+    return float(np.linalg.norm(joint.origin[:3, 3])) + travel
+
+
 def joint_reach(robot: Robot) -> np.ndarray:
     """Per joint, the largest distance a unit of its motion moves any point of the robot's
     shapes (metres per radian or per metre): the distance from the joint's axis of any point
@@ -180,22 +198,13 @@ def joint_reach(robot: Robot) -> np.ndarray:
     children: dict[str, list] = {link: [] for link in robot.links}
     for joint in robot.joints.values():
         children[joint.parent].append(joint)
-    shape_reach = {link: 0.0 for link in robot.links}
-    for item in robot.shapes:
-        reach = float(np.linalg.norm(item.origin[:3, 3])) + item.shape.bounding_radius()
-        shape_reach[item.link] = max(shape_reach[item.link], reach)
-
-    def travel(joint) -> float:
-        if joint.type != "prismatic" or joint.name in robot.locked_joints:
-            return 0.0
-        return max(abs(joint.lower), abs(joint.upper)) if math.isfinite(joint.lower) else 0.0
+    shape_reach = _shape_reach(robot)
 
     def reach_below(link: str) -> float:
         """Largest distance of any point at or below ``link`` from its frame origin."""
         best = shape_reach[link]
         for joint in children[link]:
-            step = float(np.linalg.norm(joint.origin[:3, 3])) + travel(joint)
-            best = max(best, step + reach_below(joint.child))
+            best = max(best, _joint_offset(robot, joint) + reach_below(joint.child))
         return best
 
     def own_weight(joint) -> float:
@@ -221,10 +230,7 @@ def link_reach(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
     joint that moves l through a mimic joint only does not). The bound of :func:`joint_reach`
     for one link at a time: a motion moves l's points by at most sum_j |dq_j| reach[j, l]."""
     parent_joint = {joint.child: joint for joint in robot.joints.values()}
-    shape_reach = {link: 0.0 for link in robot.links}
-    for item in robot.shapes:
-        shape_reach[item.link] = max(shape_reach[item.link],
-                                     float(np.linalg.norm(item.origin[:3, 3])) + item.shape.bounding_radius())
+    shape_reach = _shape_reach(robot)
     index = robot.joint_index
     reach = np.zeros((robot.dof, len(robot.links)))
     on_chain = np.zeros((robot.dof, len(robot.links)), dtype=bool)
@@ -241,9 +247,6 @@ def link_reach(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
                     driver, scale, _ = resolve_driver(robot, joint.name)
                     if driver is not None:
                         reach[index[driver], l] += abs(scale) * moved
-            travel = 0.0
-            if joint.type == "prismatic" and joint.name not in robot.locked_joints and math.isfinite(joint.lower):
-                travel = max(abs(joint.lower), abs(joint.upper))
-            distance += float(np.linalg.norm(joint.origin[:3, 3])) + travel
+            distance += _joint_offset(robot, joint)
             node = joint.parent
     return reach, on_chain

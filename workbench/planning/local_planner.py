@@ -85,9 +85,14 @@ class LocalPlanner:
         self.checker = checker
         self.free_lines: CheckedSegments | None = None
 
+    def _certified(self) -> bool:
+        """Whether lines go to the checker's clearance-certified line check (see
+        :meth:`CollisionChecker.check_lines`), while it pays."""
+        return getattr(self.checker, "checks_lines", False) and self.checker.certified_lines_pay
+
     def check_motion(self, q0: np.ndarray, q1: np.ndarray) -> bool:
         """Whether the line q0 -> q1 is free (q0 itself is assumed valid)."""
-        if getattr(self.checker, "checks_lines", False) and self.checker.certified_lines_pay:   # clearance-certified
+        if self._certified():
             steps = np.array([self.space.steps(q0, q1)], dtype=np.int64)
             free = self.checker.check_lines(np.atleast_2d(q0), np.atleast_2d(q1), steps)[0] < 0
         else:
@@ -107,6 +112,15 @@ class LocalPlanner:
         most (each call has a fixed cost; on the mesh Panda, doubling chunks from 16 made
         planning 8 % slower). The points are those of ``space.line``, bit for bit."""
         n = self.space.steps(q0, q1)
+        if self._certified():
+            first = int(self.checker.check_lines(np.atleast_2d(q0), np.atleast_2d(q1), np.array([n]), sweep=True)[0])
+            if first > 0:
+                reached = self.space.interpolate(q0, q1, np.array([(first - 1) / n]))[0] if first > 1 else \
+                    np.array(q0, dtype=float)
+                return reached, (first - 1) / n
+            if self.free_lines is not None:
+                self.free_lines.add(q0, q1)
+            return np.array(q1, dtype=float), 1.0
         done, previous = 0, np.array(q0, dtype=float)
         for stop in (min(n, FIRST_CHUNK), n):
             if stop <= done:
