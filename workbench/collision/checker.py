@@ -346,20 +346,24 @@ class CollisionChecker:
         among a + (i / n)(b - a), i = 1..n, or -1 when every one is valid; with ``sweep`` the
         first invalid one. Points proven free by the clearance of a checked neighbour are not
         checked (:mod:`workbench.collision.line_kernels`); only checked points are counted."""
-        if not self.checks_lines:
+        # called once per planner edge: the checks are the cheap ones (see _as_batch)
+        if self._voxels is not None:
             raise ValueError("check_lines needs a world without a voxel grid")
         A, B = self._as_batch(A), self._as_batch(B)
-        steps = np.ascontiguousarray(steps, dtype=np.int64)
-        if len(A) != len(B) or len(steps) != len(A) or (len(steps) and steps.min() < 1):
-            raise ValueError("check_lines needs as many end points as starts and a step count >= 1 per line")
-        if not (np.isfinite(A).all() and np.isfinite(B).all()):
-            raise ValueError("check_lines needs finite end points")
-        first, pending, pending_start, checked = line_kernels.check_lines(
+        if not (type(steps) is np.ndarray and steps.dtype == np.int64 and steps.flags.c_contiguous):
+            steps = np.ascontiguousarray(steps, dtype=np.int64)
+        if len(A) != len(B) or steps.shape != (len(A),):
+            raise ValueError("check_lines needs as many end points as starts and one step count per line")
+        first, pending, pending_start, checked, points = line_kernels.check_lines(
             A, B, steps, self._reach, sweep, self._kinematics, self._robot_arrays, self._obstacle_arrays,
             self._world_arrays, self._self_arrays, self.margin)
-        self.counter.configurations += int(checked)
-        self._line_points += int(steps.sum())
-        self._line_checked += int(checked)
+        if points < 0:
+            raise ValueError("check_lines needs finite end points and a step count >= 1 per line")
+        self.counter.configurations += checked
+        self._line_points += points
+        self._line_checked += checked
+        if not pending_start[-1]:
+            return first
         for k in np.flatnonzero(pending_start[1:] > pending_start[:-1]):
             if first[k] >= 0 and not sweep:
                 continue                   # already blocked: its undecided points do not matter

@@ -149,10 +149,12 @@ def _line_steps(A, B, k, n, link_reach, pair_reach, group_start, link_step, pair
 def check_lines(A, B, steps, reach, sweep, kinematics, robot, obstacles, world, self_pairs, margin):
     """Check the lines A[k] -> B[k] of ``steps[k]`` steps (see the module docstring).
 
-    Returns (first, pending, pending_start, checked): ``first[k]`` is the index (1..n) of a
-    point of line k proven in collision (with ``sweep``: the first such point), or -1;
-    the undecided points of line k are ``pending[pending_start[k]:pending_start[k + 1]]``
-    (ascending for a sweep); ``checked`` counts the points classified.
+    Returns (first, pending, pending_start, checked, points): ``first[k]`` is the index
+    (1..n) of a point of line k proven in collision (with ``sweep``: the first such point),
+    or -1; the undecided points of line k are ``pending[pending_start[k]:pending_start[k +
+    1]]`` (ascending for a sweep); ``checked`` counts the points classified, ``points`` those
+    of all lines, or is -1 (and nothing is checked) when a line has a step count below 1 or
+    a non-finite end point.
     """
     parent, prim_link = kinematics[1], robot[0]
     cluster_start, group_mask = self_pairs[5], self_pairs[3]
@@ -162,6 +164,8 @@ def check_lines(A, B, steps, reach, sweep, kinematics, robot, obstacles, world, 
     for k in range(lines):
         total += steps[k]
         longest = max(longest, steps[k])
+        if steps[k] < 1 or not (np.isfinite(A[k]).all() and np.isfinite(B[k]).all()):
+            return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64), 0, -1
     first = np.full(lines, -1, dtype=np.int64)
     pending = np.empty(total, dtype=np.int64)
     pending_start = np.zeros(lines + 1, dtype=np.int64)
@@ -178,7 +182,7 @@ def check_lines(A, B, steps, reach, sweep, kinematics, robot, obstacles, world, 
     reaches = (np.sqrt(world[3][3]), np.sqrt(self_pairs[1]))      # r_a + r_b + margin of every pair
     checked = _walk(A, B, steps, link_reach, pair_reach, moves, covers, reaches, sweep, kinematics, robot, obstacles, world,
                     self_pairs, margin, first, pending, pending_start, queue, row, record, scratch)
-    return first, pending, pending_start, checked
+    return first, pending, pending_start, checked, total
 
 
 @numba.njit(cache=True, _nrt=False, boundscheck=False, error_model="numpy")
