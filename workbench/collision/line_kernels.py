@@ -31,25 +31,41 @@ from workbench.collision.kernels import (
     CYLINDER_BOUND,
     FREE,
     HIT,
+    HULL,
     INSCRIBED,
+    _ensure_pose,
     _point_convex_distance,
     _pose_centres,
     _prove_separated_groups,
     _scratch,
     classify_configuration,
+    pair_bounds,
 )
 from workbench.model.kinematics import fk_links_into
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _certified_steps(centres, radius, prim_link, inner_kind, okind, oparam, obstacle_T, world_prim, world_start,
-                     pair_sphere, world_reach, pair_obstacle, self_index, self_reach, group_start, group_cluster, spheres,
-                     grouped, link_step, pair_step, group_step, cover_start, cover, margin, enough):
+def _separation(kind, param, T, a, okind, oparam, oT, o, threshold):
+    """A lower bound on the distance of primitives a and o (posed in T and oT) that is exact
+    or nearly so: the filters' own test, searching only until it exceeds ``threshold``."""
+    return pair_bounds(kind[a], param, T, a, okind[o], oparam, oT, o, threshold)[0]
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _certified_steps(robot, obstacles, world, self_pairs, link_T, prim_T, posed, centres, spheres, grouped, moves,
+                     cover_start, cover, world_reach, self_reach, margin, enough):
     """How many steps along the line every pair stays apart, at least: the minimum over the
     obstacle pairs and self pairs of (distance lower bound - margin) / (the most a step
-    moves the pair), from bounding spheres, or ``enough`` if that is less (pairs apart by more
-    are not refined). Stops as soon as it is below 1 (nothing certified). Witness-only
-    spheres (inside a mesh whose hull is tested) are left out."""
+    moves the pair), or ``enough`` if that is less (pairs apart by more are not refined).
+    Each pair is bounded by its bounding spheres, then by the spheres covering its shapes,
+    then (unless one is a mesh hull) by the filters' own test of the two primitives. Stops
+    as soon as it is below 1 (nothing certified). Witness-only spheres (inside a mesh whose
+    hull is tested) are left out."""
+    prim_link, prim_local, kind, param, inner_kind, _, _, radius, _ = robot
+    okind, oparam, _, _, _, _, obstacle_T = obstacles
+    world_prim, world_start, pair_obstacle, pair_sphere = world
+    self_index, _, group_start, _, group_cluster, _, _ = self_pairs
+    link_step, pair_step, group_step = moves
     best = enough
     for g in range(world_prim.shape[0]):
         a = world_prim[g]
@@ -76,6 +92,10 @@ def _certified_steps(centres, radius, prim_link, inner_kind, okind, oparam, obst
                     ex, ey, ez = cx - pair_sphere[0, w], cy - pair_sphere[1, w], cz - pair_sphere[2, w]
                     e = math.sqrt(ex * ex + ey * ey + ez * ez) - other
                 d = min(d, e - cover[3, c] - margin)
+            if d < best * step and kind[a] != HULL:
+                _ensure_pose(a, prim_link, prim_local, link_T, prim_T, posed)
+                d = max(d, _separation(kind, param, prim_T, a, okind, oparam, obstacle_T, o, best * step + margin)
+                        - margin)
             if d < best * step:
                 best = d / step
                 if best < 1.0:
@@ -104,6 +124,11 @@ def _certified_steps(centres, radius, prim_link, inner_kind, okind, oparam, obst
                 for e in range(cover_start[b], cover_start[b + 1]):
                     ex, ey, ez = cover[0, c] - cover[0, e], cover[1, c] - cover[1, e], cover[2, c] - cover[2, e]
                     d = min(d, math.sqrt(ex * ex + ey * ey + ez * ez) - cover[3, c] - cover[3, e] - margin)
+            if d < best * pair_step[s] and kind[a] != HULL and kind[b] != HULL:
+                _ensure_pose(a, prim_link, prim_local, link_T, prim_T, posed)
+                _ensure_pose(b, prim_link, prim_local, link_T, prim_T, posed)
+                d = max(d, _separation(kind, param, prim_T, a, kind, param, prim_T, b,
+                                       best * pair_step[s] + margin) - margin)
             if d < best * pair_step[s]:
                 best = d / pair_step[s]
                 if best < 1.0:
@@ -235,11 +260,9 @@ def _walk(A, B, steps, link_reach, pair_reach, moves, covers, reaches, sweep, ki
             near = 0
             if status == FREE:
                 _pose_cover(cover_local, cover_link, link_T, cover)
-                certified = _certified_steps(centres, radius, prim_link, inner_kind, okind, oparam, obstacle_T,
-                                             world_prim, world_start, pair_sphere, world_reach, pair_obstacle,
-                                             self_index, self_reach, group_start, group_cluster, spheres, grouped, link_step,
-                                             pair_step, group_step, cover_start, cover, margin,
-                                             max(i - low, high - i) + 1.0)
+                certified = _certified_steps(robot, obstacles, world, self_pairs, link_T, prim_T, posed, centres,
+                                             spheres, grouped, moves, cover_start, cover, world_reach, self_reach,
+                                             margin, max(i - low, high - i) + 1.0)
                 if certified > 1.0:     # the largest whole number of steps below it
                     near = n if certified > n else math.ceil(certified) - 1
             else:
