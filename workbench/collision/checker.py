@@ -143,8 +143,7 @@ class CollisionChecker:
                                              prim_clusters(robot, self._prims, self._shape_arrays[5])
                                              if len(self._self_pairs) > _CLUSTERED_PAIRS else None)
         self._reach = self._line_reach()
-        self._line_points = self._line_checked = 0
-        self._clustered = len(self._self_pairs) > _CLUSTERED_PAIRS
+        self._line_decided = self._line_checked = 0
         self._layers = ObstacleLayers(self._robot_view(), self.padding)
         self._fcl_obstacles: dict[str, list] = {}
         self._fcl_flat: list = []
@@ -332,14 +331,11 @@ class CollisionChecker:
     @property
     def certified_lines_pay(self) -> bool:
         """Whether :meth:`check_lines` has skipped enough points here to pay for its bounds: a
-        point it checks costs about twice a point of a batch (Panda), so it is worth it while
-        its lines hold at least twice the points it checks (on the 43-DoF humanoid, whose
-        hands' self pairs stay close, it does not; judged after the first 256 points). Never
-        for a robot whose self pairs come in clustered groups (a humanoid): each checked point
-        would pay for the bounds of all of its hundreds of pairs."""
-        if self._clustered:
-            return False
-        return self._line_points < 256 or self._line_points >= 2 * self._line_checked
+        point it checks costs about twice a point of a batch, so it is worth it while its lines
+        hold at least twice the points it checked (a sweep's line up to its first collision);
+        judged after the first 256 points. On the 43-DoF humanoid's grasp scenes, where the
+        trees' sweeps leave tight pockets, it is not."""
+        return self._line_decided < 256 or self._line_decided >= 2 * self._line_checked
 
     def check_lines(self, A: np.ndarray, B: np.ndarray, steps: np.ndarray, sweep: bool = False) -> np.ndarray:
         """Per line A[k] -> B[k] of ``steps[k]`` steps, the index (1..n) of an invalid point
@@ -354,13 +350,13 @@ class CollisionChecker:
             steps = np.ascontiguousarray(steps, dtype=np.int64)
         if len(A) != len(B) or steps.shape != (len(A),):
             raise ValueError("check_lines needs as many end points as starts and one step count per line")
-        first, pending, pending_start, checked, points = line_kernels.check_lines(
+        first, pending, pending_start, checked, decided = line_kernels.check_lines(
             A, B, steps, self._reach, sweep, self._kinematics, self._robot_arrays, self._obstacle_arrays,
             self._world_arrays, self._self_arrays, self.margin)
-        if points < 0:
+        if decided < 0:
             raise ValueError("check_lines needs finite end points and a step count >= 1 per line")
         self.counter.configurations += checked
-        self._line_points += points
+        self._line_decided += decided
         self._line_checked += checked
         if not pending_start[-1]:
             return first

@@ -65,7 +65,7 @@ def _certified_steps(robot, obstacles, world, self_pairs, link_T, prim_T, posed,
     okind, oparam, _, _, _, _, obstacle_T = obstacles
     world_prim, world_start, pair_obstacle, pair_sphere = world
     self_index, _, group_start, _, group_cluster, _, _ = self_pairs
-    link_step, pair_step, group_step = moves
+    link_step, pair_step, group_step, _, _ = moves
     best = enough
     for g in range(world_prim.shape[0]):
         a = world_prim[g]
@@ -149,20 +149,25 @@ def _pose_cover(cover_local, cover_link, link_T, cover):
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _line_steps(A, B, k, n, link_reach, pair_reach, group_start, link_step, pair_step, group_step):
+def _line_steps(A, B, k, n, link_reach, pair_reach, group_start, link_step, pair_step, group_step, moved, delta):
     """The most one step of line k (``n`` steps) moves a point of each link, each self pair's
-    points relative to each other, and any pair of each self-pair group."""
-    dof = A.shape[1]
+    points relative to each other, and any pair of each self-pair group (over the joints the
+    line moves only: a humanoid's lines often move 9 of its 43)."""
+    count = 0
+    for j in range(A.shape[1]):
+        if B[k, j] != A[k, j]:
+            moved[count], delta[count] = j, abs(B[k, j] - A[k, j]) / n
+            count += 1
     for l in range(link_reach.shape[0]):
         total = 0.0
-        for j in range(dof):
-            total += abs(B[k, j] - A[k, j]) * link_reach[l, j]
-        link_step[l] = total / n
+        for m in range(count):
+            total += delta[m] * link_reach[l, moved[m]]
+        link_step[l] = total
     for s in range(pair_reach.shape[0]):
         total = 0.0
-        for j in range(dof):
-            total += abs(B[k, j] - A[k, j]) * pair_reach[s, j]
-        pair_step[s] = total / n
+        for m in range(count):
+            total += delta[m] * pair_reach[s, moved[m]]
+        pair_step[s] = total
     for g in range(group_start.shape[0] - 1):
         most = 0.0
         for s in range(group_start[g], group_start[g + 1]):
@@ -174,12 +179,12 @@ def _line_steps(A, B, k, n, link_reach, pair_reach, group_start, link_step, pair
 def check_lines(A, B, steps, reach, sweep, kinematics, robot, obstacles, world, self_pairs, margin):
     """Check the lines A[k] -> B[k] of ``steps[k]`` steps (see the module docstring).
 
-    Returns (first, pending, pending_start, checked, points): ``first[k]`` is the index
+    Returns (first, pending, pending_start, checked, decided): ``first[k]`` is the index
     (1..n) of a point of line k proven in collision (with ``sweep``: the first such point),
     or -1; the undecided points of line k are ``pending[pending_start[k]:pending_start[k +
-    1]]`` (ascending for a sweep); ``checked`` counts the points classified, ``points`` those
-    of all lines, or is -1 (and nothing is checked) when a line has a step count below 1 or
-    a non-finite end point.
+    1]]`` (ascending for a sweep); ``checked`` counts the points classified, ``decided`` the
+    points of the lines (of a sweep that met a collision: up to it). ``decided`` is -1 (and nothing is checked) when a line has a step count below 1 or a non-finite end
+    point.
     """
     parent, prim_link = kinematics[1], robot[0]
     cluster_start, group_mask = self_pairs[5], self_pairs[3]
@@ -202,12 +207,14 @@ def check_lines(A, B, steps, reach, sweep, kinematics, robot, obstacles, world, 
     for p in range(prim_link.shape[0]):
         for c in range(cover_start[p], cover_start[p + 1]):
             cover_link[c] = prim_link[p]
-    moves = (np.empty(link_reach.shape[0]), np.empty(pair_reach.shape[0]), np.empty(group_mask.shape[0]))
+    moves = (np.empty(link_reach.shape[0]), np.empty(pair_reach.shape[0]), np.empty(group_mask.shape[0]),
+             np.empty(A.shape[1], dtype=np.int64), np.empty(A.shape[1]))
     covers = (cover_start, cover_local, cover_link, np.empty((4, cover_local.shape[0])))
     reaches = (np.sqrt(world[3][3]), np.sqrt(self_pairs[1]))      # r_a + r_b + margin of every pair
-    checked = _walk(A, B, steps, link_reach, pair_reach, moves, covers, reaches, sweep, kinematics, robot, obstacles, world,
-                    self_pairs, margin, first, pending, pending_start, queue, row, record, scratch)
-    return first, pending, pending_start, checked, total
+    checked, decided = _walk(A, B, steps, link_reach, pair_reach, moves, covers, reaches, sweep, kinematics, robot,
+                             obstacles, world, self_pairs, margin, first, pending, pending_start, queue, row, record,
+                             scratch)
+    return first, pending, pending_start, checked, decided
 
 
 @numba.njit(cache=True, _nrt=False, boundscheck=False, error_model="numpy")
@@ -219,15 +226,15 @@ def _walk(A, B, steps, link_reach, pair_reach, moves, covers, reaches, sweep, ki
     world_prim, world_start, pair_obstacle, pair_sphere = world
     self_index, self_reach2, group_start, group_mask, group_cluster, cluster_start, cluster_prims = self_pairs
     spheres, link_T, prim_T, centres, posed, group_free = scratch
-    link_step, pair_step, group_step = moves
+    link_step, pair_step, group_step, moved, delta = moves
     cover_start, cover_local, cover_link, cover = covers
     world_reach, self_reach = reaches
     grouped = group_mask.shape[0] > 1
     dof = A.shape[1]
-    checked, held = 0, 0
+    checked, held, decided = 0, 0, 0
     for k in range(A.shape[0]):
         n = steps[k]
-        _line_steps(A, B, k, n, link_reach, pair_reach, group_start, link_step, pair_step, group_step)
+        _line_steps(A, B, k, n, link_reach, pair_reach, group_start, link_step, pair_step, group_step, moved, delta)
         queue[0, 0], queue[0, 1] = 1, n
         head, tail, initial = 0, 1, not sweep        # bisection checks the end point first
         while head < tail:
@@ -281,4 +288,7 @@ def _walk(A, B, steps, link_reach, pair_reach, moves, covers, reaches, sweep, ki
                 tail -= head
                 head = 0
         pending_start[k + 1] = held
-    return checked
+        # the points of the line a sweep had to decide: up to its collision (a bisection
+        # that meets one is credited with the whole line, as it may meet it anywhere)
+        decided += first[k] if sweep and first[k] > 0 else n
+    return checked, decided
