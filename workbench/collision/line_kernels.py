@@ -4,8 +4,9 @@ A line a -> b of ``n`` steps is checked at its points a + (i / n)(b - a), i = 1.
 :meth:`ConfigurationSpace.line` makes them. At every point found free, a lower bound on how
 many steps every pair stays apart is computed: the distance of each robot shape's covering
 spheres (:func:`workbench.collision.robot_layout.cover_spheres`) to each padded obstacle
-(boxes and cylinders: from the sphere's centre to the solid) and of each self pair's, less
-the margin, divided by the most one step can move that pair
+(boxes and cylinders: from the sphere's centre to the solid) and of each self pair's, and for
+a pair that still looks close the filters' own test of the two primitives (not for mesh
+hulls); less the margin, divided by the most one step can move that pair
 (:func:`workbench.model.kinematics.link_reach`; a joint on both chains of a self pair moves
 it rigidly and does not count). The points that many steps away are free without being
 checked: clearance-certified motion checking (Schwarzer, Saha & Latombe, "Exact collision
