@@ -211,3 +211,30 @@ def test_probe_and_line_points_are_the_points_of_space_line_bit_for_bit(boxes):
             one = _single_line_points(a[k], b[k], int(steps[k]), begin, int(stop), with_end)
             many, _ = _line_points(a[k:k + 1], b[k:k + 1], np.array([[steps[k], begin, stop, with_end]]))
             np.testing.assert_array_equal(one, many)
+
+
+def test_final_verification_on_certified_lines_agrees_with_every_point_under_the_reference(boxes):
+    """The final check of a shortened path's lines goes to the clearance-certified line check
+    while it pays; on free and blocked lines, partly checked or not, it gives the answer of
+    python-fcl on every point, as the batch route does."""
+    rng = np.random.default_rng(17)
+    space, checker = boxes.space, boxes.checker
+    a = rng.uniform(space.lower, space.upper, (30, space.dof))
+    b = a + rng.uniform(-0.4, 0.4, a.shape)
+    b = np.clip(b, space.lower, space.upper)
+    a, b = a[boxes.reference.is_valid_batch(a)], b[boxes.reference.is_valid_batch(a)]
+    expected = np.array([boxes.reference.is_valid_batch(space.line(p, q)).all() for p, q in zip(a, b, strict=True)])
+    assert expected.any() and not expected.all()
+    answers, saved = {}, (checker._line_decided, checker._line_checked)
+    try:
+        for route, counts in (("certified", (0, 0)), ("batch", (10**6, 10**6))):
+            checker._line_decided, checker._line_checked = counts     # (10**6, 10**6): the rule says it does not pay
+            lines = LineChecks(space, checker)
+            made = [lines.line(p, q) for p, q in zip(a, b, strict=True)]
+            lines.accept(made[::2], spacing=3, short=0)           # some partly checked first
+            answers[route] = lines.verify(made)
+            assert (checker._line_checked > counts[1]) == (route == "certified")
+    finally:
+        checker._line_decided, checker._line_checked = saved
+    np.testing.assert_array_equal(answers["certified"], expected)
+    np.testing.assert_array_equal(answers["batch"], expected)

@@ -255,8 +255,10 @@ def cover_spheres(shape: Shape, most: int = 8) -> tuple[np.ndarray, np.ndarray]:
     The shape lies inside the cylinder of radius rho about its long axis (for a mesh: the
     principal axis of its vertices, rho their largest distance from it, which bounds their
     convex hull too); cut into m equal slabs along the axis, the slab of length L lies in the
-    sphere of radius sqrt(rho^2 + (L/2)^2) about its middle. The line kernel uses them as a
-    tighter clearance bound than one sphere for long links."""
+    sphere of radius sqrt(rho^2 + (L/2)^2) about its middle. Slabs at most rho long keep that
+    radius within 1.12 rho. The line kernel uses them as a tighter clearance bound than one
+    sphere for long links (slabs of up to 2 rho, radii up to 1.41 rho, left the line
+    kernel checking 15 % more points of the mesh Panda's shortened paths)."""
     if shape.kind == "sphere":
         return np.zeros((1, 3)), np.array([shape.radius + 1e-9])
     if shape.kind == "box":
@@ -276,7 +278,7 @@ def cover_spheres(shape: Shape, most: int = 8) -> tuple[np.ndarray, np.ndarray]:
         along = (vertices - middle) @ axis
         rho = float(np.linalg.norm((vertices - middle) - np.outer(along, axis), axis=1).max())
         low, high = float(along.min()), float(along.max())
-    count = int(min(most, max(1, math.ceil((high - low) / max(2.0 * rho, 1e-9)))))
+    count = int(min(most, max(1, math.ceil((high - low) / max(rho, 1e-9)))))
     length = (high - low) / count
     centres = middle + np.outer(low + length * (np.arange(count) + 0.5), axis)
     # 1 nm more against rounding, as the cluster spheres

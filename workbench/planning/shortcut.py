@@ -397,8 +397,25 @@ class LineChecks:
         return self.extend(lines, [_acceptance(line, spacing, short) for line in lines])
 
     def verify(self, lines: list[_Line]) -> np.ndarray:
-        """Check every point of every line (at their exact step counts); whether each is free."""
+        """Check every point of every line (at their exact step counts); whether each is free.
+
+        While the checker's clearance-certified line check pays
+        (:attr:`CollisionChecker.certified_lines_pay`), the lines not yet checked whole go to it
+        in one call: it checks about two in five of their points on the mesh Panda, and the
+        points it skips are proven free, so the answer is that of checking every point."""
         self._exact_steps(lines)
+        if getattr(self.checker, "checks_lines", False) and self.checker.certified_lines_pay:
+            todo = [line for line in lines if line.free and (line.done < line.steps or not line.end_done)]
+            if todo:
+                first = self.checker.check_lines(np.array([line.a for line in todo]),
+                                                 np.array([line.b for line in todo]),
+                                                 np.array([line.steps for line in todo], dtype=np.int64))
+                for line, blocked in zip(todo, first >= 0, strict=True):
+                    if blocked:
+                        line.free = False
+                    else:
+                        line.done, line.end_done = line.steps, True
+            return np.array([line.free for line in lines], dtype=bool)
         return self.extend(lines, [line.steps for line in lines], end=True)
 
     def _exact_steps(self, lines: list[_Line]) -> None:
