@@ -222,7 +222,8 @@ def test_final_verification_on_certified_lines_agrees_with_every_point_under_the
     a = rng.uniform(space.lower, space.upper, (30, space.dof))
     b = a + rng.uniform(-0.4, 0.4, a.shape)
     b = np.clip(b, space.lower, space.upper)
-    a, b = a[boxes.reference.is_valid_batch(a)], b[boxes.reference.is_valid_batch(a)]
+    valid = boxes.reference.is_valid_batch(a)
+    a, b = a[valid], b[valid]
     expected = np.array([boxes.reference.is_valid_batch(space.line(p, q)).all() for p, q in zip(a, b, strict=True)])
     assert expected.any() and not expected.all()
     answers, saved = {}, (checker._line_decided, checker._line_checked)

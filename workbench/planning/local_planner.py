@@ -77,6 +77,12 @@ class CheckedSegments:
         return segment_key(*segment) in self._keys
 
 
+def certified_lines(checker) -> bool:
+    """Whether lines go to the checker's clearance-certified line check (see
+    :meth:`CollisionChecker.check_lines`), while it pays."""
+    return getattr(checker, "checks_lines", False) and checker.certified_lines_pay
+
+
 class LocalPlanner:
     """Straight-line motions checked at ``space.resolution``; counts checks on ``checker``."""
 
@@ -86,9 +92,7 @@ class LocalPlanner:
         self.free_lines: CheckedSegments | None = None
 
     def _certified(self) -> bool:
-        """Whether lines go to the checker's clearance-certified line check (see
-        :meth:`CollisionChecker.check_lines`), while it pays."""
-        return getattr(self.checker, "checks_lines", False) and self.checker.certified_lines_pay
+        return certified_lines(self.checker)
 
     def check_motion(self, q0: np.ndarray, q1: np.ndarray) -> bool:
         """Whether the line q0 -> q1 is free (q0 itself is assumed valid)."""

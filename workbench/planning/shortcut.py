@@ -38,7 +38,7 @@ from itertools import pairwise
 import numba
 import numpy as np
 
-from workbench.planning.local_planner import CheckedSegments, LocalPlanner, segment_key
+from workbench.planning.local_planner import CheckedSegments, LocalPlanner, certified_lines, segment_key
 from workbench.planning.problem import Termination
 from workbench.planning.space import ConfigurationSpace
 
@@ -401,10 +401,10 @@ class LineChecks:
 
         While the checker's clearance-certified line check pays
         (:attr:`CollisionChecker.certified_lines_pay`), the lines not yet checked whole go to it
-        in one call: it checks about two in five of their points on the mesh Panda, and the
+        in one call: it checks about a third of their points on the mesh Panda, and the
         points it skips are proven free, so the answer is that of checking every point."""
         self._exact_steps(lines)
-        if getattr(self.checker, "checks_lines", False) and self.checker.certified_lines_pay:
+        if certified_lines(self.checker):
             todo = [line for line in lines if line.free and (line.done < line.steps or not line.end_done)]
             if todo:
                 first = self.checker.check_lines(np.array([line.a for line in todo]),
