@@ -166,6 +166,9 @@ def test_iteration_limit(planar_walled):
 
 @pytest.mark.parametrize("name,bidirectional", ALL_VARIANTS)
 def test_cancel_stops_within_100_ms(planar_walled, name, bidirectional):
+    # one short run first: a cold cache's compiles are not part of the latency measured
+    solve(planar_walled.space, planar_walled.checker, planar_problem(), planner=name, bidirectional=bidirectional,
+          time_limit=0.05)
     cancel = threading.Event()
     set_at = []
 
