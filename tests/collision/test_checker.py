@@ -219,3 +219,50 @@ def test_cylinder_obstacles_agree_with_fcl(kr16, padding):
     reference = ReferenceChecker(checker)
     for Q in random_and_near(reference, kr16, 1500, 200, seed=0, near_seed=1):
         assert_same_answers(checker, reference, Q)
+
+
+FLOATING_BOX = """\
+<robot name="floating_box">
+  <link name="world"/><link name="px"/><link name="py"/><link name="pz"/><link name="rx"/><link name="ry"/>
+  <link name="palm"><collision><geometry><box size="0.08 0.02 0.1"/></geometry></collision></link>
+  <joint name="x" type="prismatic"><parent link="world"/><child link="px"/><axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="y" type="prismatic"><parent link="px"/><child link="py"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="z" type="prismatic"><parent link="py"/><child link="pz"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="roll" type="revolute"><parent link="pz"/><child link="rx"/><axis xyz="1 0 0"/><limit lower="-3.2" upper="3.2" effort="1" velocity="1"/></joint>
+  <joint name="pitch" type="revolute"><parent link="rx"/><child link="ry"/><axis xyz="0 1 0"/><limit lower="-3.2" upper="3.2" effort="1" velocity="1"/></joint>
+  <joint name="yaw" type="revolute"><parent link="ry"/><child link="palm"/><axis xyz="0 0 1"/><limit lower="-3.2" upper="3.2" effort="1" velocity="1"/></joint>
+</robot>
+"""
+
+
+@pytest.mark.parametrize("padding", [0.0, 0.005])
+def test_a_box_near_a_cylinders_rim_is_decided_as_fcl_decides_it(tmp_path, padding):
+    """A box (a palm) in random poses around the rim of a cylinder (the object it grasps),
+    where the capsule and the box that bound the cylinder both stick out: the answers are
+    fcl's, and the poses 0.5 mm or more apart are proven free without it (GJK on the
+    cylinder itself)."""
+    path = tmp_path / "floating_box.urdf"
+    path.write_text(FLOATING_BOX)
+    robot = Robot.from_urdf(path)
+    radius, length = 0.05, 0.3
+    checker = CollisionChecker(robot, [Obstacle.cylinder("object", radius, length, (0.0, 0.0, 0.0))], padding=padding)
+    reference = ReferenceChecker(checker)
+    rng = np.random.default_rng(23)
+    count = 3000
+    azimuth = rng.uniform(0, 2 * np.pi, count)
+    out, up = radius + rng.uniform(-0.07, 0.07, count), rng.choice([-1, 1], count) * (length / 2 + rng.uniform(-0.07, 0.07, count))
+    Q = np.column_stack([out * np.cos(azimuth), out * np.sin(azimuth), up, rng.uniform(-3.1, 3.1, (count, 3))])
+    expected = assert_same_answers(checker, reference, Q, single=200)
+    assert 0.2 < expected.mean() < 0.8
+    palm = fcl.CollisionObject(fcl.Box(0.08, 0.02, 0.1), fcl.Transform())
+    cylinder = fcl.CollisionObject(fcl.Cylinder(radius + padding, length + 2 * padding), fcl.Transform())
+    apart = []
+    for q, pose in zip(Q, robot.fk(Q, np.eye(4))[:, robot.link_index["palm"]], strict=True):
+        palm.setTransform(fcl.Transform(pose[:3, :3], pose[:3, 3]))
+        if fcl.distance(palm, cylinder, fcl.DistanceRequest(), fcl.DistanceResult()) > 5e-4:
+            apart.append(q)
+    apart = np.array(apart)
+    assert len(apart) > 500
+    before = checker.counter.exact_configurations
+    assert checker.is_valid_batch(apart).all()
+    assert checker.counter.exact_configurations == before

@@ -11,7 +11,7 @@ from tests.conftest import random_boxes
 from workbench.collision.checker import CollisionChecker, Obstacle
 from workbench.collision.reference import ReferenceChecker
 from workbench.collision.robot_layout import cover_spheres, shape_poses
-from workbench.model.kinematics import link_reach
+from workbench.model.kinematics import link_reach, pair_reach
 from workbench.model.robot import Robot
 from workbench.model.shapes import Shape
 from workbench.planning.space import ConfigurationSpace
@@ -55,12 +55,10 @@ def test_cover_spheres_contain_every_shape(robot_name):
 @pytest.mark.parametrize("robot_name", ["panda", "justin"])
 def test_link_reach_bounds_how_far_points_move(robot_name):
     robot = Robot.load(robot_name)
-    reach, _ = link_reach(robot)
+    reach = link_reach(robot)
     rng = np.random.default_rng(5)
     link_of = [robot.link_index[s.link] for s in robot.shapes]
-    corners = [s.shape.vertices if s.shape.kind == "mesh" else
-               np.array(np.meshgrid(*[[-1, 1]] * 3)).reshape(3, -1).T * s.shape.bounding_radius() / np.sqrt(3)
-               for s in robot.shapes]
+    corners = _corners(robot)
     for _ in range(30):
         q = rng.uniform(robot.lower, robot.upper)
         q2 = np.clip(q + rng.normal(0, 0.05, robot.dof), robot.lower, robot.upper)
@@ -69,6 +67,71 @@ def test_link_reach_bounds_how_far_points_move(robot_name):
             p = corners[k] @ pose[:3, :3].T + pose[:3, 3]
             p2 = corners[k] @ pose2[:3, :3].T + pose2[:3, 3]
             assert np.linalg.norm(p2 - p, axis=1).max() <= bound[link_of[k]] + 1e-9
+
+
+def _corners(robot: Robot) -> list[np.ndarray]:
+    return [s.shape.vertices if s.shape.kind == "mesh" else
+            np.array(np.meshgrid(*[[-1, 1]] * 3)).reshape(3, -1).T * s.shape.bounding_radius() / np.sqrt(3)
+            for s in robot.shapes]
+
+
+def _branch_link(robot: Robot, a: str, b: str) -> str:
+    """The last link the chains from the root to a and to b share."""
+    parent = {joint.child: joint.parent for joint in robot.joints.values()}
+
+    def chain(link):
+        links = [link]
+        while links[-1] in parent:
+            links.append(parent[links[-1]])
+        return links[::-1]
+
+    shared = [x for x, y in zip(chain(a), chain(b)) if x == y]
+    return shared[-1]
+
+
+@pytest.mark.parametrize("robot_name", ["panda", "justin"])
+def test_pair_reach_bounds_how_far_points_move_relative_to_each_other(robot_name):
+    """Measured in the frame of the link where the two chains part (distances between the
+    two links' points are those of this frame), no point pair moves by more than the bound;
+    on Justin, whose torso bend drives two mimic joints, that includes the motions that
+    bend the torso."""
+    robot = Robot.load(robot_name)
+    checker = CollisionChecker(robot)
+    pairs = checker.self_pairs[::3]
+    link_of = np.array([robot.link_index[s.link] for s in robot.shapes])
+    bound_of = pair_reach(robot, link_of[pairs[:, 0]], link_of[pairs[:, 1]])
+    corners = _corners(robot)
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        q = rng.uniform(robot.lower, robot.upper)
+        q2 = np.clip(q + rng.normal(0, 0.05, robot.dof), robot.lower, robot.upper)
+        bound = np.abs(q2 - q) @ bound_of
+        frames = [robot.fk(x[None], np.eye(4))[0] for x in (q, q2)]
+        shapes = [shape_poses(robot, x, np.eye(4)) for x in (q, q2)]
+        for k, (i, j) in enumerate(pairs):
+            c = robot.link_index[_branch_link(robot, robot.shapes[i].link, robot.shapes[j].link)]
+            relative = []
+            for frame, poses in zip(frames, shapes, strict=True):
+                to_c = np.linalg.inv(frame[c])
+                pa = corners[i] @ (to_c @ poses[i])[:3, :3].T + (to_c @ poses[i])[:3, 3]
+                pb = corners[j] @ (to_c @ poses[j])[:3, :3].T + (to_c @ poses[j])[:3, 3]
+                relative.append(pa[:, None, :] - pb[None, :, :])
+            assert np.linalg.norm(relative[1] - relative[0], axis=2).max() <= bound[k] + 1e-9
+
+
+def test_pair_reach_leaves_out_joints_that_move_both_links():
+    """Justin: bending the torso (which drives two mimic joints of the torso) moves neither
+    the right palm against its thumb nor one hand against the other; the right shoulder
+    moves the right hand against the left."""
+    robot = Robot.load("justin")
+    links = robot.link_index
+    a = np.array([links["right_hand"], links["right_hand"]])
+    b = np.array([links["right_thumb_proximal"], links["left_hand"]])
+    reach = pair_reach(robot, a, b)
+    bend, shoulder = robot.joint_index["torso_bend"], robot.joint_index["right_arm_1"]
+    assert reach[bend].tolist() == [0.0, 0.0]
+    assert reach[shoulder, 0] == 0.0 and reach[shoulder, 1] > 0.3
+    assert link_reach(robot)[bend, links["right_hand"]] > 0.5
 
 
 def _world(robot_name: str, boxes: int, seed: int):

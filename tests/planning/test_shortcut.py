@@ -14,6 +14,7 @@ from workbench.planning.local_planner import bisection_order
 from workbench.planning.planners import RDTConnect
 from workbench.planning.problem import Problem, Termination, path_length
 from workbench.planning.shortcut import (
+    VERIFY_LEDGER,
     CheckedSegments,
     LineChecks,
     ShortcutOptions,
@@ -226,16 +227,18 @@ def test_final_verification_on_certified_lines_agrees_with_every_point_under_the
     a, b = a[valid], b[valid]
     expected = np.array([boxes.reference.is_valid_batch(space.line(p, q)).all() for p, q in zip(a, b, strict=True)])
     assert expected.any() and not expected.all()
-    answers, saved = {}, (checker._line_decided, checker._line_checked)
+    ledgers, saved = checker._line_ledgers, dict(checker._line_ledgers)
+    answers = {}
     try:
-        for route, counts in (("certified", (0, 0)), ("batch", (10**6, 10**6))):
-            checker._line_decided, checker._line_checked = counts     # (10**6, 10**6): the rule says it does not pay
+        for route, counts in (("certified", [0, 0]), ("batch", [10**6, 10**6])):
+            ledgers[VERIFY_LEDGER] = list(counts)     # (10**6, 10**6): the rule says it does not pay
             lines = LineChecks(space, checker)
             made = [lines.line(p, q) for p, q in zip(a, b, strict=True)]
             lines.accept(made[::2], spacing=3, short=0)           # some partly checked first
             answers[route] = lines.verify(made)
-            assert (checker._line_checked > counts[1]) == (route == "certified")
+            assert (ledgers[VERIFY_LEDGER][1] > counts[1]) == (route == "certified")
     finally:
-        checker._line_decided, checker._line_checked = saved
+        ledgers.clear()
+        ledgers.update(saved)
     np.testing.assert_array_equal(answers["certified"], expected)
     np.testing.assert_array_equal(answers["batch"], expected)

@@ -35,7 +35,7 @@ from workbench.collision.robot_layout import (
     self_pair_arrays,
 )
 from workbench.collision.shapes import kernel_arrays
-from workbench.model.kinematics import link_reach, resolve_driver
+from workbench.model.kinematics import link_reach, pair_reach
 from workbench.model.robot import Robot
 from workbench.model.shapes import Shape
 
@@ -143,7 +143,7 @@ class CollisionChecker:
                                              prim_clusters(robot, self._prims, self._shape_arrays[5])
                                              if len(self._self_pairs) > _CLUSTERED_PAIRS else None)
         self._reach = self._line_reach()
-        self._line_decided = self._line_checked = 0
+        self._line_ledgers: dict[str, list[int]] = {}   # per purpose: points decided, points checked
         self._layers = ObstacleLayers(self._robot_view(), self.padding)
         self._fcl_obstacles: dict[str, list] = {}
         self._fcl_flat: list = []
@@ -165,20 +165,11 @@ class CollisionChecker:
     def _line_reach(self) -> tuple:
         """For the line kernel: per link and planned joint, how far a unit of the joint moves
         the link's points; per self pair (rows of the kernel's pair array), how far it moves
-        the pair's points relative to each other: nothing for a joint on both links' chain
-        (it moves them together), unless it also drives mimic joints; per primitive that is not
-        witness-only, the rows of the spheres covering its shape (link frame; x, y, z, r)."""
-        reach, on_chain = link_reach(self.robot)
-        drives_mimic = np.zeros(self.robot.dof, dtype=bool)
-        for joint in self.robot.joints.values():
-            if joint.mimic is not None and joint.type != "fixed":
-                driver = resolve_driver(self.robot, joint.name)[0]
-                if driver is not None:
-                    drives_mimic[self.robot.joint_index[driver]] = True
+        the pair's points relative to each other (only joints on one of the two chains count,
+        :func:`pair_reach`); per primitive that is not witness-only, the rows of the spheres
+        covering its shape (link frame; x, y, z, r)."""
         links = self._prims.link_of[self._self_arrays[0]].reshape(-1, 2)
-        la, lb = links[:, 0], links[:, 1]
-        pair = reach[:, la] + reach[:, lb]
-        pair[on_chain[:, la] & on_chain[:, lb] & ~drives_mimic[:, None]] = 0.0
+        reach, pair = link_reach(self.robot), pair_reach(self.robot, links[:, 0], links[:, 1])
         start, rows = [0], []
         for p, shape_index in enumerate(self._prims.shape_of):
             if not self._prims.witness_only[p]:
@@ -328,20 +319,24 @@ class CollisionChecker:
         whose voxels have no bounding spheres in the line kernel)."""
         return self._voxels is None
 
-    @property
-    def certified_lines_pay(self) -> bool:
-        """Whether :meth:`check_lines` has skipped enough points here to pay for its bounds: a
-        point it checks costs about twice a point of a batch, so it is worth it while its lines
-        hold at least twice the points it checked (a sweep's line up to its first collision);
-        judged after the first 256 points. On the 43-DoF humanoid's grasp scenes, where the
-        trees' sweeps leave tight pockets, it is not."""
-        return self._line_decided < 256 or self._line_decided >= 2 * self._line_checked
+    def certified_lines_pay(self, ledger: str = "lines") -> bool:
+        """Whether :meth:`check_lines` has skipped enough points on the lines of ``ledger``
+        (one purpose: a planner's extensions, the connections of goal trees, a shortcut's final
+        check) to pay for its bounds: a point it checks costs several points of a batch, so it
+        is worth it while those lines hold at least twice the points it checked (a sweep's
+        line up to its first collision); judged after the first 256 points. On the 43-DoF
+        humanoid's grasp scenes the trees' sweeps out of tight pockets do not pay, the long
+        connections found free by probes do."""
+        decided, checked = self._line_ledgers.get(ledger, (0, 0))
+        return decided < 256 or decided >= 2 * checked
 
-    def check_lines(self, A: np.ndarray, B: np.ndarray, steps: np.ndarray, sweep: bool = False) -> np.ndarray:
+    def check_lines(self, A: np.ndarray, B: np.ndarray, steps: np.ndarray, sweep: bool = False,
+                    ledger: str = "lines") -> np.ndarray:
         """Per line A[k] -> B[k] of ``steps[k]`` steps, the index (1..n) of an invalid point
         among a + (i / n)(b - a), i = 1..n, or -1 when every one is valid; with ``sweep`` the
         first invalid one. Points proven free by the clearance of a checked neighbour are not
-        checked (:mod:`workbench.collision.line_kernels`); only checked points are counted."""
+        checked (:mod:`workbench.collision.line_kernels`); only checked points are counted,
+        and both go to ``ledger`` (:meth:`certified_lines_pay`)."""
         # called once per planner edge: the checks are the cheap ones (see _as_batch)
         if self._voxels is not None:
             raise ValueError("check_lines needs a world without a voxel grid")
@@ -356,8 +351,9 @@ class CollisionChecker:
         if decided < 0:
             raise ValueError("check_lines needs finite end points and a step count >= 1 per line")
         self.counter.configurations += checked
-        self._line_decided += decided
-        self._line_checked += checked
+        entry = self._line_ledgers.setdefault(ledger, [0, 0])
+        entry[0] += decided
+        entry[1] += checked
         if not pending_start[-1]:
             return first
         for k in np.flatnonzero(pending_start[1:] > pending_start[:-1]):

@@ -49,7 +49,8 @@ _GJK_ITERATIONS = 24
 # witnessed by two it contains; each pair is tested as swept sphere and as box:
 # CYLINDER_BOUND (outer; params (r, r, h)): capsule (r, h) and box (r, r, h). A lower bound on
 #   the distance to either bounds the distance to the cylinder: the larger one is used (the
-#   capsule is tight on the side, the box on the flat ends).
+#   capsule is tight on the side, the box on the flat ends; near a rim neither is, and
+#   classify_pair then runs GJK on the cylinder itself).
 # CYLINDER_CORE (inner; params (r/√2, r/√2, h)): capsule (min(r, h), max(h - r, 0)) and the
 #   inscribed box (r/√2, r/√2, h). Overlap with either proves overlap with the cylinder.
 FREE, HIT, UNDECIDED = 0, 1, 2
@@ -769,11 +770,19 @@ def classify_pair(kind_a, param_a, inner_kind_a, inner_a, exact_a, Ta, a,
     if inner_kind_a[a] == INSCRIBED or inner_kind_b[b] == INSCRIBED:
         return FREE     # a witness-only sphere against anything but a mesh hull
     if (exact_a[a] and exact_b[b]) or _exact_cylinder_pair(kind_a[a], exact_a[a], kind_b[b], exact_b[b]):
-        return HIT if hi < -margin else UNDECIDED
-    if inner_kind_a[a] == NO_SHAPE or inner_kind_b[b] == NO_SHAPE:
-        return UNDECIDED
-    lo, hi = pair_bounds(inner_kind_a[a], inner_a, Ta, a, inner_kind_b[b], inner_b, Tb, b, margin)
-    return HIT if hi < -margin else UNDECIDED
+        if hi < -margin:
+            return HIT
+    elif inner_kind_a[a] != NO_SHAPE and inner_kind_b[b] != NO_SHAPE:
+        _, inner_hi = pair_bounds(inner_kind_a[a], inner_a, Ta, a, inner_kind_b[b], inner_b, Tb, b, margin)
+        if inner_hi < -margin:
+            return HIT
+    if kind_a[a] != SWEPT_SPHERE and kind_b[b] != SWEPT_SPHERE:
+        # two boxes' separating-axis gap falls short of their distance where they meet edge to
+        # edge, and the capsule and the box around a cylinder both stick out at its rims: GJK
+        # on the solids themselves (exact supports) proves such pairs apart
+        if _hull_distance(kind_a[a], param_a, Ta, a, kind_b[b], param_b, Tb, b, points, margin)[0] > margin:
+            return FREE
+    return UNDECIDED
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")

@@ -53,52 +53,101 @@ def _separation(kind, param, T, a, okind, oparam, oT, o, threshold):
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
+def _world_pair_steps(g, w, best, robot, obstacles, world, link_T, prim_T, posed, centres, link_step, cover_start,
+                      cover, world_reach, margin):
+    """``best`` lowered to the steps world primitive g and its obstacle pair w stay apart,
+    if fewer: bounding spheres, then the cover spheres, then (unless g is a mesh hull) the
+    filters' own test of the two primitives."""
+    prim_link, prim_local, kind, param, _, _, _, radius, _ = robot
+    okind, oparam, _, _, _, _, obstacle_T = obstacles
+    world_prim, _, pair_obstacle, pair_sphere = world
+    a = world_prim[g]
+    step = link_step[prim_link[a]]
+    if step <= 0.0:
+        return best
+    dx, dy, dz = centres[0, a] - pair_sphere[0, w], centres[1, a] - pair_sphere[1, w], centres[2, a] - pair_sphere[2, w]
+    # the two bounding spheres' distance - margin, world_reach[w] - (r_a + r_o + margin), is
+    # below best * step only if the squared centre distance is below limit^2
+    limit = world_reach[w] + best * step
+    if limit < 0.0 or dx * dx + dy * dy + dz * dz >= limit * limit:
+        return best
+    o = pair_obstacle[w]
+    solid = okind[o] == BOX or okind[o] == CYLINDER_BOUND
+    other = world_reach[w] - radius[a] - margin     # the obstacle's radius
+    d = math.inf                  # the spheres covering a's shape, each never below the first bound
+    for c in range(cover_start[a], cover_start[a + 1]):
+        cx, cy, cz = cover[0, c], cover[1, c], cover[2, c]
+        if solid:
+            e = _point_convex_distance(cx, cy, cz, obstacle_T, o, oparam, o, okind[o] == CYLINDER_BOUND)
+        else:
+            ex, ey, ez = cx - pair_sphere[0, w], cy - pair_sphere[1, w], cz - pair_sphere[2, w]
+            e = math.sqrt(ex * ex + ey * ey + ez * ez) - other
+        d = min(d, e - cover[3, c] - margin)
+    if d < best * step and kind[a] != HULL:
+        _ensure_pose(a, prim_link, prim_local, link_T, prim_T, posed)
+        d = max(d, _separation(kind, param, prim_T, a, okind, oparam, obstacle_T, o, best * step + margin) - margin)
+    return min(best, d / step)
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _self_pair_steps(s, best, robot, self_pairs, link_T, prim_T, posed, centres, pair_step, cover_start, cover,
+                     self_reach, margin):
+    """``best`` lowered to the steps self pair s stays apart, if fewer (as for world pairs)."""
+    prim_link, prim_local, kind, param, inner_kind, _, _, _, _ = robot
+    self_index = self_pairs[0]
+    a, b = self_index[s, 0], self_index[s, 1]
+    if pair_step[s] <= 0.0 or inner_kind[a] == INSCRIBED or inner_kind[b] == INSCRIBED:
+        return best
+    dx, dy, dz = centres[0, a] - centres[0, b], centres[1, a] - centres[1, b], centres[2, a] - centres[2, b]
+    limit = self_reach[s] + best * pair_step[s]
+    if limit < 0.0 or dx * dx + dy * dy + dz * dz >= limit * limit:
+        return best
+    d = math.inf
+    for c in range(cover_start[a], cover_start[a + 1]):
+        for e in range(cover_start[b], cover_start[b + 1]):
+            ex, ey, ez = cover[0, c] - cover[0, e], cover[1, c] - cover[1, e], cover[2, c] - cover[2, e]
+            d = min(d, math.sqrt(ex * ex + ey * ey + ez * ez) - cover[3, c] - cover[3, e] - margin)
+    if d < best * pair_step[s] and kind[a] != HULL and kind[b] != HULL:
+        _ensure_pose(a, prim_link, prim_local, link_T, prim_T, posed)
+        _ensure_pose(b, prim_link, prim_local, link_T, prim_T, posed)
+        d = max(d, _separation(kind, param, prim_T, a, kind, param, prim_T, b, best * pair_step[s] + margin) - margin)
+    return min(best, d / pair_step[s])
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _certified_steps(robot, obstacles, world, self_pairs, link_T, prim_T, posed, centres, spheres, grouped, moves,
-                     cover_start, cover, world_reach, self_reach, margin, enough):
+                     cover_start, cover, world_reach, self_reach, margin, enough, closest):
     """How many steps along the line every pair stays apart, at least: the minimum over the
     obstacle pairs and self pairs of (distance lower bound - margin) / (the most a step
     moves the pair), or ``enough`` if that is less (pairs apart by more are not refined).
     Each pair is bounded by its bounding spheres, then by the spheres covering its shapes,
     then (unless one is a mesh hull) by the filters' own test of the two primitives. Stops
     as soon as it is below 1 (nothing certified). Witness-only spheres (inside a mesh whose
-    hull is tested) are left out."""
-    prim_link, prim_local, kind, param, inner_kind, _, _, radius, _ = robot
-    okind, oparam, _, _, _, _, obstacle_T = obstacles
-    world_prim, world_start, pair_obstacle, pair_sphere = world
-    self_index, _, group_start, _, group_cluster, _, _ = self_pairs
+    hull is tested) are left out.
+
+    ``closest`` (kind, index, index) holds the pair that set the minimum at the point checked
+    before, and is updated: bounded first, it is usually the closest again, and every pair
+    after it whose bounding spheres are farther apart than its bound is passed over without
+    refinement (the minimum is the same, only reached sooner)."""
+    world_prim, world_start, _, _ = world
+    group_start, group_cluster = self_pairs[2], self_pairs[4]
     link_step, pair_step, group_step, _, _ = moves
     best = enough
+    if closest[0] == 1:
+        best = _world_pair_steps(closest[1], closest[2], best, robot, obstacles, world, link_T, prim_T, posed, centres,
+                                 link_step, cover_start, cover, world_reach, margin)
+    elif closest[0] == 2:
+        best = _self_pair_steps(closest[1], best, robot, self_pairs, link_T, prim_T, posed, centres, pair_step,
+                                cover_start, cover, self_reach, margin)
+    if best < 1.0:
+        return best
     for g in range(world_prim.shape[0]):
-        a = world_prim[g]
-        step = link_step[prim_link[a]]
-        if step <= 0.0:
-            continue
-        x, y, z = centres[0, a], centres[1, a], centres[2, a]
         for w in range(world_start[g], world_start[g + 1]):
-            dx, dy, dz = x - pair_sphere[0, w], y - pair_sphere[1, w], z - pair_sphere[2, w]
-            # the two bounding spheres' distance - margin, world_reach[w] - (r_a + r_o + margin), is
-            # below best * step only if the squared centre distance is below limit^2
-            limit = world_reach[w] + best * step
-            if limit < 0.0 or dx * dx + dy * dy + dz * dz >= limit * limit:
-                continue
-            o = pair_obstacle[w]
-            solid = okind[o] == BOX or okind[o] == CYLINDER_BOUND
-            other = world_reach[w] - radius[a] - margin     # the obstacle's radius
-            d = math.inf                  # the spheres covering a's shape, each never below the first bound
-            for c in range(cover_start[a], cover_start[a + 1]):
-                cx, cy, cz = cover[0, c], cover[1, c], cover[2, c]
-                if solid:
-                    e = _point_convex_distance(cx, cy, cz, obstacle_T, o, oparam, o, okind[o] == CYLINDER_BOUND)
-                else:
-                    ex, ey, ez = cx - pair_sphere[0, w], cy - pair_sphere[1, w], cz - pair_sphere[2, w]
-                    e = math.sqrt(ex * ex + ey * ey + ez * ez) - other
-                d = min(d, e - cover[3, c] - margin)
-            if d < best * step and kind[a] != HULL:
-                _ensure_pose(a, prim_link, prim_local, link_T, prim_T, posed)
-                d = max(d, _separation(kind, param, prim_T, a, okind, oparam, obstacle_T, o, best * step + margin)
-                        - margin)
-            if d < best * step:
-                best = d / step
+            lower = _world_pair_steps(g, w, best, robot, obstacles, world, link_T, prim_T, posed, centres, link_step,
+                                      cover_start, cover, world_reach, margin)
+            if lower < best:
+                best = lower
+                closest[0], closest[1], closest[2] = 1, g, w
                 if best < 1.0:
                     return best
     for g in range(group_start.shape[0] - 1):
@@ -113,25 +162,11 @@ def _certified_steps(robot, obstacles, world, self_pairs, link_T, prim_T, posed,
                         >= best * group_step[g]:
                     continue
         for s in range(group_start[g], group_start[g + 1]):
-            a, b = self_index[s, 0], self_index[s, 1]
-            if pair_step[s] <= 0.0 or inner_kind[a] == INSCRIBED or inner_kind[b] == INSCRIBED:
-                continue
-            dx, dy, dz = centres[0, a] - centres[0, b], centres[1, a] - centres[1, b], centres[2, a] - centres[2, b]
-            limit = self_reach[s] + best * pair_step[s]
-            if limit < 0.0 or dx * dx + dy * dy + dz * dz >= limit * limit:
-                continue
-            d = math.inf
-            for c in range(cover_start[a], cover_start[a + 1]):
-                for e in range(cover_start[b], cover_start[b + 1]):
-                    ex, ey, ez = cover[0, c] - cover[0, e], cover[1, c] - cover[1, e], cover[2, c] - cover[2, e]
-                    d = min(d, math.sqrt(ex * ex + ey * ey + ez * ez) - cover[3, c] - cover[3, e] - margin)
-            if d < best * pair_step[s] and kind[a] != HULL and kind[b] != HULL:
-                _ensure_pose(a, prim_link, prim_local, link_T, prim_T, posed)
-                _ensure_pose(b, prim_link, prim_local, link_T, prim_T, posed)
-                d = max(d, _separation(kind, param, prim_T, a, kind, param, prim_T, b,
-                                       best * pair_step[s] + margin) - margin)
-            if d < best * pair_step[s]:
-                best = d / pair_step[s]
+            lower = _self_pair_steps(s, best, robot, self_pairs, link_T, prim_T, posed, centres, pair_step,
+                                     cover_start, cover, self_reach, margin)
+            if lower < best:
+                best = lower
+                closest[0], closest[1], closest[2] = 2, s, 0
                 if best < 1.0:
                     return best
     return best
@@ -212,15 +247,16 @@ def check_lines(A, B, steps, reach, sweep, kinematics, robot, obstacles, world, 
              np.empty(A.shape[1], dtype=np.int64), np.empty(A.shape[1]))
     covers = (cover_start, cover_local, cover_link, np.empty((4, cover_local.shape[0])))
     reaches = (np.sqrt(world[3][3]), np.sqrt(self_pairs[1]))      # r_a + r_b + margin of every pair
+    closest = np.zeros(3, dtype=np.int64)     # the pair that set the last bound (see _certified_steps)
     checked, decided = _walk(A, B, steps, link_reach, pair_reach, moves, covers, reaches, sweep, kinematics, robot,
                              obstacles, world, self_pairs, margin, first, pending, pending_start, queue, row, record,
-                             scratch)
+                             scratch, closest)
     return first, pending, pending_start, checked, decided
 
 
 @numba.njit(cache=True, _nrt=False, boundscheck=False, error_model="numpy")
 def _walk(A, B, steps, link_reach, pair_reach, moves, covers, reaches, sweep, kinematics, robot, obstacles, world, self_pairs,
-          margin, first, pending, pending_start, queue, row, record, scratch):
+          margin, first, pending, pending_start, queue, row, record, scratch, closest):
     base, parent, origin, axis, joint_type, source, multiplier, offset = kinematics
     prim_link, prim_local, kind, param, inner_kind, inner, exact, radius, points = robot
     okind, oparam, oinner_kind, oinner, oexact, _, obstacle_T = obstacles
@@ -270,7 +306,7 @@ def _walk(A, B, steps, link_reach, pair_reach, moves, covers, reaches, sweep, ki
                 _pose_cover(cover_local, cover_link, link_T, cover)
                 certified = _certified_steps(robot, obstacles, world, self_pairs, link_T, prim_T, posed, centres,
                                              spheres, grouped, moves, cover_start, cover, world_reach, self_reach,
-                                             margin, max(i - low, high - i) + 1.0)
+                                             margin, max(i - low, high - i) + 1.0, closest)
                 if certified > 1.0:     # the largest whole number of steps below it
                     near = n if certified > n else math.ceil(certified) - 1
             else:

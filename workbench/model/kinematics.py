@@ -223,30 +223,65 @@ def joint_reach(robot: Robot) -> np.ndarray:
     return weights
 
 
-def link_reach(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
-    """Per planned joint j and link l, the largest distance a unit of j's motion moves a point
-    of l's shapes, in any configuration (``reach[j, l]``, metres per radian or per metre; 0
-    when j does not move l), and whether j lies on l's chain itself (``on_chain[j, l]``; a
-    joint that moves l through a mimic joint only does not). The bound of :func:`joint_reach`
-    for one link at a time: a motion moves l's points by at most sum_j |dq_j| reach[j, l]."""
+def _mover_reach(robot: Robot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every joint that moves (a planned joint, or a mimic joint with a planned driver): its
+    driver's index, how far a unit of the driver moves each link's points through this joint
+    (``reach[m, l]``, 0 when the joint is not on l's chain) and whether it lies on l's chain
+    (``chain[m, l]``)."""
     parent_joint = {joint.child: joint for joint in robot.joints.values()}
     shape_reach = _shape_reach(robot)
     index = robot.joint_index
-    reach = np.zeros((robot.dof, len(robot.links)))
-    on_chain = np.zeros((robot.dof, len(robot.links)), dtype=bool)
+    movers: dict[str, tuple[int, float]] = {}
+    for joint in robot.joints.values():
+        if joint.type == "fixed":
+            continue
+        if joint.name in index:
+            movers[joint.name] = (index[joint.name], 1.0)
+        elif joint.mimic is not None:
+            driver, scale, _ = resolve_driver(robot, joint.name)
+            if driver is not None:
+                movers[joint.name] = (index[driver], abs(scale))
+    row = {name: m for m, name in enumerate(movers)}
+    reach = np.zeros((len(movers), len(robot.links)))
+    chain = np.zeros((len(movers), len(robot.links)), dtype=bool)
     for l, link in enumerate(robot.links):
         distance, node = shape_reach[link], link      # farthest point of l from node's frame origin
         while node in parent_joint:
             joint = parent_joint[node]
-            if joint.type != "fixed":
+            if joint.name in row:
                 moved = 1.0 if joint.type == "prismatic" else distance   # its axis passes through node's origin
-                if joint.name in index:
-                    reach[index[joint.name], l] += moved
-                    on_chain[index[joint.name], l] = True
-                elif joint.mimic is not None:
-                    driver, scale, _ = resolve_driver(robot, joint.name)
-                    if driver is not None:
-                        reach[index[driver], l] += abs(scale) * moved
+                reach[row[joint.name], l] = movers[joint.name][1] * moved
+                chain[row[joint.name], l] = True
             distance += _joint_offset(robot, joint)
             node = joint.parent
-    return reach, on_chain
+    drivers = np.array([driver for driver, _ in movers.values()], dtype=np.int64)
+    return drivers, reach, chain
+
+
+def link_reach(robot: Robot) -> np.ndarray:
+    """Per planned joint j and link l, the largest distance a unit of j's motion moves a point
+    of l's shapes, in any configuration (``reach[j, l]``, metres per radian or per metre; 0
+    when j does not move l), through j itself and the mimic joints it drives. The bound of
+    :func:`joint_reach` for one link at a time: a motion moves l's points by at most
+    sum_j |dq_j| reach[j, l]."""
+    drivers, reach, _ = _mover_reach(robot)
+    total = np.zeros((robot.dof, len(robot.links)))
+    np.add.at(total, drivers, reach)
+    return total
+
+
+def pair_reach(robot: Robot, link_a: np.ndarray, link_b: np.ndarray) -> np.ndarray:
+    """Per planned joint j and link pair k, the largest distance a unit of j's motion moves
+    the points of link ``link_a[k]`` relative to those of ``link_b[k]`` (``reach[j, k]``).
+
+    The two chains share the joints from the root to where they branch; those move both
+    links as one rigid body (distances between them are measured in the frame where the
+    chains part), so only the joints, own or mimic, on exactly one of the chains count. A
+    torso joint that drives mimic joints further up the torso thus moves neither a hand's
+    fingers relative to its palm nor one arm relative to the other."""
+    drivers, reach, chain = _mover_reach(robot)
+    link_a, link_b = np.asarray(link_a, dtype=np.int64), np.asarray(link_b, dtype=np.int64)
+    moved = reach[:, link_a] * ~chain[:, link_b] + reach[:, link_b] * ~chain[:, link_a]
+    total = np.zeros((robot.dof, len(link_a)))
+    np.add.at(total, drivers, moved)
+    return total

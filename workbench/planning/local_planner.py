@@ -77,10 +77,10 @@ class CheckedSegments:
         return segment_key(*segment) in self._keys
 
 
-def certified_lines(checker) -> bool:
+def certified_lines(checker, ledger: str = "lines") -> bool:
     """Whether lines go to the checker's clearance-certified line check (see
-    :meth:`CollisionChecker.check_lines`), while it pays."""
-    return getattr(checker, "checks_lines", False) and checker.certified_lines_pay
+    :meth:`CollisionChecker.check_lines`): while it pays on the lines of ``ledger``."""
+    return getattr(checker, "checks_lines", False) and checker.certified_lines_pay(ledger)
 
 
 class LocalPlanner:
@@ -91,14 +91,12 @@ class LocalPlanner:
         self.checker = checker
         self.free_lines: CheckedSegments | None = None
 
-    def _certified(self) -> bool:
-        return certified_lines(self.checker)
-
-    def check_motion(self, q0: np.ndarray, q1: np.ndarray) -> bool:
-        """Whether the line q0 -> q1 is free (q0 itself is assumed valid)."""
-        if self._certified():
+    def check_motion(self, q0: np.ndarray, q1: np.ndarray, ledger: str = "lines") -> bool:
+        """Whether the line q0 -> q1 is free (q0 itself is assumed valid). ``ledger``: whose
+        lines these are, for the choice of the certified check (:func:`certified_lines`)."""
+        if certified_lines(self.checker, ledger):
             steps = np.array([self.space.steps(q0, q1)], dtype=np.int64)
-            free = self.checker.check_lines(np.atleast_2d(q0), np.atleast_2d(q1), steps)[0] < 0
+            free = self.checker.check_lines(np.atleast_2d(q0), np.atleast_2d(q1), steps, ledger=ledger)[0] < 0
         else:
             points = self.space.line(q0, q1)
             free = self.checker.first_invalid(points[bisection_order(len(points))]) < 0
@@ -106,9 +104,10 @@ class LocalPlanner:
             self.free_lines.add(q0, q1)
         return free
 
-    def farthest_free(self, q0: np.ndarray, q1: np.ndarray) -> tuple[np.ndarray, float]:
+    def farthest_free(self, q0: np.ndarray, q1: np.ndarray, ledger: str = "lines") -> tuple[np.ndarray, float]:
         """The farthest configuration along q0 -> q1 up to which the line is free, and the
-        fraction of the line it reaches (1.0: all of it; 0.0: no step is free).
+        fraction of the line it reaches (1.0: all of it; 0.0: no step is free); ``ledger`` as
+        for :meth:`check_motion`.
 
         The first ``FIRST_CHUNK`` points are made and checked on their own, then the rest: a
         line blocked near ``q0`` (a tree leaving a narrow pocket) costs neither the
@@ -116,8 +115,9 @@ class LocalPlanner:
         most (each call has a fixed cost; on the mesh Panda, doubling chunks from 16 made
         planning 8 % slower). The points are those of ``space.line``, bit for bit."""
         n = self.space.steps(q0, q1)
-        if self._certified():
-            first = int(self.checker.check_lines(np.atleast_2d(q0), np.atleast_2d(q1), np.array([n]), sweep=True)[0])
+        if certified_lines(self.checker, ledger):
+            first = int(self.checker.check_lines(np.atleast_2d(q0), np.atleast_2d(q1), np.array([n]), sweep=True,
+                                                 ledger=ledger)[0])
             if first > 0:
                 reached = self.space.interpolate(q0, q1, np.array([(first - 1) / n]))[0] if first > 1 else \
                     np.array(q0, dtype=float)

@@ -42,6 +42,10 @@ from workbench.planning.local_planner import CheckedSegments, LocalPlanner, cert
 from workbench.planning.problem import Termination
 from workbench.planning.space import ConfigurationSpace
 
+# the final check of shortened paths is judged on its own for the certified line check: its
+# lines run through the open space between a planner's trees, not out of their pockets
+VERIFY_LEDGER = "shortcut"
+
 
 @dataclass
 class ShortcutOptions:
@@ -404,12 +408,13 @@ class LineChecks:
         in one call: it checks about a third of their points on the mesh Panda, and the
         points it skips are proven free, so the answer is that of checking every point."""
         self._exact_steps(lines)
-        if certified_lines(self.checker):
+        if certified_lines(self.checker, VERIFY_LEDGER):
             todo = [line for line in lines if line.free and (line.done < line.steps or not line.end_done)]
             if todo:
                 first = self.checker.check_lines(np.array([line.a for line in todo]),
                                                  np.array([line.b for line in todo]),
-                                                 np.array([line.steps for line in todo], dtype=np.int64))
+                                                 np.array([line.steps for line in todo], dtype=np.int64),
+                                                 ledger=VERIFY_LEDGER)
                 for line, blocked in zip(todo, first >= 0, strict=True):
                     if blocked:
                         line.free = False

@@ -303,7 +303,7 @@ class RDTPRM(RDT):
             hit = self.checker.first_invalid(self.space.interpolate(q, target, (order + 1) / probes))
             if hit >= 0:
                 return False, (order[hit] + 1) / probes
-        q_free, fraction = self.local_planner.farthest_free(target, q)
+        q_free, fraction = self.local_planner.farthest_free(target, q, ledger="connections")
         if fraction > 0.0:
             far.add(q_free, far_vertex)
         if fraction < 1.0:
