@@ -7,7 +7,17 @@ import time
 
 import httpx
 import numpy as np
-from tests.gui.test_workbench_browser import WAIT_MS, canvas_pixels, latest_job, near, open_gui, row_inputs, tab, type_into
+
+from tests.gui.test_workbench_browser import (
+    WAIT_MS,
+    canvas_pixels,
+    latest_job,
+    near,
+    open_gui,
+    row_inputs,
+    tab,
+    type_into,
+)
 
 FREE_BLUE = np.array([120, 190, 255])
 LINE = "[[1.2, 0.8, 1.6], [1.2, -0.8, 1.6], [1.2, -0.8, 1.3], [1.2, 0.8, 1.3]]"   # ~70 poses at 5 cm

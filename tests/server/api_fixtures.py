@@ -8,6 +8,7 @@ import os
 import socket
 import threading
 import time
+from typing import Self
 
 from pydantic import Field
 
@@ -127,7 +128,7 @@ class ThreadedServer:
         self.server = uvicorn.Server(config)
         self.thread = threading.Thread(target=self.server.run, daemon=True)
 
-    def __enter__(self) -> ThreadedServer:
+    def __enter__(self) -> Self:
         self.thread.start()
         deadline = time.monotonic() + 30
         while not self.server.started:

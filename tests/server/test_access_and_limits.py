@@ -20,10 +20,10 @@ TOKEN = "s3cret-token-of-the-test"
 
 
 def settings_for(data_dir, **overrides) -> Settings:
-    values = dict(data_dir=data_dir, max_concurrent_jobs=1, max_queued_jobs=20, warmup=False, gui_port=1,
-                  worker_niceness=0, allowed_hosts=["testserver"],
-                  limits=Limits(max_body_bytes=200_000, max_obstacles=50, max_time_limit_s=30, max_bench_runs=10,
-                                max_queued_per_client=3))
+    values = {"data_dir": data_dir, "max_concurrent_jobs": 1, "max_queued_jobs": 20, "warmup": False, "gui_port": 1,
+                  "worker_niceness": 0, "allowed_hosts": ["testserver"],
+                  "limits": Limits(max_body_bytes=200_000, max_obstacles=50, max_time_limit_s=30, max_bench_runs=10,
+                                max_queued_per_client=3)}
     return Settings(**{**values, **overrides})
 
 

@@ -24,8 +24,8 @@ from workbench.server.api import Settings, create_app
 
 
 def settings_for(data_dir, **overrides) -> Settings:
-    values = dict(data_dir=data_dir, max_concurrent_jobs=1, max_queued_jobs=20, warmup=False, gui_port=1,
-                  worker_niceness=0, allowed_hosts=["testserver"])  # the TestClient's Host
+    values = {"data_dir": data_dir, "max_concurrent_jobs": 1, "max_queued_jobs": 20, "warmup": False, "gui_port": 1,
+                  "worker_niceness": 0, "allowed_hosts": ["testserver"]}  # the TestClient's Host
     return Settings(**{**values, **overrides})
 
 

@@ -776,12 +776,12 @@ def classify_pair(kind_a, param_a, inner_kind_a, inner_a, exact_a, Ta, a,
         _, inner_hi = pair_bounds(inner_kind_a[a], inner_a, Ta, a, inner_kind_b[b], inner_b, Tb, b, margin)
         if inner_hi < -margin:
             return HIT
-    if kind_a[a] != SWEPT_SPHERE and kind_b[b] != SWEPT_SPHERE:
-        # two boxes' separating-axis gap falls short of their distance where they meet edge to
-        # edge, and the capsule and the box around a cylinder both stick out at its rims: GJK
-        # on the solids themselves (exact supports) proves such pairs apart
-        if _hull_distance(kind_a[a], param_a, Ta, a, kind_b[b], param_b, Tb, b, points, margin)[0] > margin:
-            return FREE
+    # two boxes' separating-axis gap falls short of their distance where they meet edge to
+    # edge, and the capsule and the box around a cylinder both stick out at its rims: GJK on
+    # the solids themselves (exact supports) proves such pairs apart
+    if kind_a[a] != SWEPT_SPHERE and kind_b[b] != SWEPT_SPHERE and \
+            _hull_distance(kind_a[a], param_a, Ta, a, kind_b[b], param_b, Tb, b, points, margin)[0] > margin:
+        return FREE
     return UNDECIDED
 
 

@@ -24,7 +24,7 @@ import traceback
 from collections.abc import Callable
 from enum import Enum
 from pathlib import Path
-from typing import Any
+from typing import Any, Self
 
 import numpy as np
 
@@ -182,7 +182,7 @@ class MemoryBudget:
         with open("/proc/self/statm") as statm:
             return int(statm.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
 
-    def __enter__(self) -> MemoryBudget:
+    def __enter__(self) -> Self:
         if self.bytes:
             hard = resource.getrlimit(resource.RLIMIT_AS)[1]
             soft = self._address_space() + self.bytes

@@ -7,16 +7,16 @@ Adding a feature's panel: write a module here with a :class:`Panel` subclass (``
 
 from __future__ import annotations
 
-from workbench.gui.panels.base import Panel
-from workbench.gui.panels.scene import ScenePanel
-from workbench.gui.panels.robot import RobotPanel
-from workbench.gui.panels.joints import JointSubsetPanel
-from workbench.gui.panels.planning import PlanningPanel
 from workbench.gui.panels.analysis import AnalysisPanel
+from workbench.gui.panels.base import Panel
 from workbench.gui.panels.explore import ExplorePanel
 from workbench.gui.panels.grasps import GraspsPanel
-from workbench.gui.panels.tasks import TasksPanel
+from workbench.gui.panels.joints import JointSubsetPanel
+from workbench.gui.panels.planning import PlanningPanel
 from workbench.gui.panels.roadmaps import RoadmapsPanel
+from workbench.gui.panels.robot import RobotPanel
+from workbench.gui.panels.scene import ScenePanel
+from workbench.gui.panels.tasks import TasksPanel
 
 PANELS: list[type[Panel]] = [ScenePanel, RobotPanel, JointSubsetPanel, PlanningPanel, GraspsPanel, TasksPanel,
                              RoadmapsPanel, AnalysisPanel, ExplorePanel]

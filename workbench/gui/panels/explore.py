@@ -245,7 +245,7 @@ class ExplorePanel(Panel):
     @staticmethod
     def _known_figure() -> go.Figure:
         figure = go.Figure()
-        figure.update_layout(title="known C per iteration", margin=dict(l=40, r=10, t=40, b=40), height=300,
+        figure.update_layout(title="known C per iteration", margin={"l": 40, "r": 10, "t": 40, "b": 40}, height=300,
                              showlegend=False)
         return figure
 
