@@ -196,3 +196,28 @@ def test_grasp_scene_paths_pass_the_reference_check():
             points += [path, dense[::10]]
         points = np.unique(np.concatenate(points), axis=0)
         assert np.all(ReferenceChecker(world.checker).is_valid_batch(points)), f"{name}: a path collides"
+
+
+def test_rdtprm_plans_the_same_path_whichever_route_its_lines_take():
+    """The certified line check and the batch classifier give every line the same answer but
+    count different checks, and which one a line takes depends on what the checker has seen
+    before (its ledgers). RDTPRM shares its turns by configurations decided, so a world that
+    has served other requests plans the same path as a fresh one (43-DoF grasp scene)."""
+    import workbench
+    from workbench.scenes.files import load_scene
+    from workbench.scenes.world import build_world
+
+    scene = load_scene("justin_grasp_two_screwdrivers")
+    world = build_world(scene)
+    ledgers = world.checker._line_ledgers
+    outcome = {}
+    for route, ledger in (("certified", [10**9, 0]), ("batch", [10**9, 10**9])):
+        ledgers.clear()
+        ledgers.update({name: list(ledger) for name in ("lines", "connections", "shortcut")})
+        result = workbench.plan(scene, "rdtprm", options={"mode": "connect-break"}, seed=3, time_limit=20.0,
+                                world=world)
+        assert result.solved, result.message
+        outcome[route] = result
+    np.testing.assert_array_equal(outcome["certified"].path, outcome["batch"].path)
+    assert outcome["certified"].goal_index == outcome["batch"].goal_index
+    assert outcome["certified"].collision_checks < 0.75 * outcome["batch"].collision_checks   # the routes differed

@@ -80,14 +80,21 @@ def _undecided_rows(record: np.ndarray, start: np.ndarray, n: int) -> np.ndarray
 
 @dataclass
 class CheckCounter:
-    """How much checking was done: configurations, and how many of them needed fcl."""
+    """How much checking was done: configurations, and how many of them needed fcl.
+
+    ``decided`` counts the configurations whose validity a query settled, checked or proven
+    free by a checked neighbour's clearance (:meth:`CollisionChecker.check_lines`; a sweep up
+    to its first collision, a line in bisection order whole). For sweeps and single queries it
+    does not depend on the route a line took, so a planner that shares its work by it (RDTPRM)
+    plans the same whichever route its checker chose."""
 
     configurations: int = 0
     exact_configurations: int = 0
     exact_pair_queries: int = 0
+    decided: int = 0
 
     def reset(self) -> None:
-        self.configurations = self.exact_configurations = self.exact_pair_queries = 0
+        self.configurations = self.exact_configurations = self.exact_pair_queries = self.decided = 0
 
 
 class CollisionChecker:
@@ -276,6 +283,7 @@ class CollisionChecker:
         status = np.empty(1, dtype=np.int64)
         _, record, start = self._classify(Q, status, stop_at_first=False)
         self.counter.configurations += 1
+        self.counter.decided += 1
         if status[0] == gk.UNDECIDED:
             return not self._exact_in_collision(Q[0], _undecided_rows(record, start, 0))
         return bool(status[0] == gk.FREE)
@@ -289,6 +297,7 @@ class CollisionChecker:
         for n in undecided:
             status[n] = gk.HIT if self._exact_in_collision(Q[n], _undecided_rows(record, start, n)) else gk.FREE
         self.counter.configurations += len(Q)
+        self.counter.decided += len(Q)
         return status == gk.FREE
 
     def first_invalid(self, Q: np.ndarray) -> int:
@@ -304,6 +313,7 @@ class CollisionChecker:
             rest, out = (Q, status) if start == 0 else (Q[start:], status[start:])
             evaluated, record, record_start = self._classify(rest, out, stop_at_first=True)
             self.counter.configurations += evaluated
+            self.counter.decided += evaluated
             last = start + evaluated - 1
             result = int(status[last])
             if result == gk.FREE:
@@ -354,8 +364,6 @@ class CollisionChecker:
         entry = self._line_ledgers.setdefault(ledger, [0, 0])
         entry[0] += decided
         entry[1] += checked
-        if not pending_start[-1]:
-            return first
         for k in np.flatnonzero(pending_start[1:] > pending_start[:-1]):
             if first[k] >= 0 and not sweep:
                 continue                   # already blocked: its undecided points do not matter
@@ -364,6 +372,7 @@ class CollisionChecker:
                 if self._exact_in_collision(a + (i / n) * (b - a)):
                     first[k] = i
                     break
+        self.counter.decided += int(np.where(first > 0, first, steps).sum()) if sweep else int(steps.sum())
         return first
 
     def _as_batch(self, Q: np.ndarray) -> np.ndarray:

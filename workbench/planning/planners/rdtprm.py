@@ -18,7 +18,9 @@ How the work is shared, and why (measured on the study's grasp scenes, docs/task
 
 * **Turns by collision checks.** The goal tree grown next is the one, among those not yet
   connected to the start, that has spent the fewest collision checks: a tree in a pocket,
-  whose extensions fail after a few checks, gets many cheap turns. The start tree takes a
+  whose extensions fail after a few checks, gets many cheap turns (counted as configurations
+  decided, :class:`CheckCounter`, so that a line the certified check passes whole counts as
+  much as one the batch classifier checked point by point). The start tree takes a
   turn when it has spent fewer still and the failed connections to it since its last turn
   were blocked at least as often in the half of their line next to it as in the goal tree's
   half; when the goals' pockets are what blocks the way, a start in open space (whose
@@ -135,7 +137,7 @@ class RDTPRM(RDT):
         all_goals = self.options.mode == "connect-all"
 
         self._in_the_open: set[int] = set()   # trees whose last extension reached its target
-        self._spent = [0] * count      # collision checks spent by each tree's turns
+        self._spent = [0] * count      # configurations decided in each tree's turns (CheckCounter.decided)
         self._turns = [0] * count
         self._blocked = [0, 0]         # failed connections to the start since its last turn: (goal, start) half
         self._connect_directly(started, all_goals)
@@ -143,7 +145,7 @@ class RDTPRM(RDT):
             termination.step()
             self.iterations += 1
             tree = self._next_tree()
-            before = self.checker.counter.configurations
+            before = self.checker.counter.decided
             if tree.tree_id == 0:
                 self._blocked = [0, 0]
                 target = self._streams[0].next()
@@ -159,7 +161,7 @@ class RDTPRM(RDT):
                     self._in_the_open.discard(tree.tree_id)
                 if new >= 0:
                     self._connect_components(tree, new, started, all_goals)
-            self._spent[tree.tree_id] += self.checker.counter.configurations - before
+            self._spent[tree.tree_id] += self.checker.counter.decided - before
             self._turns[tree.tree_id] += 1
 
         for tree_id, goal_index in enumerate(usable, start=1):
