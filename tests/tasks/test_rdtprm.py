@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -198,22 +200,20 @@ def test_grasp_scene_paths_pass_the_reference_check():
         assert np.all(ReferenceChecker(world.checker).is_valid_batch(points)), f"{name}: a path collides"
 
 
-def test_rdtprm_plans_the_same_path_whichever_route_its_lines_take():
+def test_rdtprm_plans_the_same_path_whichever_route_its_lines_take(monkeypatch):
     """The certified line check and the batch classifier give every line the same answer but
-    count different checks, and which one a line takes depends on what the checker has seen
-    before (its ledgers). RDTPRM shares its turns by configurations decided, so a world that
-    has served other requests plans the same path as a fresh one (43-DoF grasp scene)."""
+    count different checks, and which one a line takes depends on what the checker has learnt
+    in its ledgers along the request. RDTPRM shares its turns by configurations decided, so it
+    plans the same path with every line certified and with none (43-DoF grasp scene)."""
     import workbench
     from workbench.scenes.files import load_scene
     from workbench.scenes.world import build_world
 
     scene = load_scene("justin_grasp_two_screwdrivers")
     world = build_world(scene)
-    ledgers = world.checker._line_ledgers
     outcome = {}
-    for route, ledger in (("certified", [10**9, 0]), ("batch", [10**9, 10**9])):
-        ledgers.clear()
-        ledgers.update({name: list(ledger) for name in ("lines", "connections", "shortcut")})
+    for route, pays in (("certified", True), ("batch", False)):
+        monkeypatch.setattr(world.checker, "certified_lines_pay", lambda ledger="lines", pays=pays: pays)
         result = workbench.plan(scene, "rdtprm", options={"mode": "connect-break"}, seed=3, time_limit=20.0,
                                 world=world)
         assert result.solved, result.message
@@ -221,3 +221,18 @@ def test_rdtprm_plans_the_same_path_whichever_route_its_lines_take():
     np.testing.assert_array_equal(outcome["certified"].path, outcome["batch"].path)
     assert outcome["certified"].goal_index == outcome["batch"].goal_index
     assert outcome["certified"].collision_checks < 0.75 * outcome["batch"].collision_checks   # the routes differed
+
+
+def test_a_request_counts_the_same_checks_whatever_the_checker_served_before(kr16):
+    """The ledgers that choose a line's route start afresh with every request, so a request
+    repeated after others gives the same result, its count of checks included."""
+    robot = kr16.robot
+    problem = Problem(robot.configuration({"A1": -0.6, "A2": -1.0, "A3": 0.9, "A5": 0.4}),
+                      robot.configuration({"A1": 1.6, "A2": -1.2, "A3": 1.2, "A5": -0.4}), seed=4)
+    first = solve(kr16.space, kr16.checker, problem, "rdt-connect", time_limit=20.0)
+    for seed in range(3):
+        solve(kr16.space, kr16.checker, dataclasses.replace(problem, seed=seed), "prm-visibility", time_limit=20.0)
+    again = solve(kr16.space, kr16.checker, problem, "rdt-connect", time_limit=20.0)
+    assert first.solved and again.solved
+    np.testing.assert_array_equal(first.path, again.path)
+    assert first.collision_checks == again.collision_checks

@@ -329,6 +329,12 @@ class CollisionChecker:
         whose voxels have no bounding spheres in the line kernel)."""
         return self._voxels is None
 
+    def reset_line_ledgers(self) -> None:
+        """Forget what :meth:`certified_lines_pay` has learnt: ``solve`` starts every request
+        with fresh ledgers, so that the checks it counts do not depend on the requests the
+        checker served before (the answers never do)."""
+        self._line_ledgers.clear()
+
     def certified_lines_pay(self, ledger: str = "lines") -> bool:
         """Whether :meth:`check_lines` has skipped enough points on the lines of ``ledger``
         (one purpose: a planner's extensions, the connections of goal trees, a shortcut's final

@@ -57,7 +57,9 @@ def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem
     shortcut). Lines that the planner's local planner or the shortcut found free as a whole, at
     the same resolution with the same checker, are the same points and are not checked twice
     (unless the checker's obstacles changed meanwhile).
-    ``collision_checks`` counts every configuration checked during the call.
+    ``collision_checks`` counts every configuration checked during the call; the same call on
+    the same world counts the same, whatever the checker served before (its line ledgers start
+    afresh, see :meth:`CollisionChecker.reset_line_ledgers`).
 
     Parameters
     ----------
@@ -70,6 +72,8 @@ def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem
         raise ValueError(f"time_limit must be a positive number of seconds (or None for no limit), got {time_limit}")
     started = time.perf_counter()
     checks_before = checker.counter.configurations
+    if hasattr(checker, "reset_line_ledgers"):
+        checker.reset_line_ledgers()      # the same request counts the same checks, whatever came before
     if seed is not None:
         problem = dataclasses.replace(problem, seed=seed)
     if isinstance(planner, str):
