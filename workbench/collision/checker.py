@@ -329,6 +329,21 @@ class CollisionChecker:
         whose voxels have no bounding spheres in the line kernel)."""
         return self._voxels is None
 
+    def warm_up(self) -> None:
+        """Load, or compile on a cold cache (minutes), every kernel a planning query reaches,
+        on one configuration inside the limits and without counting anything: a benchmark
+        worker calls this before its timed runs, so that no run pays for a compile and times
+        out because of it."""
+        q = np.ascontiguousarray(np.clip(np.zeros((1, self.robot.dof)), self.robot.lower, self.robot.upper))
+        status = np.empty(1, dtype=np.int64)
+        self._classify(q, status, stop_at_first=True)
+        gk.undecided_pairs(q[0], self._kinematics, self._robot_arrays, self._obstacle_arrays, self._world_arrays,
+                           self._self_arrays, self._voxel_arrays, self.margin, _VOXEL_ROWS)
+        if self.checks_lines:
+            line_kernels.check_lines(q, q, np.ones(1, dtype=np.int64), self._reach, True, self._kinematics,
+                                     self._robot_arrays, self._obstacle_arrays, self._world_arrays,
+                                     self._self_arrays, self.margin)
+
     def reset_line_ledgers(self) -> None:
         """Forget what :meth:`certified_lines_pay` has learnt: ``solve`` starts every request
         with fresh ledgers, so that the checks it counts do not depend on the requests the
