@@ -385,7 +385,7 @@ class CollisionChecker:
         entry = self._line_ledgers.setdefault(ledger, [0, 0])
         entry[0] += decided
         entry[1] += checked
-        for k in np.flatnonzero(pending_start[1:] > pending_start[:-1]):
+        for k in np.flatnonzero(pending_start[1:] > pending_start[:-1]) if pending_start[-1] else ():
             if first[k] >= 0 and not sweep:
                 continue                   # already blocked: its undecided points do not matter
             a, b, n = A[k], B[k], steps[k]
