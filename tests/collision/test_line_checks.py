@@ -198,3 +198,38 @@ def test_warm_up_loads_the_kernels_without_counting():
     assert (checker.counter.configurations, checker.counter.decided, checker.counter.exact_configurations) == counted
     assert checker._line_ledgers == {}
     assert checker.is_valid(q) == before
+
+
+def test_line_checks_keep_what_the_joints_a_line_leaves_alone_proved():
+    """Justin's lines that move only the torso and the right arm (as on the grasp scenes) leave
+    the right hand's own pairs as they were: the kernel keeps what the point checked before
+    proved for them, and only for them. In one call, lines whose hands collide with themselves
+    alternate with lines whose hands are free (the fingers differ from line to line); every
+    answer equals plain fcl's on every point."""
+    robot = Robot.load("justin")
+    space = ConfigurationSpace(robot)
+    checker = CollisionChecker(robot, [], padding=space.padding)
+    reference = ReferenceChecker(checker)
+    names = list(robot.joint_names)
+    fingers = [names.index(n) for n in names if n.startswith("right_") and not n.startswith("right_arm")]
+    moving = [names.index(n) for n in ("torso_yaw", "torso_bend", *[f"right_arm_{i}" for i in range(1, 8)])]
+    rng = np.random.default_rng(8)
+    hands = np.tile(np.clip(robot.home(), robot.lower, robot.upper), (600, 1))
+    hands[:, fingers] = rng.uniform(robot.lower[fingers], robot.upper[fingers], (600, len(fingers)))
+    valid = reference.is_valid_batch(hands)
+    free, colliding = hands[valid][:8], hands[~valid][:8]
+    assert len(free) == len(colliding) == 8
+    starts = np.empty((16, robot.dof))
+    starts[0::2], starts[1::2] = free, colliding
+    ends = starts.copy()
+    ends[:, moving] = np.clip(starts[:, moving] + rng.normal(0, 0.15, (16, len(moving))), robot.lower[moving],
+                              robot.upper[moving])
+    steps = np.array([space.steps(a, b) for a, b in zip(starts, ends, strict=True)])
+    first = []
+    for a, b in zip(starts, ends, strict=True):
+        point_valid = reference.is_valid_batch(space.line(a, b))
+        first.append(int(np.argmin(point_valid)) + 1 if not point_valid.all() else -1)
+    first = np.array(first)
+    assert (first[1::2] == 1).all() and (first[0::2] < 0).any()   # the colliding hands block at once
+    np.testing.assert_array_equal(checker.check_lines(starts, ends, steps, sweep=True), first)
+    np.testing.assert_array_equal(checker.check_lines(starts, ends, steps) >= 0, first >= 0)

@@ -12,7 +12,9 @@ it rigidly and does not count). The points that many steps away are free without
 checked: clearance-certified motion checking (Schwarzer, Saha & Latombe, "Exact collision
 checking of robot paths", WAFR 2002; IEEE T-RO 2005), used here only to skip points of the
 fixed resolution, so the answer is the same as checking every point (docs/algorithms.md,
-"Lines with certified clearance").
+"Lines with certified clearance"). As in a batch, a self-pair group whose joints have the
+values of the point checked before keeps what it proved there: the joints a line leaves
+alone (a humanoid's hands on a line of its arm) are tested once per call.
 
 Two orders: ``sweep`` from the start (the first invalid point), or the end point, then
 breadth-first bisection of what is not yet certified (a collision in the middle of a line is
@@ -35,6 +37,7 @@ from workbench.collision.kernels import (
     HULL,
     INSCRIBED,
     _ensure_pose,
+    _keep_unmoved_groups,
     _point_convex_distance,
     _pose_centres,
     _prove_separated_groups,
@@ -236,7 +239,7 @@ def check_lines(A, B, steps, reach, sweep, kinematics, robot, obstacles, world, 
     pending = np.empty(total, dtype=np.int64)
     pending_start = np.zeros(lines + 1, dtype=np.int64)
     queue = np.empty((2 * longest + 2, 2), dtype=np.int64)
-    row = np.empty((1, A.shape[1]))
+    row = np.empty((2, A.shape[1]))     # row 1: the next point, compared with row 0 (the one before)
     record = np.empty((0, 3), dtype=np.int64)
     link_reach, pair_reach, cover_start, cover_local = reach
     cover_link = np.empty(cover_local.shape[0], dtype=np.int64)
@@ -284,10 +287,14 @@ def _walk(A, B, steps, link_reach, pair_reach, moves, covers, reaches, sweep, ki
             initial = False
             fraction = i / n
             for j in range(dof):
-                row[0, j] = A[k, j] + fraction * (B[k, j] - A[k, j])
+                row[1, j] = A[k, j] + fraction * (B[k, j] - A[k, j])
+            # a self-pair group whose joints have the values of the point checked before keeps
+            # what it proved there (as in a batch): the joints a line leaves alone never change
+            if checked > 0:
+                _keep_unmoved_groups(row, 1, group_mask, group_free)
+            for j in range(dof):
+                row[0, j] = row[1, j]
             checked += 1
-            for g in range(group_free.shape[0]):
-                group_free[g] = False
             fk_links_into(row, 0, base, parent, origin, axis, joint_type, source, multiplier, offset, link_T)
             _pose_centres(prim_link, prim_local, link_T, centres, posed)
             if grouped:
