@@ -385,7 +385,15 @@ class CollisionChecker:
         entry = self._line_ledgers.setdefault(ledger, [0, 0])
         entry[0] += decided
         entry[1] += checked
-        for k in np.flatnonzero(pending_start[1:] > pending_start[:-1]) if pending_start[-1] else ():
+        if pending_start[-1]:              # some points were left undecided: fcl settles them
+            self._settle_pending(A, B, steps, sweep, first, pending, pending_start)
+        self.counter.decided += int(np.where(first > 0, first, steps).sum()) if sweep else int(steps.sum())
+        return first
+
+    def _settle_pending(self, A, B, steps, sweep, first, pending, pending_start) -> None:
+        """Send the undecided points of :meth:`check_lines` to fcl, in each line's order, until
+        one collides (``first`` updated in place)."""
+        for k in np.flatnonzero(pending_start[1:] > pending_start[:-1]):
             if first[k] >= 0 and not sweep:
                 continue                   # already blocked: its undecided points do not matter
             a, b, n = A[k], B[k], steps[k]
@@ -393,8 +401,6 @@ class CollisionChecker:
                 if self._exact_in_collision(a + (i / n) * (b - a)):
                     first[k] = i
                     break
-        self.counter.decided += int(np.where(first > 0, first, steps).sum()) if sweep else int(steps.sum())
-        return first
 
     def _as_batch(self, Q: np.ndarray) -> np.ndarray:
         # the planners' batches are already C-contiguous float64 rows: test that before copying
