@@ -21,7 +21,7 @@ from workbench.scenes.schema import Scene, SceneError
 if TYPE_CHECKING:
     from workbench.scenes.world import World
 
-__all__ = ["Scene", "SceneError", "World", "build_world", "load_scene", "plan", "problem_from_scene"]
+__all__ = ["Scene", "SceneError", "World", "build_world", "load_scene", "plan", "prepare", "problem_from_scene"]
 
 
 def __getattr__(name: str):
@@ -32,6 +32,21 @@ def __getattr__(name: str):
 
         return getattr(world, name)
     raise AttributeError(f"module 'workbench' has no attribute {name!r}")
+
+
+def prepare(steps=None, progress=None):
+    """Compile, or load from numba's cache, the workbench's compiled kernels: on a machine's
+    first run this takes about half a CPU-minute, afterwards well under a second. Every plan
+    prepares what it needs before its clock starts; call this first to do it all up front
+    (``steps``: names of :mod:`workbench.compiled` steps, None: all; ``progress`` as for
+    :func:`workbench.compiled.prepare`). Returns the reports of the steps run now."""
+    from workbench.collision import preparation  # noqa: F401  (each import declares its steps)
+    from workbench.compiled import prepare as run_steps
+    from workbench.exploration import raycast  # noqa: F401
+    from workbench.model import kinematics  # noqa: F401
+    from workbench.planning import shortcut  # noqa: F401
+
+    return run_steps(steps, progress)
 
 
 def plan(scene: Scene | str | Path, planner: str | None = None, *, bidirectional: bool | None = None,

@@ -150,10 +150,8 @@ def test_a_batch_records_the_undecided_pairs_of_a_single_query(kr16, cell):
     undecided = np.flatnonzero(status == gk.UNDECIDED)
     assert len(undecided) > 10
     for n in undecided:
-        alone, rows, count = gk.undecided_pairs(Q[n], checker._kinematics, checker._robot_arrays,
-                                                checker._obstacle_arrays, checker._world_arrays, checker._self_arrays,
-                                                checker._voxel_arrays, checker.margin, 64)
-        assert alone == gk.UNDECIDED and count == len(rows)
+        alone, rows = checker.undecided_pairs(Q[n])
+        assert alone == gk.UNDECIDED
         np.testing.assert_array_equal(module._undecided_rows(record, start, n), rows)
 
 

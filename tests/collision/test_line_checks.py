@@ -187,19 +187,6 @@ def test_line_checks_need_a_world_without_voxels():
         checker.check_lines(q, q, np.array([0]))
 
 
-def test_warm_up_loads_the_kernels_without_counting():
-    """A benchmark worker warms its checker up before its timed runs: nothing is counted, the
-    line ledgers stay empty, and the answers do not change."""
-    _, space, checker = _world("kr16", 10, 2)
-    q = np.clip(np.full(space.dof, 0.3), space.lower, space.upper)
-    before = checker.is_valid(q)
-    counted = (checker.counter.configurations, checker.counter.decided, checker.counter.exact_configurations)
-    checker.warm_up()
-    assert (checker.counter.configurations, checker.counter.decided, checker.counter.exact_configurations) == counted
-    assert checker._line_ledgers == {}
-    assert checker.is_valid(q) == before
-
-
 def test_line_checks_keep_what_the_joints_a_line_leaves_alone_proved():
     """Justin's lines that move only the torso and the right arm (as on the grasp scenes) leave
     the right hand's own pairs as they were: the kernel keeps what the point checked before

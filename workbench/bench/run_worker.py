@@ -21,13 +21,16 @@ _worlds: dict[str, World] = {}
 
 
 def load_worlds(scenes: dict[str, Scene], warmup: PlannerChoice | None, time_limits: dict[str, float]) -> None:
-    """Build each scene's world once, load its checker's compiled kernels, and plan each once
-    (not recorded) so that compiled code is loaded before timing starts."""
+    """Load every compiled kernel (the parent prepared them: this loads, never compiles), build
+    each scene's world once, and plan each once (not recorded), so that nothing timed loads
+    or compiles code."""
+    import workbench
+
+    workbench.prepare()
     _worlds.clear()
     _worlds.update({key: build_world(scene) for key, scene in scenes.items()})
     if warmup is not None:
         for key in scenes:
-            _worlds[key].checker.warm_up()     # every kernel: a short warm-up run may not reach them all
             _plan(key, warmup, seed=0, time_limit=min(WARMUP_TIME_LIMIT, time_limits[key]))
 
 

@@ -87,6 +87,17 @@ def _cache_path(robot: Robot, samples: int, seed: int) -> Path:
     return CACHE_DIR / "acm" / f"{robot.name}-{digest.hexdigest()[:16]}.json"
 
 
+def count_self_contacts(robot: Robot, shape_pairs: np.ndarray, Q: np.ndarray, prims=None) -> np.ndarray:
+    """Per pair of robot shapes (rows of shape indices), in how many configurations of ``Q``
+    the filters do not prove it apart (column 0) and prove it in contact (column 1)."""
+    prims = robot_primitives(robot, cover_meshes=False) if prims is None else prims
+    robot_arrays = prims.arrays()
+    counts = np.zeros((len(shape_pairs), 2), dtype=np.int64)
+    gk.self_pair_contacts(np.ascontiguousarray(Q, dtype=np.float64), kinematics_arrays(robot, np.eye(4)), robot_arrays,
+                          self_pair_arrays(shape_pairs, robot_arrays[7], DEFAULT_MARGIN), DEFAULT_MARGIN, counts)
+    return counts
+
+
 def _sampled_reasons(robot: Robot, candidates: list[frozenset[str]], samples: int, seed: int) -> dict[frozenset[str], str]:
     path = _cache_path(robot, samples, seed)
     try:
@@ -103,13 +114,9 @@ def _sampled_reasons(robot: Robot, candidates: list[frozenset[str]], samples: in
                 if i < j and {si.link, sj.link} == {a, b}:
                     prim_pairs.append((i, j))
                     owners.append(index)
-    prim_pairs_array = np.array(prim_pairs, dtype=np.int64).reshape(-1, 2)
-    counts = np.zeros((len(prim_pairs), 2), dtype=np.int64)
     rng = np.random.default_rng(seed)
     Q = rng.uniform(np.nan_to_num(robot.lower, neginf=-np.pi), np.nan_to_num(robot.upper, posinf=np.pi), (samples, robot.dof))
-    robot_arrays = prims.arrays()
-    gk.self_pair_contacts(Q, kinematics_arrays(robot, np.eye(4)), robot_arrays,
-                          self_pair_arrays(prim_pairs_array, robot_arrays[7], DEFAULT_MARGIN), DEFAULT_MARGIN, counts)
+    counts = count_self_contacts(robot, np.array(prim_pairs, dtype=np.int64).reshape(-1, 2), Q, prims)
     touched = np.zeros(len(candidates), dtype=np.int64)
     hits = np.full(len(candidates), samples, dtype=np.int64)
     for (maybe, hit), owner in zip(counts, owners):

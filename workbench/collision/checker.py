@@ -329,21 +329,6 @@ class CollisionChecker:
         whose voxels have no bounding spheres in the line kernel)."""
         return self._voxels is None
 
-    def warm_up(self) -> None:
-        """Load, or compile on a cold cache (minutes), every kernel a planning query reaches,
-        on one configuration inside the limits and without counting anything: a benchmark
-        worker calls this before its timed runs, so that no run pays for a compile and times
-        out because of it."""
-        q = np.ascontiguousarray(np.clip(np.zeros((1, self.robot.dof)), self.robot.lower, self.robot.upper))
-        status = np.empty(1, dtype=np.int64)
-        self._classify(q, status, stop_at_first=True)
-        gk.undecided_pairs(q[0], self._kinematics, self._robot_arrays, self._obstacle_arrays, self._world_arrays,
-                           self._self_arrays, self._voxel_arrays, self.margin, _VOXEL_ROWS)
-        if self.checks_lines:
-            line_kernels.check_lines(q, q, np.ones(1, dtype=np.int64), self._reach, True, self._kinematics,
-                                     self._robot_arrays, self._obstacle_arrays, self._world_arrays,
-                                     self._self_arrays, self.margin)
-
     def reset_line_ledgers(self) -> None:
         """Forget what :meth:`certified_lines_pay` has learnt: ``solve`` starts every request
         with fresh ledgers, so that the checks it counts do not depend on the requests the
@@ -420,24 +405,44 @@ class CollisionChecker:
             self._record_start = np.zeros(count + 1, dtype=np.int64)
         if count == 0:
             return 0, self._record, self._record_start
-        evaluated = gk.classify_batch(Q, self._kinematics, self._robot_arrays, self._obstacle_arrays,
-                                      self._world_arrays, self._self_arrays, self._voxel_arrays, self.margin,
-                                      stop_at_first, out, self._record, self._record_start)
+        if self._voxels is None:    # without the grid's arrays: fewer to pass in on every call
+            evaluated = gk.classify_batch(Q, self._kinematics, self._robot_arrays, self._obstacle_arrays,
+                                          self._world_arrays, self._self_arrays, self.margin, stop_at_first, out,
+                                          self._record, self._record_start)
+        else:
+            evaluated = gk.classify_batch_in_grid(Q, self._kinematics, self._robot_arrays, self._obstacle_arrays,
+                                                  self._world_arrays, self._self_arrays, self._voxel_arrays,
+                                                  self.margin, stop_at_first, out, self._record, self._record_start)
         return evaluated, self._record, self._record_start
+
+    def undecided_pairs(self, q: np.ndarray) -> tuple[int, np.ndarray]:
+        """What the compiled filters make of configuration ``q`` (nothing is counted): its
+        status (``kernels.FREE``, ``HIT`` or ``UNDECIDED``) and the pairs they leave to
+        python-fcl, rows (kind, a, b): kind 0 robot primitive a and obstacle b, 1 robot
+        primitives a and b, 2 primitive a and voxel b (a flat index)."""
+        q = np.ascontiguousarray(q, dtype=np.float64)
+        capacity = _VOXEL_ROWS
+        while True:
+            if self._voxels is None:
+                status, rows, count = gk.undecided_pairs(q, self._kinematics, self._robot_arrays, self._obstacle_arrays,
+                                                         self._world_arrays, self._self_arrays, self.margin, capacity)
+            else:
+                status, rows, count = gk.undecided_pairs_in_grid(
+                    q, self._kinematics, self._robot_arrays, self._obstacle_arrays, self._world_arrays,
+                    self._self_arrays, self._voxel_arrays, self.margin, capacity)
+            if count <= len(rows):
+                return int(status), rows
+            capacity = count
 
     def _exact_in_collision(self, q: np.ndarray, rows: np.ndarray | None = None) -> bool:
         """Send the undecided pairs of one configuration (``rows`` of the batch; None: found
         here) to python-fcl."""
         self.counter.exact_configurations += 1
-        layers, capacity = self._layers, _VOXEL_ROWS
-        while rows is None:
-            status, rows, count = gk.undecided_pairs(q, self._kinematics, self._robot_arrays, self._obstacle_arrays,
-                                                     self._world_arrays, self._self_arrays, self._voxel_arrays,
-                                                     self.margin, capacity)
+        layers = self._layers
+        if rows is None:
+            status, rows = self.undecided_pairs(q)
             if status == gk.HIT:
                 return True
-            if count > len(rows):
-                rows, capacity = None, count
         link_poses = self.robot.fk(q[None, :], self.base_pose)[0]
 
         def pose(shape: int) -> fcl.Transform:

@@ -18,9 +18,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
+from workbench.compiled import kernel
 from workbench.model.kinematics import fk_links_into
 
 SWEPT_SPHERE, BOX, CYLINDER_BOUND, CYLINDER_CORE, NO_SHAPE = 0, 1, 2, 3, -1
@@ -58,7 +58,7 @@ _GOLDEN = 0.6180339887498949
 _SEGMENT_BOX_ITERATIONS = 36
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _point_box_distance(px, py, pz, T, j, half, k):
     dx, dy, dz = px - T[j, 0, 3], py - T[j, 1, 3], pz - T[j, 2, 3]
     total = 0.0
@@ -70,7 +70,7 @@ def _point_box_distance(px, py, pz, T, j, half, k):
     return math.sqrt(total)
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _point_cylinder_distance(px, py, pz, T, j, param, k):
     """Distance from a point to the solid cylinder of radius ``param[k, 0]`` and half-length
     ``param[k, 2]`` along the z axis of frame ``T[j]`` (0 inside)."""
@@ -83,15 +83,15 @@ def _point_cylinder_distance(px, py, pz, T, j, param, k):
     return math.sqrt(radial * radial + axial * axial)
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _point_convex_distance(px, py, pz, T, j, param, k, cylinder):
     if cylinder:
         return _point_cylinder_distance(px, py, pz, T, j, param, k)
     return _point_box_distance(px, py, pz, T, j, param, k)
 
 
-@numba.njit(cache=True, boundscheck=False, error_model="numpy")
-def segment_box_bounds(TS, i, half_length, TB, j, half, k, decide_above, decide_below, cylinder=False):
+@kernel(allocates=False)
+def segment_box_bounds(TS, i, half_length, TB, j, half, k, decide_above, decide_below, cylinder):
     """Bounds (lo, hi) on the distance from segment ``TS[i]`` to box ``TB[j]`` (or, with
     ``cylinder``, to the cylinder of :func:`_point_cylinder_distance`).
 
@@ -135,7 +135,7 @@ def segment_box_bounds(TS, i, half_length, TB, j, half, k, decide_above, decide_
     return max(best - (b - a), 0.0), best
 
 
-@numba.njit(cache=True, boundscheck=False, error_model="numpy")
+@kernel(allocates=False)
 def segment_segment_distance(TA, i, ha, TB, j, hb):
     """Distance between two segments, each centred at a frame origin along its z axis."""
     p1x, p1y, p1z = TA[i, 0, 3] - ha * TA[i, 0, 2], TA[i, 1, 3] - ha * TA[i, 1, 2], TA[i, 2, 3] - ha * TA[i, 2, 2]
@@ -170,7 +170,7 @@ def segment_segment_distance(TA, i, ha, TB, j, hb):
     return math.sqrt(qx * qx + qy * qy + qz * qz)
 
 
-@numba.njit(cache=True, boundscheck=False, error_model="numpy")
+@kernel(allocates=False)
 def box_box_separation(TA, i, HA, ka, TB, j, HB, kb):
     """Largest separation of the two boxes' projections over the 15 SAT axes.
 
@@ -221,7 +221,7 @@ def box_box_separation(TA, i, HA, ka, TB, j, HB, kb):
     return best
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _edge_axis(best, r, projection, ra, rb):
     norm_sq = 1.0 - r * r
     if norm_sq < 1e-10:
@@ -229,7 +229,7 @@ def _edge_axis(best, r, projection, ra, rb):
     return max(best, (abs(projection) - ra - rb) / math.sqrt(norm_sq))
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _swept_sphere(mode, param, k):
     """(radius, half-length) of a swept sphere (mode 0), of the capsule around a cylinder
     (mode 1, CYLINDER_BOUND) or of the capsule inside one (mode 2, CYLINDER_CORE)."""
@@ -241,7 +241,7 @@ def _swept_sphere(mode, param, k):
     return param[k, 0], param[k, 1]
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _basic_bounds(kind_a, mode_a, param_a, Ta, a, kind_b, mode_b, param_b, Tb, b, margin):
     """Bounds for two primitives seen as swept spheres or boxes."""
     if kind_a == SWEPT_SPHERE and kind_b == SWEPT_SPHERE:
@@ -254,19 +254,19 @@ def _basic_bounds(kind_a, mode_a, param_a, Ta, a, kind_b, mode_b, param_b, Tb, b
         return s, s
     if kind_a == SWEPT_SPHERE:
         r, h = _swept_sphere(mode_a, param_a, a)
-        lo, hi = segment_box_bounds(Ta, a, h, Tb, b, param_b, b, r + margin, r - margin)
+        lo, hi = segment_box_bounds(Ta, a, h, Tb, b, param_b, b, r + margin, r - margin, False)
         return lo - r, hi - r
     r, h = _swept_sphere(mode_b, param_b, b)
-    lo, hi = segment_box_bounds(Tb, b, h, Ta, a, param_a, a, r + margin, r - margin)
+    lo, hi = segment_box_bounds(Tb, b, h, Ta, a, param_a, a, r + margin, r - margin, False)
     return lo - r, hi - r
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _mode(kind):
     return 1 if kind == CYLINDER_BOUND else 2 if kind == CYLINDER_CORE else 0
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def pair_bounds(kind_a, param_a, Ta, a, kind_b, param_b, Tb, b, margin):
     """Bounds (lo, hi) on the separation of primitives a and b (negative: overlap).
 
@@ -296,14 +296,14 @@ def pair_bounds(kind_a, param_a, Ta, a, kind_b, param_b, Tb, b, margin):
     return max(lo, lo_box), min(hi, hi_box)
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _exact_cylinder_pair(kind_a, exact_a, kind_b, exact_b):
     """A cylinder against an exact swept sphere (sphere, capsule) is measured exactly."""
     return ((kind_a == CYLINDER_BOUND and exact_b and kind_b == SWEPT_SPHERE)
             or (kind_b == CYLINDER_BOUND and exact_a and kind_a == SWEPT_SPHERE))
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _point_inside(x, y, z, kind, param, T, j, margin):
     """Whether point (x, y, z) lies inside solid j by more than ``margin``: an exact box or
     swept sphere, or the cylinder that a CYLINDER_BOUND bounds."""
@@ -319,7 +319,7 @@ def _point_inside(x, y, z, kind, param, T, j, margin):
     return lx * lx + ly * ly + axial * axial < (param[j, 0] - margin) ** 2
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _witness_pair(Tw, w, first, count, points, kind, param, exact, T, j, margin):
     """HIT when a witness point of mesh w (posed in Tw) lies inside solid j, else
     UNDECIDED (also when j is not a solid whose inside is known: a mesh bound, another mesh)."""
@@ -335,7 +335,7 @@ def _witness_pair(Tw, w, first, count, points, kind, param, exact, T, j, margin)
     return UNDECIDED
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _support(kind, param, T, j, points, nx, ny, nz):
     """The point of shape j (posed in T) farthest in direction n: hull, box, the segment of a
     swept sphere (its radius is left to the caller) or the cylinder of a CYLINDER_BOUND
@@ -375,28 +375,28 @@ def _support(kind, param, T, j, points, nx, ny, nz):
     return x, y, z
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel(allocates=False)
 def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel(allocates=False)
 def _minus(a, b):
     return a[0] - b[0], a[1] - b[1], a[2] - b[2]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel(allocates=False)
 def _along(a, t, b):
     """a + t b"""
     return a[0] + t * b[0], a[1] + t * b[1], a[2] + t * b[2]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel(allocates=False)
 def _cross(a, b):
     return a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel(allocates=False)
 def _closest_on_triangle(a, b, c):
     """The point of triangle abc closest to the origin and the corners it depends on (bits
     1, 2, 4 for a, b, c): Ericson, "Real-Time Collision Detection" (2005), §5.1.5."""
@@ -423,14 +423,14 @@ def _closest_on_triangle(a, b, c):
     return _along(_along(a, vb * denom, ab), vc * denom, ac), 7
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel(allocates=False)
 def _origin_beyond(p, q, r, s):
     """Whether the origin is not strictly on the side of plane pqr where s is."""
     n = _cross(_minus(q, p), _minus(r, p))
     return -_dot(p, n) * _dot(_minus(s, p), n) <= 0.0
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel(allocates=False)
 def _pick(mask, p0, p1, p2, p3):
     """The count and corners (in order) of the face of at most three corners whose bits are
     set in ``mask``."""
@@ -449,7 +449,7 @@ def _pick(mask, p0, p1, p2, p3):
     return count, q0, q1, q2, p3
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel(allocates=False)
 def _closest_on_simplex(count, p0, p1, p2, p3):
     """The point of the simplex (``count`` corners) closest to the origin, and the bits of
     the corners of the smallest face holding it (15 with the origin inside a tetrahedron)."""
@@ -487,7 +487,7 @@ def _closest_on_simplex(count, p0, p1, p2, p3):
     return best, mask
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel(allocates=False)
 def _hull_distance(kind_a, param_a, Ta, a, kind_b, param_b, Tb, b, points, margin):
     """A certified lower bound on the distance between shapes a and b (one a HULL), with the
     last support points of a and of b.
@@ -533,7 +533,7 @@ def _hull_distance(kind_a, param_a, Ta, a, kind_b, param_b, Tb, b, points, margi
     return best, sa, sb
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel(allocates=False)
 def _box_around_hull(kind_a, param_a, Ta, a, kind_b, param_b, Tb, b, points, margin):
     """A lower bound on the distance between shapes a and b (one a HULL) from the box around
     each hull: the separating-axis test against a box or another hull's box, the segment
@@ -545,18 +545,18 @@ def _box_around_hull(kind_a, param_a, Ta, a, kind_b, param_b, Tb, b, points, mar
     return _box_around_hull_of(Tb, b, int(param_b[b, 0]) - 1, kind_a, param_a, Ta, a, points, margin)
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _box_around_hull_of(Th, h, row, kind, param, T, j, points, margin):
     if kind == BOX:
         return box_box_separation(Th, h, points, row, T, j, param, j)
     if kind == SWEPT_SPHERE:
         r = param[j, 0]
-        lo, _ = segment_box_bounds(T, j, param[j, 1], Th, h, points, row, r + margin, r - margin)
+        lo, _ = segment_box_bounds(T, j, param[j, 1], Th, h, points, row, r + margin, r - margin, False)
         return lo - r
     return -np.inf
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _sticks_out(Ts, s, hx, hy, hz, radius, To, o, H, row, margin):
     """Whether the box of half extents (hx, hy, hz) posed in Ts[s], grown by ``radius``, has a
     point more than ``margin`` outside the box H[row] posed in To[o] (both about their
@@ -572,7 +572,7 @@ def _sticks_out(Ts, s, hx, hy, hz, radius, To, o, H, row, margin):
     return False
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel(allocates=False)
 def _inner_box_contact(kind_a, param_a, inner_a, exact_a, Ta, a, kind_b, param_b, inner_b, exact_b, Tb, b, points,
                        margin):
     """Contact from the boxes of a mesh with a core (one of a, b is a HULL): the box inside its
@@ -586,7 +586,7 @@ def _inner_box_contact(kind_a, param_a, inner_a, exact_a, Ta, a, kind_b, param_b
     return _inner_box_contact_of(param_b, inner_b, Tb, b, kind_a, param_a, inner_a, exact_a, Ta, a, points, margin)
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _inner_box_contact_of(param_a, inner_a, Ta, a, kind_b, param_b, inner_b, exact_b, Tb, b, points, margin):
     if param_a[a, 2] < 1.0:
         return False
@@ -608,12 +608,12 @@ def _inner_box_contact_of(param_a, inner_a, Ta, a, kind_b, param_b, inner_b, exa
                                 margin))
     if kind_b == SWEPT_SPHERE:
         r = param_b[b, 0]
-        _, hi = segment_box_bounds(Tb, b, param_b[b, 1], Ta, a, points, core_a, r + margin, r - margin)
+        _, hi = segment_box_bounds(Tb, b, param_b[b, 1], Ta, a, points, core_a, r + margin, r - margin, False)
         return hi - r < -margin and _sticks_out(Tb, b, 0.0, 0.0, param_b[b, 1], r, Ta, a, points, around_a, margin)
     return False
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel(allocates=False)
 def _core_excess(x, y, z, T, j, param, inner, points, stop_above):
     """The largest excess n·p - d of point (x, y, z) over the core planes of mesh j (posed in
     T): negative inside the core (the distance to its boundary); the scan stops as soon as
@@ -633,7 +633,7 @@ def _core_excess(x, y, z, T, j, param, inner, points, stop_above):
     return best
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel(allocates=False)
 def _crosses_core(T, j, param, inner, points, radius, margin, x, y, z, inside, outside):
     """Fold one key point of a convex solid (a box corner, a swept sphere's end, grown by
     ``radius``) into (inside, outside): whether the solid has a point in mesh j's core by
@@ -643,7 +643,7 @@ def _crosses_core(T, j, param, inner, points, radius, margin, x, y, z, inside, o
     return inside or excess < -margin, outside or excess + radius > margin + inner[j, 2]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel(allocates=False)
 def _solid_crosses_mesh(Tm, m, param_m, inner_m, kind, param, T, j, points, margin):
     """Whether the box or swept sphere j has a point in the core of mesh m and one beyond its
     hull: being connected, it then meets the mesh's surface, and fcl the triangles there."""
@@ -667,7 +667,7 @@ def _solid_crosses_mesh(Tm, m, param_m, inner_m, kind, param, T, j, points, marg
     return False
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel(allocates=False)
 def _surface_crosses_mesh(Tw, w, param_w, inner_w, sw, Tm, m, param_m, inner_m, points, margin):
     """Whether mesh w's surface (one connected piece) has a point in the core of mesh m and
     one beyond m's hull: it then crosses m's surface, and fcl finds the triangles there. The
@@ -682,7 +682,7 @@ def _surface_crosses_mesh(Tw, w, param_w, inner_w, sw, Tm, m, param_m, inner_m, 
     return _core_excess(far[0], far[1], far[2], Tm, m, param_m, inner_m, points, bound) > bound
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel(allocates=False)
 def _mesh_contact(Tw, w, param_w, inner_w, sw, kind, param, inner, exact, T, j, sj, points, margin):
     """HIT when mesh w (posed in Tw, ``sw`` its GJK support vertex) provably touches shape j
     of the other set (``sj`` its support point), else UNDECIDED. Against a solid primitive: a
@@ -705,7 +705,7 @@ def _mesh_contact(Tw, w, param_w, inner_w, sw, kind, param, inner, exact, T, j, 
     return HIT if crossing else UNDECIDED
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel(allocates=False)
 def _inscribed_pair(Tw, w, inner_w, points, Ts, j, radius, reach, margin):
     """HIT when mesh A (primitive w, posed in Tw) has a witness point inside the sphere j
     inside mesh B's solid and another one beyond B's reach (so outside B's solid): A's surface,
@@ -729,7 +729,7 @@ def _inscribed_pair(Tw, w, inner_w, points, Ts, j, radius, reach, margin):
     return FREE
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel(allocates=False)
 def _hull_pair(kind_a, param_a, inner_kind_a, inner_a, exact_a, Ta, a,
                kind_b, param_b, inner_kind_b, inner_b, exact_b, Tb, b, margin, points):
     """:func:`classify_pair` when a or b is a mesh's HULL: its box, the boxes' contact test,
@@ -753,7 +753,7 @@ def _hull_pair(kind_a, param_a, inner_kind_a, inner_a, exact_a, Ta, a,
     return _mesh_contact(Tb, b, param_b, inner_b, sb, kind_a, param_a, inner_a, exact_a, Ta, a, sa, points, margin)
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def classify_pair(kind_a, param_a, inner_kind_a, inner_a, exact_a, Ta, a,
                   kind_b, param_b, inner_kind_b, inner_b, exact_b, Tb, b, margin, points):
     """FREE, HIT or UNDECIDED for primitive a of one set and b of another (posed in Ta, Tb).
@@ -785,7 +785,7 @@ def classify_pair(kind_a, param_a, inner_kind_a, inner_a, exact_a, Ta, a,
     return UNDECIDED
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _pose_centres(prim_link, prim_local, link_T, centres, posed):
     """Centres of the primitives after FK, as rows x, y, z of ``centres`` (their full poses are
     composed on demand by :func:`_ensure_pose`, for the few pairs that pass the sphere test)."""
@@ -798,7 +798,7 @@ def _pose_centres(prim_link, prim_local, link_T, centres, posed):
         posed[p] = False
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _ensure_pose(p, prim_link, prim_local, link_T, prim_T, posed):
     if posed[p]:
         return
@@ -831,7 +831,7 @@ def _ensure_pose(p, prim_link, prim_local, link_T, prim_T, posed):
 # hence the stacked arrays.)
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _world_pair(a, o, centres, prim_link, prim_local, link_T, prim_T, posed,
                 kind, param, inner_kind, inner, exact, radius,
                 okind, oparam, oinner_kind, oinner, oexact, obstacle_T, margin, points):
@@ -847,7 +847,7 @@ def _world_pair(a, o, centres, prim_link, prim_local, link_T, prim_T, posed,
                          okind, oparam, oinner_kind, oinner, oexact, obstacle_T, o, margin, points)
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _self_pair(a, b, prim_link, prim_local, link_T, prim_T, posed, kind, param, inner_kind, inner, exact, margin,
                points):
     _ensure_pose(a, prim_link, prim_local, link_T, prim_T, posed)
@@ -856,13 +856,13 @@ def _self_pair(a, b, prim_link, prim_local, link_T, prim_T, posed, kind, param, 
                          kind, param, inner_kind, inner, exact, prim_T, b, margin, points)
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _close(centres, a, x, y, z, reach2):
     dx, dy, dz = centres[0, a] - x, centres[1, a] - y, centres[2, a] - z
     return dx * dx + dy * dy + dz * dz <= reach2
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _tally(result, status, record, rows, pair_kind, a, b):
     """Fold one pair's result into the configuration's status; an undecided pair is recorded
     as row ``rows`` (pair_kind, a, b) of ``record`` (past its capacity: counted, not written)."""
@@ -877,7 +877,7 @@ def _tally(result, status, record, rows, pair_kind, a, b):
     return status, rows
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _self_pass(start, stop, self_pairs, self_reach2, centres, prim_link, prim_local, link_T, prim_T, posed, kind,
                param, inner_kind, inner, exact, margin, points, status, record, rows):
     """Self pairs ``start`` to ``stop`` folded into ``status``: (status, rows, all of them FREE).
@@ -899,7 +899,7 @@ def _self_pass(start, stop, self_pairs, self_reach2, centres, prim_link, prim_lo
 # Inlined into _classify_rows, which runs without reference counting: numba would otherwise
 # count references to each of these arrays on every configuration, which cost more than the
 # whole sphere pass (measured 2x slower).
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def classify_configuration(link_T, centres, prim_T, posed,
                            prim_link, prim_local, kind, param, inner_kind, inner, exact, radius,
                            okind, oparam, oinner_kind, oinner, oexact, obstacle_T,
@@ -962,7 +962,7 @@ def classify_configuration(link_T, centres, prim_T, posed,
 VOXEL_OCCUPIED_BIT, VOXEL_UNKNOWN_BIT = 1, 2
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _aabb_extent(a, kind, param, prim_T, radius, axis):
     """Half extent along world ``axis`` of the axis-aligned box around primitive a's outer
     shape (posed in prim_T): exact for boxes and swept spheres, the capsule around a
@@ -977,7 +977,7 @@ def _aabb_extent(a, kind, param, prim_T, radius, axis):
     return radius[a]
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _voxel_range(centre, extent, grow, low, size, count):
     """First and last voxel index along one axis that a primitive's box may touch."""
     first = math.floor((centre - extent - grow - low) / size)
@@ -985,7 +985,7 @@ def _voxel_range(centre, extent, grow, low, size, count):
     return max(first, 0), min(last, count - 1)
 
 
-@numba.njit(cache=True, _nrt=False, boundscheck=False, error_model="numpy")
+@kernel(allocates=False)
 def classify_voxels(centres, prim_T, posed, prim_link, prim_local, link_T, kind, param, inner_kind, inner, exact,
                     radius, voxel_prims, unknown_prims, states, coarse, geometry,
                     vkind, vparam, vinner_kind, vinner, vexact, voxel_T, margin, status, record, rows, points):
@@ -1045,7 +1045,7 @@ def classify_voxels(centres, prim_T, posed, prim_link, prim_local, link_T, kind,
     return status, rows
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel
 def _voxel_box(geometry):
     """The kernel arrays of one voxel box (half side plus padding), posed in the returned frame."""
     half = geometry[5]
@@ -1058,7 +1058,7 @@ def _voxel_box(geometry):
     return vkind, vparam, vexact, voxel_T
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _finite_row(Q, n):
     for j in range(Q.shape[1]):
         if not math.isfinite(Q[n, j]):
@@ -1067,7 +1067,7 @@ def _finite_row(Q, n):
 
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _keep_unmoved_groups(Q, n, group_mask, group_free):
     """Keep the "proven free" flag of the self-pair groups whose joints have the same values in
     configuration n as in n - 1 (their pairs' relative poses are then the same); clear the
@@ -1081,7 +1081,7 @@ def _keep_unmoved_groups(Q, n, group_mask, group_free):
             group_free[g] = False
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _prove_separated_groups(centres, radius, cluster_start, cluster_prims, group_cluster, group_free, margin, spheres):
     """Mark free the self-pair groups whose two clusters' bounding spheres are apart by more
     than ``margin``: then so is every primitive pair between them. A cluster's sphere is
@@ -1112,7 +1112,7 @@ def _prove_separated_groups(centres, radius, cluster_start, cluster_prims, group
         if dx * dx + dy * dy + dz * dz > reach * reach:
             group_free[g] = True
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel
 def _scratch(parent, n_prims, n_clusters, n_groups):
     """Work arrays of a batch: cluster spheres, link poses, primitive poses and centres, which
     primitives are posed, which self-pair groups are known free."""
@@ -1120,14 +1120,13 @@ def _scratch(parent, n_prims, n_clusters, n_groups):
             np.empty((3, n_prims)), np.zeros(n_prims, dtype=np.bool_), np.zeros(n_groups, dtype=np.bool_))
 
 
-@numba.njit(cache=True, boundscheck=False, error_model="numpy")
-def classify_batch(Q, kinematics, robot, obstacles, world, self_pairs, voxels, margin, stop_at_first, out, record,
+@kernel
+def classify_batch(Q, kinematics, robot, obstacles, world, self_pairs, margin, stop_at_first, out, record,
                    record_start):
     """Classify configurations in order into ``out``; returns how many were evaluated.
 
-    ``robot``/``obstacles``/``world``/``self_pairs``/``voxels`` are the tuples built by
-    :mod:`workbench.collision.checker`; ``voxels`` is None without a grid (numba then
-    compiles the voxel pass away). A configuration with a non-finite value is HIT (never
+    ``robot``/``obstacles``/``world``/``self_pairs`` are the tuples built by
+    :mod:`workbench.collision.checker`. A configuration with a non-finite value is HIT (never
     valid). With ``stop_at_first`` it stops after the first configuration that is not FREE.
     The undecided pairs of an UNDECIDED configuration n (the ones the exact checker must
     test) are rows ``record_start[n]`` to ``record_start[n + 1]`` of ``record``, as for
@@ -1136,11 +1135,19 @@ def classify_batch(Q, kinematics, robot, obstacles, world, self_pairs, voxels, m
     parent, prim_link = kinematics[1], robot[0]
     cluster_start, group_mask = self_pairs[5], self_pairs[3]
     scratch = _scratch(parent, prim_link.shape[0], cluster_start.shape[0] - 1, group_mask.shape[0])
-    if voxels is not None:
-        return _classify_rows(Q, kinematics, robot, obstacles, world, self_pairs, voxels, _voxel_box(voxels[2]),
-                              margin, stop_at_first, out, record, record_start, scratch)
-    return _classify_rows(Q, kinematics, robot, obstacles, world, self_pairs, None, None, margin, stop_at_first,
-                          out, record, record_start, scratch)
+    return _classify_rows(Q, kinematics, robot, obstacles, world, self_pairs, None, None, margin, stop_at_first, out,
+                          record, record_start, scratch)
+
+
+@kernel
+def classify_batch_in_grid(Q, kinematics, robot, obstacles, world, self_pairs, voxels, margin, stop_at_first, out,
+                           record, record_start):
+    """:func:`classify_batch` in a world with a voxel grid, ``voxels`` as the checker builds it."""
+    parent, prim_link = kinematics[1], robot[0]
+    cluster_start, group_mask = self_pairs[5], self_pairs[3]
+    scratch = _scratch(parent, prim_link.shape[0], cluster_start.shape[0] - 1, group_mask.shape[0])
+    return _classify_rows(Q, kinematics, robot, obstacles, world, self_pairs, voxels, _voxel_box(voxels[2]), margin,
+                          stop_at_first, out, record, record_start, scratch)
 
 
 # The loop over configurations, without reference counting (_nrt=False; every array it reads
@@ -1148,7 +1155,10 @@ def classify_batch(Q, kinematics, robot, obstacles, world, self_pairs, voxels, m
 # A call of classify_configuration per configuration passed about 230 machine words (each array
 # is a pointer, sizes and strides): on the small arms that cost 4-5 % of the batch (perf, see
 # docs/algorithms.md), and inlining it made the batch 10-15 % faster than before.
-@numba.njit(cache=True, _nrt=False, boundscheck=False, error_model="numpy")
+# It is the one kernel compiled twice: without a grid (``voxels`` None: numba compiles the
+# voxel pass away, and no grid arrays are passed in from Python on each call, about 1 us of
+# the 6 us a single check costs) and with one (only for exploration's mapped worlds).
+@kernel(allocates=False)
 def _classify_rows(Q, kinematics, robot, obstacles, world, self_pairs, voxels, voxel_box, margin, stop_at_first,
                    out, record, record_start, scratch):
     base, parent, origin, axis, joint_type, source, multiplier, offset = kinematics
@@ -1193,22 +1203,34 @@ def _classify_rows(Q, kinematics, robot, obstacles, world, self_pairs, voxels, v
     return Q.shape[0]
 
 
-@numba.njit(cache=True, error_model="numpy")
-def undecided_pairs(q, kinematics, robot, obstacles, world, self_pairs, voxels, margin, voxel_capacity):
+@kernel
+def undecided_pairs(q, kinematics, robot, obstacles, world, self_pairs, margin, capacity):
     """Status, undecided pair rows of configuration ``q`` (only these go to the exact checker)
-    and their number, which exceeds the rows returned when more than ``voxel_capacity`` voxel
-    pairs are undecided (call again with a larger capacity). Arguments as for
+    and their number, which exceeds the rows returned when more than ``capacity`` rows of
+    voxel pairs would be needed (call again with a larger capacity). Arguments as for
     :func:`classify_batch`."""
-    out = np.empty(1, dtype=np.int64)
-    record_start = np.empty(2, dtype=np.int64)
-    record = np.empty((self_pairs[0].shape[0] + world[2].shape[0] + voxel_capacity + 1, 3), dtype=np.int64)
-    classify_batch(q.reshape(1, -1), kinematics, robot, obstacles, world, self_pairs, voxels, margin, False, out,
-                   record, record_start)
-    rows = record_start[1]
-    return out[0], record[:min(rows, record.shape[0])].copy(), rows
+    out, record, record_start = _record_of_one(world, self_pairs, capacity)
+    classify_batch(q.reshape(1, -1), kinematics, robot, obstacles, world, self_pairs, margin, False, out, record,
+                   record_start)
+    return out[0], record[:min(record_start[1], record.shape[0])].copy(), record_start[1]
 
 
-@numba.njit(cache=True, boundscheck=False, error_model="numpy")
+@kernel
+def undecided_pairs_in_grid(q, kinematics, robot, obstacles, world, self_pairs, voxels, margin, capacity):
+    """:func:`undecided_pairs` in a world with a voxel grid (see :func:`classify_batch_in_grid`)."""
+    out, record, record_start = _record_of_one(world, self_pairs, capacity)
+    classify_batch_in_grid(q.reshape(1, -1), kinematics, robot, obstacles, world, self_pairs, voxels, margin, False,
+                           out, record, record_start)
+    return out[0], record[:min(record_start[1], record.shape[0])].copy(), record_start[1]
+
+
+@kernel
+def _record_of_one(world, self_pairs, capacity):
+    return (np.empty(1, dtype=np.int64), np.empty((self_pairs[0].shape[0] + world[2].shape[0] + capacity + 1, 3),
+                                                  dtype=np.int64), np.empty(2, dtype=np.int64))
+
+
+@kernel
 def self_pair_contacts(Q, kinematics, robot, self_pairs, margin, counts):
     """For sampling the allowed-collision matrix: per self pair, count the configurations in
     which it is not proven free (``counts[s, 0]``) and those in which it is proven in contact

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from workbench.collision.kernels import (
@@ -45,17 +44,18 @@ from workbench.collision.kernels import (
     classify_configuration,
     pair_bounds,
 )
+from workbench.compiled import kernel
 from workbench.model.kinematics import fk_links_into
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _separation(kind, param, T, a, okind, oparam, oT, o, threshold):
     """A lower bound on the distance of primitives a and o (posed in T and oT) that is exact
     or nearly so: the filters' own test, searching only until it exceeds ``threshold``."""
     return pair_bounds(kind[a], param, T, a, okind[o], oparam, oT, o, threshold)[0]
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _world_pair_steps(g, w, best, robot, obstacles, world, link_T, prim_T, posed, centres, link_step, cover_start,
                       cover, world_reach, margin):
     """``best`` lowered to the steps world primitive g and its obstacle pair w stay apart,
@@ -92,7 +92,7 @@ def _world_pair_steps(g, w, best, robot, obstacles, world, link_T, prim_T, posed
     return min(best, d / step)
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _self_pair_steps(s, best, robot, self_pairs, link_T, prim_T, posed, centres, pair_step, cover_start, cover,
                      self_reach, margin):
     """``best`` lowered to the steps self pair s stays apart, if fewer (as for world pairs)."""
@@ -117,7 +117,7 @@ def _self_pair_steps(s, best, robot, self_pairs, link_T, prim_T, posed, centres,
     return min(best, d / pair_step[s])
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _certified_steps(robot, obstacles, world, self_pairs, link_T, prim_T, posed, centres, spheres, grouped, moves,
                      cover_start, cover, world_reach, self_reach, margin, enough, closest):
     """How many steps along the line every pair stays apart, at least: the minimum over the
@@ -175,7 +175,7 @@ def _certified_steps(robot, obstacles, world, self_pairs, link_T, prim_T, posed,
     return best
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _pose_cover(cover_local, cover_link, link_T, cover):
     """World centres of the cover spheres (rows x, y, z, r of ``cover``)."""
     for c in range(cover_local.shape[0]):
@@ -187,7 +187,7 @@ def _pose_cover(cover_local, cover_link, link_T, cover):
         cover[3, c] = cover_local[c, 3]
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True, allocates=False)
 def _line_steps(A, B, k, n, link_reach, pair_reach, group_start, link_step, pair_step, group_step, moved, delta):
     """The most one step of line k (``n`` steps) moves a point of each link, each self pair's
     points relative to each other, and any pair of each self-pair group (over the joints the
@@ -214,7 +214,7 @@ def _line_steps(A, B, k, n, link_reach, pair_reach, group_start, link_step, pair
         group_step[g] = most
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel
 def check_lines(A, B, steps, reach, sweep, kinematics, robot, obstacles, world, self_pairs, margin):
     """Check the lines A[k] -> B[k] of ``steps[k]`` steps (see the module docstring).
 
@@ -257,7 +257,7 @@ def check_lines(A, B, steps, reach, sweep, kinematics, robot, obstacles, world, 
     return first, pending, pending_start, checked, decided
 
 
-@numba.njit(cache=True, _nrt=False, boundscheck=False, error_model="numpy")
+@kernel(allocates=False)
 def _walk(A, B, steps, link_reach, pair_reach, moves, covers, reaches, sweep, kinematics, robot, obstacles, world, self_pairs,
           margin, first, pending, pending_start, queue, row, record, scratch, closest):
     base, parent, origin, axis, joint_type, source, multiplier, offset = kinematics

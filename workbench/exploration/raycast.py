@@ -9,11 +9,11 @@ has a plain-Python reference in the tests.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 import trimesh
 
 from workbench.collision.checker import Obstacle
+from workbench.compiled import kernel, preparation_step
 
 UNSEEN, SEEN_FREE, SEEN_OCCUPIED = 0, 1, 2
 
@@ -135,7 +135,7 @@ def _parameters(shape) -> tuple[float, float, float]:
     return (float(shape.radius), 0.5 * float(shape.length), 0.0)
 
 
-@numba.njit(cache=True)
+@kernel(error_model="python")
 def _slab_axis(o, d, half, low, high):
     """(low, high) narrowed to where o + t d lies in [-half, half]."""
     if d == 0.0:
@@ -146,7 +146,7 @@ def _slab_axis(o, d, half, low, high):
     return max(low, min(a, b)), min(high, max(a, b))
 
 
-@numba.njit(cache=True)
+@kernel(error_model="python")
 def _quadratic_interval(a, b, c):
     """Where a t^2 + 2 b t + c <= 0 (a >= 0); empty as (inf, -inf)."""
     if a <= 1e-15:
@@ -158,7 +158,7 @@ def _quadratic_interval(a, b, c):
     return (-b - root) / a, (-b + root) / a
 
 
-@numba.njit(cache=True)
+@kernel(error_model="python")
 def _first_hits_kernel(origins, directions, kinds, params, poses, labels, distance, which):
     """The compiled :func:`first_hits` for boxes, spheres, cylinders and capsules: the same
     intervals as :func:`ray_intervals`, in each obstacle's frame."""
@@ -197,7 +197,7 @@ def _first_hits_kernel(origins, directions, kinds, params, poses, labels, distan
 
 
 # ---------------------------------------------------------------------- voxel traversal
-@numba.njit(cache=True)
+@kernel(error_model="python")
 def _enter_grid(start, direction, length, dims):
     """Parameter interval of the ray (grid units) inside the grid box, clipped to [0, length]."""
     t0, t1 = 0.0, length
@@ -215,7 +215,7 @@ def _enter_grid(start, direction, length, dims):
     return t0, t1
 
 
-@numba.njit(cache=True)
+@kernel(error_model="python")
 def _walk(start, direction, t0, t1, dims, out):
     """Amanatides & Woo: the voxels the segment start + t direction, t in [t0, t1), crosses
     (grid units), written to ``out`` (k, 4) as (i, j, k, exit t); returns k."""
@@ -262,7 +262,7 @@ def _walk(start, direction, t0, t1, dims, out):
     return count
 
 
-@numba.njit(cache=True)
+@kernel(error_model="python")
 def _traverse(grid_origin, voxel_size, dims, origin, direction, length, out):
     """The voxels a ray from ``origin`` (world, metres) crosses up to ``length`` metres, in
     ``out`` as :func:`_walk` writes them (exit parameter in voxel units); their count."""
@@ -273,7 +273,7 @@ def _traverse(grid_origin, voxel_size, dims, origin, direction, length, out):
     return _walk(start, direction, t0, t1, dims, out)
 
 
-@numba.njit(cache=True)
+@kernel(error_model="python")
 def observe_rays(grid_origin, voxel_size, dims, origins, directions, lengths, hits, observed):
     """Mark what each ray saw in ``observed`` (flat, per voxel): the voxels it crossed up to
     ``lengths`` free, and the voxel at its end occupied when ``hits``. Occupied wins over
@@ -291,7 +291,7 @@ def observe_rays(grid_origin, voxel_size, dims, origins, directions, lengths, hi
             observed[flat] = max(observed[flat], value)
 
 
-@numba.njit(cache=True)
+@kernel(error_model="python")
 def visible_voxels(grid_origin, voxel_size, dims, states, origins, directions, max_range, blocking, seen):
     """Mark in ``seen`` (flat) the voxels each ray reaches through the map ``states`` (flat):
     it crosses unknown and free voxels and stops in the first voxel whose state is
@@ -306,3 +306,13 @@ def visible_voxels(grid_origin, voxel_size, dims, states, origins, directions, m
             seen[flat] = 1
             if states[flat] == blocking:
                 break
+
+
+@preparation_step("ray casting", order=80, serves="simulated sensors and view scores")
+def _prepare_ray_casting() -> None:
+    origins, directions = np.zeros((2, 3)), np.array([[1.0, 0.0, 0.0], [0.0, 0.6, 0.8]])
+    lengths, which = first_hits(origins, directions, [Obstacle.box("box", (0.2, 0.2, 0.2), (0.5, 0.0, 0.0))], 2.0)
+    grid_origin, dims = np.array([-1.0, -1.0, -1.0]), np.array([4, 4, 4], dtype=np.int64)
+    observed = np.zeros(64, dtype=np.uint8)
+    observe_rays(grid_origin, 0.5, dims, origins, directions, lengths, which >= 0, observed)
+    visible_voxels(grid_origin, 0.5, dims, np.zeros(64, dtype=np.uint8), origins, directions, 2.0, 2, observed)

@@ -12,8 +12,9 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-import numba
 import numpy as np
+
+from workbench.compiled import kernel, preparation_step
 
 if TYPE_CHECKING:
     from workbench.model.robot import Robot
@@ -93,7 +94,7 @@ def rotation(axis: np.ndarray, angle: float) -> np.ndarray:
     ])
 
 
-@numba.njit(cache=True, boundscheck=False, error_model="numpy")
+@kernel(allocates=False)
 def fk_links_into(Q, n, base, parent, origin, axis, joint_type, source, multiplier, offset, T):
     """Link poses of configuration ``Q[n]`` into ``T`` (links, 4, 4).
 
@@ -142,7 +143,7 @@ def fk_links_into(Q, n, base, parent, origin, axis, joint_type, source, multipli
         T[i, 3, 3] = 1.0
 
 
-@numba.njit(cache=True, boundscheck=False, error_model="numpy")
+@kernel
 def fk_batch(Q, base, parent, origin, axis, joint_type, source, multiplier, offset, out):
     for n in range(Q.shape[0]):
         fk_links_into(Q, n, base, parent, origin, axis, joint_type, source, multiplier, offset, out[n])
@@ -151,9 +152,20 @@ def fk_batch(Q, base, parent, origin, axis, joint_type, source, multiplier, offs
 def forward_kinematics(kinematics: KinematicArrays, Q: np.ndarray, base: np.ndarray) -> np.ndarray:
     """Poses of every link for a batch of configurations: (N, dof) -> (N, links, 4, 4)."""
     k = kinematics
+    Q = np.ascontiguousarray(Q, dtype=np.float64)      # the kernel's one signature
+    base = np.ascontiguousarray(base, dtype=np.float64)
     out = np.empty((Q.shape[0], k.parent.shape[0], 4, 4))
     fk_batch(Q, base, k.parent, k.origin, k.axis, k.joint_type, k.source, k.multiplier, k.offset, out)
     return out
+
+
+@preparation_step("kinematics", order=10, serves="forward kinematics")
+def _prepare_kinematics() -> None:
+    # a root and one revolute link, as KinematicArrays.from_robot lays them out
+    arrays = KinematicArrays(np.array([-1, 0], dtype=np.int64), np.tile(np.eye(4), (2, 1, 1)),
+                             np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]]), np.array([FIXED, REVOLUTE], dtype=np.int64),
+                             np.array([-1, 0], dtype=np.int64), np.array([0.0, 1.0]), np.zeros(2))
+    forward_kinematics(arrays, np.zeros((1, 1)), np.eye(4))
 
 
 def reference_fk(kinematics: KinematicArrays, q: np.ndarray, base: np.ndarray) -> list[np.ndarray]:

@@ -35,9 +35,9 @@ import math
 from dataclasses import dataclass
 from itertools import pairwise
 
-import numba
 import numpy as np
 
+from workbench.compiled import kernel, preparation_step
 from workbench.planning.local_planner import CheckedSegments, LocalPlanner, certified_lines, segment_key
 from workbench.planning.problem import Termination
 from workbench.planning.space import ConfigurationSpace
@@ -130,7 +130,7 @@ def shortcut_path(path: np.ndarray, local_planner: LocalPlanner, termination: Te
 # replaces some fifty small numpy calls. Points are made with the arithmetic of
 # ConfigurationSpace.line, a + (i / n) * (b - a), so they equal its points bit for bit.
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel
 def _steps(a, b, weights, resolution):
     distance = 0.0
     for j in range(a.shape[0]):
@@ -138,7 +138,7 @@ def _steps(a, b, weights, resolution):
     return max(1, math.ceil(distance / resolution - 1e-9))
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel
 def _probe_batch(a, b, weights, resolution, count):
     """Step counts of the lines a[k] -> b[k] and their probe points: the ``count`` entries of
     their bisection order after the end point (the midpoint first); with the line each point
@@ -165,7 +165,7 @@ def _probe_batch(a, b, weights, resolution, count):
     return steps, points, owner
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel
 def _dense_point(path, ends, steps, index, out):
     """Point ``index`` of the densified path into ``out`` (a segment's last point is its end
     waypoint itself); returns its segment and the fraction of the segment it lies at."""
@@ -180,7 +180,7 @@ def _dense_point(path, ends, steps, index, out):
     return segment, inner / steps[segment]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel
 def _distance(a, b, weights):
     distance = 0.0
     for j in range(a.shape[0]):
@@ -188,7 +188,7 @@ def _distance(a, b, weights):
     return distance
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel
 def _dense_layout(path, weights, resolution):
     """Per segment of ``path``: its length, its steps at the resolution, the index of its end
     point in the densified path, and the length of the path before it."""
@@ -206,7 +206,7 @@ def _dense_layout(path, weights, resolution):
     return lengths, steps, ends, before
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel
 def _hop_candidates(path, ends, steps, before, lengths, here, here_along, own, count, min_gain, weights):
     """Candidate ends of a hop from point ``here`` (on segment ``own``, which it leaves): the
     later waypoints and ``count`` points spread over the rest of the path, farthest first,
@@ -231,7 +231,7 @@ def _hop_candidates(path, ends, steps, before, lengths, here, here_along, own, c
     return indices[:kept], points[:kept]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel
 def _corner_candidates(path, ends, steps, before, lengths, fractions, min_gain, weights):
     """Corner cuts at every inner waypoint w: from the point at fraction fa before w to the
     point at fraction fb after it, for every pair of fractions, those that gain more than
@@ -265,7 +265,7 @@ def _corner_candidates(path, ends, steps, before, lengths, fractions, min_gain, 
     return corner[order], starts[order], finishes[order]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel
 def _bisection_prefix(n, stop, out):
     """The first ``stop`` entries of local_planner.bisection_order(n) into ``out`` (the same
     breadth-first bisection: the end point, then midpoints level by level)."""
@@ -288,7 +288,7 @@ def _bisection_prefix(n, stop, out):
     return count
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True)
 def _write_line(a, b, n, begin, stop, with_end, order, points, row):
     """The points of the line from a to b: ``order[begin:stop]`` of its bisection order over
     ``n`` steps, then ``order[0]`` (its end point) when ``with_end``, into ``points`` from
@@ -303,7 +303,7 @@ def _write_line(a, b, n, begin, stop, with_end, order, points, row):
     return row
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel
 def _line_points(starts, ends, numbers):
     """For every line k, with ``steps, begin, stop, with_end = numbers[k]``: its points as
     :func:`_write_line` makes them, with the line each point belongs to."""
@@ -323,7 +323,7 @@ def _line_points(starts, ends, numbers):
     return points[:row], owner[:row]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel
 def _single_line_points(a, b, steps, begin, stop, with_end):
     """:func:`_line_points` for one line (the same points in the same order), without the
     arrays of many lines."""
@@ -331,6 +331,19 @@ def _single_line_points(a, b, steps, begin, stop, with_end):
     points = np.empty((max(0, stop - begin) + (1 if with_end else 0), a.shape[0]))
     row = _write_line(a, b, steps, begin, stop, with_end, order, points, 0)
     return points[:row]
+
+
+@preparation_step("shortcut", order=50, serves="shortening paths")
+def _prepare_shortcut() -> None:
+    """Every kernel above, with the argument types the passes below give them."""
+    path = np.array([[0.0, 0.0], [1.0, 0.5], [2.0, 0.0], [3.0, 0.5]])
+    weights, resolution = np.ones(2), 0.1
+    lengths, steps, ends, before = _dense_layout(path, weights, resolution)
+    _hop_candidates(path, ends, steps, before, lengths, path[0], 0.0, 0, 4, 0.01, weights)
+    _corner_candidates(path, ends, steps, before, lengths, np.array([0.5, 1.0]), 0.01, weights)
+    _probe_batch(path[:2].copy(), path[2:].copy(), weights, resolution, 3)
+    _line_points(path[:2].copy(), path[2:].copy(), np.array([[10, 1, 4, 1], [12, 1, 5, 0]], dtype=np.int64))
+    _single_line_points(path[0], path[1], 10, 1, 4, True)
 
 
 # ---------------------------------------------------------------------- checking lines

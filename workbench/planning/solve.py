@@ -18,12 +18,18 @@ from itertools import pairwise
 
 import numpy as np
 
+from workbench import compiled
+from workbench.collision import preparation as _collision_preparation  # noqa: F401 (declares its steps)
 from workbench.collision.checker import CollisionChecker
 from workbench.planning.local_planner import CheckedSegments, LocalPlanner
 from workbench.planning.planners import TREE_PLANNERS, GrowthObserver, make_planner
 from workbench.planning.problem import PlanResult, Problem, Status, Termination, path_length
 from workbench.planning.shortcut import ShortcutOptions, shortcut_path
 from workbench.planning.space import ConfigurationSpace
+
+KERNEL_STEPS = ("kinematics", "batch checks", "line checks", "shortcut")
+"""The preparation steps (:mod:`workbench.compiled`) a plan needs: :func:`solve` runs them, if
+this process has not, before its clock starts, so no plan's time includes compiling."""
 
 PLANNER_LINES_KEPT = 4096
 """Lines found free while planning that the re-validation may skip: the latest ones (a tree
@@ -70,6 +76,7 @@ def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem
     """
     if time_limit is not None and not time_limit > 0:
         raise ValueError(f"time_limit must be a positive number of seconds (or None for no limit), got {time_limit}")
+    compiled.prepare(KERNEL_STEPS)
     started = time.perf_counter()
     checks_before = checker.counter.configurations
     if hasattr(checker, "reset_line_ledgers"):

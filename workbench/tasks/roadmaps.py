@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench import compiled
 from workbench.collision.checker import CollisionChecker
 from workbench.collision.obstacles import Obstacle
 from workbench.paths import atomic_write
@@ -39,7 +40,7 @@ from workbench.planning.options import ROADMAP_PLANNERS
 from workbench.planning.planners import make_planner
 from workbench.planning.planners.prm import PRM, Roadmap
 from workbench.planning.problem import PlanResult, Problem, Status, Termination
-from workbench.planning.solve import make_termination, solve
+from workbench.planning.solve import KERNEL_STEPS, make_termination, solve
 
 ROADMAP_FORMAT = "workbench-roadmap"
 ROADMAP_VERSION = 1
@@ -186,6 +187,7 @@ class StoredRoadmap:
         roadmap was built (the fingerprint vouches that these are unchanged), the edges to
         start and goal against the whole world just now; so it is re-checked only against the
         obstacles the roadmap was not built with."""
+        compiled.prepare(KERNEL_STEPS)
         started = time.perf_counter()
         checks_before = world.checker.counter.configurations
         result = planner.solve(problem, make_termination(time_limit, cancel))
@@ -230,6 +232,7 @@ def build_roadmap(world, planner: str = "prm-visibility", active_joints: np.ndar
     options = {**(options or {}), "max_samples": int(samples)}
     builder = make_planner(planner, world.space, checker, options=options, sampler=sampler,
                            local_planner=LocalPlanner(world.space, checker))
+    compiled.prepare(KERNEL_STEPS)
     started = time.perf_counter()
     notes = []
     if intermediate is not None and len(intermediate):
