@@ -11,7 +11,7 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
     PIP_DISABLE_PIP_VERSION_CHECK=1 \
     WORKBENCH_DATA_DIR=/data \
     WORKBENCH_CACHE=/data/cache \
-    NUMBA_CACHE_DIR=/data/numba \
+    NUMBA_CACHE_DIR=/opt/numba-cache \
     PATH=/opt/venv/bin:$PATH
 
 RUN groupadd --system --gid 10001 workbench \
@@ -27,13 +27,17 @@ COPY workbench ./workbench
 COPY robots ./robots
 COPY scenes ./scenes
 COPY static ./static
+# the compiled kernels are prepared here, once (about half a CPU-minute): a container starts
+# warm, every run loads them from the image
 RUN python3 -m venv /opt/venv \
-    && pip install --no-cache-dir -e .
+    && pip install --no-cache-dir -e . \
+    && workbench prepare \
+    && chown -R workbench:workbench /opt/numba-cache
 
 USER 10001:10001
 VOLUME ["/data"]
 EXPOSE 8000
-HEALTHCHECK --interval=30s --timeout=5s --start-period=120s --retries=3 \
+HEALTHCHECK --interval=30s --timeout=5s --start-period=20s --retries=3 \
     CMD ["python", "-c", "import sys, urllib.request; sys.exit(urllib.request.urlopen('http://127.0.0.1:8000/api/health', timeout=4).status != 200)"]
 # off loopback the server refuses to start without WORKBENCH_TOKEN; clients reach it under
 # names this image cannot know, so any Host is allowed (the token still guards every route)

@@ -20,21 +20,32 @@ function describeResult(job) {
   return Object.keys(s).length ? text(JSON.stringify(s).slice(0, 80)) : "";
 }
 
+let healthTimer = null;
+
 async function refreshHealth() {
+  let preparing = false;
   try {
     const health = await (await fetch("/api/health")).json();
     const gui = health.gui;
     const link = document.getElementById("gui-link");
     link.href = `http://${location.hostname}:${gui.port}/`;
-    document.getElementById("gui-status").innerHTML = gui.running
-      ? `running on port ${gui.port}`
-      : `<span class="off">not started</span> (port ${gui.port})`;
+    document.getElementById("gui-status").innerHTML = !gui.running
+      ? `<span class="off">not started</span> (port ${gui.port})`
+      : gui.ready ? `running on port ${gui.port}` : `port ${gui.port}: ${text(gui.message)}`;
     const e = health.engine;
+    const p = e.preparation;
+    preparing = p != null && p.state === "preparing";
+    const prepared = p == null ? "" : p.state === "ready" ? "" : `${text(p.description)}. `;
+    document.getElementById("preparation").innerHTML = prepared
+      ? `<strong>${prepared}</strong>${p.first_run ? "This happens once on a new machine; jobs submitted now wait for it." : ""}`
+      : "";
     document.getElementById("engine-status").textContent =
       `${e.workers_ready}/${e.workers} workers ready, ${e.jobs_running} running, ${e.jobs_queued} queued; kinds: ${e.kinds.join(", ")}`;
   } catch (error) {
     document.getElementById("engine-status").textContent = `unreachable: ${error}`;
   }
+  clearTimeout(healthTimer);
+  healthTimer = setTimeout(refreshHealth, preparing ? 1000 : 5000);   // follow a preparation closely
 }
 
 async function refreshJobs() {
@@ -58,5 +69,4 @@ async function refreshJobs() {
 
 refreshHealth();
 refreshJobs();
-setInterval(refreshHealth, 5000);
 setInterval(refreshJobs, 2000);

@@ -40,13 +40,19 @@ def prepare(steps=None, progress=None):
     prepares what it needs before its clock starts; call this first to do it all up front
     (``steps``: names of :mod:`workbench.compiled` steps, None: all; ``progress`` as for
     :func:`workbench.compiled.prepare`). Returns the reports of the steps run now."""
-    from workbench.collision import preparation  # noqa: F401  (each import declares its steps)
     from workbench.compiled import prepare as run_steps
+
+    import_kernels()
+    return run_steps(steps, progress)
+
+
+def import_kernels() -> None:
+    """Import every module that declares compiled kernels and their preparation steps (this
+    compiles and loads nothing: a worker does it while it waits for the kernels to be ready)."""
+    from workbench.collision import preparation  # noqa: F401  (each import declares its steps)
     from workbench.exploration import raycast  # noqa: F401
     from workbench.model import kinematics  # noqa: F401
-    from workbench.planning import shortcut  # noqa: F401
-
-    return run_steps(steps, progress)
+    from workbench.planning import shortcut, solve  # noqa: F401
 
 
 def plan(scene: Scene | str | Path, planner: str | None = None, *, bidirectional: bool | None = None,

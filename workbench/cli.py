@@ -9,9 +9,65 @@ import sys
 EXIT_OK, EXIT_ERROR, EXIT_NO_PATH, EXIT_INVALID_PROBLEM = 0, 1, 2, 3
 
 
+PLANNING_STEPS = ("kinematics", "allowed collisions", "batch checks", "line checks", "shortcut")
+"""The compiled kernels planning needs (:mod:`workbench.compiled`); exploration and the
+benchmarks prepare them all."""
+
+
 def _print_json(data) -> None:
     json.dump(data, sys.stdout, indent=2)
     sys.stdout.write("\n")
+
+
+def prepare_with_progress(steps: tuple[str, ...] | None = None) -> list:
+    """:func:`workbench.prepare` with a progress bar on stderr once a step had to compile (a
+    first run compiles for about half a minute; later runs load in well under a second and
+    show nothing), and one line saying what happened when it compiled."""
+    import time
+
+    from tqdm import tqdm
+
+    import workbench
+
+    bar = None
+    started = time.perf_counter()
+
+    def progress(done: int, total: int, step, report) -> None:
+        nonlocal bar
+        if bar is None and report is not None and report.compiled:
+            bar = tqdm(total=total, initial=done, unit="step", file=sys.stderr, leave=False,
+                       bar_format="{desc} {n_fmt}/{total_fmt} [{elapsed}]")
+        elif bar is not None:
+            if report is None:
+                bar.set_description_str(f"preparing the planner (first run only): {step.serves}")
+            else:
+                bar.update(1)
+
+    reports = workbench.prepare(steps, progress)
+    if bar is not None:
+        bar.close()
+    compiled = [r for r in reports if r.compiled]
+    if compiled:
+        print(f"prepared the planner in {time.perf_counter() - started:.0f} s ({len(compiled)} of {len(reports)} "
+              "steps compiled, cached for every later run)", file=sys.stderr)
+    return reports
+
+
+def cmd_prepare(args) -> int:
+    reports = prepare_with_progress()
+    import workbench.compiled as compiled
+
+    rows = [r.to_dict() for r in compiled.prepared_reports()]
+    if args.json:
+        _print_json({"steps": rows})
+        return EXIT_OK
+    print(f"{'step':<20} {'':<9} {'CPU s':>7} {'wall s':>7} {'peak RSS':>9}  serves")
+    for r in rows:
+        print(f"{r['name']:<20} {'compiled' if r['compiled'] else 'loaded':<9} {r['cpu_s']:>7.2f} {r['wall_s']:>7.2f} "
+              f"{r['peak_rss_mb']:>6.0f} MB  {r['serves']}")
+    if not reports:
+        print("(already prepared)")
+    return EXIT_OK
 
 
 def cmd_info(args) -> int:
@@ -198,6 +254,9 @@ def cmd_import(args) -> int:
 def cmd_bench(args) -> int:
     from workbench.exploration.commands import BENCH_TARGETS, bench_command
 
+    if args.targets == ["startup"]:
+        return _bench_startup(args)
+    args.runs = args.runs or 20
     single_process = (*BENCH_TARGETS, "presets", "subdivided", "grasp", "roadmap", "checker", "world", "load")
     if args.targets[0] in single_process and (args.backend != "pool" or args.address):
         raise ValueError(f"--backend ray and --address apply to benchmarks of scenes and planners (and 'panda'), "
@@ -268,6 +327,24 @@ def cmd_bench(args) -> int:
         written += [str(p) for p in report.write_ompl_log(f"{stem}.log")]
     if written and not args.json:
         print("wrote " + ", ".join(written))
+    return EXIT_OK
+
+
+def _bench_startup(args) -> int:
+    from workbench.bench.startup import format_report, run_startup_benchmark
+
+    if args.backend != "pool" or args.address:
+        raise ValueError("--backend ray and --address do not apply to 'bench startup'")
+    report = run_startup_benchmark(runs=args.runs or 3,
+                                   progress=None if args.json else lambda text: print(text, file=sys.stderr))
+    if args.json:
+        _print_json(report)
+    else:
+        print(format_report(report))
+    if args.output:
+        from workbench.paths import atomic_write
+
+        atomic_write(f"{args.output}.json", json.dumps(report, indent=2))
     return EXIT_OK
 
 
@@ -365,7 +442,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--resolution", type=float, help="metric units (default: the scene's, else the robot's)")
     plan.add_argument("--graph", action="store_true", help="include the planner's graph in the JSON")
     plan.add_argument("--json", action="store_true")
-    plan.set_defaults(run=cmd_plan)
+    plan.set_defaults(run=cmd_plan, prepares=PLANNING_STEPS)
 
     analyse = commands.add_parser(
         "analyse", help="C-space analysis of a scene: diagonal, free ratio, connectivity")
@@ -377,7 +454,7 @@ def build_parser() -> argparse.ArgumentParser:
     analyse.add_argument("--time-limit", type=float, default=60.0, help="seconds for the roadmap")
     analyse.add_argument("--seed", type=int, default=0)
     analyse.add_argument("--json", action="store_true")
-    analyse.set_defaults(run=cmd_analyse)
+    analyse.set_defaults(run=cmd_analyse, prepares=PLANNING_STEPS)
 
     roadmap = commands.add_parser(
         "roadmap", help="stored roadmaps of a scene's static obstacles: build, query, info",
@@ -398,7 +475,14 @@ def build_parser() -> argparse.ArgumentParser:
     roadmap.add_argument("--time-limit", type=float, help="seconds (build: default 600; query: default 5)")
     roadmap.add_argument("--seed", type=int, default=0)
     roadmap.add_argument("--json", action="store_true")
-    roadmap.set_defaults(run=cmd_roadmap)
+    roadmap.set_defaults(run=cmd_roadmap, prepares=PLANNING_STEPS)
+
+    prepare = commands.add_parser(
+        "prepare", help="compile (first run: about half a minute) or load every compiled kernel, and say what it cost",
+        description="Every other command prepares what it needs by itself; this does it all up front (a Docker "
+                    "build, a new machine) and prints each step: compiled or loaded, CPU and wall seconds.")
+    prepare.add_argument("--json", action="store_true")
+    prepare.set_defaults(run=cmd_prepare)
 
     schema = commands.add_parser("schema", help="print a JSON Schema")
     schema.add_argument("what", choices=["scene"])
@@ -426,9 +510,11 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("targets", nargs="+",
                        help="scene names/files, 'checker', 'world' (editing the collision world, voxels), 'panda' "
                             "(mesh robot among generated MoveIt-style scenes), 'load' (the API load test), "
+                            "'startup' (a first run's compile cost and start-up times, cold and warm), "
                             "or a task-planning experiment: presets, subdivided, grasp, roadmap")
     bench.add_argument("--planner", action="append", help="planner (repeatable), default rdt-connect")
-    bench.add_argument("--runs", type=_positive, default=20)
+    bench.add_argument("--runs", type=_positive, help="runs per scene and planner (default 20; 'startup': warm "
+                                                       "repetitions, default 3)")
     bench.add_argument("--time-limit", type=float, help="seconds per run (default: the scene's)")
     bench.add_argument("--workers", type=_positive,
                        help="processes, or Ray actors (default: all cores; on a Ray cluster, its CPUs)")
@@ -445,7 +531,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--repeats", type=int, default=7, help="repeats (checker)")
     bench.add_argument("--seed", type=int, default=0)
     bench.add_argument("--json", action="store_true")
-    bench.set_defaults(run=cmd_bench)
+    bench.set_defaults(run=cmd_bench, prepares="all")
 
     from workbench.exploration.commands import add_parsers as add_exploration_parsers
 
@@ -476,6 +562,15 @@ def main(argv: list[str] | None = None) -> int:
 
     args = build_parser().parse_args(argv)
     try:
+        prepares = getattr(args, "prepares", None)
+        if getattr(args, "action", None) == "info" or getattr(args, "targets", None) == ["startup"]:
+            prepares = None          # roadmap info reads a file; bench startup measures fresh processes
+        if prepares is not None:
+            if isinstance(getattr(args, "scene", None), str):
+                from workbench.scenes.files import load_scene
+
+                load_scene(args.scene)      # a bad scene is named at once, not after preparing
+            prepare_with_progress(None if prepares == "all" else prepares)
         return args.run(args)
     except (RobotModelError, SceneError, ValueError, OSError) as error:  # OSError: an unwritable --output
         print(f"error: {error}", file=sys.stderr)

@@ -14,7 +14,7 @@ from pathlib import Path
 import httpx
 import pytest
 
-START_S = 240.0  # a cold start compiles the kernels and warms a worker up (longer on a busy machine)
+START_S = 240.0  # a cold start compiles the kernels (about 40 s quiet) and warms a worker up; longer when busy
 
 
 def free_port() -> int:
@@ -44,7 +44,7 @@ class LiveServer:
                 raise RuntimeError(f"workbench serve exited ({self.process.returncode}):\n{self.log.read_text()}")
             try:
                 health = httpx.get(self.url + "/api/health", timeout=2).json()
-                if health["gui"]["running"] and health["engine"]["workers_ready"] >= 1:
+                if health["gui"]["ready"] and health["engine"]["workers_ready"] >= 1:
                     return
             except (httpx.HTTPError, KeyError, ValueError):
                 pass

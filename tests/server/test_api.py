@@ -68,7 +68,8 @@ def test_robots(client):
 def test_health_landing_page_and_docs(client):
     health = client.get("/api/health").json()
     assert health["status"] == "ok" and health["engine"]["workers"] == 1
-    assert health["gui"] == {"host": "127.0.0.1", "port": 1, "running": False}
+    assert health["gui"] == {"host": "127.0.0.1", "port": 1, "running": False, "ready": False,
+                             "message": "not started (workbench serve --no-gui, or the API alone)"}
     assert "plan" in health["engine"]["kinds"]
     page = client.get("/")
     assert page.status_code == 200 and "Planning Workbench" in page.text and "/docs" in page.text

@@ -428,6 +428,9 @@ def run_benchmark(scenes: list, planners: list[str], runs: int = 20, seed: int =
         require_ompl()
     keyed = _scene_keys(scenes)
     time_limits = {k: float(time_limit if time_limit is not None else s.planner.time_limit) for k, s in keyed.items()}
+    import workbench
+
+    workbench.prepare()      # here, once: the workers (local or Ray actors on this machine) load it
     tasks = [(k, c, seed + i, time_limits[k]) for k in keyed for c in choices for i in range(runs)]
     comparisons = list(keyed) if compare_ompl else []
     # comparisons first: each is one long task, so the short runs fill in around them

@@ -23,7 +23,7 @@ def add_parsers(commands) -> None:
     scan.add_argument("--sensor", choices=["point", "ray", "bundle"], default="bundle")
     scan.add_argument("--map", help="write the sensed voxel map to this .npz file")
     scan.add_argument("--json", action="store_true")
-    scan.set_defaults(run=scan_command)
+    scan.set_defaults(run=scan_command, prepares="all")
 
     explore = commands.add_parser(
         "explore", help="exploration loop: view-point candidates, next-best-view, scans, known C per iteration")
@@ -41,7 +41,7 @@ def add_parsers(commands) -> None:
     explore.add_argument("--log-odds", action="store_true", help="probabilistic map update instead of the ideal one")
     explore.add_argument("--map", help="write the final voxel map to this .npz file")
     explore.add_argument("--json", action="store_true")
-    explore.set_defaults(run=explore_command)
+    explore.set_defaults(run=explore_command, prepares="all")
 
 
 def _print_json(data) -> None:

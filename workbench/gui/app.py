@@ -4,16 +4,22 @@
 another one), opens a scene in the shared :class:`~workbench.gui.state.Workspace` and builds
 the panels of :data:`workbench.gui.panels.PANELS`, one tab each. Everything the GUI shows is
 server-side state, so every browser sees the same scene and a reload loses nothing.
+
+While the engine still prepares its compiled kernels (a machine's first start), the GUI shows
+the scene at once (:mod:`workbench.gui.preview`) with the preparation's progress, and opens
+the panels when it is done; ``start()`` never waits for it.
 """
 
 from __future__ import annotations
 
 import logging
 import socket
+import threading
 
 import viser
 
 from workbench.gui.panels import PANELS, Panel
+from workbench.gui.preview import ScenePreview
 from workbench.gui.state import Workspace
 from workbench.server.engine import Engine
 
@@ -45,6 +51,11 @@ class WorkbenchGui:
         self.server: viser.ViserServer | None = None
         self.workspace: Workspace | None = None
         self.panels: list[Panel] = []
+        self.ready = threading.Event()      # the panels are built
+        self.failure: str | None = None      # why they could not be
+        self._notice = None
+        self._preview: ScenePreview | None = None
+        self._stopped = False
 
     def start(self) -> WorkbenchGui:
         taken = port_taken_message(self.host, self.port)
@@ -58,15 +69,53 @@ class WorkbenchGui:
                                "(the port was taken meanwhile); choose another --gui-port")
         self.server = server
         try:
-            self.workspace = Workspace(self.engine, self.scene_id)
-            self._build()
+            self._set_up_scene()
+            preparation = getattr(self.engine, "preparation", None)
+            if preparation is None or preparation.finished:
+                self._open()
+            else:
+                self._notice = server.gui.add_markdown(self._preparing_text(preparation.status()))
+                self._preview = ScenePreview(server.scene, self.engine, self.scene_id)
+                self._aim_camera_at(self._preview.link_positions())
+                preparation.on_change(self._preparation_changed)
+                threading.Thread(target=self._open_when_prepared, args=(preparation,), name="gui-open",
+                                 daemon=True).start()
         except Exception:
             server.stop()
             raise
         log.info("3D workbench on http://%s:%d/", self.host, self.port)
         return self
 
-    def _build(self) -> None:
+    @staticmethod
+    def _preparing_text(status: dict) -> str:
+        return (f"**{status['description'][0].upper()}{status['description'][1:]}.**  \n"
+                "This happens once on a new machine (the compiled kernels are cached). The scene is shown "
+                "meanwhile; the panels open when the planner is ready.")
+
+    def _preparation_changed(self, status: dict) -> None:
+        if self._notice is not None and not self.ready.is_set():
+            self._notice.content = self._preparing_text(status)
+
+    def _open_when_prepared(self, preparation) -> None:
+        preparation.wait()
+        if self._stopped:
+            return
+        try:
+            import workbench
+
+            workbench.prepare(("kinematics", "allowed collisions", "batch checks"))   # loads: the preparer compiled
+            self._open()
+        except Exception as error:  # noqa: BLE001 (shown in the page and logged; the API keeps running)
+            log.exception("the 3D workbench could not open scene %s", self.scene_id)
+            self.failure = f"the 3D workbench could not open scene {self.scene_id!r}: {error}"
+            if self._notice is not None:
+                self._notice.content = f"**{self.failure}**"
+            return
+        if self._notice is not None:
+            self._notice.remove()
+            self._notice = None
+
+    def _set_up_scene(self) -> None:
         server = self.server
         server.scene.set_up_direction("+z")
         # shadows double the cost of every frame; a growing tree asks for ten frames a second
@@ -78,29 +127,40 @@ class WorkbenchGui:
         server.scene.add_light_hemisphere("/lights/sky", sky_color=(255, 255, 255), ground_color=(120, 120, 130),
                                           intensity=1.0)
         server.scene.add_light_directional("/lights/fill", intensity=1.2, position=(-2.5, -3.5, 3.0))
-        self._aim_camera()
-        self.workspace.on("opened", self._aim_camera)
         server.scene.add_grid("/floor", width=6.0, height=6.0, cell_size=0.25, section_size=1.0, shadow_opacity=0.0)
         server.gui.configure_theme(control_width="large", dark_mode=False)
         if self.api_url:
             server.gui.add_markdown(f"[API documentation]({self.api_url}/docs) · [server]({self.api_url}/)")
-        tabs = server.gui.add_tab_group()
+
+    def _open(self) -> None:
+        """Open the scene in the workspace and build the panels (the compiled kernels are ready)."""
+        self.workspace = Workspace(self.engine, self.scene_id)
+        if self._preview is not None:
+            self._preview.remove()
+            self._preview = None
+        self._aim_camera()
+        self.workspace.on("opened", self._aim_camera)
+        tabs = self.server.gui.add_tab_group()
         for panel_class in PANELS:
             tab = tabs.add_tab(panel_class.title, icon=panel_class.icon)
             panel = panel_class(self, tab)
             with panel.in_tab():
                 panel.build()
             self.panels.append(panel)
+        self.ready.set()
 
     def _aim_camera(self) -> None:
-        """New browsers look at the robot from behind its left shoulder, over the cell."""
         world = self.workspace.world
-        links = world.robot.fk(self.workspace.start[None, :], world.base_pose)[0, :, :3, 3]
-        centre = links.mean(axis=0)
+        self._aim_camera_at(world.robot.fk(self.workspace.start[None, :], world.base_pose)[0, :, :3, 3])
+
+    def _aim_camera_at(self, link_positions) -> None:
+        """New browsers look at the robot from behind its left shoulder, over the cell."""
+        centre = link_positions.mean(axis=0)
         self.server.initial_camera.look_at = tuple(centre)
         self.server.initial_camera.position = tuple(centre + (-2.4, -3.0, 1.9))
 
     def stop(self) -> None:
+        self._stopped = True
         for panel in self.panels:
             try:
                 panel.close()

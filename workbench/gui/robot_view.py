@@ -35,8 +35,12 @@ def _visual_colour(visual, named: dict) -> tuple[int, int, int]:
 class RobotView:
     """Draws ``robot`` under ``root`` and follows the configurations it is given."""
 
-    def __init__(self, scene, robot: Robot, base_pose: np.ndarray, root: str = "/robot"):
+    def __init__(self, scene, robot: Robot, base_pose: np.ndarray, root: str = "/robot",
+                 compiled_kinematics: bool = True):
+        """``compiled_kinematics=False``: poses from the plain-Python reference (for the scene
+        shown before the compiled kernels are ready, :mod:`workbench.gui.preview`)."""
         self.scene, self.robot, self.base_pose, self.root = scene, robot, base_pose, root
+        self.compiled_kinematics = compiled_kinematics
         self._frames = {}
         self._visuals, self._collisions = [], []
         for link in robot.links:
@@ -92,7 +96,11 @@ class RobotView:
             node.visible = not collision
 
     def link_poses(self, q: np.ndarray) -> np.ndarray:
-        return self.robot.fk(np.asarray(q, dtype=float)[None, :], self.base_pose)[0]
+        q = np.asarray(q, dtype=float)
+        if not self.compiled_kinematics:
+            poses = self.robot.fk_reference(q, self.base_pose)
+            return np.array([poses[link] for link in self.robot.links])
+        return self.robot.fk(q[None, :], self.base_pose)[0]
 
     def show(self, q: np.ndarray) -> None:
         poses = self.link_poses(q)
@@ -102,7 +110,7 @@ class RobotView:
             frame.wxyz, frame.position = wxyz, position
 
     def remove(self) -> None:
-        for frame in self._frames.values():
+        for frame in self._frames.values():   # with the visual and collision nodes under them
             frame.remove()
 
 

@@ -19,7 +19,10 @@ the flag its planner's termination condition polls every iteration, which stops 
 milliseconds; a kind that cannot stop by itself has its worker killed and replaced. A job
 that raises or outgrows its memory budget is ``failed`` with the error; the worker lives on.
 Workers run at the lowest CPU priority by default (niceness 19): planning gets whatever CPU
-time the API and GUI leave, so they stay responsive while jobs compute.
+time the API and GUI leave, so they stay responsive while jobs compute. They start at once but
+wait for the compiled kernels' :class:`~workbench.server.preparation.Preparation` (a process of
+its own, minutes on a machine's first run, about a second later), then load what it compiled;
+a job submitted meanwhile is queued and its ``waiting`` events say what it waits for.
 
 Example::
 
@@ -59,6 +62,7 @@ from workbench.server.jobs import (
 )
 from workbench.server.kinds import builtin_kinds
 from workbench.server.limits import Limits
+from workbench.server.preparation import Preparation
 from workbench.server.references import check_references
 from workbench.server.store import ConflictError, NotFoundError, Store, StoreUnavailableError
 from workbench.server.uploads import Uploads
@@ -121,6 +125,7 @@ class _Slot:
     kind: JobKind | None = None
     cancel_requested: float | None = None
     retired: bool = False
+    released: bool = False   # told that the compiled kernels are prepared
 
 
 class Engine:
@@ -129,7 +134,8 @@ class Engine:
     def __init__(self, store: Store, max_concurrent_jobs: int | None = None, max_queued_jobs: int = 100,
                  warmup_scene: str | None = DEFAULT_SCENE, default_scene: str | None = DEFAULT_SCENE,
                  worker_niceness: int = 19, start_method: str = "spawn", cancel_grace_s: float = 1.0,
-                 kinds: Mapping[str, JobKind] | None = None, limits: Limits | None = None):
+                 kinds: Mapping[str, JobKind] | None = None, limits: Limits | None = None,
+                 prepare_kernels: bool = True):
         self.store = store
         self.kinds: dict[str, JobKind] = dict(builtin_kinds() if kinds is None else kinds)
         self.limits = limits or Limits()
@@ -158,6 +164,9 @@ class Engine:
         self._scene_subscribers: dict[int, SceneCallback] = {}
         self._scene_stamps: dict[str, str | None] = {}  # user scene -> updated_at, as last published
         self._scene_watcher: threading.Thread | None = None
+        self.prepare_kernels = prepare_kernels
+        self.preparation: Preparation | None = None
+        self._waiting_said: dict[str, str] = {}   # queued job -> the reason its last waiting event gave
         store.on_event = self._publish
 
     # ------------------------------------------------------------------ life cycle
@@ -167,10 +176,57 @@ class Engine:
                 return self
             self._running = True
             self._started_at = time.time()
+            if self.prepare_kernels:
+                self.preparation = Preparation(self._context)
+                self.preparation.on_change(self._preparation_changed)
+                self.preparation.start()
             self._slots = [self._spawn(i) for i in range(self.max_concurrent_jobs)]
         self._pump = threading.Thread(target=self._pump_loop, name="workbench-engine-pump", daemon=True)
         self._pump.start()
         return self
+
+    def _preparation_changed(self, status: dict) -> None:
+        with self._lock:
+            if not self._running:
+                return
+            if self.preparation.finished:
+                for slot in self._slots:
+                    self._release(slot)
+            self._say_why_waiting()
+
+    def _release(self, slot: _Slot) -> None:
+        """Tell a worker that the kernels are prepared: it loads them and reports ready (called
+        with the lock held)."""
+        if slot.released or slot.retired:
+            return
+        slot.released = True
+        try:
+            slot.tasks.send(("prepared",))
+        except (OSError, ValueError):
+            pass  # a dead worker: _check_workers replaces it
+
+    def _waiting_reason(self, position: int) -> str:
+        """Why the job at ``position`` of the queue has not started (called with the lock held)."""
+        if self.preparation is not None and not self.preparation.finished:
+            return f"waiting: {self.preparation.describe()}; the job starts when it is ready"
+        live = [slot for slot in self._slots if not slot.retired]
+        if not any(slot.ready for slot in live):
+            return "waiting: the worker processes are starting (loading the compiled kernels)"
+        busy = sum(1 for slot in live if slot.job_id is not None)
+        ahead = f", {position} job{'s' if position != 1 else ''} ahead in the queue" if position else ""
+        return f"waiting for a free worker ({busy} of {len(live)} busy{ahead})"
+
+    def _say_why_waiting(self) -> None:
+        """A ``waiting`` event for each queued job whose reason changed (called with the lock held)."""
+        for position, job_id in enumerate(self._queue):
+            reason = self._waiting_reason(position)
+            if self._waiting_said.get(job_id) == reason:
+                continue
+            self._waiting_said[job_id] = reason
+            try:
+                self.store.add_event(job_id, "waiting", {"reason": reason})
+            except StoreUnavailableError:
+                pass
 
     def stop(self, timeout: float = 2.0) -> None:
         """Stop the workers; jobs still queued or running become ``interrupted``."""
@@ -178,10 +234,13 @@ class Engine:
             if not self._running:
                 return
             self._running = False
+            if self.preparation is not None:
+                self.preparation.stop()
             running = [slot.job_id for slot in self._slots if slot.job_id]
             queued = list(self._queue)
             self._queue.clear()
             self._queued_by.clear()
+            self._waiting_said.clear()
             for slot in self._slots:
                 slot.cancel.set()
                 try:
@@ -224,7 +283,10 @@ class Engine:
         process.start()
         task_reader.close()
         message_writer.close()
-        return _Slot(index, process, task_writer, message_reader, cancel)
+        slot = _Slot(index, process, task_writer, message_reader, cancel)
+        if self.preparation is None or self.preparation.finished:
+            self._release(slot)
+        return slot
 
     @staticmethod
     def _close(slot: _Slot) -> None:
@@ -385,6 +447,7 @@ class Engine:
             self._queue.append(job["id"])
             self._queued_by[job["id"]] = client
             self._dispatch()
+            self._say_why_waiting()
             self._changed.notify_all()
         return self.store.get_job(job["id"])
 
@@ -425,6 +488,7 @@ class Engine:
             if job_id in self._queue:
                 self._queue.remove(job_id)
                 self._queued_by.pop(job_id, None)
+                self._waiting_said.pop(job_id, None)
                 self._finish(job_id, JobState.CANCELLED, error="cancelled before it started")
             else:
                 slot = next((s for s in self._slots if s.job_id == job_id), None)
@@ -489,6 +553,7 @@ class Engine:
                 "jobs_queued": len(self._queue),
                 "max_concurrent_jobs": self.max_concurrent_jobs,
                 "max_queued_jobs": self.max_queued_jobs,
+                "preparation": None if self.preparation is None else self.preparation.status(),
                 "kinds": sorted(self.kinds),
                 "started_at": self._started_at,
                 "store": self.store.health(),
@@ -620,6 +685,7 @@ class Engine:
                 continue
             job_id = self._queue.popleft()
             self._queued_by.pop(job_id, None)
+            self._waiting_said.pop(job_id, None)
             try:
                 if not self.store.set_running(job_id):
                     continue
@@ -707,10 +773,12 @@ class Engine:
                 if slot.job_id == job_id:
                     slot.job_id, slot.kind, slot.cancel_requested = None, None, None
                 self._dispatch()
+                self._say_why_waiting()
         elif kind == "ready":
             with self._lock:
                 slot.ready = True
                 self._dispatch()
+                self._say_why_waiting()
         with self._changed:
             self._changed.notify_all()
 

@@ -34,7 +34,7 @@ from workbench.server.jobs import JobError, JobState
 
 log = logging.getLogger("workbench.server.worker")
 
-WARMUP_TIME_LIMIT = 0.2  # seconds: one unrecorded plan per worker loads the compiled kernels
+WARMUP_TIME_LIMIT = 0.2  # seconds: one unrecorded plan per worker builds its first world
 PARENT_CHECK_S = 0.25  # how often a worker checks that its server still runs
 
 
@@ -200,7 +200,7 @@ class MemoryBudget:
 
 
 def _warm_up(scene_name: str, worlds: WorldCache) -> None:
-    """One unrecorded plan: the compiled kernels load before the first job arrives."""
+    """One unrecorded plan: the default scene's world is built before the first job arrives."""
     try:
         import workbench
         from workbench.scenes.files import load_scene
@@ -228,7 +228,8 @@ def _cancelled_result(result: dict) -> dict | None:
 
 def worker_main(slot: int, tasks, messages, cancel: CancelFlag, warmup_scene: str | None, niceness: int,
                 memory_mb: int, parent_pid: int) -> None:
-    """A worker process: warm up, then run the tasks it is sent until it gets ``None``."""
+    """A worker process: wait for the server's word that the compiled kernels are prepared,
+    load them and warm up, then run the tasks it is sent until it gets ``None``."""
     threading.Thread(target=_watch_parent, args=(parent_pid,), name="parent-watch", daemon=True).start()
     if niceness:
         try:
@@ -237,6 +238,16 @@ def worker_main(slot: int, tasks, messages, cancel: CancelFlag, warmup_scene: st
             pass
     worlds = WorldCache()
     budget = MemoryBudget(memory_mb)
+    import workbench
+
+    workbench.import_kernels()    # the geometry stack, while the kernels are being prepared
+    try:
+        released = tasks.recv()   # ("prepared",): the server's preparation has compiled the kernels
+    except (EOFError, OSError):
+        return
+    if released is None:
+        return
+    workbench.prepare()           # loads what the preparation compiled (compiles only if it failed)
     if warmup_scene:
         _warm_up(warmup_scene, worlds)
     messages.send(("ready", slot, os.getpid()))

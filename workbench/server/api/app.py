@@ -67,7 +67,10 @@ def create_app(settings: Settings | None = None, extra_kinds: list[JobKind] = ()
                 from workbench.gui.app import WorkbenchGui
 
                 gui = WorkbenchGui(engine, settings.default_scene, settings.gui_host, settings.gui_port, gui_api_url)
-                await run_in_threadpool(gui.start)  # GuiPortError: the port is taken; startup fails
+                # GuiPortError: the port is taken; startup fails. It returns at once: while the engine
+                # prepares its kernels the GUI shows the scene and opens its panels when they are ready
+                await run_in_threadpool(gui.start)
+                app.state.gui = gui
             yield
         finally:
             if gui is not None:
@@ -85,6 +88,7 @@ def create_app(settings: Settings | None = None, extra_kinds: list[JobKind] = ()
     )
     app.state.settings = settings
     app.state.access = access
+    app.state.gui = None
     app.state.kind_names = [*builtin_kinds(), *(k.name for k in extra_kinds)]
     for router in (health.router, robots.router, meshes.router, scenes.router, jobs.router):
         app.include_router(router, prefix="/api")

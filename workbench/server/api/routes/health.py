@@ -6,7 +6,7 @@ from __future__ import annotations
 import socket
 from typing import Any
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Request
 from pydantic import BaseModel
 
 from workbench.server.api.deps import EngineDep, SettingsDep
@@ -25,6 +25,8 @@ class GuiHealth(BaseModel):
     host: str
     port: int
     running: bool
+    ready: bool
+    message: str | None
 
 
 class HealthPublic(BaseModel):
@@ -45,10 +47,25 @@ def _listening(host: str, port: int, timeout: float = 0.05) -> bool:
         return False
 
 
+def _gui_message(gui, preparation: dict | None) -> str | None:
+    if gui is None:
+        return "not started (workbench serve --no-gui, or the API alone)"
+    if gui.failure:
+        return gui.failure
+    if not gui.ready.is_set():
+        return ("showing the scene; the panels open when the planner is ready: " + preparation["description"]
+                if preparation else "opening the scene")
+    return None
+
+
 @router.get("", response_model=HealthPublic, responses=errors())
-def read_health(engine: EngineDep, settings: SettingsDep) -> dict:
+def read_health(engine: EngineDep, settings: SettingsDep, request: Request) -> dict:
     """``status`` is ``ok`` while the engine runs, has workers and its store can write, else
-    ``degraded``; ``gui.running`` tells whether anything listens on the GUI's port."""
+    ``degraded``; ``engine.preparation`` tells how far the compiled kernels are prepared (a
+    machine's first start compiles them while the server already answers); ``gui.running``
+    whether anything listens on the GUI's port, ``gui.ready`` whether its panels are open
+    (``gui.message`` says why not)."""
+    gui = request.app.state.gui
     status = engine.status()
     store = status.pop("store")
     limits = status.pop("limits")
@@ -61,5 +78,7 @@ def read_health(engine: EngineDep, settings: SettingsDep) -> dict:
         "token_required": settings.token is not None,
         "default_scene": settings.default_scene,
         "gui": {"host": settings.gui_host, "port": settings.gui_port,
-                "running": _listening(settings.gui_host, settings.gui_port)},
+                "running": _listening(settings.gui_host, settings.gui_port),
+                "ready": gui is not None and gui.ready.is_set(),
+                "message": _gui_message(gui, status.get("preparation"))},
     }
