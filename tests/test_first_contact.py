@@ -22,7 +22,7 @@ def fresh_caches(folder: Path) -> dict:
 
 def test_the_first_plan_on_a_new_machine_succeeds(tmp_path):
     done = subprocess.run([sys.executable, "-m", "workbench.cli", "plan", "kr16_cell_pillar", "--json"],
-                          env=fresh_caches(tmp_path), capture_output=True, text=True, timeout=COLD_TIMEOUT_S)
+                          env=fresh_caches(tmp_path), capture_output=True, text=True, timeout=COLD_TIMEOUT_S, check=False)
     assert done.returncode == 0, done.stderr
     result = json.loads(done.stdout)
     assert result["status"] == "success"
@@ -33,7 +33,7 @@ def test_the_first_plan_on_a_new_machine_succeeds(tmp_path):
     assert "prepared the planner in" in done.stderr and "5 of 5 steps compiled" in done.stderr
 
     again = subprocess.run([sys.executable, "-m", "workbench.cli", "plan", "kr16_cell_pillar"],
-                           env=fresh_caches(tmp_path), capture_output=True, text=True, timeout=600)
+                           env=fresh_caches(tmp_path), capture_output=True, text=True, timeout=600, check=False)
     assert again.returncode == 0 and again.stdout.startswith("rdt-connect: success")
     assert again.stderr == ""     # a warm start loads the kernels silently
 
@@ -85,7 +85,7 @@ print(json.dumps({"compiled": [r.compiled for r in reports], "signatures": signa
 
 def test_one_preparation_compiles_one_signature_per_kernel_and_serves_everything(tmp_path):
     done = subprocess.run([sys.executable, "-c", AFTER_PREPARATION], env=fresh_caches(tmp_path),
-                          capture_output=True, text=True, timeout=COLD_TIMEOUT_S)
+                          capture_output=True, text=True, timeout=COLD_TIMEOUT_S, check=False)
     assert done.returncode == 0, done.stderr
     report = json.loads(done.stdout.splitlines()[-1])
     assert all(report["compiled"]), "a cold cache: every step compiles"

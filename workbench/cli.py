@@ -55,7 +55,7 @@ def prepare_with_progress(steps: tuple[str, ...] | None = None) -> list:
 
 def cmd_prepare(args) -> int:
     reports = prepare_with_progress()
-    import workbench.compiled as compiled
+    from workbench import compiled
 
     rows = [r.to_dict() for r in compiled.prepared_reports()]
     if args.json:

@@ -176,8 +176,8 @@ def format_report(report: dict) -> str:
     prepare = report["prepare"]
     lines = [f"start-up benchmark ({report['machine']}), each in a new process with an empty compile cache",
              "",
-             f"prepare everything: {prepare['cpu_s']:.1f} CPU-s, {prepare['wall_s']:.1f} s wall, "
-             f"peak {prepare['peak_rss_mb']:.0f} MB",
+             (f"prepare everything: {prepare['cpu_s']:.1f} CPU-s, {prepare['wall_s']:.1f} s wall, "
+              f"peak {prepare['peak_rss_mb']:.0f} MB"),
              f"  {'step':<20} {'CPU s':>7} {'wall s':>7} {'compiled':>9}"]
     for step in prepare["steps"]:
         lines.append(f"  {step['name']:<20} {step['cpu_s']:>7.2f} {step['wall_s']:>7.2f} {step['compiled']:>9}")

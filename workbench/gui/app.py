@@ -105,7 +105,7 @@ class WorkbenchGui:
 
             workbench.prepare(("kinematics", "allowed collisions", "batch checks"))   # loads: the preparer compiled
             self._open()
-        except Exception as error:  # noqa: BLE001 (shown in the page and logged; the API keeps running)
+        except Exception as error:   # shown in the page and logged; the API keeps running
             log.exception("the 3D workbench could not open scene %s", self.scene_id)
             self.failure = f"the 3D workbench could not open scene {self.scene_id!r}: {error}"
             if self._notice is not None:

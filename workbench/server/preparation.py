@@ -80,7 +80,7 @@ class Preparation:
                           "each worker now compiles what it needs")
                 break
             if message[0] == "step":
-                _, done, total, name, serves, report = message
+                _, done, total, _, serves, report = message
                 with self._lock:
                     self._done, self._total = done, total
                     self._step = serves if report is None else ""
