@@ -26,16 +26,28 @@ def free_port() -> int:
 class LiveServer:
     """``workbench serve`` in a subprocess; ``url`` (API) and ``gui_url`` (3D workbench)."""
 
-    def __init__(self, data_dir: Path, scene: str = "kr16_cell_pillar"):
+    def __init__(self, data_dir: Path, scene: str = "kr16_cell_pillar", env: dict | None = None):
         self.port, self.gui_port = free_port(), free_port()
         self.url, self.gui_url = f"http://127.0.0.1:{self.port}", f"http://127.0.0.1:{self.gui_port}"
         self.log = data_dir / "serve.log"
         data_dir.mkdir(parents=True, exist_ok=True)
-        env = dict(os.environ, NUMBA_NUM_THREADS="1")
+        env = dict(os.environ if env is None else env, NUMBA_NUM_THREADS="1")
         self.process = subprocess.Popen(
             [sys.executable, "-m", "workbench.cli", "serve", "--port", str(self.port), "--gui-port", str(self.gui_port),
              "--data-dir", str(data_dir / "data"), "--scene", scene, "--jobs", "1", "--log-level", "warning"],
             stdout=self.log.open("w"), stderr=subprocess.STDOUT, env=env)
+
+    def wait_answering(self, timeout: float = 60.0) -> dict:
+        """Wait until ``/api/health`` answers (the kernels may still be being prepared); its answer."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if self.process.poll() is not None:
+                raise RuntimeError(f"workbench serve exited ({self.process.returncode}):\n{self.log.read_text()}")
+            try:
+                return httpx.get(self.url + "/api/health", timeout=2).json()
+            except (httpx.HTTPError, ValueError):
+                time.sleep(0.1)
+        raise RuntimeError(f"workbench serve did not answer in {timeout:g} s:\n{self.log.read_text()}")
 
     def wait_ready(self) -> None:
         deadline = time.monotonic() + START_S
