@@ -7,6 +7,7 @@ about half a CPU-minute)."""
 
 from __future__ import annotations
 
+import collections
 import json
 import os
 import subprocess
@@ -20,9 +21,16 @@ def fresh_caches(folder: Path) -> dict:
     return dict(os.environ, NUMBA_CACHE_DIR=str(folder / "numba"), WORKBENCH_CACHE=str(folder / "workbench"))
 
 
-def test_the_first_plan_on_a_new_machine_succeeds(tmp_path):
+def test_a_new_machine_plans_at_once_and_one_preparation_serves_everything(tmp_path):
+    """1. ``workbench plan`` with empty caches: prepares under a progress line, then succeeds.
+    2. In a second process on those caches, ``workbench.prepare()`` loads that and compiles
+    what a plan did not need (voxel checks, ray casting); after it, plans on five robots and
+    features, a roadmap, a free ratio, a scan and an exploration compile nothing. 3. numba's
+    cache then holds one compiled signature per kernel (one file each), two for the batch
+    loop (with and without a voxel grid, docs/architecture.md)."""
+    env = fresh_caches(tmp_path)
     done = subprocess.run([sys.executable, "-m", "workbench.cli", "plan", "kr16_cell_pillar", "--json"],
-                          env=fresh_caches(tmp_path), capture_output=True, text=True, timeout=COLD_TIMEOUT_S, check=False)
+                          env=env, capture_output=True, text=True, timeout=COLD_TIMEOUT_S, check=False)
     assert done.returncode == 0, done.stderr
     result = json.loads(done.stdout)
     assert result["status"] == "success"
@@ -33,9 +41,23 @@ def test_the_first_plan_on_a_new_machine_succeeds(tmp_path):
     assert "prepared the planner in" in done.stderr and "5 of 5 steps compiled" in done.stderr
 
     again = subprocess.run([sys.executable, "-m", "workbench.cli", "plan", "kr16_cell_pillar"],
-                           env=fresh_caches(tmp_path), capture_output=True, text=True, timeout=600, check=False)
+                           env=env, capture_output=True, text=True, timeout=600, check=False)
     assert again.returncode == 0 and again.stdout.startswith("rdt-connect: success")
     assert again.stderr == ""     # a warm start loads the kernels silently
+
+    after = subprocess.run([sys.executable, "-c", AFTER_PREPARATION], env=env, capture_output=True, text=True,
+                           timeout=COLD_TIMEOUT_S, check=False)
+    assert after.returncode == 0, after.stderr
+    report = json.loads(after.stdout.splitlines()[-1])
+    assert report["compiled"] == [0, 0, 0, 0, 0, report["compiled"][5], report["compiled"][6]]
+    assert all(report["compiled"][5:]), "voxel checks and ray casting were not needed by the plan"
+    assert report["statuses"] == ["success"] * 5
+    assert report["compiles"] == [], "planning after the preparation compiled again"
+
+    # numba's cache: <module>.<kernel>-<line>.py311.<n>.nbc, one file per compiled signature
+    cached = collections.Counter(path.name.split("-")[0] for path in (tmp_path / "numba").rglob("*.nbc"))
+    assert len(cached) >= 50, f"numba's cache files are not where they were: {sorted(cached)[:5]}"
+    assert {name: count for name, count in cached.items() if count != 1} == {"kernels._classify_rows": 2}
 
 
 AFTER_PREPARATION = """
@@ -43,10 +65,7 @@ import json, sys
 from numba.core import event
 
 import workbench
-from workbench import compiled
-
 reports = workbench.prepare()
-signatures = {compiled.kernel_name(k): len(k.signatures) for k in compiled.registered()}
 compiles = []
 
 
@@ -78,19 +97,5 @@ build_roadmap(world, samples=50, time_limit=5)
 run_scan(build_world(workbench.load_scene("kr16_cell_pillar_scan")))
 explore(build_world(workbench.load_scene("kr16_explore_narrow")),
         ExploreOptions(iterations=1, candidates=10, visits=1))
-print(json.dumps({"compiled": [r.compiled for r in reports], "signatures": signatures, "compiles": compiles,
-                  "statuses": statuses}))
+print(json.dumps({"compiled": [r.compiled for r in reports], "compiles": compiles, "statuses": statuses}))
 """
-
-
-def test_one_preparation_compiles_one_signature_per_kernel_and_serves_everything(tmp_path):
-    done = subprocess.run([sys.executable, "-c", AFTER_PREPARATION], env=fresh_caches(tmp_path),
-                          capture_output=True, text=True, timeout=COLD_TIMEOUT_S, check=False)
-    assert done.returncode == 0, done.stderr
-    report = json.loads(done.stdout.splitlines()[-1])
-    assert all(report["compiled"]), "a cold cache: every step compiles"
-    several = {name: count for name, count in report["signatures"].items() if count != 1}
-    # the batch loop is compiled with and without a voxel grid (docs/architecture.md)
-    assert several == {"workbench.collision.kernels._classify_rows": 2}
-    assert report["statuses"] == ["success"] * 5
-    assert report["compiles"] == [], "planning after the preparation compiled again"

@@ -144,6 +144,12 @@ class PlanRun:
                 self.panel.report(str(error), error=True, event=event)
 
     def _on_events(self, events: list[dict]) -> None:
+        waiting = next((e["data"] for e in reversed(events) if e["type"] == "waiting"), None)
+        started = any(e["type"] == "state" and e["data"].get("state") == "running" for e in events)
+        if waiting is not None and not started:
+            self.panel.report(f"{self.what}: job {(self.job_id or '')[:8]} {waiting['reason']}")
+        elif started:
+            self.panel.report(f"{self.what}: job {(self.job_id or '')[:8]} running")
         drawing = self.drawing
         if drawing is not None:
             for event in events:
