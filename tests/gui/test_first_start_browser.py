@@ -1,7 +1,7 @@
 """A machine's first ``workbench serve`` (an empty compile cache), in a real browser: the API
 answers while the compiled kernels are prepared, the 3D workbench shows the scene and the
 preparation's progress at once, a plan job submitted meanwhile says what it waits for and then
-succeeds, and the panels open when the planner is ready (docs/gui.md, "First start")."""
+succeeds, and the panels open when the steps they need are prepared (docs/gui.md, "First start")."""
 
 from __future__ import annotations
 
@@ -30,13 +30,14 @@ def test_a_first_start_shows_the_scene_at_once_and_the_panels_when_the_planner_i
         page.wait_for_timeout(2500)   # the first frames of the software renderer
         preparing = canvas_pixels(page, artefacts / "first_start_preparing.png")
         page.screenshot(path=str(artefacts / "first_start_preparing_page.png"))
-        still_preparing = httpx.get(f"{server.url}/api/health", timeout=10).json()["engine"]["preparation"]
-        if still_preparing["state"] == "preparing":
-            assert page.get_by_role("tab", name="Scene").count() == 0    # no panels before the planner is ready
+        preparation = httpx.get(f"{server.url}/api/health", timeout=10).json()["engine"]["preparation"]
+        if "batch checks" not in [step["name"] for step in preparation["reports"]]:
+            assert page.get_by_role("tab", name="Scene").count() == 0    # no panels before the steps they need
         assert robot_orange(preparing).sum() > 2000 and obstacle_blue(preparing).sum() > 2000   # the scene, drawn
 
         page.get_by_role("tab", name="Scene").wait_for(timeout=START_S * 1000)
-        page.get_by_text("Preparing the planner").first.wait_for(state="detached", timeout=10_000)
+        # the panels open once their steps are done; the notice stays, one line, until all are
+        page.get_by_text("Preparing the planner").first.wait_for(state="detached", timeout=START_S * 1000)
         page.wait_for_timeout(1500)
         page.screenshot(path=str(artefacts / "first_start_ready.png"))
         assert robot_orange(canvas_pixels(page, artefacts / "first_start_ready_canvas.png")).sum() > 2000

@@ -197,7 +197,8 @@ def test_a_cancelled_job_never_reports_success_or_full_progress(tmp_path):
         jobs = []
         for i in range(12):
             job = engine.submit("plan", {"time_limit": 2.0, "seed": i}, SCENE)
-            time.sleep(rng.uniform(0, 0.08))
+            # every third at once (these plans take milliseconds: a later cancel may find it done)
+            time.sleep(0.0 if i % 3 == 0 else rng.uniform(0, 0.08))
             try:
                 engine.cancel(job["id"])
             except JobStateError:  # finished already: nothing to cancel

@@ -25,6 +25,10 @@ from workbench.server.engine import Engine
 
 log = logging.getLogger("workbench.gui")
 
+GUI_STEPS = ("kinematics", "allowed collisions", "batch checks")
+"""The preparation steps the workbench itself needs (poses, a scene's world, the collision
+indicator); it opens its panels when they are done, while the rest are still being prepared."""
+
 
 class GuiPortError(RuntimeError):
     """The GUI port is taken (viser would silently move to another one)."""
@@ -93,17 +97,25 @@ class WorkbenchGui:
                 "meanwhile; the panels open when the planner is ready.")
 
     def _preparation_changed(self, status: dict) -> None:
-        if self._notice is not None and not self.ready.is_set():
-            self._notice.content = self._preparing_text(status)
+        notice = self._notice
+        if notice is None:
+            return
+        if status["state"] != "preparing":
+            if self.ready.is_set():
+                self._notice = None
+                notice.remove()
+            return
+        notice.content = self._preparing_text(status) if not self.ready.is_set() else (
+            f"*{status['description'][0].upper()}{status['description'][1:]}; jobs wait for it.*")
 
     def _open_when_prepared(self, preparation) -> None:
-        preparation.wait()
+        preparation.wait(GUI_STEPS)
         if self._stopped:
             return
         try:
             import workbench
 
-            workbench.prepare(("kinematics", "allowed collisions", "batch checks"))   # loads: the preparer compiled
+            workbench.prepare(GUI_STEPS)     # loads what the preparation compiled
             self._open()
         except Exception as error:   # shown in the page and logged; the API keeps running
             log.exception("the 3D workbench could not open scene %s", self.scene_id)
@@ -111,9 +123,11 @@ class WorkbenchGui:
             if self._notice is not None:
                 self._notice.content = f"**{self.failure}**"
             return
-        if self._notice is not None:
+        if preparation.finished and self._notice is not None:
             self._notice.remove()
             self._notice = None
+        else:
+            self._preparation_changed(preparation.status())   # the rest of it, in one line
 
     def _set_up_scene(self) -> None:
         server = self.server

@@ -125,7 +125,8 @@ class _Slot:
     kind: JobKind | None = None
     cancel_requested: float | None = None
     retired: bool = False
-    released: bool = False   # told that the compiled kernels are prepared
+    told: tuple[str, ...] = ()   # the prepared steps this worker was told of
+    released: bool = False       # told that the preparation ended
 
 
 class Engine:
@@ -189,19 +190,25 @@ class Engine:
         with self._lock:
             if not self._running:
                 return
-            if self.preparation.finished:
-                for slot in self._slots:
-                    self._release(slot)
+            for slot in self._slots:
+                self._release(slot)
             self._say_why_waiting()
 
     def _release(self, slot: _Slot) -> None:
-        """Tell a worker that the kernels are prepared: it loads them and reports ready (called
-        with the lock held)."""
+        """Tell a worker which preparation steps are done (it loads their kernels at once) and,
+        once it ended, that it did: the worker loads the rest and reports ready (called with
+        the lock held)."""
         if slot.released or slot.retired:
             return
-        slot.released = True
+        finished = self.preparation is None or self.preparation.finished
+        done = () if self.preparation is None else tuple(self.preparation.done_steps())
         try:
-            slot.tasks.send(("prepared",))
+            if done != slot.told:
+                slot.tasks.send(("prepared", done[len(slot.told):]))
+                slot.told = done
+            if finished:
+                slot.tasks.send(("prepared", None))
+                slot.released = True
         except (OSError, ValueError):
             pass  # a dead worker: _check_workers replaces it
 
@@ -284,8 +291,7 @@ class Engine:
         task_reader.close()
         message_writer.close()
         slot = _Slot(index, process, task_writer, message_reader, cancel)
-        if self.preparation is None or self.preparation.finished:
-            self._release(slot)
+        self._release(slot)
         return slot
 
     @staticmethod

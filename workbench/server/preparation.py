@@ -5,9 +5,11 @@ of every request.
 already answers: on a machine's first run it compiles (about half a CPU-minute, minutes on a
 busy machine), on every later one it only loads the cache (about a second). Its progress is
 what ``/api/health``, the landing page, the 3D workbench and the events of jobs submitted
-meanwhile show ("preparing the planner, first run only: 3 of 7 steps"). The workers wait for
-it and then load what it compiled, so no worker compiles and none compiles twice; a process
-of its own also keeps the compiler's memory out of the server and the workers.
+meanwhile show ("preparing the planner, first run only: 3 of 7 steps"). The workers follow it
+step by step, loading each step's kernels as soon as they are in the cache (so a worker is
+ready a moment after the last step), and the 3D workbench opens once the steps it needs are
+done; no worker compiles and none compiles twice, and a process of its own keeps the
+compiler's memory out of the server and the workers.
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ class Preparation:
         self._state = PREPARING
         self._done, self._total, self._step = 0, 0, ""
         self._compiled = 0
-        self._steps: list[dict] = []
+        self._steps: list[dict] = []     # the reports of the steps done, in order
         self._message: str | None = None
         self._started = self._ended = None
         self._process = None
@@ -87,6 +89,7 @@ class Preparation:
                     if report is not None:
                         self._steps.append(report)
                         self._compiled += report["compiled"]
+                    self._lock.notify_all()
                 self._changed()
             else:
                 self._end(READY if message[0] == "ready" else FAILED, message[1] if len(message) > 1 else None)
@@ -123,10 +126,21 @@ class Preparation:
     def finished(self) -> bool:
         return self._state != PREPARING
 
-    def wait(self, timeout: float | None = None) -> bool:
-        """Wait until preparation ended (ready or failed); whether it did within ``timeout``."""
+    def done_steps(self) -> list[str]:
+        """The names of the steps prepared so far, in order (their kernels are in the cache)."""
         with self._lock:
-            return self._lock.wait_for(lambda: self._state != PREPARING, timeout)
+            return [report["name"] for report in self._steps]
+
+    def wait(self, steps: tuple[str, ...] | None = None, timeout: float | None = None) -> bool:
+        """Wait until the named steps are prepared (None: until preparation ended, ready or
+        failed); whether that happened within ``timeout``. A failed preparation ends every wait."""
+        def done() -> bool:
+            if self._state != PREPARING:
+                return True
+            return steps is not None and set(steps) <= {report["name"] for report in self._steps}
+
+        with self._lock:
+            return self._lock.wait_for(done, timeout)
 
     def status(self) -> dict:
         with self._lock:

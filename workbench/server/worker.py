@@ -241,13 +241,17 @@ def worker_main(slot: int, tasks, messages, cancel: CancelFlag, warmup_scene: st
     import workbench
 
     workbench.import_kernels()    # the geometry stack, while the kernels are being prepared
-    try:
-        released = tasks.recv()   # ("prepared",): the server's preparation has compiled the kernels
-    except (EOFError, OSError):
-        return
-    if released is None:
-        return
-    workbench.prepare()           # loads what the preparation compiled (compiles only if it failed)
+    while True:                   # ("prepared", steps): their kernels are in the cache; (.., None): all are
+        try:
+            message = tasks.recv()
+        except (EOFError, OSError):
+            return
+        if message is None:
+            return
+        if message[1] is None:
+            break
+        workbench.prepare(message[1])
+    workbench.prepare()           # the rest (it compiles only what a failed preparation left)
     if warmup_scene:
         _warm_up(warmup_scene, worlds)
     messages.send(("ready", slot, os.getpid()))
