@@ -13,8 +13,10 @@ import socket
 
 import viser
 
+from workbench.gui.handshake import guarded_viser_server
 from workbench.gui.panels import PANELS, Panel
 from workbench.gui.state import Workspace
+from workbench.server.access import Access
 from workbench.server.engine import Engine
 
 log = logging.getLogger("workbench.gui")
@@ -37,11 +39,14 @@ def port_taken_message(host: str, port: int) -> str | None:
 
 
 class WorkbenchGui:
-    """The viser app: ``WorkbenchGui(engine, scene_id="kr16_cell_pillar", port=8080).start()``."""
+    """The viser app: ``WorkbenchGui(engine, scene_id="kr16_cell_pillar", port=8080).start()``.
+    ``access``: the host names the GUI answers to (default: loopback's; the API passes its own),
+    checked with the API's Host and Origin rule (:mod:`workbench.gui.handshake`)."""
 
     def __init__(self, engine: Engine, scene_id: str, host: str = "127.0.0.1", port: int = 8080,
-                 api_url: str | None = None):
+                 api_url: str | None = None, access: Access | None = None):
         self.engine, self.scene_id, self.host, self.port, self.api_url = engine, scene_id, host, port, api_url
+        self.access = Access(None, access.allowed_hosts) if access is not None else Access.for_bind(host, None)
         self.server: viser.ViserServer | None = None
         self.workspace: Workspace | None = None
         self.panels: list[Panel] = []
@@ -50,7 +55,8 @@ class WorkbenchGui:
         taken = port_taken_message(self.host, self.port)
         if taken:
             raise GuiPortError(taken)
-        server = viser.ViserServer(host=self.host, port=self.port, label="Planning Workbench", verbose=False)
+        server = guarded_viser_server(self.access, host=self.host, port=self.port, label="Planning Workbench",
+                                      verbose=False)
         if server.get_port() != self.port:
             got = server.get_port()
             server.stop()

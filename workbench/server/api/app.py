@@ -66,7 +66,8 @@ def create_app(settings: Settings | None = None, extra_kinds: list[JobKind] = ()
             if gui_api_url is not None:
                 from workbench.gui.app import WorkbenchGui
 
-                gui = WorkbenchGui(engine, settings.default_scene, settings.gui_host, settings.gui_port, gui_api_url)
+                gui = WorkbenchGui(engine, settings.default_scene, settings.gui_host, settings.gui_port, gui_api_url,
+                                   access=access)
                 await run_in_threadpool(gui.start)  # GuiPortError: the port is taken; startup fails
             yield
         finally:

@@ -9,7 +9,7 @@ from pathlib import Path
 from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from workbench.server.access import is_loopback
+from workbench.server.access import check_token_text, is_loopback
 from workbench.server.engine import DEFAULT_SCENE
 from workbench.server.limits import Limits
 from workbench.server.store import DEFAULT_DATA_DIR
@@ -34,6 +34,12 @@ class Settings(BaseSettings):
                           "access control of its own (reach it from elsewhere through an SSH tunnel)")
     gui_port: int = Field(8080, ge=1, le=65535, description="where the 3D GUI (viser) listens")
     warmup: bool = Field(True, description="workers plan the default scene once at start (loads compiled code)")
+
+    @field_validator("token")
+    @classmethod
+    def _token_of_text(cls, token: str | None) -> str | None:
+        return None if token is None else check_token_text(token)
+
     @field_validator("gui_host")
     @classmethod
     def _gui_on_loopback(cls, host: str) -> str:

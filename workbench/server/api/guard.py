@@ -2,8 +2,8 @@
 
 1. the Host header names an allowed host (400), and the access token is presented (401);
 2. a state-changing request (POST, PUT, PATCH, DELETE) comes from this site: its ``Origin``,
-   if any, is this server (403), and a body it carries is JSON (415), so a form on another
-   site cannot submit, cancel or delete anything;
+   if any, is this server, the same host and port (403, :meth:`Access.refusal`), and a body it
+   carries is JSON (415), so a form on another site cannot submit, cancel or delete anything;
 3. the body is at most ``limits.max_body_bytes`` (413) and strict JSON: ``NaN``,
    ``Infinity``, ``-Infinity`` and numbers that overflow to infinity, which Python's parser
    accepts, are refused (422).
@@ -14,9 +14,9 @@ from __future__ import annotations
 import json
 import math
 from http.cookies import SimpleCookie
-from urllib.parse import parse_qs, urlsplit
+from urllib.parse import parse_qs
 
-from workbench.server.access import TOKEN_COOKIE, Access, host_of
+from workbench.server.access import TOKEN_COOKIE, Access
 
 STATE_CHANGING = frozenset({"POST", "PUT", "PATCH", "DELETE"})
 
@@ -67,9 +67,10 @@ class RequestGuard:
         return await self.app(scope, receive, send)
 
     def _check_headers(self, scope, headers: dict) -> None:
-        if not self.access.host_allowed(headers.get("host")):
-            raise RequestRefused(400, "the Host header does not name this server (allowed: "
-                                 + ", ".join(self.access.allowed_hosts) + "; see --allow-host)")
+        host_headers = [v.decode("latin-1") for k, v in scope["headers"] if k.lower() == b"host"]
+        refusal = self.access.refusal(host_headers, None, changes_state=False)
+        if refusal is not None:
+            raise RequestRefused(*refusal)
         query = parse_qs(scope.get("query_string", b"").decode("latin-1"))
         cookies = SimpleCookie(headers.get("cookie", ""))
         cookie = cookies[TOKEN_COOKIE].value if TOKEN_COOKIE in cookies else None
@@ -78,9 +79,9 @@ class RequestGuard:
             raise RequestRefused(401, "this server needs its access token: send 'Authorization: Bearer <token>'",
                                  {"WWW-Authenticate": "Bearer"})
         if scope["method"] in STATE_CHANGING:
-            origin = headers.get("origin")
-            if origin is not None and (origin == "null" or host_of(urlsplit(origin).netloc) != host_of(headers["host"])):
-                raise RequestRefused(403, "cross-site requests may not change anything on this server")
+            refusal = self.access.refusal(host_headers, headers.get("origin"), changes_state=True)
+            if refusal is not None:
+                raise RequestRefused(*refusal)
             media_type = headers.get("content-type", "").split(";")[0].strip().lower()
             if media_type and media_type != "application/json":
                 raise RequestRefused(415, f"content type {media_type!r} is not accepted: send JSON (application/json)")
