@@ -2,8 +2,9 @@
 
 One database file ``workbench.sqlite3`` (WAL mode, so readers never wait for the writer) and
 one folder of artefact files per job under the data directory (default
-``~/.local/share/workbench``, or ``$WORKBENCH_DATA_DIR``). Each thread gets its own
-connection. Built-in scenes (``scenes/*.yaml``) are listed next to the user's but are
+``~/.local/share/workbench``, or ``$WORKBENCH_DATA_DIR``). Threads borrow connections from
+one pool of at most :data:`MAX_CONNECTIONS` for each read or transaction, so the open files
+stay bounded however many threads the server runs (docs/architecture.md, "Limits"). Built-in scenes (``scenes/*.yaml``) are listed next to the user's but are
 read-only. Opening a store marks the jobs a previous server left ``queued`` or ``running``
 as ``interrupted``. Every event is handed to ``store.on_event`` (the engine's fan-out) right
 after its transaction commits, under the write lock, so listeners see each job's events in
@@ -28,7 +29,8 @@ import sqlite3
 import threading
 import time
 import uuid
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -41,6 +43,7 @@ log = logging.getLogger("workbench.server.store")
 
 SCHEMA_VERSION = 1
 DEFAULT_DATA_DIR = Path(os.environ.get("WORKBENCH_DATA_DIR", Path.home() / ".local" / "share" / "workbench"))
+MAX_CONNECTIONS = 4  # each holds three files (database, WAL, shared memory)
 MAX_INDEX = 2**62  # event indices and offsets beyond this are clamped (SQLite integers are 64-bit)
 SCENE_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
 ARTEFACT_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,127}$")
@@ -112,36 +115,58 @@ class Store:
         self.uploads_dir = self.data_dir / "uploads"  # where user scenes' relative paths start
         self.path = self.data_dir / "workbench.sqlite3"
         self.builtin_scenes_dir = Path(builtin_scenes_dir)
-        self._local = threading.local()
-        self._connections: list[sqlite3.Connection] = []
+        self._local = threading.local()  # the connection a thread holds, its events to publish
+        self._idle: list[sqlite3.Connection] = []
+        self._open_connections: set[sqlite3.Connection] = set()
         self._connections_lock = threading.Lock()
+        self._connection_slots = threading.BoundedSemaphore(MAX_CONNECTIONS)
         self._write_lock = threading.RLock()
         self._builtin_cache: dict[Path, tuple[int, Scene]] = {}
         self.on_event: Callable[[dict], None] | None = None
         self.write_error: str | None = None  # the last write the file system refused, until one succeeds
-        with self._write_lock:
-            db = self._connection()
+        with self._write_lock, self._read() as db:
             db.executescript(_SCHEMA)
             db.execute("INSERT OR IGNORE INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
         self.interrupted_at_open = self.mark_interrupted("the server stopped before the job finished") \
             if mark_interrupted else []
 
     # ------------------------------------------------------------------ connections
-    def _connection(self) -> sqlite3.Connection:
-        db = getattr(self._local, "db", None)
-        if db is None:
-            db = sqlite3.connect(self.path, timeout=10.0, check_same_thread=False, isolation_level=None)
-            db.row_factory = sqlite3.Row
-            db.execute("PRAGMA journal_mode=WAL")
-            db.execute("PRAGMA synchronous=NORMAL")
-            db.execute("PRAGMA busy_timeout=10000")
-            self._local.db = db
-            with self._connections_lock:
-                self._connections.append(db)
+    def _open(self) -> sqlite3.Connection:
+        db = sqlite3.connect(self.path, timeout=10.0, check_same_thread=False, isolation_level=None)
+        db.row_factory = sqlite3.Row
+        db.execute("PRAGMA journal_mode=WAL")
+        db.execute("PRAGMA synchronous=NORMAL")
+        db.execute("PRAGMA busy_timeout=10000")
         return db
 
-    def _read(self) -> sqlite3.Connection:
-        return self._connection()
+    @contextmanager
+    def _read(self) -> Iterator[sqlite3.Connection]:
+        """A connection of the pool for this thread (``with self._read() as db``); a thread
+        that holds one already (inside a transaction) uses it again."""
+        held = getattr(self._local, "held", None)
+        if held is not None:
+            yield held
+            return
+        self._connection_slots.acquire()
+        try:
+            with self._connections_lock:
+                db = self._idle.pop() if self._idle else None
+            if db is None:
+                db = self._open()
+                with self._connections_lock:
+                    self._open_connections.add(db)
+            self._local.held = db
+            try:
+                yield db
+            finally:
+                self._local.held = None
+                with self._connections_lock:
+                    if db in self._open_connections:
+                        self._idle.append(db)
+                    else:  # the store was closed meanwhile
+                        db.close()
+        finally:
+            self._connection_slots.release()
 
     def _db(self) -> _Transaction:
         """A write transaction: ``with self._db() as db: ...``."""
@@ -151,15 +176,21 @@ class Store:
         """``{"writable": bool, "error": the last refused write or None}``."""
         return {"writable": self.write_error is None, "error": self.write_error}
 
-    def close(self) -> None:
+    def open_connections(self) -> int:
+        """How many database connections the pool holds open (at most :data:`MAX_CONNECTIONS`)."""
         with self._connections_lock:
-            for db in self._connections:
+            return len(self._open_connections)
+
+    def close(self) -> None:
+        """Close the idle connections now, those in use when they are given back."""
+        with self._connections_lock:
+            for db in self._idle:
                 try:
                     db.close()
                 except sqlite3.Error:
                     pass
-            self._connections.clear()
-        self._local = threading.local()
+            self._idle.clear()
+            self._open_connections.clear()
 
     # ------------------------------------------------------------------ scenes
     def builtin_scenes(self) -> dict[str, Path]:
@@ -182,7 +213,8 @@ class Store:
         """One page of summaries (no bodies): built-in scenes first, then the user's by id;
         and the number of scenes in all."""
         builtin = self.builtin_scenes()
-        user_count = self._read().execute("SELECT COUNT(*) FROM scenes").fetchone()[0]
+        with self._read() as db:
+            user_count = db.execute("SELECT COUNT(*) FROM scenes").fetchone()[0]
         offset, limit = min(offset, MAX_INDEX), min(limit, MAX_INDEX)
         listed = []
         for scene_id, path in list(builtin.items())[offset:offset + limit]:
@@ -196,11 +228,12 @@ class Store:
                            "created_at": None, "updated_at": None})
         remaining = limit - len(listed)
         if remaining > 0:
-            rows = self._read().execute(
-                "SELECT id, json_extract(data, '$.name') AS name, json_extract(data, '$.description') AS description, "
-                "json_extract(data, '$.robot.urdf') AS robot, json_array_length(data, '$.obstacles') AS obstacles, "
-                "created, updated FROM scenes ORDER BY id LIMIT ? OFFSET ?",
-                (remaining, max(0, offset - len(builtin))))
+            with self._read() as db:
+                rows = db.execute(
+                    "SELECT id, json_extract(data, '$.name') AS name, json_extract(data, '$.description') AS description, "
+                    "json_extract(data, '$.robot.urdf') AS robot, json_array_length(data, '$.obstacles') AS obstacles, "
+                    "created, updated FROM scenes ORDER BY id LIMIT ? OFFSET ?",
+                    (remaining, max(0, offset - len(builtin)))).fetchall()
             listed += [{"id": r["id"], "builtin": False, "name": r["name"] or r["id"], "description": r["description"] or "",
                         "robot": r["robot"], "obstacles": r["obstacles"] or 0, "created_at": _iso(r["created"]),
                         "updated_at": _iso(r["updated"])} for r in rows]
@@ -213,7 +246,8 @@ class Store:
             scene = self._builtin(builtin)
             return {"id": scene_id, "builtin": True, "scene": scene.model_dump(mode="json", exclude_none=True),
                     "created_at": None, "updated_at": None}
-        row = self._read().execute("SELECT * FROM scenes WHERE id = ?", (scene_id,)).fetchone()
+        with self._read() as db:
+            row = db.execute("SELECT * FROM scenes WHERE id = ?", (scene_id,)).fetchone()
         if row is None:
             raise NotFoundError(f"scene {scene_id!r} not found")
         return {"id": scene_id, "builtin": False, "scene": json.loads(row["data"]),
@@ -279,9 +313,10 @@ class Store:
         return self.get_job(job_id)
 
     def get_job(self, job_id: str) -> dict:
-        row = self._read().execute(
-            "SELECT id, kind, scene_id, params, state, progress, summary, error, created, started, finished, events "
-            "FROM jobs WHERE id = ?", (job_id,)).fetchone()
+        with self._read() as db:
+            row = db.execute(
+                "SELECT id, kind, scene_id, params, state, progress, summary, error, created, started, finished, events "
+                "FROM jobs WHERE id = ?", (job_id,)).fetchone()
         if row is None:
             raise NotFoundError(f"job {job_id!r} not found")
         job = self._job_record(row)
@@ -289,14 +324,16 @@ class Store:
         return job
 
     def job_state(self, job_id: str) -> str:
-        row = self._read().execute("SELECT state FROM jobs WHERE id = ?", (job_id,)).fetchone()
+        with self._read() as db:
+            row = db.execute("SELECT state FROM jobs WHERE id = ?", (job_id,)).fetchone()
         if row is None:
             raise NotFoundError(f"job {job_id!r} not found")
         return row["state"]
 
     def job_input(self, job_id: str) -> tuple[str, dict, dict | None]:
         """(kind, params, scene data) of a job, as the engine hands them to a worker."""
-        row = self._read().execute("SELECT kind, params, scene FROM jobs WHERE id = ?", (job_id,)).fetchone()
+        with self._read() as db:
+            row = db.execute("SELECT kind, params, scene FROM jobs WHERE id = ?", (job_id,)).fetchone()
         if row is None:
             raise NotFoundError(f"job {job_id!r} not found")
         return row["kind"], json.loads(row["params"]), None if row["scene"] is None else json.loads(row["scene"])
@@ -311,9 +348,10 @@ class Store:
             where.append("kind = ?")
             args.append(kind)
         clause = f"WHERE {' AND '.join(where)}" if where else ""
-        rows = self._read().execute(
-            "SELECT id, kind, scene_id, params, state, progress, summary, error, created, started, finished, events "
-            f"FROM jobs {clause} ORDER BY created DESC, rowid DESC LIMIT ? OFFSET ?", (*args, limit, offset))
+        with self._read() as db:
+            rows = db.execute(
+                "SELECT id, kind, scene_id, params, state, progress, summary, error, created, started, finished, events "
+                f"FROM jobs {clause} ORDER BY created DESC, rowid DESC LIMIT ? OFFSET ?", (*args, limit, offset)).fetchall()
         return [self._job_record(row) for row in rows]
 
     @staticmethod
@@ -359,13 +397,15 @@ class Store:
 
     def mark_interrupted(self, reason: str) -> list[str]:
         """Every queued or running job becomes ``interrupted``; returns their ids."""
-        ids = [row["id"] for row in self._read().execute("SELECT id FROM jobs WHERE state IN ('queued', 'running')")]
+        with self._read() as db:
+            ids = [row["id"] for row in db.execute("SELECT id FROM jobs WHERE state IN ('queued', 'running')")]
         for job_id in ids:
             self.finish_job(job_id, JobState.INTERRUPTED, error=reason)
         return ids
 
     def get_result(self, job_id: str) -> dict | None:
-        row = self._read().execute("SELECT result FROM jobs WHERE id = ?", (job_id,)).fetchone()
+        with self._read() as db:
+            row = db.execute("SELECT result FROM jobs WHERE id = ?", (job_id,)).fetchone()
         if row is None:
             raise NotFoundError(f"job {job_id!r} not found")
         return None if row["result"] is None else json.loads(row["result"])
@@ -402,13 +442,13 @@ class Store:
     def events_since(self, job_id: str, after: int = -1, limit: int = 1000) -> tuple[list[dict], str, int]:
         """(events with index > ``after``, oldest first, as ``{"index", "type", "data",
         "time"}``; the job's state; its event count) in one read."""
-        db = self._read()
-        row = db.execute("SELECT state, events FROM jobs WHERE id = ?", (job_id,)).fetchone()
-        if row is None:
-            raise NotFoundError(f"job {job_id!r} not found")
-        rows = db.execute(
-            "SELECT idx, type, data, created FROM events WHERE job_id = ? AND idx > ? ORDER BY idx LIMIT ?",
-            (job_id, max(-1, min(after, MAX_INDEX)), max(0, min(limit, MAX_INDEX))))
+        with self._read() as db:
+            row = db.execute("SELECT state, events FROM jobs WHERE id = ?", (job_id,)).fetchone()
+            if row is None:
+                raise NotFoundError(f"job {job_id!r} not found")
+            rows = db.execute(
+                "SELECT idx, type, data, created FROM events WHERE job_id = ? AND idx > ? ORDER BY idx LIMIT ?",
+                (job_id, max(-1, min(after, MAX_INDEX)), max(0, min(limit, MAX_INDEX)))).fetchall()
         events = [{"index": r["idx"], "type": r["type"], "data": json.loads(r["data"]), "time": r["created"]}
                   for r in rows]
         return events, row["state"], row["events"]
@@ -428,12 +468,14 @@ class Store:
         return {"name": name, "media_type": media_type, "size": size}
 
     def list_artefacts(self, job_id: str) -> list[dict]:
-        rows = self._read().execute("SELECT name, media_type, size FROM artefacts WHERE job_id = ? ORDER BY name", (job_id,))
+        with self._read() as db:
+            rows = db.execute("SELECT name, media_type, size FROM artefacts WHERE job_id = ? ORDER BY name",
+                              (job_id,)).fetchall()
         return [{"name": r["name"], "media_type": r["media_type"], "size": r["size"]} for r in rows]
 
     def artefact(self, job_id: str, name: str) -> tuple[Path, str]:
-        row = self._read().execute("SELECT media_type FROM artefacts WHERE job_id = ? AND name = ?",
-                                   (job_id, name)).fetchone()
+        with self._read() as db:
+            row = db.execute("SELECT media_type FROM artefacts WHERE job_id = ? AND name = ?", (job_id, name)).fetchone()
         if row is None:
             raise NotFoundError(f"job {job_id!r} has no artefact {name!r}")
         return self.artefact_dir(job_id) / name, row["media_type"]
@@ -448,14 +490,18 @@ class _Transaction:
 
     def __init__(self, store: Store):
         self._store = store
-        self._db = store._connection()
+        self._borrowed = store._read()
+        self._db: sqlite3.Connection | None = None
 
     def __enter__(self) -> sqlite3.Connection:
         self._store._write_lock.acquire()
         self._store._local.pending = []
         try:
+            self._db = self._borrowed.__enter__()
             self._db.execute("BEGIN IMMEDIATE")
         except BaseException as error:
+            if self._db is not None:
+                self._borrowed.__exit__(None, None, None)
             self._store._write_lock.release()
             self._refused(error)
             raise
@@ -481,6 +527,7 @@ class _Transaction:
                 store.on_event(event)
         finally:
             store._local.pending = []
+            self._borrowed.__exit__(None, None, None)
             store._write_lock.release()
 
     def _rollback(self) -> None:
