@@ -61,6 +61,7 @@ from workbench.server.kinds import builtin_kinds
 from workbench.server.limits import Limits
 from workbench.server.references import check_references
 from workbench.server.store import ConflictError, NotFoundError, Store, StoreUnavailableError
+from workbench.server.unrecorded import UnrecordedFinals
 from workbench.server.uploads import Uploads
 from workbench.server.worker import CancelFlag, worker_main
 
@@ -140,6 +141,7 @@ class Engine:
         self.worker_niceness = worker_niceness
         self.cancel_grace_s = cancel_grace_s
         self.uploads = Uploads(store.uploads_dir, self.limits)
+        self._unrecorded = UnrecordedFinals(store)  # final states the store refused, retried
         self.scene_roots = [SCENES_DIR, ROBOTS_DIR, self.uploads.folder]
         self._scene_folders: dict[str, Path] = {}  # job -> where its scene's relative paths start
         self._context = multiprocessing.get_context(start_method)
@@ -327,11 +329,16 @@ class Engine:
     def events(self, job_id: str, after: int = -1, limit: int = 1000) -> list[dict]:
         """Recorded events with an index greater than ``after``, oldest first:
         ``{"index", "type", "data", "time"}``."""
-        return self.store.events_since(job_id, after, limit)[0]
+        return self.events_since(job_id, after, limit)[0]
 
     def events_since(self, job_id: str, after: int = -1, limit: int = 1000) -> tuple[list[dict], JobState, int]:
         """(events after ``after``, the job's state, its event count) in one read."""
         events, state, count = self.store.events_since(job_id, after, limit)
+        final = self._unrecorded.final_event(job_id)  # a final state the store could not write
+        if final is not None:
+            state = final["data"]["state"]
+            if final["index"] > after and len(events) < limit:
+                events = [*events, {key: final[key] for key in ("index", "type", "data", "time")}]
         return events, JobState(state), count
 
     # ------------------------------------------------------------------ jobs
@@ -419,10 +426,12 @@ class Engine:
     def cancel(self, job_id: str) -> dict:
         """Cancel a queued or running job; raises :class:`JobStateError` for a finished one."""
         with self._lock:
-            state = self.store.job_state(job_id)
+            state = self._unrecorded.state(job_id, self.store.job_state(job_id))
             if state in FINAL_STATES:
                 raise JobStateError(f"job {job_id} has finished already ({state})")
-            if job_id in self._queue:
+            if self._orphaned(job_id):
+                self._finish(job_id, JobState.CANCELLED, error="cancelled (no worker was running it)")
+            elif job_id in self._queue:
                 self._queue.remove(job_id)
                 self._queued_by.pop(job_id, None)
                 self._finish(job_id, JobState.CANCELLED, error="cancelled before it started")
@@ -434,23 +443,30 @@ class Engine:
                     if not slot.kind.cooperative_cancel:
                         self._replace(slot, JobState.CANCELLED, "cancelled (the worker was stopped)")
             self._changed.notify_all()
-        return self.store.get_job(job_id)
+        return self.job(job_id)
+
+    def _orphaned(self, job_id: str) -> bool:
+        """Whether an active job is neither queued, nor held by a worker, nor being recorded:
+        nothing would ever finish it (called with the lock held)."""
+        return (job_id not in self._queue and not self._unrecorded.pending(job_id)
+                and all(slot.job_id != job_id for slot in self._slots))
 
     def job(self, job_id: str) -> dict:
-        return self.store.get_job(job_id)
+        return self._unrecorded.overlay(self.store.get_job(job_id))
 
     def jobs(self, limit: int = 50, offset: int = 0, state: str | None = None, kind: str | None = None) -> list[dict]:
         """Newest first."""
-        return self.store.list_jobs(limit, offset, state, kind)
+        jobs = [self._unrecorded.overlay(job) for job in self.store.list_jobs(limit, offset, state, kind)]
+        return jobs if state is None else [job for job in jobs if job["state"] == state]
 
     def result(self, job_id: str) -> dict:
         """The result of a finished job; :class:`JobStateError` while it has none."""
-        state = self.store.job_state(job_id)
+        state = self._unrecorded.state(job_id, self.store.job_state(job_id))
         if state not in FINAL_STATES:
             raise JobStateError(f"job {job_id} is {state}; its result is there once it has finished")
         result = self.store.get_result(job_id)
         if result is None:
-            error = self.store.get_job(job_id)["error"]
+            error = self.job(job_id)["error"]
             raise JobStateError(f"job {job_id} is {state} and has no result" + (f": {error}" if error else ""))
         return result
 
@@ -466,7 +482,7 @@ class Engine:
         deadline = None if timeout is None else time.monotonic() + timeout
         with self._changed:
             while True:
-                job = self.store.get_job(job_id)
+                job = self.job(job_id)
                 if job["state"] in FINAL_STATES:
                     return job
                 remaining = None if deadline is None else deadline - time.monotonic()
@@ -606,10 +622,15 @@ class Engine:
 
     # ------------------------------------------------------------------ internals
     def _finish(self, job_id: str, state: JobState, result_text: str | None = None, error: str | None = None) -> None:
-        try:
-            self.store.finish_job(job_id, state, result_text, error)
-        except StoreUnavailableError:
-            log.error("job %s ended %s but the store could not record it", job_id, state)
+        self._unrecorded.finish(job_id, state, result_text, error)  # a refused write is retried
+
+    def _retry_unrecorded(self) -> None:
+        marked = self._unrecorded.retry_due()
+        for event in marked:
+            self._publish(event)
+        if marked:
+            with self._changed:
+                self._changed.notify_all()
 
     def _dispatch(self) -> None:
         """Hand queued jobs to idle, ready workers (called with the lock held)."""
@@ -685,6 +706,7 @@ class Engine:
                 except Exception:
                     log.exception("engine pump: a message could not be handled")
             self._check_workers()
+            self._retry_unrecorded()
 
     def _handle(self, slot: _Slot, message: tuple) -> None:
         kind = message[0]

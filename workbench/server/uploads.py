@@ -6,21 +6,29 @@ Everything is checked before it is kept: names are plain file names, each file i
 ``limits.max_mesh_bytes``, a mesh must parse into finite triangles, a URDF must be plain XML
 (no DOCTYPE, so no entity tricks), refer only to its own uploaded mesh files (relative paths
 inside its folder) and load as a robot. A robot's folder appears complete or not at all
-(written aside, then renamed).
+(written aside, then renamed). A write the file system refuses (read-only, full) raises
+:class:`~workbench.server.store.StoreUnavailableError` (HTTP 503), as the database's do.
 """
 
 from __future__ import annotations
 
+import errno
 import io
+import logging
 import re
 import shutil
 import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path, PurePosixPath
 from xml.etree import ElementTree
 
 from workbench.paths import atomic_write
 from workbench.scenes.schema import SceneError
 from workbench.server.limits import Limits
+from workbench.server.store import StoreUnavailableError
+
+log = logging.getLogger("workbench.server.uploads")
 
 NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
 MESH_TYPES = (".stl", ".obj", ".ply", ".off", ".glb", ".dae")
@@ -70,6 +78,19 @@ def _mesh_references(urdf: str, files: dict[str, bytes]) -> None:
             raise UploadError(f"urdf: mesh {filename!r} must be one of the uploaded files, by its relative path")
 
 
+@contextmanager
+def _writing(what: str) -> Iterator[None]:
+    """Turn a write the file system refuses into :class:`StoreUnavailableError`."""
+    try:
+        yield
+    except OSError as error:
+        if error.errno not in (errno.EROFS, errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EPERM, errno.EIO):
+            raise
+        message = f"the server cannot write its uploads folder ({error.strerror or error})"
+        log.error("uploads: %s while writing %s", message, what)
+        raise StoreUnavailableError(message + "; see the server log") from None
+
+
 class Uploads:
     """The ``uploads/`` folder of a data directory."""
 
@@ -83,7 +104,8 @@ class Uploads:
         """Keep a mesh file; returns ``{"name", "reference", "size", "vertices", "faces"}``."""
         _check_name(name, "name")
         counts = _check_mesh(name, data, self.limits, "data")
-        atomic_write(self.meshes_dir / name, data)
+        with _writing(f"mesh {name!r}"):
+            atomic_write(self.meshes_dir / name, data)
         return {"name": name, "reference": f"meshes/{name}", "size": len(data), **counts}
 
     def meshes(self) -> list[dict]:
@@ -110,16 +132,18 @@ class Uploads:
         _mesh_references(urdf, files)
         staging = self.robots_dir / f".{name}.{uuid.uuid4().hex[:8]}"
         try:
-            for path, data in {f"{name}.urdf": urdf.encode(), **files}.items():
-                atomic_write(staging / path, data)
+            with _writing(f"robot {name!r}"):
+                for path, data in {f"{name}.urdf": urdf.encode(), **files}.items():
+                    atomic_write(staging / path, data)
             try:
                 robot = Robot.from_urdf(staging / f"{name}.urdf")
             except RobotModelError as error:
                 raise UploadError(f"urdf: {str(error).replace(str(staging), name)}") from None
             target = self.robots_dir / name
-            if target.exists():
-                shutil.rmtree(target)
-            staging.rename(target)
+            with _writing(f"robot {name!r}"):
+                if target.exists():
+                    shutil.rmtree(target)
+                staging.rename(target)
         finally:
             shutil.rmtree(staging, ignore_errors=True)
         return {"name": name, "reference": f"robots/{name}/{name}.urdf", "dof": robot.dof}
