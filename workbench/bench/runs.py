@@ -37,6 +37,7 @@ import os
 import platform
 import socket
 import statistics
+import threading
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -363,10 +364,27 @@ class ProcessPool:
         return None
 
     def run(self, calls: list[Call], load: tuple) -> Iterator[tuple[str, object, dict]]:
-        with ProcessPoolExecutor(self.workers, initializer=run_worker.load_worlds, initargs=load) as pool:
+        with ProcessPoolExecutor(self.workers, initializer=_start_worker, initargs=(os.getpid(), *load)) as pool:
             futures = {pool.submit(function, *arguments): (kind, ref) for kind, ref, function, arguments in calls}
             for future in as_completed(futures):
                 yield *futures[future], future.result()
+
+
+PARENT_CHECK_S = 0.5
+
+
+def _start_worker(parent_pid: int, *load) -> None:
+    """A pool worker's start: it exits once its parent is gone (even after ``kill -9``, which
+    leaves a running plan no pipe to notice), then loads the worlds."""
+    threading.Thread(target=_exit_without_parent, args=(parent_pid,), name="parent-watch", daemon=True).start()
+    run_worker.load_worlds(*load)
+
+
+def _exit_without_parent(parent_pid: int) -> None:
+    while True:
+        time.sleep(PARENT_CHECK_S)
+        if os.getppid() != parent_pid:
+            os._exit(1)
 
 
 def _scene_keys(scenes: list) -> dict[str, Scene]:
