@@ -50,17 +50,26 @@ def cmd_info(args) -> int:
 
 
 def _option_values(pairs: list[str] | None) -> dict | None:
-    """``KEY=VALUE`` pairs; values are read as YAML scalars (numbers, booleans, strings)."""
+    """``KEY=VALUE`` pairs; values are read as JSON scalars (``true``/``false``, finite numbers,
+    ``null``), anything else as a string: ``yes`` stays the string "yes", which a boolean
+    option refuses, and ``nan`` a string, which a number option refuses."""
     if not pairs:
         return None
-    import yaml
+    import json
+
+    def constant(name: str):
+        raise ValueError(name)
 
     values = {}
     for pair in pairs:
         key, sep, value = pair.partition("=")
         if not sep or not key:
             raise ValueError(f"--option {pair!r}: write KEY=VALUE")
-        values[key.strip()] = yaml.safe_load(value)
+        try:
+            parsed = json.loads(value, parse_constant=constant)
+        except ValueError:
+            parsed = value
+        values[key.strip()] = parsed if isinstance(parsed, (bool, int, float, str, type(None))) else value
     return values
 
 

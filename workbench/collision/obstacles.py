@@ -3,7 +3,11 @@
 Importing this module loads no collision library. Every number of an obstacle must be
 finite, sizes positive and the pose a rigid transform: a NaN size or position would make
 the filters' comparisons false, which reads as "no contact" and would switch checking off
-for that obstacle, so such an obstacle is refused with an error that names it.
+for that obstacle, so such an obstacle is refused with an error that names it. No coordinate
+or size may exceed :data:`MAX_WORLD_EXTENT` either (a triangle with legs of 1e38 m overflows
+the kernels' arithmetic). The same checks guard the robot's own shapes and joint offsets
+(:func:`check_robot_geometry`) when a collision world is built, a second line of defence
+behind the checks of the files they come from (docs/architecture.md, "Numbers that enter").
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ import numpy as np
 from workbench.model.shapes import Shape
 
 _ROTATION_TOLERANCE = 1e-6
+MAX_WORLD_EXTENT = 1e6  # m: the farthest coordinate and the largest size the collision world takes
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,6 +74,8 @@ def checked_pose(pose, what: str) -> np.ndarray:
         raise ValueError(f"{what}: pose must be 4x4, got shape {pose.shape}")
     if not np.isfinite(pose).all():
         raise ValueError(f"{what}: pose holds a non-finite number (NaN or infinity)")
+    if np.abs(pose[:3, 3]).max() > MAX_WORLD_EXTENT:
+        raise ValueError(f"{what}: position {pose[:3, 3].tolist()} lies beyond MAX_WORLD_EXTENT={MAX_WORLD_EXTENT:g} m")
     rotation = pose[:3, :3]
     (a, b, c), (d, e, f), (g, h, i) = rotation.tolist()
     handedness = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)   # the determinant
@@ -82,8 +89,9 @@ def check_shape(shape: Shape, what: str) -> None:
     """A ValueError naming ``what`` unless every size of ``shape`` is finite and positive."""
     def positive(label: str, *values: float, allow_zero: bool = False) -> None:
         for value in values:
-            if not np.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
-                raise ValueError(f"{what} ({shape.kind}): {label} must be a finite positive number, got {value}")
+            if not np.isfinite(value) or value < 0 or (value == 0 and not allow_zero) or value > MAX_WORLD_EXTENT:
+                raise ValueError(f"{what} ({shape.kind}): {label} must be a finite positive number up to "
+                                 f"MAX_WORLD_EXTENT={MAX_WORLD_EXTENT:g} m, got {value}")
 
     if shape.kind == "box":
         if len(shape.size) != 3:
@@ -102,5 +110,24 @@ def check_shape(shape: Shape, what: str) -> None:
             raise ValueError(f"{what} (mesh): no triangles")
         if not np.isfinite(shape.vertices).all():
             raise ValueError(f"{what} (mesh): a vertex holds a non-finite number")
+        if len(shape.vertices) and np.abs(shape.vertices).max() > MAX_WORLD_EXTENT:
+            raise ValueError(f"{what} (mesh): a vertex lies beyond MAX_WORLD_EXTENT={MAX_WORLD_EXTENT:g} m")
     else:
         raise ValueError(f"{what}: unknown shape kind {shape.kind!r}")
+
+
+def check_robot_geometry(robot) -> None:
+    """A ValueError naming the link or joint unless every shape, shape origin and joint offset
+    and axis of ``robot`` (a :class:`~workbench.model.robot.Robot`) is finite and within
+    :data:`MAX_WORLD_EXTENT`."""
+    for link_shape in robot.shapes:
+        what = f"robot {robot.name}: link {link_shape.link!r}"
+        checked_pose(link_shape.origin, what)
+        check_shape(link_shape.shape, what)
+    for joint in robot.joints.values():
+        what = f"robot {robot.name}: joint {joint.name!r}"
+        checked_pose(joint.origin, what)
+        if not np.isfinite(joint.axis).all():
+            raise ValueError(f"{what}: the axis holds a non-finite number")
+        if joint.mimic is not None and not np.isfinite(joint.mimic[1:]).all():
+            raise ValueError(f"{what}: the mimic multiplier or offset is not finite")

@@ -13,6 +13,7 @@ import numpy as np
 
 from workbench.collision import kernels as gk
 from workbench.collision.mesh_cover import COVER_VERSION, MeshCover, cover_mesh
+from workbench.collision.obstacles import check_robot_geometry
 from workbench.collision.shapes import KernelShape, kernel_arrays, kernel_shape
 from workbench.model.kinematics import FIXED, PRISMATIC
 from workbench.model.robot import Robot
@@ -57,7 +58,9 @@ def robot_primitives(robot: Robot, cover_meshes: bool = True) -> RobotPrimitives
     """Kernel primitives of every robot shape; a mesh becomes its hull with surface witness
     points and the planes of its core (:mod:`workbench.collision.mesh_cover`), plus
     witness-only spheres inside it when it has no core (or, without ``cover_meshes``, one
-    bounding box that proves nothing in contact)."""
+    bounding box that proves nothing in contact). Refuses (ValueError) a robot whose geometry
+    is not finite or absurdly large (:func:`check_robot_geometry`)."""
+    check_robot_geometry(robot)
     shapes, shape_of, link_of, local, points, witness_only = [], [], [], [], [np.zeros((0, 4))], []
     count = 0
 

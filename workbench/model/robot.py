@@ -46,6 +46,29 @@ class RobotModelError(ValueError):
     """A robot description that cannot be loaded; the message names the offending part."""
 
 
+# Bounds of every number a robot file holds (docs/architecture.md, "Numbers that enter"): a NaN
+# would make the collision filters' comparisons false, which reads as "no contact".
+MAX_ROBOT_LENGTH = 1000.0     # m: joint and shape offsets, sizes, mesh vertices (after scaling)
+MAX_JOINT_LIMIT = 1000.0      # rad or m
+MAX_MESH_SCALE = 1000.0
+MAX_LINKS = 500               # the kinematics walk chains recursively; no real robot comes close
+
+
+def urdf_numbers(values, what: str, path: Path, high: float, positive: bool = False) -> np.ndarray:
+    """The numbers of one URDF element as floats, each finite with magnitude at most ``high``
+    (``positive``: also > 0); else a :class:`RobotModelError` naming the file, the element and
+    the value."""
+    try:
+        numbers = np.array(values, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise RobotModelError(f"{path.name}: {what} is not a list of numbers ({values!r})") from None
+    for number in numbers:
+        if not math.isfinite(number) or abs(number) > high or (positive and number <= 0):
+            rule = f"in (0, {high:g}]" if positive else f"within +-{high:g}"
+            raise RobotModelError(f"{path.name}: {what} holds {float(number)!r}, not a finite number {rule}")
+    return numbers
+
+
 @dataclass(frozen=True)
 class JointInfo:
     name: str
@@ -187,7 +210,18 @@ class Robot:
 
 
 # ---------------------------------------------------------------------- URDF parsing helpers
+def _checked_origin(origin, what: str, path: Path) -> np.ndarray:
+    """An element's 4x4 origin: finite, its offset within :data:`MAX_ROBOT_LENGTH`."""
+    origin = np.array(origin if origin is not None else np.eye(4), dtype=float)
+    urdf_numbers(origin[:3], f"{what} (xyz rpy)", path, 1e300)  # finite
+    urdf_numbers(origin[:3, 3], f"{what} xyz", path, MAX_ROBOT_LENGTH)
+    return origin
+
+
 def _build_robot(urdf: yourdfpy.URDF, path: Path, meta: dict) -> Robot:
+    if len(urdf.link_map) > MAX_LINKS:
+        raise RobotModelError(f"{path.name} has {len(urdf.link_map)} links; the workbench takes at most "
+                              f"MAX_LINKS={MAX_LINKS}")
     joints: dict[str, JointInfo] = {}
     for joint in urdf.robot.joints:
         if joint.type in ("floating", "planar"):
@@ -199,7 +233,8 @@ def _build_robot(urdf: yourdfpy.URDF, path: Path, meta: dict) -> Robot:
         if joint.parent not in urdf.link_map or joint.child not in urdf.link_map:
             missing = joint.parent if joint.parent not in urdf.link_map else joint.child
             raise RobotModelError(f"joint {joint.name!r} in {path.name} refers to unknown link {missing!r}")
-        axis = np.array(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), dtype=float)
+        axis = urdf_numbers(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0),
+                            f"joint {joint.name!r} <axis xyz>", path, 1e6)
         if joint.type != "fixed":
             norm = np.linalg.norm(axis)
             if norm < 1e-12:
@@ -210,8 +245,10 @@ def _build_robot(urdf: yourdfpy.URDF, path: Path, meta: dict) -> Robot:
         if joint.mimic is not None:
             if joint.mimic.joint not in urdf.joint_map:
                 raise RobotModelError(f"joint {joint.name!r} in {path.name} mimics unknown joint {joint.mimic.joint!r}")
-            mimic = (joint.mimic.joint, float(joint.mimic.multiplier or 1.0), float(joint.mimic.offset or 0.0))
-        origin = np.array(joint.origin if joint.origin is not None else np.eye(4), dtype=float)
+            multiplier, offset = urdf_numbers((joint.mimic.multiplier or 1.0, joint.mimic.offset or 0.0),
+                                              f"joint {joint.name!r} <mimic multiplier offset>", path, MAX_JOINT_LIMIT)
+            mimic = (joint.mimic.joint, float(multiplier), float(offset))
+        origin = _checked_origin(joint.origin, f"joint {joint.name!r} <origin>", path)
         joints[joint.name] = JointInfo(joint.name, joint.type, joint.parent, joint.child, origin, axis, lower, upper, mimic)
 
     links = _topological_links(urdf, path)
@@ -262,9 +299,8 @@ def _limits(joint, path: Path) -> tuple[float, float]:
         if joint.mimic is not None:
             return -math.inf, math.inf
         raise RobotModelError(f"joint {joint.name!r} in {path.name} has no <limit lower upper>")
-    lower, upper = float(joint.limit.lower), float(joint.limit.upper)
-    if not (math.isfinite(lower) and math.isfinite(upper)):
-        raise RobotModelError(f"joint {joint.name!r} in {path.name} has a limit that is not a finite number")
+    lower, upper = (float(v) for v in urdf_numbers((joint.limit.lower, joint.limit.upper),
+                                                    f"joint {joint.name!r} <limit lower upper>", path, MAX_JOINT_LIMIT))
     if lower > upper:
         raise RobotModelError(f"joint {joint.name!r} in {path.name} has lower limit {lower} > upper limit {upper}")
     return lower, upper
@@ -328,13 +364,19 @@ def _collision_shapes(urdf: yourdfpy.URDF, path: Path) -> list[LinkShape]:
         found: list[LinkShape] = []
         for collision in link.collisions:
             geometry = collision.geometry
-            origin = np.array(collision.origin if collision.origin is not None else np.eye(4), dtype=float)
+            where = f"link {link.name!r} <collision>"
+            origin = _checked_origin(collision.origin, f"{where} <origin>", path)
+
+            def lengths(what, *values, where=where):
+                return [float(v) for v in urdf_numbers(values, f"{where} {what}", path, MAX_ROBOT_LENGTH, positive=True)]
+
             if geometry.box is not None:
-                shape = Shape("box", size=tuple(float(s) for s in geometry.box.size))
+                shape = Shape("box", size=tuple(lengths("<box size>", *geometry.box.size)))
             elif geometry.sphere is not None:
-                shape = Shape("sphere", radius=float(geometry.sphere.radius))
+                shape = Shape("sphere", radius=lengths("<sphere radius>", geometry.sphere.radius)[0])
             elif geometry.cylinder is not None:
-                shape = Shape("cylinder", radius=float(geometry.cylinder.radius), length=float(geometry.cylinder.length))
+                radius, length = lengths("<cylinder radius length>", geometry.cylinder.radius, geometry.cylinder.length)
+                shape = Shape("cylinder", radius=radius, length=length)
             elif geometry.mesh is not None:
                 mesh_path = _resolve_mesh(geometry.mesh.filename, path, link.name)
                 try:
@@ -343,14 +385,27 @@ def _collision_shapes(urdf: yourdfpy.URDF, path: Path) -> list[LinkShape]:
                     raise RobotModelError(f"mesh {mesh_path} of link {link.name!r} cannot be read: {error}") from error
                 if len(mesh.faces) == 0:
                     raise RobotModelError(f"mesh {mesh_path} of link {link.name!r} has no faces")
-                scale = np.ones(3) if geometry.mesh.scale is None else np.broadcast_to(np.asarray(geometry.mesh.scale, dtype=float), 3)
+                scale = np.ones(3) if geometry.mesh.scale is None else np.broadcast_to(
+                    urdf_numbers(geometry.mesh.scale, f"{where} <mesh scale>", path, MAX_MESH_SCALE), 3)
+                if np.any(scale == 0):
+                    raise RobotModelError(f"{path.name}: {where} <mesh scale> holds a zero, which flattens the mesh")
                 vertices = np.asarray(mesh.vertices, dtype=float) * scale
+                worst = _worst_vertex(vertices)
+                if worst is not None:
+                    raise RobotModelError(f"{path.name}: {where}: mesh {mesh_path.name} has a vertex at {worst!r} "
+                                          f"(after scaling), not a finite number within +-{MAX_ROBOT_LENGTH:g} m")
                 shape = Shape("mesh", vertices=vertices, faces=np.asarray(mesh.faces, dtype=np.int32), source=str(mesh_path))
             else:
                 raise RobotModelError(f"link {link.name!r} in {path.name} has a collision element without geometry")
             found.append(LinkShape(link.name, shape, origin))
         shapes.extend(fuse_capsules(found))
     return shapes
+
+
+def _worst_vertex(vertices: np.ndarray, bound: float = MAX_ROBOT_LENGTH) -> float | None:
+    """The first coordinate of ``vertices`` that is not finite or beyond ``bound``, or None."""
+    bad = ~np.isfinite(vertices) | (np.abs(vertices) > bound)
+    return float(vertices[bad][0]) if bad.any() else None
 
 
 def fuse_capsules(shapes: list[LinkShape], tolerance: float = 1e-6) -> list[LinkShape]:

@@ -26,6 +26,7 @@ if TYPE_CHECKING:
     from workbench.model.robot import Robot
 
 log = logging.getLogger(__name__)
+MAX_STATE_VALUE = 1000.0  # rad or m, as the joint limits of workbench.model.robot
 _UNSUPPORTED = ("disable_default_collisions", "enable_collisions", "link_sphere_approximation")
 
 
@@ -93,9 +94,10 @@ def read_srdf(path: Path) -> Srdf:
                 value = float(text.split()[0])
             except (ValueError, IndexError):
                 value = math.nan
-            if not math.isfinite(value):
+            if not math.isfinite(value) or abs(value) > MAX_STATE_VALUE:
                 raise SrdfError(f"SRDF {path.name}: group_state {element.get('name')!r} gives joint "
-                                f"{joint.get('name')!r} the value {text!r}, not a finite number")
+                                f"{joint.get('name')!r} the value {text!r}, not a finite number within "
+                                f"+-{MAX_STATE_VALUE:g}")
             values[_attribute(joint, "name", path)] = value
         states.append((_attribute(element, "name", path), _attribute(element, "group", path), values))
     disabled = [(_attribute(d, "link1", path), _attribute(d, "link2", path)) for d in root.findall("disable_collisions")]

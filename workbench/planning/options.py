@@ -4,6 +4,7 @@ in processes that never plan."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 
 
@@ -185,9 +186,14 @@ def _check_kind(planner: str, key: str, default, value) -> None:
         raise ValueError(f"planner {planner!r} option {key!r}: {value!r} is not a {_kind_name(default, key)}")
     if isinstance(value, (int, float)) and not isinstance(value, bool) and value < 0:
         raise ValueError(f"planner {planner!r} option {key!r} must not be negative, got {value!r}")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ValueError(f"planner {planner!r} option {key!r} must be a finite number, got {value!r}")
+    if key in _PROBABILITY_OPTIONS and value > 1:
+        raise ValueError(f"planner {planner!r} option {key!r} is a probability in [0, 1], got {value!r}")
 
 
 _FLOAT_OPTIONS = frozenset({"step_size", "radius"})
+_PROBABILITY_OPTIONS = frozenset({"goal_bias", "goal_sampling"})
 _INT_OPTIONS = frozenset({"max_samples", "stable_samples", "improve_samples"})
 
 

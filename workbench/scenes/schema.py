@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, ValidationError, field_validator, model_validator
 
 from workbench.paths import SCENES_DIR
 
@@ -89,7 +89,7 @@ class ObstacleSpec(_Strict):
     scale: FiniteFloat = Field(1.0, gt=0, le=MAX_SCALE)
     position: Position = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="m")
     rpy: Orientation = Field(default_factory=lambda: [0.0, 0.0, 0.0])
-    static: bool = Field(True, description="part of the invariant scene (stored roadmaps)")
+    static: StrictBool = Field(True, description="part of the invariant scene (stored roadmaps)")
 
     @model_validator(mode="after")
     def _fields_of_shape(self) -> ObstacleSpec:
@@ -115,7 +115,7 @@ class RobotSpec(_Strict):
 
 class PlannerSettings(_Strict):
     planner: str = "rdt-connect"
-    bidirectional: bool = True
+    bidirectional: StrictBool = True
     sampler: str = "uniform"
     time_limit: FiniteFloat = Field(5.0, gt=0, le=MAX_TIME_LIMIT, description="seconds")
     seed: int = Field(0, ge=0, le=MAX_SEED)

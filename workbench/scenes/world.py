@@ -17,7 +17,7 @@ from workbench.collision.checker import CollisionChecker, Obstacle
 from workbench.model.robot import Robot, RobotModelError, Shape
 from workbench.planning.local_planner import LocalPlanner
 from workbench.planning.space import ConfigurationSpace
-from workbench.scenes.schema import ConfigurationSpec, ObstacleSpec, Scene, SceneError
+from workbench.scenes.schema import MAX_LENGTH, ConfigurationSpec, ObstacleSpec, Scene, SceneError
 
 
 @dataclass
@@ -137,7 +137,13 @@ def obstacle_from_spec(spec: ObstacleSpec, folder: Path) -> Obstacle:
                              f"({type(error).__name__})") from None
         if len(faces) == 0:
             raise SceneError(f"obstacle {spec.name!r}: mesh file {spec.mesh!r} holds no triangles")
-        shape = Shape("mesh", vertices=vertices * spec.scale, faces=faces, source=str(path))
+        vertices = vertices * spec.scale
+        bad = ~np.isfinite(vertices) | (np.abs(vertices) > MAX_LENGTH)
+        if bad.any():
+            raise SceneError(f"obstacle {spec.name!r}: mesh file {spec.mesh!r} has a vertex coordinate "
+                             f"{float(vertices[bad][0])!r} (after scaling), not a finite number within "
+                             f"+-{MAX_LENGTH:g} m")
+        shape = Shape("mesh", vertices=vertices, faces=faces, source=str(path))
     else:
         shape = Shape(spec.shape, radius=spec.radius, length=spec.length or 0.0)
     return Obstacle(spec.name, shape, spec.pose())

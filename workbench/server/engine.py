@@ -543,10 +543,17 @@ class Engine:
         return record
 
     def put_scene(self, scene_id: str, data: Any) -> tuple[dict, bool]:
-        """Create or replace a user scene; returns (record, created)."""
-        record, created = self.store.put_scene(scene_id, self.validate_scene(data))
+        """Create or replace a user scene; returns (record, created). A scene's name is its id:
+        a body naming another is stored under the id, and the record's ``warnings`` say so."""
+        scene = self.validate_scene(data)
+        warnings = []
+        if scene.name != scene_id:
+            warnings.append(f"the scene's name {scene.name!r} is not its id {scene_id!r}: it is stored as "
+                            f"{scene_id!r} (a scene's name is its id; POST a scene to add one under its own name)")
+            scene = scene.model_copy(update={"name": scene_id})
+        record, created = self.store.put_scene(scene_id, scene)
         self._scene_changed(scene_id, "saved", record["updated_at"])
-        return record, created
+        return ({**record, "warnings": warnings} if warnings else record), created
 
     def delete_scene(self, scene_id: str) -> None:
         self.store.delete_scene(scene_id)
@@ -594,9 +601,19 @@ class Engine:
         (``reference``: what a scene's ``robot.urdf`` says to use it)."""
         listed = [(name, name) for name in builtin_robot_names()]
         listed += [(name, f"robots/{name}/{name}.urdf") for name in self.uploads.robots()]
-        return [{"name": name, "dof": self.describe_robot(name)["dof"],
-                 "default_group": self.describe_robot(name)["default_group"], "reference": reference}
-                for name, reference in listed]
+        return [self._robot_summary(name, reference) for name, reference in listed]
+
+    def _robot_summary(self, name: str, reference: str) -> dict:
+        """A robot's list entry; one that no longer loads is listed with its ``error``, so
+        that it cannot hide the others."""
+        from workbench.model.robot import RobotModelError
+
+        try:
+            described = self.describe_robot(name)
+        except (RobotModelError, NotFoundError) as error:
+            return {"name": name, "dof": None, "default_group": None, "reference": reference, "error": str(error)}
+        return {"name": name, "dof": described["dof"], "default_group": described["default_group"],
+                "reference": reference}
 
     def describe_robot(self, name: str) -> dict:
         """Joints (limits, metric weights), groups, presets, named configurations of a robot."""
@@ -605,7 +622,12 @@ class Engine:
         path = self.uploads.robot_path(name)
         if path is None:
             raise NotFoundError(f"robot {name!r} not found; robots: {builtin_robot_names() + self.uploads.robots()}")
-        return _describe_robot(str(path), path.stat().st_mtime_ns)
+        from workbench.model.robot import RobotModelError
+
+        try:
+            return _describe_robot(str(path), path.stat().st_mtime_ns)
+        except RobotModelError as error:
+            raise RobotModelError(f"robot {name!r}: {str(error).replace(str(path.parent), name)}") from None
 
     def upload_robot(self, name: str, urdf: str, files: dict[str, bytes]) -> dict:
         """Keep an uploaded URDF with its mesh files (see :mod:`workbench.server.uploads`)."""

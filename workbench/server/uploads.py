@@ -48,6 +48,8 @@ def _check_mesh(name: str, data: bytes, limits: Limits, field: str) -> dict:
     import numpy as np
     import trimesh
 
+    from workbench.collision.obstacles import MAX_WORLD_EXTENT
+
     if len(data) > limits.max_mesh_bytes:
         raise UploadError(f"{field}: {len(data)} bytes exceed this server's limit max_mesh_bytes={limits.max_mesh_bytes}")
     suffix = PurePosixPath(name).suffix.lower()
@@ -60,6 +62,9 @@ def _check_mesh(name: str, data: bytes, limits: Limits, field: str) -> dict:
         raise UploadError(f"{field}: {name!r} does not parse as a {suffix[1:]} mesh ({type(error).__name__})") from None
     if len(faces) == 0 or not np.isfinite(vertices).all():
         raise UploadError(f"{field}: {name!r} holds no finite triangles")
+    if np.abs(vertices).max() > MAX_WORLD_EXTENT:
+        raise UploadError(f"{field}: {name!r} has a vertex beyond +-{MAX_WORLD_EXTENT:g} (in the file's units), "
+                          "larger than any world the workbench checks")
     return {"vertices": len(vertices), "faces": len(faces)}
 
 

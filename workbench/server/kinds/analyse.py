@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, StrictBool
 
 from workbench.scenes.schema import Scene
 from workbench.server.jobs import JobKind, KindParams
@@ -20,7 +20,7 @@ class AnalyseParams(KindParams):
     samples: int | None = Field(None, ge=1, le=10_000_000,
                                 description="default: 100000 (free_ratio), 1000 (connectivity)")
     seed: int = Field(0, ge=0, le=2**63 - 1)
-    with_obstacles: bool = Field(True, description="free_ratio: False checks self-collision only")
+    with_obstacles: StrictBool = Field(True, description="free_ratio: False checks self-collision only")
     confidence: float = Field(0.95, gt=0, lt=1, description="free_ratio: of the Wilson interval")
     time_limit: float = Field(60.0, gt=0, le=86400, description="connectivity: seconds")
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, StrictBool
 
 from workbench.scenes.schema import Scene
 from workbench.server.jobs import JobKind, JobRequestError, KindParams
@@ -27,7 +27,7 @@ class ExploreParams(KindParams):
     density: float = Field(10.0, gt=0, description="MER's Poisson density per cubic metre")
     sensor: Literal["point", "ray", "bundle"] = "bundle"
     voxel_size: float = Field(0.05, ge=0.01, le=1.0, description="metres")
-    log_odds: bool = False
+    log_odds: StrictBool = False
 
 
 def check_explore(params: ExploreParams, scene: Scene, limits: Limits) -> None:

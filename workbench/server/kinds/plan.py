@@ -15,7 +15,7 @@ import time
 from typing import Any
 
 import numpy as np
-from pydantic import Field, ValidationInfo, field_validator
+from pydantic import Field, StrictBool, ValidationInfo, field_validator
 
 from workbench.planning.options import check_planner_name, check_sampler_name
 from workbench.scenes.request import PlanOverrides, check_plan_settings
@@ -31,19 +31,19 @@ class PlanParams(KindParams):
     """Like :func:`workbench.plan`: settings left out come from the scene's ``planner`` section."""
 
     planner: str | None = Field(None, description="a name of workbench.planning.planners.PLANNERS")
-    bidirectional: bool | None = None
+    bidirectional: StrictBool | None = None
     sampler: str | None = Field(None, description="uniform, halton, ...; default: the scene's")
     options: dict[str, Any] | None = Field(None, description="planner options, merged over the scene's")
     seed: int | None = Field(None, ge=0, le=2**63 - 1)
     time_limit: float | None = Field(None, gt=0, le=86400, description="seconds; default: the scene's")
     task: str | None = Field(None, description="one of the scene's named tasks")
-    use_via: bool = Field(True, description="with task: plan it through its intermediate configurations, segment by "
+    use_via: StrictBool = Field(True, description="with task: plan it through its intermediate configurations, segment by "
                                             "segment (false: undivided, as `workbench plan --no-via`)")
-    include_graph: bool = Field(False, description="put the planner's graph into the result (it is always an artefact)")
+    include_graph: StrictBool = Field(False, description="put the planner's graph into the result (it is always an artefact)")
     growth_interval: float = Field(0.1, ge=0.02, le=10, description="seconds between growth batches")
     roadmap: str | None = Field(None, pattern=r"^[0-9a-f]{8,64}$",
                                 description="id of a finished roadmap job: plan on its stored roadmap")
-    revalidate: bool = Field(False, description="with roadmap: re-check a stale roadmap against what changed "
+    revalidate: StrictBool = Field(False, description="with roadmap: re-check a stale roadmap against what changed "
                                                 "instead of refusing it")
 
     @field_validator("planner", "sampler")

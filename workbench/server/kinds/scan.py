@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, StrictBool
 
 from workbench.scenes.schema import Scene
 from workbench.server.jobs import JobKind, JobRequestError, KindParams
@@ -19,7 +19,7 @@ class ScanParams(KindParams):
     planner: str = Field("rdt-connect", description="planner for joins whose straight line is blocked")
     seed: int = Field(0, ge=0, le=2**63 - 1)
     segment_time_limit: float = Field(2.0, gt=0, le=86400, description="seconds per join")
-    always_plan: bool = Field(False, description="plan every join, even when its straight line is free")
+    always_plan: StrictBool = Field(False, description="plan every join, even when its straight line is free")
     sensor: Literal["point", "ray", "bundle"] = "bundle"
     trajectory: dict | None = Field(None, description="lines + poses_per_line, or polyline + spacing; "
                                                       "default: the scene's extensions.scan_trajectory")

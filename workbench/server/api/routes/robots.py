@@ -25,9 +25,10 @@ class JointPublic(BaseModel):
 
 class RobotSummary(BaseModel):
     name: str
-    dof: int
+    dof: int | None = Field(..., description="None when the robot no longer loads (see error)")
     default_group: str | None
     reference: str | None = Field(None, description="what a scene's robot.urdf says to use this robot")
+    error: str | None = Field(None, description="why a stored robot no longer loads; the others are listed anyway")
 
 
 class RobotUpload(BaseModel):

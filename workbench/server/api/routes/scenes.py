@@ -40,6 +40,8 @@ class SceneRecord(BaseModel):
     scene: dict[str, Any]
     created_at: str | None = None
     updated_at: str | None = None
+    warnings: list[str] | None = Field(None, description="what was changed to store the scene (PUT: a name "
+                                       "that differs from the id is set to the id)")
 
 
 MOVEIT_EXAMPLE = """name: bench_scene
