@@ -6,6 +6,8 @@ import argparse
 import json
 import sys
 
+from workbench import flags
+
 EXIT_OK, EXIT_ERROR, EXIT_NO_PATH, EXIT_INVALID_PROBLEM = 0, 1, 2, 3
 
 
@@ -364,14 +366,14 @@ def build_parser() -> argparse.ArgumentParser:
     direction = plan.add_mutually_exclusive_group()
     direction.add_argument("--bidirectional", dest="bidirectional", action="store_true", default=None)
     direction.add_argument("--unidirectional", dest="bidirectional", action="store_false")
-    plan.add_argument("--seed", type=int)
-    plan.add_argument("--time-limit", type=float, help="seconds")
+    plan.add_argument("--seed", type=flags.SEED)
+    plan.add_argument("--time-limit", type=flags.SECONDS, help="seconds")
     plan.add_argument("--task", help="one of the scene's named tasks (planned through its via configurations)")
     plan.add_argument("--no-via", action="store_true", help="plan the task undivided, ignoring its via configurations")
     plan.add_argument("--sampler", help="uniform or halton (default: the scene's)")
     plan.add_argument("--option", action="append", metavar="KEY=VALUE",
                       help="planner option over the scene's (repeatable), e.g. --option mode=connect-all")
-    plan.add_argument("--resolution", type=float, help="metric units (default: the scene's, else the robot's)")
+    plan.add_argument("--resolution", type=flags.number(0.01, 1000.0), help="metric units (default: the scene's, else the robot's)")
     plan.add_argument("--graph", action="store_true", help="include the planner's graph in the JSON")
     plan.add_argument("--json", action="store_true")
     plan.set_defaults(run=cmd_plan)
@@ -380,11 +382,11 @@ def build_parser() -> argparse.ArgumentParser:
         "analyse", help="C-space analysis of a scene: diagonal, free ratio, connectivity")
     analyse.add_argument("scene")
     analyse.add_argument("--group", help="joint group, or comma-separated joint names (default: the scene's)")
-    analyse.add_argument("--samples", type=int, default=100_000, help="uniform samples for the free ratio")
-    analyse.add_argument("--roadmap-samples", type=int, default=1000,
+    analyse.add_argument("--samples", type=flags.count(1, 10_000_000), default=100_000, help="uniform samples for the free ratio")
+    analyse.add_argument("--roadmap-samples", type=flags.count(0, 10_000_000), default=1000,
                          help="PRM-visibility samples for the connectivity report (0: skip)")
-    analyse.add_argument("--time-limit", type=float, default=60.0, help="seconds for the roadmap")
-    analyse.add_argument("--seed", type=int, default=0)
+    analyse.add_argument("--time-limit", type=flags.SECONDS, default=60.0, help="seconds for the roadmap")
+    analyse.add_argument("--seed", type=flags.SEED, default=0)
     analyse.add_argument("--json", action="store_true")
     analyse.set_defaults(run=cmd_analyse)
 
@@ -400,12 +402,12 @@ def build_parser() -> argparse.ArgumentParser:
     roadmap.add_argument("roadmap", nargs="?", help="roadmap file (query)")
     roadmap.add_argument("--output", help="roadmap file to write (build; default SCENE.roadmap.npz)")
     roadmap.add_argument("--planner", default="prm-visibility", choices=["prm-visibility", "prm-classic", "prm-star"])
-    roadmap.add_argument("--samples", type=int, default=2000, help="samples drawn while building")
+    roadmap.add_argument("--samples", type=flags.count(1, 10_000_000), default=2000, help="samples drawn while building")
     roadmap.add_argument("--group", help="joint group or comma-separated joints (default: the scene's)")
     roadmap.add_argument("--task", help="query: one of the scene's tasks")
     roadmap.add_argument("--revalidate", action="store_true", help="query: re-check a stale roadmap")
-    roadmap.add_argument("--time-limit", type=float, help="seconds (build: default 600; query: default 5)")
-    roadmap.add_argument("--seed", type=int, default=0)
+    roadmap.add_argument("--time-limit", type=flags.SECONDS, help="seconds (build: default 600; query: default 5)")
+    roadmap.add_argument("--seed", type=flags.SEED, default=0)
     roadmap.add_argument("--json", action="store_true")
     roadmap.set_defaults(run=cmd_roadmap)
 
@@ -438,7 +440,7 @@ def build_parser() -> argparse.ArgumentParser:
                             "or a task-planning experiment: presets, subdivided, grasp, roadmap")
     bench.add_argument("--planner", action="append", help="planner (repeatable), default rdt-connect")
     bench.add_argument("--runs", type=_positive, default=20)
-    bench.add_argument("--time-limit", type=float, help="seconds per run (default: the scene's)")
+    bench.add_argument("--time-limit", type=flags.SECONDS, help="seconds per run (default: the scene's)")
     bench.add_argument("--workers", type=_positive,
                        help="processes, or Ray actors (default: all cores; on a Ray cluster, its CPUs)")
     bench.add_argument("--backend", choices=["pool", "ray"], default="pool",
@@ -450,9 +452,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--ompl-plain-fcl", action="store_true",
                        help="also run OMPL's RRTConnect behind plain python-fcl, no filters (implies --compare-ompl)")
     bench.add_argument("--output", help="write STEM.json, STEM.csv, STEM.summary.csv and OMPL's STEM.log")
-    bench.add_argument("--configurations", type=int, default=1000, help="batch size (checker)")
-    bench.add_argument("--repeats", type=int, default=7, help="repeats (checker)")
-    bench.add_argument("--seed", type=int, default=0)
+    bench.add_argument("--configurations", type=flags.count(1, 1_000_000), default=1000, help="batch size (checker)")
+    bench.add_argument("--repeats", type=flags.count(1, 1000), default=7, help="repeats (checker)")
+    bench.add_argument("--seed", type=flags.SEED, default=0)
     bench.add_argument("--json", action="store_true")
     bench.set_defaults(run=cmd_bench)
 
@@ -473,7 +475,7 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--no-gui", action="store_true", help="the API only, without the 3D workbench")
     serve.add_argument("--data-dir", help="database and artefacts (default ~/.local/share/workbench)")
     serve.add_argument("--scene", help="the scene the 3D workbench opens; default scene of jobs that name none")
-    serve.add_argument("--jobs", type=int, help="concurrent jobs (default: one per core)")
+    serve.add_argument("--jobs", type=flags.count(1, 256), help="concurrent jobs (default: one per core)")
     serve.add_argument("--log-level", default="info", choices=["critical", "error", "warning", "info", "debug"])
     serve.set_defaults(run=cmd_serve)
     return parser

@@ -1,4 +1,6 @@
-"""Where the workbench finds its built-in robots, scenes and static files."""
+"""Where the workbench finds its built-in robots, scenes and static files; the one atomic file
+writer; the reader of an ``.npz`` archive's layout (each array's shape and type from its
+header, before anything is loaded: a small crafted file can declare gigabytes)."""
 
 from __future__ import annotations
 
@@ -33,3 +35,38 @@ def atomic_write(path: str | Path, data: str | bytes) -> None:
         os.fsync(directory)  # the rename itself survives a power cut
     finally:
         os.close(directory)
+
+
+MAX_NPZ_MEMBERS = 64
+
+
+def npz_layout(path: str | Path) -> dict[str, tuple[tuple[int, ...], str, int]]:
+    """``{name: (shape, dtype, bytes)}`` of every array of the ``.npz`` at ``path``, read from
+    the arrays' headers only; raises ``ValueError`` for a file that is no such archive, holds
+    more than :data:`MAX_NPZ_MEMBERS` members or arrays of Python objects."""
+    import zipfile
+
+    import numpy as np
+
+    layout = {}
+    try:
+        with zipfile.ZipFile(path) as archive:
+            members = archive.infolist()
+            if len(members) > MAX_NPZ_MEMBERS:
+                raise ValueError(f"{len(members)} members, more than {MAX_NPZ_MEMBERS}")
+            for info in members:
+                with archive.open(info) as member:
+                    version = np.lib.format.read_magic(member)
+                    read_header = (np.lib.format.read_array_header_1_0 if version == (1, 0)
+                                   else np.lib.format.read_array_header_2_0)
+                    shape, _, dtype = read_header(member)
+                if dtype.hasobject:
+                    raise ValueError(f"array {info.filename!r} holds Python objects")
+                count = 1
+                for extent in shape:
+                    count *= int(extent)
+                layout[info.filename.removesuffix(".npy")] = (tuple(int(e) for e in shape), dtype.str,
+                                                              count * dtype.itemsize)
+    except zipfile.BadZipFile as error:
+        raise ValueError(f"not an .npz archive ({error})") from None
+    return layout

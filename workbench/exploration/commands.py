@@ -7,6 +7,9 @@ import json
 import math
 import sys
 
+from workbench import flags
+from workbench.exploration.budgets import MAX_DENSITY
+
 EXIT_OK, EXIT_INCOMPLETE = 0, 2
 BENCH_TARGETS = ("scan", "scan:plan-all", "viewpoints", "explore", "sensing")
 
@@ -17,8 +20,8 @@ def add_parsers(commands) -> None:
         description="Exit codes: 0 every segment planned, 2 some segment could not be planned, 1 error.")
     scan.add_argument("scene")
     scan.add_argument("--planner", default="rdt-connect", help="planner for joins whose straight line is blocked")
-    scan.add_argument("--seed", type=int, default=0)
-    scan.add_argument("--segment-time-limit", type=float, default=2.0, help="seconds per join")
+    scan.add_argument("--seed", type=flags.SEED, default=0)
+    scan.add_argument("--segment-time-limit", type=flags.SECONDS, default=2.0, help="seconds per join")
     scan.add_argument("--always-plan", action="store_true", help="plan every join, even when the line is free")
     scan.add_argument("--sensor", choices=["point", "ray", "bundle"], default="bundle")
     scan.add_argument("--map", help="write the sensed voxel map to this .npz file")
@@ -29,15 +32,15 @@ def add_parsers(commands) -> None:
         "explore", help="exploration loop: view-point candidates, next-best-view, scans, known C per iteration")
     explore.add_argument("scene")
     explore.add_argument("--method", default="M0", choices=["M0", "M1", "M2", "M3"])
-    explore.add_argument("--iterations", type=int, default=5)
-    explore.add_argument("--seed", type=int, default=0)
+    explore.add_argument("--iterations", type=flags.count(0, 100), default=5)
+    explore.add_argument("--seed", type=flags.SEED, default=0)
     explore.add_argument("--score", default="mer", choices=["mer", "mpv"])
-    explore.add_argument("--candidates", type=int, default=200)
-    explore.add_argument("--visits", type=int, default=10)
-    explore.add_argument("--limit", type=float, help="M1-M3: distance limit, metric units (default none)")
-    explore.add_argument("--density", type=float, default=10.0, help="MER's Poisson density per cubic metre")
+    explore.add_argument("--candidates", type=flags.count(1, 10_000), default=200)
+    explore.add_argument("--visits", type=flags.count(1, 1000), default=10)
+    explore.add_argument("--limit", type=flags.number(0.0, 1e6, above=True), help="M1-M3: distance limit, metric units (default none)")
+    explore.add_argument("--density", type=flags.number(0.0, MAX_DENSITY, above=True), default=10.0, help="MER's Poisson density per cubic metre")
     explore.add_argument("--sensor", choices=["point", "ray", "bundle"], default="bundle")
-    explore.add_argument("--voxel-size", type=float, default=0.05, help="metres")
+    explore.add_argument("--voxel-size", type=flags.number(0.01, 1.0), default=0.05, help="metres")
     explore.add_argument("--log-odds", action="store_true", help="probabilistic map update instead of the ideal one")
     explore.add_argument("--map", help="write the final voxel map to this .npz file")
     explore.add_argument("--json", action="store_true")

@@ -20,6 +20,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from workbench.exploration.budgets import BudgetError, check_density
 from workbench.exploration.mapped_world import METHODS, MappedWorld
 from workbench.exploration.nbv import DEFAULT_DENSITY, SCORES, score_candidates, scoring_sensor
 from workbench.exploration.sensors import Sensor, hidden_obstacles
@@ -49,6 +50,8 @@ class ExploreOptions:
     sensor: Sensor = field(default_factory=Sensor)
 
     def __post_init__(self) -> None:
+        """Refuse unknown methods and options that ask for unbounded work
+        (:mod:`workbench.exploration.budgets`) or make the scores meaningless."""
         if self.method not in METHODS:
             raise ValueError(f"unknown view-point method {self.method!r}; known: {list(METHODS)}")
         if self.score not in SCORES:
@@ -56,6 +59,14 @@ class ExploreOptions:
         for name in ("iterations", "candidates", "visits", "known_samples", "entropy_samples", "plan_iterations"):
             if getattr(self, name) < (0 if name == "iterations" else 1):
                 raise ValueError(f"{name} must be a positive count, got {getattr(self, name)}")
+        for name, high in (("iterations", 100), ("candidates", 10_000), ("visits", 1000)):
+            if getattr(self, name) > high:
+                raise BudgetError(f"{name}: {getattr(self, name)!r} is more than {high:,}")
+        check_density(self.density, "density")
+        if not (math.isfinite(self.voxel_size) and 0.01 <= self.voxel_size <= 1.0):
+            raise BudgetError(f"voxel_size: {self.voxel_size!r} is not a length in [0.01, 1] m")
+        if not self.limit > 0:  # NaN fails too; infinity means no limit
+            raise BudgetError(f"limit: {self.limit!r} is not a positive distance (or none)")
 
     def to_dict(self) -> dict:
         data = asdict(self)

@@ -22,6 +22,7 @@ import numpy as np
 
 from workbench.collision.acm import rigid_bodies
 from workbench.collision.checker import Obstacle
+from workbench.exploration.budgets import MAX_COORDINATE, MAX_SCAN_POSES, MIN_SPACING, BudgetError
 from workbench.exploration.voxels import distance_to_obstacle
 from workbench.model.ik import Target, solve_ik
 from workbench.planning.problem import Problem, Status, path_length
@@ -59,28 +60,72 @@ def scan_trajectory(wall_x: float = 1.7, standoff: float = 0.5, half_width: floa
     }
 
 
-def scan_poses(trajectory: dict) -> np.ndarray:
+def scan_poses(trajectory: dict, max_poses: int = MAX_SCAN_POSES) -> np.ndarray:
     """The sensor positions (N, 3) of a trajectory, in order: ``poses_per_line`` evenly
     spaced points on each of its ``lines`` (from, to), or points every ``spacing`` metres
-    along a ``polyline`` (its corners included)."""
+    along a ``polyline`` (its corners included). Counted and checked
+    (:func:`scan_pose_count`) before any is made."""
+    scan_pose_count(trajectory, max_poses)
     if "polyline" in trajectory:
         corners = np.asarray(trajectory["polyline"], dtype=float)
         spacing = float(trajectory.get("spacing", 0.125))
-        if corners.ndim != 2 or corners.shape[1] != 3 or len(corners) < 2:
-            raise ValueError("scan trajectory polyline needs at least two [x, y, z] points")
-        if not spacing > 0:
-            raise ValueError(f"scan trajectory spacing must be positive, got {spacing}")
         points = [corners[:1]]
         for a, b in itertools.pairwise(corners):
             count = max(1, math.ceil(np.linalg.norm(b - a) / spacing - 1e-9))
             points.append(a + np.outer(np.arange(1, count + 1) / count, b - a))
         return np.concatenate(points)
-    try:
-        count = int(trajectory["poses_per_line"])
-        lines = trajectory["lines"]
-        return np.concatenate([np.linspace(line["from"], line["to"], count) for line in lines])
-    except (KeyError, TypeError, ValueError) as error:
-        raise ValueError(f"scan trajectory needs lines (from, to) and poses_per_line, or a polyline: {error!r}") from None
+    count = trajectory["poses_per_line"]
+    return np.concatenate([np.linspace(line["from"], line["to"], count) for line in trajectory["lines"]])
+
+
+def scan_pose_count(trajectory, max_poses: int = MAX_SCAN_POSES) -> int:
+    """How many poses a trajectory gives, from its numbers alone; a :class:`BudgetError`
+    naming the field unless its points are three finite coordinates within
+    ``MAX_COORDINATE``, ``poses_per_line`` a whole number >= 1, ``spacing`` at least
+    ``MIN_SPACING``, and the count at most ``max_poses`` (and :data:`MAX_SCAN_POSES`)."""
+    limit = min(max_poses, MAX_SCAN_POSES)
+    if not isinstance(trajectory, dict):
+        raise BudgetError("scan trajectory must be a mapping with lines and poses_per_line, or a polyline")
+    if "polyline" in trajectory:
+        corners = trajectory["polyline"]
+        if not isinstance(corners, list) or len(corners) < 2:
+            raise BudgetError("polyline: needs a list of at least two [x, y, z] points")
+        if len(corners) > limit:
+            raise BudgetError(f"polyline: {len(corners):,} corners, more than the limit max_scan_poses={limit:,}")
+        points = [_point(corner, f"polyline[{i}]") for i, corner in enumerate(corners)]
+        spacing = trajectory.get("spacing", 0.125)
+        if not (_is_number(spacing) and math.isfinite(spacing) and spacing >= MIN_SPACING):
+            raise BudgetError(f"spacing: {spacing!r} is not a length of at least {MIN_SPACING:g} m")
+        count = 1 + sum(max(1, math.ceil(math.dist(a, b) / spacing - 1e-9)) for a, b in itertools.pairwise(points))
+    else:
+        if "lines" not in trajectory or "poses_per_line" not in trajectory:
+            raise BudgetError("scan trajectory needs lines (from, to) and poses_per_line, or a polyline")
+        per_line, lines = trajectory["poses_per_line"], trajectory["lines"]
+        if not (isinstance(per_line, int) and not isinstance(per_line, bool) and per_line >= 1):
+            raise BudgetError(f"poses_per_line: {per_line!r} is not a whole number >= 1")
+        if not isinstance(lines, list) or not lines:
+            raise BudgetError("lines: needs a list of {from: [x, y, z], to: [x, y, z]}")
+        for i, line in enumerate(lines):
+            if not isinstance(line, dict) or "from" not in line or "to" not in line:
+                raise BudgetError(f"lines[{i}]: needs from and to, each [x, y, z]")
+            _point(line["from"], f"lines[{i}].from")
+            _point(line["to"], f"lines[{i}].to")
+        count = len(lines) * per_line
+    if count > limit:
+        raise BudgetError(f"the trajectory has {count:,} poses, more than the limit max_scan_poses={limit:,}")
+    return count
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _point(value, field: str) -> tuple[float, float, float]:
+    if not (isinstance(value, list | tuple) and len(value) == 3
+            and all(_is_number(v) and math.isfinite(v) and abs(v) <= MAX_COORDINATE for v in value)):
+        raise BudgetError(f"{field}: {str(value)[:80]} is not [x, y, z] of finite numbers within "
+                          f"+-{MAX_COORDINATE:g} m")
+    return tuple(float(v) for v in value)
 
 
 def sensor_target(position, view=(1.0, 0.0, 0.0), link: str = "tool0") -> Target:

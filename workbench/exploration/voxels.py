@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.collision.checker import Obstacle
+from workbench.exploration.budgets import MAX_VOXELS, check_box, check_voxels
 
 UNKNOWN, FREE, OCCUPIED = 0, 1, 2
 STATE_NAMES = {UNKNOWN: "unknown", FREE: "free", OCCUPIED: "occupied"}
@@ -70,13 +71,15 @@ class VoxelMap:
     # ------------------------------------------------------------------ construction
     @classmethod
     def box(cls, lower, upper, voxel_size: float = DEFAULT_VOXEL_SIZE, state: int = UNKNOWN,
-            log_odds: LogOddsModel | None = None) -> VoxelMap:
-        """A grid covering the box ``lower``..``upper`` (rounded up to whole voxels)."""
+            log_odds: LogOddsModel | None = None, max_voxels: int = MAX_VOXELS) -> VoxelMap:
+        """A grid covering the box ``lower``..``upper`` (rounded up to whole voxels); its size
+        is checked against ``max_voxels`` (:mod:`workbench.exploration.budgets`) first."""
         lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+        if lower.shape != (3,) or upper.shape != (3,):
+            raise ValueError(f"map box corners must be [x, y, z], got {lower.tolist()} .. {upper.tolist()}")
         if not np.all(upper > lower):
             raise ValueError(f"map box must have upper > lower on every axis, got {lower} .. {upper}")
-        if not voxel_size > 0:
-            raise ValueError(f"voxel_size must be a positive length in metres, got {voxel_size}")
+        check_voxels(lower.tolist(), upper.tolist(), float(voxel_size), max_voxels, "map box")
         dims = np.maximum(1, np.ceil((upper - lower) / voxel_size - 1e-9).astype(int))
         return cls(lower, voxel_size, np.full(tuple(dims), state, dtype=np.uint8), log_odds=log_odds)
 
@@ -114,6 +117,7 @@ class VoxelMap:
 
     def fill_box(self, lower, upper, state: int) -> None:
         """Set every voxel whose centre lies in the box ``lower``..``upper``."""
+        check_box([float(v) for v in np.ravel(lower)], [float(v) for v in np.ravel(upper)], "box")
         first = np.ceil((np.asarray(lower, dtype=float) - self.origin) / self.voxel_size - 0.5 - 1e-9).astype(int)
         last = np.floor((np.asarray(upper, dtype=float) - self.origin) / self.voxel_size - 0.5 + 1e-9).astype(int)
         first, last = np.maximum(first, 0), np.minimum(last, np.array(self.shape) - 1)

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from workbench.exploration.budgets import MAX_SCAN_POSES, MAX_VOXELS
+
 MIB = 1 << 20
 
 
@@ -25,3 +27,5 @@ class Limits(BaseModel):
     max_job_memory_mb: int = Field(4096, ge=0, description="address space a job may add to its worker (0: no limit)")
     max_queued_per_client: int = Field(20, ge=1, description="jobs one client address may have waiting")
     max_page_size: int = Field(500, ge=1, description="items in one page of a list")
+    max_scan_poses: int = Field(10_000, ge=1, le=MAX_SCAN_POSES, description="poses of one scan trajectory")
+    max_voxels: int = Field(MAX_VOXELS, ge=1, le=MAX_VOXELS, description="voxels of one exploration map")

@@ -33,7 +33,7 @@ import numpy as np
 
 from workbench.collision.checker import CollisionChecker
 from workbench.collision.obstacles import Obstacle
-from workbench.paths import atomic_write
+from workbench.paths import atomic_write, npz_layout
 from workbench.planning.local_planner import LocalPlanner
 from workbench.planning.options import ROADMAP_PLANNERS
 from workbench.planning.planners import make_planner
@@ -44,6 +44,13 @@ from workbench.planning.solve import make_termination, solve
 ROADMAP_FORMAT = "workbench-roadmap"
 ROADMAP_VERSION = 1
 ARRAYS = ("vertices", "guard", "offsets", "targets", "lengths")
+# what a roadmap file may hold, checked from its arrays' headers before they are loaded
+# (docs/architecture.md, "Limits"); a roadmap in memory costs about 100 bytes per edge end
+MAX_ROADMAP_VERTICES = 1_000_000
+MAX_ROADMAP_EDGES = 4_000_000     # edge ends (each edge is listed at both of its vertices)
+MAX_ROADMAP_DOF = 256
+MAX_ROADMAP_BYTES = 256 << 20
+MAX_HEADER_BYTES = 1 << 20
 REFUSED_ALWAYS = ("robot", "active_joints", "inactive_values", "resolution", "padding", "base_pose")
 
 
@@ -270,14 +277,55 @@ def _content_digest(header: dict, arrays: dict[str, np.ndarray]) -> str:
     return digest.hexdigest()
 
 
+def check_layout(layout: dict, path: Path) -> None:
+    """A :class:`RoadmapError` unless the archive's arrays (shapes from their headers) are
+    those of a roadmap within :data:`MAX_ROADMAP_VERTICES`, :data:`MAX_ROADMAP_EDGES` and
+    :data:`MAX_ROADMAP_BYTES`: checked before any array is loaded."""
+    missing = [name for name in ("header", *ARRAYS) if name not in layout]
+    if missing:
+        raise RoadmapError(f"roadmap {path} is damaged or incomplete (no {', '.join(missing)})")
+    total = sum(size for _, _, size in layout.values())
+    if total > MAX_ROADMAP_BYTES:
+        raise RoadmapError(f"roadmap {path} declares {total:,} bytes of arrays, more than the limit "
+                           f"MAX_ROADMAP_BYTES={MAX_ROADMAP_BYTES:,}")
+    vertices = layout["vertices"][0]
+    if len(vertices) != 2 or not 1 <= vertices[1] <= MAX_ROADMAP_DOF:
+        raise RoadmapError(f"roadmap {path}: vertices have shape {vertices}, not (N, 1..{MAX_ROADMAP_DOF})")
+    count, edges = vertices[0], layout["targets"][0]
+    if count > MAX_ROADMAP_VERTICES or len(edges) != 1 or edges[0] > MAX_ROADMAP_EDGES:
+        raise RoadmapError(f"roadmap {path} has {count:,} vertices and {edges} edge ends; the limits are "
+                           f"MAX_ROADMAP_VERTICES={MAX_ROADMAP_VERTICES:,} and MAX_ROADMAP_EDGES={MAX_ROADMAP_EDGES:,}")
+    expected = {"guard": (count,), "offsets": (count + 1,), "lengths": tuple(edges), "header": None}
+    for name, shape in expected.items():
+        if shape is not None and layout[name][0] != shape:
+            raise RoadmapError(f"roadmap {path}: {name} has shape {layout[name][0]}, not {shape}")
+    if len(layout["header"][0]) != 1 or layout["header"][0][0] > MAX_HEADER_BYTES:
+        raise RoadmapError(f"roadmap {path}: its header is not a text of at most {MAX_HEADER_BYTES:,} bytes")
+
+
+def check_structure(arrays: dict[str, np.ndarray], path: Path) -> None:
+    """A :class:`RoadmapError` unless the edge lists index the roadmap's own vertices."""
+    offsets, targets, count = arrays["offsets"], arrays["targets"], len(arrays["vertices"])
+    if (offsets.dtype.kind not in "iu" or targets.dtype.kind not in "iu" or offsets[0] != 0
+            or offsets[-1] != len(targets) or np.any(np.diff(offsets) < 0)
+            or (len(targets) and (targets.min() < 0 or targets.max() >= count))):
+        raise RoadmapError(f"roadmap {path} is damaged: its edge lists do not index its vertices")
+    if not np.isfinite(arrays["vertices"]).all() or not np.isfinite(arrays["lengths"]).all():
+        raise RoadmapError(f"roadmap {path} is damaged: it holds numbers that are not finite")
+
+
 def read_roadmap(path: str | Path) -> StoredRoadmap:
     """Read a roadmap file without a world (for ``info``); raises :class:`RoadmapError` for a
     file that is not a complete roadmap of this version."""
     path = Path(path)
     try:
+        check_layout(npz_layout(path), path)
         with np.load(path, allow_pickle=False) as data:
             header = json.loads(bytes(data["header"]).decode())
             arrays = {k: data[k] for k in ARRAYS}
+        check_structure(arrays, path)
+    except RoadmapError:
+        raise
     except FileNotFoundError:
         raise RoadmapError(f"roadmap {path} not found") from None
     except (OSError, ValueError, KeyError, EOFError, NotImplementedError, zipfile.BadZipFile, zlib.error) as error:

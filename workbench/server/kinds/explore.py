@@ -10,6 +10,7 @@ from typing import Literal
 
 from pydantic import Field, StrictBool
 
+from workbench.exploration.budgets import MAX_DENSITY, check_box, check_voxels
 from workbench.scenes.schema import Scene
 from workbench.server.jobs import JobKind, JobRequestError, KindParams
 from workbench.server.limits import Limits
@@ -24,16 +25,31 @@ class ExploreParams(KindParams):
     candidates: int = Field(200, ge=1, le=10_000)
     visits: int = Field(10, ge=1, le=1000)
     limit: float | None = Field(None, gt=0, description="M1-M3 distance limit, metric units; default none")
-    density: float = Field(10.0, gt=0, description="MER's Poisson density per cubic metre")
+    density: float = Field(10.0, gt=0, le=MAX_DENSITY, description="MER's Poisson density per cubic metre")
     sensor: Literal["point", "ray", "bundle"] = "bundle"
     voxel_size: float = Field(0.05, ge=0.01, le=1.0, description="metres")
     log_odds: StrictBool = False
 
 
 def check_explore(params: ExploreParams, scene: Scene, limits: Limits) -> None:
-    """The scene has an exploration region."""
-    if "exploration" not in scene.extensions:
+    """The scene has an exploration region whose map at ``voxel_size`` is within the voxel limit."""
+    region = scene.extensions.get("exploration")
+    if region is None:
         raise JobRequestError(f"scene {scene.name} has no exploration region (extensions.exploration)")
+    outer = region.get("outer_box") if isinstance(region, dict) else None
+    if not isinstance(outer, dict) or "min" not in outer or "max" not in outer:
+        raise JobRequestError(f"scene {scene.name}: extensions.exploration needs outer_box with min and max")
+    try:
+        check_voxels(outer["min"], outer["max"], params.voxel_size, limits.max_voxels,
+                     "scene extensions.exploration.outer_box")
+        boxes = {"known_free_box": region.get("known_free_box")}
+        boxes.update({f"unknown_boxes[{i}]": box for i, box in enumerate(region.get("unknown_boxes") or [])})
+        for key, box in boxes.items():
+            if not isinstance(box, dict):
+                raise JobRequestError(f"scene extensions.exploration.{key}: needs min and max")
+            check_box(box.get("min"), box.get("max"), f"scene extensions.exploration.{key}")
+    except ValueError as error:
+        raise JobRequestError(str(error)) from None
 
 
 def run_explore(context: JobContext) -> dict:

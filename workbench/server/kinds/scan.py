@@ -27,7 +27,7 @@ class ScanParams(KindParams):
 
 def check_scan(params: ScanParams, scene: Scene, limits: Limits) -> None:
     """A known planner, a trajectory that gives poses, a join time limit within the server's."""
-    from workbench.exploration.scan import scan_poses
+    from workbench.exploration.scan import scan_pose_count
     from workbench.planning.options import check_planner_name
 
     try:
@@ -37,10 +37,11 @@ def check_scan(params: ScanParams, scene: Scene, limits: Limits) -> None:
     trajectory = params.trajectory if params.trajectory is not None else scene.extensions.get("scan_trajectory")
     if trajectory is None:
         raise JobRequestError(f"scene {scene.name} has no scan trajectory; give params.trajectory")
+    field = "params.trajectory" if params.trajectory is not None else "scene extensions.scan_trajectory"
     try:
-        scan_poses(trajectory)
+        scan_pose_count(trajectory, limits.max_scan_poses)
     except ValueError as error:
-        raise JobRequestError(f"params.trajectory: {error}") from None
+        raise JobRequestError(f"{field}: {error}") from None
     if params.segment_time_limit > limits.max_time_limit_s:
         raise JobRequestError(f"params.segment_time_limit: {params.segment_time_limit:g} s exceeds this server's "
                               f"limit max_time_limit_s={limits.max_time_limit_s:g}")
