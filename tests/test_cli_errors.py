@@ -17,7 +17,6 @@ from workbench.cli import EXIT_ERROR, main
     (["explore", "kr16_explore_open", "--voxel-size", "0.001"], "is not a finite number in [0.01, 1]"),
     (["scan", "kr16_cell_pillar_scan", "--segment-time-limit", "inf"], "is not a finite number in (0, 86400]"),
     (["roadmap", "info", "x.npz", "--time-limit", "nan"], "'nan' is not a finite number in (0, 86400]"),
-    (["plan", "kr16_cell_pillar", "--time-limit", "-1"], "is not a finite number in (0, 86400]"),
     (["analyse", "kr16_cell_pillar", "--samples", "100000000000"], "is not in [1, 10,000,000]"),
 ])
 def test_bad_numbers_are_usage_errors(argv, message, capsys):

@@ -7,7 +7,7 @@ for that obstacle, so such an obstacle is refused with an error that names it. N
 or size may exceed :data:`MAX_WORLD_EXTENT` either (a triangle with legs of 1e38 m overflows
 the kernels' arithmetic). The same checks guard the robot's own shapes and joint offsets
 (:func:`check_robot_geometry`) when a collision world is built, a second line of defence
-behind the checks of the files they come from (docs/architecture.md, "Numbers that enter").
+behind the checks of the files they come from (docs/security.md#numbers-that-enter).
 """
 
 from __future__ import annotations

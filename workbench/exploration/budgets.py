@@ -4,7 +4,7 @@ These are ceilings: whatever a scene file, a command-line flag or a request says
 more than :data:`MAX_SCAN_POSES` poses and no voxel map more than :data:`MAX_VOXELS` voxels, so
 that one job stays well under 1 GB (a voxel costs about 60 bytes at its peak: its state, the
 static flag, log-odds, and the lists an event carries). A server may set lower limits
-(``limits.max_scan_poses``, ``limits.max_voxels``; docs/architecture.md, "Limits"). Importing this
+(``limits.max_scan_poses``, ``limits.max_voxels``; docs/security.md#work-budgets). Importing this
 module loads nothing but the standard library.
 """
 

@@ -6,7 +6,7 @@ viser offers no hook for this; it serves its page and its websocket through one
 ``websockets.asyncio.server.serve`` call with a ``process_request`` callback. While
 :func:`guarded_viser_server` constructs the viser server, that call is wrapped so that our
 check runs before viser's own callback; a start that does not go through it fails rather than
-serve unguarded (docs/architecture.md, "Who may connect").
+serve unguarded (docs/security.md#who-may-connect).
 """
 
 from __future__ import annotations

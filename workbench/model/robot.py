@@ -46,7 +46,7 @@ class RobotModelError(ValueError):
     """A robot description that cannot be loaded; the message names the offending part."""
 
 
-# Bounds of every number a robot file holds (docs/architecture.md, "Numbers that enter"): a NaN
+# Bounds of every number a robot file holds (docs/security.md#numbers-that-enter): a NaN
 # would make the collision filters' comparisons false, which reads as "no contact".
 MAX_ROBOT_LENGTH = 1000.0     # m: joint and shape offsets, sizes, mesh vertices (after scaling)
 MAX_JOINT_LIMIT = 1000.0      # rad or m

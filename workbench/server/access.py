@@ -11,7 +11,7 @@ request that can change something (a POST, PUT, PATCH or DELETE to the API; ever
 the 3D workbench) must come from this server's own pages: its ``Origin``, when the client sends
 one (browsers always do), names the same host *and port* as its Host header.
 :meth:`Access.refusal` is that one rule, applied by the API's guard and by the 3D workbench's
-handshake alike (docs/architecture.md, "Who may connect").
+handshake alike (docs/security.md#who-may-connect).
 """
 
 from __future__ import annotations

@@ -4,8 +4,8 @@ One database file ``workbench.sqlite3`` (WAL mode, so readers never wait for the
 one folder of artefact files per job under the data directory (default
 ``~/.local/share/workbench``, or ``$WORKBENCH_DATA_DIR``). Threads borrow connections from
 one pool of at most :data:`MAX_CONNECTIONS` for each read or transaction, so the open files
-stay bounded however many threads the server runs (docs/architecture.md, "Limits"). Built-in scenes (``scenes/*.yaml``) are listed next to the user's but are
-read-only. Opening a store marks the jobs a previous server left ``queued`` or ``running``
+stay bounded however many threads the server runs (docs/security.md#open-files). Built-in
+scenes (``scenes/*.yaml``) are listed next to the user's but are read-only. Opening a store marks the jobs a previous server left ``queued`` or ``running``
 as ``interrupted``. Every event is handed to ``store.on_event`` (the engine's fan-out) right
 after its transaction commits, under the write lock, so listeners see each job's events in
 index order. A write the file system refuses (read-only, full, vanished) raises

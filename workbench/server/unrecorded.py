@@ -6,8 +6,7 @@ retry failed the job is marked in memory, ``failed`` (a success whose result cou
 kept) or the state it ended in (``cancelled``, ``interrupted``, ``failed``), with an error that
 says so. Reads through the engine (``/api/jobs``, event streams, ``wait``) show that state, a
 final ``state`` event goes to the subscribers, and the marked state is written every
-:data:`LATER_RETRY_S` until the store takes it (docs/architecture.md, "When the store cannot
-write").
+:data:`LATER_RETRY_S` until the store takes it (docs/security.md#when-the-store-cannot-write).
 """
 
 from __future__ import annotations

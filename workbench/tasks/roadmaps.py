@@ -45,7 +45,7 @@ ROADMAP_FORMAT = "workbench-roadmap"
 ROADMAP_VERSION = 1
 ARRAYS = ("vertices", "guard", "offsets", "targets", "lengths")
 # what a roadmap file may hold, checked from its arrays' headers before they are loaded
-# (docs/architecture.md, "Limits"); a roadmap in memory costs about 100 bytes per edge end
+# (docs/security.md#work-budgets); a roadmap in memory costs about 100 bytes per edge end
 MAX_ROADMAP_VERTICES = 1_000_000
 MAX_ROADMAP_EDGES = 4_000_000     # edge ends (each edge is listed at both of its vertices)
 MAX_ROADMAP_DOF = 256
