@@ -489,8 +489,18 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.run(args)
     except (RobotModelError, SceneError, ValueError, OSError) as error:  # OSError: an unwritable --output
-        print(f"error: {error}", file=sys.stderr)
+        print(f"error: {_one_line(error)}", file=sys.stderr)
         return EXIT_ERROR
+
+
+def _one_line(error: Exception) -> str:
+    """A settings error (pydantic's, several lines) as one line naming each field."""
+    from pydantic import ValidationError
+
+    if isinstance(error, ValidationError):
+        return "; ".join(f"{'.'.join(map(str, item['loc'])) or 'settings'}: {item['msg'].removeprefix('Value error, ')}"
+                         for item in error.errors())
+    return str(error)
 
 
 if __name__ == "__main__":

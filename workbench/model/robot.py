@@ -64,8 +64,8 @@ def urdf_numbers(values, what: str, path: Path, high: float, positive: bool = Fa
         raise RobotModelError(f"{path.name}: {what} is not a list of numbers ({values!r})") from None
     for number in numbers:
         if not math.isfinite(number) or abs(number) > high or (positive and number <= 0):
-            rule = f"in (0, {high:g}]" if positive else f"within +-{high:g}"
-            raise RobotModelError(f"{path.name}: {what} holds {float(number)!r}, not a finite number {rule}")
+            rule = f" in (0, {high:g}]" if positive else (f" within +-{high:g}" if math.isfinite(high) else "")
+            raise RobotModelError(f"{path.name}: {what} holds {float(number)!r}, not a finite number{rule}")
     return numbers
 
 
@@ -213,7 +213,7 @@ class Robot:
 def _checked_origin(origin, what: str, path: Path) -> np.ndarray:
     """An element's 4x4 origin: finite, its offset within :data:`MAX_ROBOT_LENGTH`."""
     origin = np.array(origin if origin is not None else np.eye(4), dtype=float)
-    urdf_numbers(origin[:3], f"{what} (xyz rpy)", path, 1e300)  # finite
+    urdf_numbers(origin[:3], f"{what} (xyz rpy)", path, math.inf)
     urdf_numbers(origin[:3, 3], f"{what} xyz", path, MAX_ROBOT_LENGTH)
     return origin
 
