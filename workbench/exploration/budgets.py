@@ -2,8 +2,9 @@
 
 These are ceilings: whatever a scene file, a command-line flag or a request says, no scan has
 more than :data:`MAX_SCAN_POSES` poses and no voxel map more than :data:`MAX_VOXELS` voxels, so
-that one job stays well under 1 GB (a voxel costs about 60 bytes at its peak: its state, the
-static flag, log-odds, and the lists an event carries). A server may set lower limits
+that one job stays under 1 GB (an exploration costs about 0.8 KB per voxel at its peak, over a
+base of 0.3 GB: maps, planning worlds, ray casts and the lists its events carry; measured on
+``kr16_explore_open``). A server may set lower limits
 (``limits.max_scan_poses``, ``limits.max_voxels``; docs/security.md#work-budgets). Importing this
 module loads nothing but the standard library.
 """
@@ -12,8 +13,8 @@ from __future__ import annotations
 
 import math
 
-MAX_SCAN_POSES = 100_000      # poses of one scan trajectory
-MAX_VOXELS = 4_000_000        # voxels of one map (e.g. 4 m x 4 m x 2.5 m at 2.5 cm)
+MAX_SCAN_POSES = 20_000       # poses of one scan trajectory (each costs IK and a join: hours at this many)
+MAX_VOXELS = 1_000_000        # voxels of one map (e.g. 2.5 m x 3 m x 2.5 m at 2.7 cm: 0.8 GB at its peak)
 MIN_SPACING = 1e-3            # m between the poses of a polyline
 MAX_COORDINATE = 1000.0       # m: corners of lines, polylines and map boxes (as scenes/schema.py)
 MAX_DENSITY = 1e4             # MER's Poisson density, obstacle points per cubic metre

@@ -45,9 +45,9 @@ ROADMAP_FORMAT = "workbench-roadmap"
 ROADMAP_VERSION = 1
 ARRAYS = ("vertices", "guard", "offsets", "targets", "lengths")
 # what a roadmap file may hold, checked from its arrays' headers before they are loaded
-# (docs/security.md#work-budgets); a roadmap in memory costs about 100 bytes per edge end
-MAX_ROADMAP_VERTICES = 1_000_000
-MAX_ROADMAP_EDGES = 4_000_000     # edge ends (each edge is listed at both of its vertices)
+# (docs/security.md#work-budgets); a roadmap in memory costs about 200 bytes per edge end
+MAX_ROADMAP_VERTICES = 500_000   # 0.5 GB in memory with MAX_ROADMAP_EDGES
+MAX_ROADMAP_EDGES = 2_000_000     # edge ends (each edge is listed at both of its vertices)
 MAX_ROADMAP_DOF = 256
 MAX_ROADMAP_BYTES = 256 << 20
 MAX_HEADER_BYTES = 1 << 20
@@ -258,6 +258,10 @@ def save_roadmap(stored: StoredRoadmap, path: str | Path) -> Path:
     """Write the roadmap atomically as a versioned ``.npz`` with a content digest."""
     path = Path(path)
     arrays = stored.roadmap.to_arrays()
+    if len(arrays["vertices"]) > MAX_ROADMAP_VERTICES or len(arrays["targets"]) > MAX_ROADMAP_EDGES:
+        raise RoadmapError(f"the roadmap has {len(arrays['vertices']):,} vertices and {len(arrays['targets']):,} edge "
+                           f"ends, more than a roadmap file may hold (MAX_ROADMAP_VERTICES={MAX_ROADMAP_VERTICES:,}, "
+                           f"MAX_ROADMAP_EDGES={MAX_ROADMAP_EDGES:,}); build it with fewer samples")
     header = {"format": ROADMAP_FORMAT, "version": ROADMAP_VERSION, "planner": stored.planner,
               "options": stored.options, "active_joints": stored.active_joints.tolist(),
               "base": stored.base.tolist(), "samples_drawn": stored.samples_drawn,
