@@ -626,7 +626,7 @@ class Engine:
 
         try:
             return _describe_robot(str(path), path.stat().st_mtime_ns)
-        except RobotModelError as error:
+        except (RobotModelError, ValueError, RecursionError) as error:  # a stored file that no longer loads
             raise RobotModelError(f"robot {name!r}: {str(error).replace(str(path.parent), name)}") from None
 
     def upload_robot(self, name: str, urdf: str, files: dict[str, bytes]) -> dict:
