@@ -6,6 +6,8 @@ import argparse
 import json
 import sys
 
+from workbench import flags
+
 EXIT_OK, EXIT_ERROR, EXIT_NO_PATH, EXIT_INVALID_PROBLEM = 0, 1, 2, 3
 
 
@@ -106,17 +108,26 @@ def cmd_info(args) -> int:
 
 
 def _option_values(pairs: list[str] | None) -> dict | None:
-    """``KEY=VALUE`` pairs; values are read as YAML scalars (numbers, booleans, strings)."""
+    """``KEY=VALUE`` pairs; values are read as JSON scalars (``true``/``false``, finite numbers,
+    ``null``), anything else as a string: ``yes`` stays the string "yes", which a boolean
+    option refuses, and ``nan`` a string, which a number option refuses."""
     if not pairs:
         return None
-    import yaml
+    import json
+
+    def constant(name: str):
+        raise ValueError(name)
 
     values = {}
     for pair in pairs:
         key, sep, value = pair.partition("=")
         if not sep or not key:
             raise ValueError(f"--option {pair!r}: write KEY=VALUE")
-        values[key.strip()] = yaml.safe_load(value)
+        try:
+            parsed = json.loads(value, parse_constant=constant)
+        except ValueError:
+            parsed = value
+        values[key.strip()] = parsed if isinstance(parsed, (bool, int, float, str, type(None))) else value
     return values
 
 
@@ -448,11 +459,11 @@ def build_parser() -> argparse.ArgumentParser:
         "analyse", help="C-space analysis of a scene: diagonal, free ratio, connectivity")
     analyse.add_argument("scene")
     analyse.add_argument("--group", help="joint group, or comma-separated joint names (default: the scene's)")
-    analyse.add_argument("--samples", type=int, default=100_000, help="uniform samples for the free ratio")
-    analyse.add_argument("--roadmap-samples", type=int, default=1000,
+    analyse.add_argument("--samples", type=flags.count(1, 10_000_000), default=100_000, help="uniform samples for the free ratio")
+    analyse.add_argument("--roadmap-samples", type=flags.count(0, 10_000_000), default=1000,
                          help="PRM-visibility samples for the connectivity report (0: skip)")
-    analyse.add_argument("--time-limit", type=float, default=60.0, help="seconds for the roadmap")
-    analyse.add_argument("--seed", type=int, default=0)
+    analyse.add_argument("--time-limit", type=flags.SECONDS, default=60.0, help="seconds for the roadmap")
+    analyse.add_argument("--seed", type=flags.SEED, default=0)
     analyse.add_argument("--json", action="store_true")
     analyse.set_defaults(run=cmd_analyse, prepares=PLANNING_STEPS)
 
@@ -468,12 +479,12 @@ def build_parser() -> argparse.ArgumentParser:
     roadmap.add_argument("roadmap", nargs="?", help="roadmap file (query)")
     roadmap.add_argument("--output", help="roadmap file to write (build; default SCENE.roadmap.npz)")
     roadmap.add_argument("--planner", default="prm-visibility", choices=["prm-visibility", "prm-classic", "prm-star"])
-    roadmap.add_argument("--samples", type=int, default=2000, help="samples drawn while building")
+    roadmap.add_argument("--samples", type=flags.count(1, 10_000_000), default=2000, help="samples drawn while building")
     roadmap.add_argument("--group", help="joint group or comma-separated joints (default: the scene's)")
     roadmap.add_argument("--task", help="query: one of the scene's tasks")
     roadmap.add_argument("--revalidate", action="store_true", help="query: re-check a stale roadmap")
-    roadmap.add_argument("--time-limit", type=float, help="seconds (build: default 600; query: default 5)")
-    roadmap.add_argument("--seed", type=int, default=0)
+    roadmap.add_argument("--time-limit", type=flags.SECONDS, help="seconds (build: default 600; query: default 5)")
+    roadmap.add_argument("--seed", type=flags.SEED, default=0)
     roadmap.add_argument("--json", action="store_true")
     roadmap.set_defaults(run=cmd_roadmap, prepares=PLANNING_STEPS)
 
@@ -515,7 +526,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--planner", action="append", help="planner (repeatable), default rdt-connect")
     bench.add_argument("--runs", type=_positive, help="runs per scene and planner (default 20; 'startup': warm "
                                                        "repetitions, default 3)")
-    bench.add_argument("--time-limit", type=float, help="seconds per run (default: the scene's)")
+    bench.add_argument("--time-limit", type=flags.SECONDS, help="seconds per run (default: the scene's)")
     bench.add_argument("--workers", type=_positive,
                        help="processes, or Ray actors (default: all cores; on a Ray cluster, its CPUs)")
     bench.add_argument("--backend", choices=["pool", "ray"], default="pool",
@@ -527,9 +538,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--ompl-plain-fcl", action="store_true",
                        help="also run OMPL's RRTConnect behind plain python-fcl, no filters (implies --compare-ompl)")
     bench.add_argument("--output", help="write STEM.json, STEM.csv, STEM.summary.csv and OMPL's STEM.log")
-    bench.add_argument("--configurations", type=int, default=1000, help="batch size (checker)")
-    bench.add_argument("--repeats", type=int, default=7, help="repeats (checker)")
-    bench.add_argument("--seed", type=int, default=0)
+    bench.add_argument("--configurations", type=flags.count(1, 1_000_000), default=1000, help="batch size (checker)")
+    bench.add_argument("--repeats", type=flags.count(1, 1000), default=7, help="repeats (checker)")
+    bench.add_argument("--seed", type=flags.SEED, default=0)
     bench.add_argument("--json", action="store_true")
     bench.set_defaults(run=cmd_bench, prepares="all")
 
@@ -550,7 +561,7 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--no-gui", action="store_true", help="the API only, without the 3D workbench")
     serve.add_argument("--data-dir", help="database and artefacts (default ~/.local/share/workbench)")
     serve.add_argument("--scene", help="the scene the 3D workbench opens; default scene of jobs that name none")
-    serve.add_argument("--jobs", type=int, help="concurrent jobs (default: one per core)")
+    serve.add_argument("--jobs", type=flags.count(1, 256), help="concurrent jobs (default: one per core)")
     serve.add_argument("--log-level", default="info", choices=["critical", "error", "warning", "info", "debug"])
     serve.set_defaults(run=cmd_serve)
     return parser
@@ -573,8 +584,18 @@ def main(argv: list[str] | None = None) -> int:
             prepare_with_progress(None if prepares == "all" else prepares)
         return args.run(args)
     except (RobotModelError, SceneError, ValueError, OSError) as error:  # OSError: an unwritable --output
-        print(f"error: {error}", file=sys.stderr)
+        print(f"error: {_one_line(error)}", file=sys.stderr)
         return EXIT_ERROR
+
+
+def _one_line(error: Exception) -> str:
+    """A settings error (pydantic's, several lines) as one line naming each field."""
+    from pydantic import ValidationError
+
+    if isinstance(error, ValidationError):
+        return "; ".join(f"{'.'.join(map(str, item['loc'])) or 'settings'}: {item['msg'].removeprefix('Value error, ')}"
+                         for item in error.errors())
+    return str(error)
 
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, StrictBool
 
 from workbench.scenes.schema import Scene
 from workbench.server.jobs import JobKind, JobRequestError, KindParams
@@ -19,7 +19,7 @@ class ScanParams(KindParams):
     planner: str = Field("rdt-connect", description="planner for joins whose straight line is blocked")
     seed: int = Field(0, ge=0, le=2**63 - 1)
     segment_time_limit: float = Field(2.0, gt=0, le=86400, description="seconds per join")
-    always_plan: bool = Field(False, description="plan every join, even when its straight line is free")
+    always_plan: StrictBool = Field(False, description="plan every join, even when its straight line is free")
     sensor: Literal["point", "ray", "bundle"] = "bundle"
     trajectory: dict | None = Field(None, description="lines + poses_per_line, or polyline + spacing; "
                                                       "default: the scene's extensions.scan_trajectory")
@@ -27,7 +27,7 @@ class ScanParams(KindParams):
 
 def check_scan(params: ScanParams, scene: Scene, limits: Limits) -> None:
     """A known planner, a trajectory that gives poses, a join time limit within the server's."""
-    from workbench.exploration.scan import scan_poses
+    from workbench.exploration.scan import scan_pose_count
     from workbench.planning.options import check_planner_name
 
     try:
@@ -37,10 +37,11 @@ def check_scan(params: ScanParams, scene: Scene, limits: Limits) -> None:
     trajectory = params.trajectory if params.trajectory is not None else scene.extensions.get("scan_trajectory")
     if trajectory is None:
         raise JobRequestError(f"scene {scene.name} has no scan trajectory; give params.trajectory")
+    field = "params.trajectory" if params.trajectory is not None else "scene extensions.scan_trajectory"
     try:
-        scan_poses(trajectory)
+        scan_pose_count(trajectory, limits.max_scan_poses)
     except ValueError as error:
-        raise JobRequestError(f"params.trajectory: {error}") from None
+        raise JobRequestError(f"{field}: {error}") from None
     if params.segment_time_limit > limits.max_time_limit_s:
         raise JobRequestError(f"params.segment_time_limit: {params.segment_time_limit:g} s exceeds this server's "
                               f"limit max_time_limit_s={limits.max_time_limit_s:g}")
