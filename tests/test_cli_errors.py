@@ -1,5 +1,5 @@
 """Rough edges of the command line: bad numbers and unwritable outputs give one line of error
-and exit code 1 or 2, never a traceback."""
+and exit code 1 (2 means "no path" or "incomplete"), never a traceback."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ from workbench.cli import EXIT_ERROR, main
 def test_bad_numbers_are_usage_errors(argv, message, capsys):
     with pytest.raises(SystemExit) as exit_:
         main(argv)
-    assert exit_.value.code == 2 and message in capsys.readouterr().err
+    assert exit_.value.code == EXIT_ERROR and message in capsys.readouterr().err
 
 
 def test_an_unwritable_output_is_one_line(tmp_path, capsys):

@@ -423,8 +423,17 @@ def cmd_serve(args) -> int:
     return EXIT_OK if server.started else EXIT_ERROR
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with bad input exiting 1, as every other bad input does (2 means "no path" or
+    "incomplete" for the commands that plan)."""
+
+    def error(self, message: str):
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_ERROR, f"{self.prog}: error: {message}\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="workbench",
+    parser = _Parser(prog="workbench",
                                      description="Planning Workbench: sampling-based motion planning, headless.")
     commands = parser.add_subparsers(dest="command", required=True)
 
