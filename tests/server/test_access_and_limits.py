@@ -188,3 +188,32 @@ def test_access_helpers():
     assert access.host_allowed("workbench.lan:8000") and access.host_allowed("localhost:8000")
     assert not access.host_allowed("evil.example") and not access.host_allowed(None)
     assert Access.for_bind("127.0.0.1", None).token is None
+
+
+@pytest.mark.parametrize("body", [
+    "[" * 1_000 + "]" * 1_000,
+    "[" * 100_000 + "]" * 100_000,
+    '{"kind": "plan", "params": ' + '{"a": ' * 2_000 + "1" + "}" * 2_000 + "}",
+    '{"kind": "plan", "params": {"options": ' + "[" * 65 + "]" * 65 + "}}",
+])
+def test_deeply_nested_bodies_are_refused_by_name(client, body):
+    for path in ("/api/scenes", "/api/jobs"):
+        answer = client.post(path, content=body, headers={"content-type": "application/json"})
+        assert answer.status_code == 422, answer.text
+        assert answer.json()["detail"] == "body: arrays and objects are nested more than 64 levels deep (at most 64)"
+
+
+def test_a_scene_with_a_long_list_in_its_extensions_is_stored_and_planned(client):
+    scene = load_scene(SCENE).model_dump(mode="json", exclude_none=True)
+    scene["name"] = "long_extension_list"
+    scene["extensions"] = {"notes": list(range(20_000)), "nested": json.loads("[" * 50 + "]" * 50)}   # within max_body_bytes
+    assert client.post("/api/scenes", json=scene).status_code == 201
+    assert client.get("/api/scenes/long_extension_list").json()["scene"]["extensions"]["notes"][-1] == 19_999
+    job = client.post("/api/jobs", json={"kind": "plan", "scene": "long_extension_list"}).json()
+    assert finished(client, job["id"])["state"] == "succeeded"
+
+
+def test_huge_headers_are_431(client):
+    answer = client.get("/api/health", headers={"x-padding": "x" * 65_536})
+    assert answer.status_code == 431 and "at most 32,768" in answer.json()["detail"]
+    assert client.get("/api/health", headers={"x-padding": "x" * 4_000}).status_code == 200

@@ -1,12 +1,14 @@
 """The checks every request passes before a route sees it (an ASGI middleware):
 
+0. its headers take at most :data:`MAX_HEADER_BYTES` (431);
 1. the Host header names an allowed host (400), and the access token is presented (401);
 2. a state-changing request (POST, PUT, PATCH, DELETE) comes from this site: its ``Origin``,
    if any, is this server, the same host and port (403, :meth:`Access.refusal`), and a body it
    carries is JSON (415), so a form on another site cannot submit, cancel or delete anything;
 3. the body is at most ``limits.max_body_bytes`` (413) and strict JSON: ``NaN``,
    ``Infinity``, ``-Infinity`` and numbers that overflow to infinity, which Python's parser
-   accepts, are refused (422).
+   accepts, are refused (422), and so are bodies nested deeper than :data:`MAX_JSON_DEPTH`
+   (no request needs it, and everything that reads the body after this recurses into it).
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ from urllib.parse import parse_qs
 from workbench.server.access import TOKEN_COOKIE, Access
 
 STATE_CHANGING = frozenset({"POST", "PUT", "PATCH", "DELETE"})
+MAX_JSON_DEPTH = 64  # arrays and objects within each other; a scene needs about 8
+MAX_HEADER_BYTES = 32 * 1024  # all of a request's header lines (browsers send 1-2 KB)
 
 
 class RequestRefused(Exception):
@@ -39,11 +43,34 @@ def _finite_float(text: str) -> float:
 
 
 def check_strict_json(body: bytes) -> None:
-    """Raise :class:`RequestRefused` (422) unless ``body`` is strict JSON."""
+    """Raise :class:`RequestRefused` (422) unless ``body`` is strict JSON nested at most
+    :data:`MAX_JSON_DEPTH` deep."""
     try:
-        json.loads(body, parse_constant=_reject_constant, parse_float=_finite_float)
+        data = json.loads(body, parse_constant=_reject_constant, parse_float=_finite_float)
     except ValueError as error:
         raise RequestRefused(422, f"body: invalid JSON: {error}") from None
+    except RecursionError:   # Python's parser gives up near 1,000 levels
+        depth = MAX_JSON_DEPTH + 1
+    else:
+        depth = json_depth(data)
+    if depth > MAX_JSON_DEPTH:
+        raise RequestRefused(422, f"body: arrays and objects are nested more than {MAX_JSON_DEPTH} levels deep "
+                                  f"(at most {MAX_JSON_DEPTH})")
+
+
+def json_depth(data) -> int:
+    """How deep arrays and objects nest in parsed JSON (without recursion)."""
+    deepest, stack = 0, [(data, 1)]
+    while stack:
+        value, depth = stack.pop()
+        if isinstance(value, dict):
+            value = value.values()
+        elif not isinstance(value, list):
+            continue
+        deepest = max(deepest, depth)
+        if depth <= MAX_JSON_DEPTH:
+            stack.extend((item, depth + 1) for item in value)
+    return deepest
 
 
 class RequestGuard:
@@ -59,6 +86,9 @@ class RequestGuard:
             return await self.app(scope, receive, send)
         headers = {k.decode("latin-1").lower(): v.decode("latin-1") for k, v in scope["headers"]}
         try:
+            size = sum(len(k) + len(v) + 4 for k, v in scope["headers"])
+            if size > MAX_HEADER_BYTES:
+                raise RequestRefused(431, f"the request's headers take {size:,} bytes; at most {MAX_HEADER_BYTES:,}")
             self._check_headers(scope, headers)
             if scope["method"] in STATE_CHANGING:
                 receive = await self._checked_body(receive, headers)
