@@ -28,10 +28,10 @@ async function refreshHealth() {
     const health = await (await fetch("/api/health")).json();
     const gui = health.gui;
     const link = document.getElementById("gui-link");
-    link.href = `http://${location.hostname}:${gui.port}/`;
+    link.href = "/gui/";   // the workbench behind this server's own door (its token, its origin)
     document.getElementById("gui-status").innerHTML = !gui.running
       ? `<span class="off">not started</span> (port ${gui.port})`
-      : gui.ready ? `running on port ${gui.port}` : `port ${gui.port}: ${text(gui.message)}`;
+      : gui.ready ? "running at /gui/" : text(gui.message);
     const e = health.engine;
     const p = e.preparation;
     preparing = p != null && p.state === "preparing";

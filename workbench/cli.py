@@ -267,6 +267,15 @@ def cmd_bench(args) -> int:
 
     if args.targets == ["startup"]:
         return _bench_startup(args)
+    if args.targets == ["gui-proxy"]:
+        from workbench.bench.gui_proxy import format_report, run_gui_proxy_benchmark
+
+        report = run_gui_proxy_benchmark(updates=args.runs or 200)
+        if args.json:
+            _print_json(report)
+        else:
+            print(format_report(report))
+        return EXIT_OK
     args.runs = args.runs or 20
     single_process = (*BENCH_TARGETS, "presets", "subdivided", "grasp", "roadmap", "checker", "world", "load")
     if args.targets[0] in single_process and (args.backend != "pool" or args.address):
@@ -531,6 +540,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="scene names/files, 'checker', 'world' (editing the collision world, voxels), 'panda' "
                             "(mesh robot among generated MoveIt-style scenes), 'load' (the API load test), "
                             "'startup' (a first run's compile cost and start-up times, cold and warm), "
+                            "'gui-proxy' (the 3D workbench through the API's /gui against its own port), "
                             "or a task-planning experiment: presets, subdivided, grasp, roadmap")
     bench.add_argument("--planner", action="append", help="planner (repeatable), default rdt-connect")
     bench.add_argument("--runs", type=_positive, help="runs per scene and planner (default 20; 'startup': warm "
@@ -583,8 +593,8 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         prepares = getattr(args, "prepares", None)
-        if getattr(args, "action", None) == "info" or getattr(args, "targets", None) == ["startup"]:
-            prepares = None          # roadmap info reads a file; bench startup measures fresh processes
+        if getattr(args, "action", None) == "info" or getattr(args, "targets", None) in (["startup"], ["gui-proxy"]):
+            prepares = None          # roadmap info reads a file; these benchmarks measure servers they start
         if prepares is not None:
             if isinstance(getattr(args, "scene", None), str):
                 from workbench.scenes.files import load_scene

@@ -26,15 +26,19 @@ def free_port() -> int:
 class LiveServer:
     """``workbench serve`` in a subprocess; ``url`` (API) and ``gui_url`` (3D workbench)."""
 
-    def __init__(self, data_dir: Path, scene: str = "kr16_cell_pillar", env: dict | None = None):
+    def __init__(self, data_dir: Path, scene: str = "kr16_cell_pillar", env: dict | None = None,
+                 host: str = "127.0.0.1", token: str | None = None):
+        """``host``: the API's address (127.0.0.2 stands for a remote one); ``token``: its token."""
         self.port, self.gui_port = free_port(), free_port()
-        self.url, self.gui_url = f"http://127.0.0.1:{self.port}", f"http://127.0.0.1:{self.gui_port}"
+        self.token = token
+        self.url, self.gui_url = f"http://{host}:{self.port}", f"http://127.0.0.1:{self.gui_port}"
         self.log = data_dir / "serve.log"
         data_dir.mkdir(parents=True, exist_ok=True)
         env = dict(os.environ if env is None else env, NUMBA_NUM_THREADS="1")
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "workbench.cli", "serve", "--port", str(self.port), "--gui-port", str(self.gui_port),
-             "--data-dir", str(data_dir / "data"), "--scene", scene, "--jobs", "1", "--log-level", "warning"],
+            [sys.executable, "-m", "workbench.cli", "serve", "--host", host, "--port", str(self.port),
+             "--gui-port", str(self.gui_port), "--data-dir", str(data_dir / "data"), "--scene", scene, "--jobs", "1",
+             "--log-level", "warning", *(["--token", token] if token else [])],
             stdout=self.log.open("w"), stderr=subprocess.STDOUT, env=env)
 
     def wait_answering(self, timeout: float = 60.0) -> dict:

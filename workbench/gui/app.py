@@ -70,8 +70,8 @@ class WorkbenchGui:
         taken = port_taken_message(self.host, self.port)
         if taken:
             raise GuiPortError(taken)
-        server = guarded_viser_server(self.access, host=self.host, port=self.port, label="Planning Workbench",
-                                      verbose=False)
+        server = guarded_viser_server(self.access, host=self.host, port=self.port, api_url=self.api_url,
+                                      label="Planning Workbench", verbose=False)
         if server.get_port() != self.port:
             got = server.get_port()
             server.stop()
@@ -149,8 +149,8 @@ class WorkbenchGui:
         server.scene.add_light_directional("/lights/fill", intensity=1.2, position=(-2.5, -3.5, 3.0))
         server.scene.add_grid("/floor", width=6.0, height=6.0, cell_size=0.25, section_size=1.0, shadow_opacity=0.0)
         server.gui.configure_theme(control_width="large", dark_mode=False)
-        if self.api_url:
-            server.gui.add_markdown(f"[API documentation]({self.api_url}/docs) · [server]({self.api_url}/)")
+        if self.api_url:   # relative: at /gui/ they are the API's, on the GUI's own port they lead there
+            server.gui.add_markdown("[API documentation](/docs) · [server](/)")
 
     def _open(self) -> None:
         """Open the scene in the workspace and build the panels (the compiled kernels are ready)."""

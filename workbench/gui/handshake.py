@@ -27,9 +27,11 @@ class UnguardedGuiError(RuntimeError):
     """viser started without passing its handshake through the access check."""
 
 
-def handshake_check(access: Access) -> Callable:
+def handshake_check(access: Access, api_url: str | None = None) -> Callable:
     """A ``process_request`` callback: refuse (400/403, plain text) a request whose Host or, for
-    a websocket, Origin the access rules refuse; else None (go on)."""
+    a websocket, Origin the access rules refuse; send a page's request for anything but the
+    workbench's own page (its links: ``/docs``, ``/``) to the API at ``api_url``; else None
+    (go on)."""
 
     def check(connection, request):
         headers = request.headers
@@ -38,10 +40,15 @@ def handshake_check(access: Access) -> Callable:
         if len(origins) > 1:
             return connection.respond(403, "more than one Origin header\n")
         refusal = access.refusal(headers.get_all("Host"), origins[0] if origins else None, changes_state=websocket)
-        if refusal is None:
-            return None
-        status, detail = refusal
-        return connection.respond(status, detail + "\n")
+        if refusal is not None:
+            status, detail = refusal
+            return connection.respond(status, detail + "\n")
+        path = request.path.partition("?")[0]
+        if not websocket and api_url and path not in ("/", "/index.html"):
+            response = connection.respond(307, "")
+            response.headers["Location"] = api_url + request.path
+            return response
+        return None
 
     return check
 
@@ -57,12 +64,12 @@ def _chain(first: Callable, then: Callable | None) -> Callable:
 
 
 @contextmanager
-def _guarding_serve(access: Access, port: int, guarded: list[int]):
+def _guarding_serve(access: Access, port: int, guarded: list[int], api_url: str | None):
     real_serve = websockets_server.serve
 
     def serve(handler, host, bound_port, *args, process_request=None, **kwargs):
         if bound_port == port:
-            process_request = _chain(handshake_check(access), process_request)
+            process_request = _chain(handshake_check(access, api_url), process_request)
             guarded.append(bound_port)
         return real_serve(handler, host, bound_port, *args, process_request=process_request, **kwargs)
 
@@ -74,11 +81,13 @@ def _guarding_serve(access: Access, port: int, guarded: list[int]):
             websockets_server.serve = real_serve
 
 
-def guarded_viser_server(access: Access, host: str, port: int, **options) -> viser.ViserServer:
+def guarded_viser_server(access: Access, host: str, port: int, api_url: str | None = None,
+                         **options) -> viser.ViserServer:
     """``viser.ViserServer(host=host, port=port, **options)`` whose HTTP and websocket
-    handshakes pass :func:`handshake_check`; raises :class:`UnguardedGuiError` if they do not."""
+    handshakes pass :func:`handshake_check` (other paths than its page go to ``api_url``);
+    raises :class:`UnguardedGuiError` if they do not."""
     guarded: list[int] = []
-    with _guarding_serve(access, port, guarded):
+    with _guarding_serve(access, port, guarded, api_url):
         server = viser.ViserServer(host=host, port=port, **options)
     if server.get_port() == port and not guarded:
         server.stop()

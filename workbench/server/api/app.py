@@ -29,6 +29,7 @@ from workbench.scenes.schema import Scene, SceneError
 from workbench.server.access import TOKEN_COOKIE, Access
 from workbench.server.api.config import Settings
 from workbench.server.api.guard import RequestGuard
+from workbench.server.api.gui_proxy import add_gui_proxy
 from workbench.server.api.routes import health, jobs, meshes, robots, scenes
 from workbench.server.engine import Engine
 from workbench.server.jobs import JobKind, JobRequestError, JobStateError, QueueFullError
@@ -93,6 +94,8 @@ def create_app(settings: Settings | None = None, extra_kinds: list[JobKind] = ()
     app.state.kind_names = [*builtin_kinds(), *(k.name for k in extra_kinds)]
     for router in (health.router, robots.router, meshes.router, scenes.router, jobs.router):
         app.include_router(router, prefix="/api")
+    if gui_api_url is not None:
+        add_gui_proxy(app, settings.gui_host, settings.gui_port)
     _add_error_handlers(app)
     app.add_middleware(RequestGuard, access=access, max_body_bytes=settings.limits.max_body_bytes)
     _add_pages(app)

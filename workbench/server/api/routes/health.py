@@ -78,7 +78,8 @@ def read_health(engine: EngineDep, settings: SettingsDep, request: Request) -> d
         "token_required": settings.token is not None,
         "default_scene": settings.default_scene,
         "gui": {"host": settings.gui_host, "port": settings.gui_port,
-                "running": _listening(settings.gui_host, settings.gui_port),
+                # this server's own GUI is asked, not connected to (a probe is a failed handshake in its log)
+                "running": gui.server is not None if gui is not None else _listening(settings.gui_host, settings.gui_port),
                 "ready": gui is not None and gui.ready.is_set(),
                 "message": _gui_message(gui, status.get("preparation"))},
     }
