@@ -380,6 +380,48 @@ def _port(text: str) -> int:
     return int(text)
 
 
+def cmd_users(args) -> int:
+    from workbench.server.store import Store
+    from workbench.server.users import Users
+
+    if args.action != "list" and not args.name:
+        raise ValueError(f"users {args.action} needs a user name: workbench users {args.action} NAME")
+    if args.action == "role" and not args.role:
+        raise ValueError("users role needs --role viewer|planner|admin")
+    store = Store(args.data_dir, mark_interrupted=False)
+    try:
+        users = Users(store)
+        if args.action == "list":
+            listed = users.list()
+            if args.json:
+                _print_json(listed)
+            else:
+                for user in listed:
+                    print(f"{user['name']:<24} {user['role']:<8} since {user['created_at']}")
+                if not listed:
+                    print("no users: the server is one person's (its --token, if any, grants everything)")
+            return EXIT_OK
+        if args.action == "add":
+            token = users.add(args.name, args.role or "planner")
+        elif args.action == "token":
+            token = users.new_token(args.name)
+        elif args.action == "role":
+            users.set_role(args.name, args.role)
+            token = None
+        else:
+            users.remove(args.name)
+            token = None
+    finally:
+        store.close()
+    if token is not None:
+        if args.json:
+            _print_json({"name": args.name, "token": token})
+        else:
+            print(f"token of {args.name} (shown once; the server keeps only its hash): {token}")
+            print(f"it opens the workbench at http://HOST:PORT/gui/?token={token}")
+    return EXIT_OK
+
+
 def cmd_serve(args) -> int:
     import socket
     import sqlite3
@@ -583,12 +625,25 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--jobs", type=flags.count(1, 256), help="concurrent jobs (default: one per core)")
     serve.add_argument("--log-level", default="info", choices=["critical", "error", "warning", "info", "debug"])
     serve.set_defaults(run=cmd_serve)
+
+    users = commands.add_parser(
+        "users", help="the users of a lab server: add (prints the token), token, role, remove, list",
+        description="A server with users needs a user's token on every request (loopback too); roles: viewer "
+                    "(reads and watches what is shared), planner (stores scenes, runs jobs, changes its own), "
+                    "admin (everything). The server's --token acts as an admin. See docs/security.md.")
+    users.add_argument("action", choices=["add", "token", "role", "remove", "list"])
+    users.add_argument("name", nargs="?", help="the user (add, token, role, remove)")
+    users.add_argument("--role", choices=["viewer", "planner", "admin"], help="add (default planner), role")
+    users.add_argument("--data-dir", help="the server's data directory (default ~/.local/share/workbench)")
+    users.add_argument("--json", action="store_true")
+    users.set_defaults(run=cmd_users)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     from workbench.model.robot import RobotModelError
     from workbench.scenes.schema import SceneError
+    from workbench.server.store import StoreError
 
     args = build_parser().parse_args(argv)
     try:
@@ -602,7 +657,7 @@ def main(argv: list[str] | None = None) -> int:
                 load_scene(args.scene)      # a bad scene is named at once, not after preparing
             prepare_with_progress(None if prepares == "all" else prepares)
         return args.run(args)
-    except (RobotModelError, SceneError, ValueError, OSError) as error:  # OSError: an unwritable --output
+    except (RobotModelError, SceneError, StoreError, ValueError, OSError) as error:  # OSError: an unwritable --output
         print(f"error: {_one_line(error)}", file=sys.stderr)
         return EXIT_ERROR
 

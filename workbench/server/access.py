@@ -130,6 +130,29 @@ class Access:
         """Whether a request to ``path`` presents the token (or needs none)."""
         if not self.token or path in self.exempt_paths:
             return True
-        bearer = authorization[7:] if authorization and authorization[:7].lower() == "bearer " else None
-        return any(token_matches(self.token, candidate) for candidate in (bearer, query_token, cookie_token)
-                   if candidate is not None)
+        return any(token_matches(self.token, candidate) for candidate in _candidates(authorization, query_token,
+                                                                                     cookie_token))
+
+    def identify(self, path: str, authorization: str | None, query_token: str | None, cookie_token: str | None,
+                 users) -> tuple[bool, object | None]:
+        """(allowed, user) of a request: with users (:class:`~workbench.server.users.Users`
+        that exist), the user its token names (the server's own token: the admin ``server``)
+        or not allowed; without them, :meth:`request_allowed` and no user (the one user)."""
+        if path in self.exempt_paths:
+            return True, None
+        if users is None or not users.exist():
+            return self.request_allowed(path, authorization, query_token, cookie_token), None
+        from workbench.server.users import SERVER_USER, User
+
+        for candidate in _candidates(authorization, query_token, cookie_token):
+            if self.token and token_matches(self.token, candidate):
+                return True, User(SERVER_USER, "admin")
+            user = users.identify(candidate)
+            if user is not None:
+                return True, user
+        return False, None
+
+
+def _candidates(authorization: str | None, query_token: str | None, cookie_token: str | None) -> list[str]:
+    bearer = authorization[7:] if authorization and authorization[:7].lower() == "bearer " else None
+    return [candidate for candidate in (bearer, query_token, cookie_token) if candidate]

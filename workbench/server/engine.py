@@ -411,10 +411,13 @@ class Engine:
 
     # ------------------------------------------------------------------ jobs
     def submit(self, kind: str, params: dict | None = None, scene: str | dict | Scene | None = None,
-               client: str | None = None) -> dict:
+               client: str | None = None, owner: str | None = None,
+               may_read_job: Callable[[str], bool] | None = None) -> dict:
         """Queue a job; returns its record. ``scene``: a scene id (built-in or stored), a
         scene as data, or a :class:`Scene`; default: the engine's default scene. ``client``
-        (an address) counts against ``limits.max_queued_per_client``."""
+        (an address) counts against ``limits.max_queued_per_client``. ``owner``: the user it is
+        recorded for; ``may_read_job``: whether that user may read a job whose artefacts the
+        new job reads (see :class:`~workbench.server.user_view.UserEngine`)."""
         job_kind = self.kinds.get(kind)
         if job_kind is None:
             raise JobRequestError(f"kind: unknown job kind {kind!r}; known: {sorted(self.kinds)}")
@@ -437,6 +440,8 @@ class Engine:
                 raise JobRequestError(str(error)) from None
         for job_id, name in (job_kind.inputs(validated) if job_kind.inputs is not None else ()):
             try:
+                if may_read_job is not None and not may_read_job(job_id):
+                    raise NotFoundError(f"job {job_id!r} not found")
                 self.artefact(job_id, name)
             except NotFoundError as error:
                 raise JobRequestError(f"params: {error}") from None
@@ -454,7 +459,7 @@ class Engine:
                 if waiting >= self.limits.max_queued_per_client:
                     raise QueueFullError(f"you have {waiting} jobs waiting (limit max_queued_per_client="
                                          f"{self.limits.max_queued_per_client}); retry when they have started")
-            job = self.store.create_job(kind, validated.model_dump(mode="json"), scene_data, scene_id)
+            job = self.store.create_job(kind, validated.model_dump(mode="json"), scene_data, scene_id, owner)
             if resolved is not None:
                 self._scene_folders[job["id"]] = resolved.folder
             self._queue.append(job["id"])
@@ -524,9 +529,10 @@ class Engine:
     def job(self, job_id: str) -> dict:
         return self._unrecorded.overlay(self.store.get_job(job_id))
 
-    def jobs(self, limit: int = 50, offset: int = 0, state: str | None = None, kind: str | None = None) -> list[dict]:
-        """Newest first."""
-        jobs = [self._unrecorded.overlay(job) for job in self.store.list_jobs(limit, offset, state, kind)]
+    def jobs(self, limit: int = 50, offset: int = 0, state: str | None = None, kind: str | None = None,
+             owner: str | None = None) -> list[dict]:
+        """Newest first; ``owner``: that user's jobs only."""
+        jobs = [self._unrecorded.overlay(job) for job in self.store.list_jobs(limit, offset, state, kind, owner)]
         return jobs if state is None else [job for job in jobs if job["state"] == state]
 
     def result(self, job_id: str) -> dict:
@@ -596,9 +602,10 @@ class Engine:
         check_references(scene, self.scene_roots, builtin_robot_names(), self.limits)
         check_scene(scene)
 
-    def scenes(self, limit: int = 100, offset: int = 0) -> tuple[list[dict], int]:
-        """One page of scene summaries (built-in first, then the user's) and the total count."""
-        return self.store.list_scenes(limit, offset)
+    def scenes(self, limit: int = 100, offset: int = 0, visible_to: str | None = None) -> tuple[list[dict], int]:
+        """One page of scene summaries (built-in first, then the stored ones) and the total
+        count; ``visible_to``: only the stored scenes that user owns or that are shared."""
+        return self.store.list_scenes(limit, offset, visible_to)
 
     def scene(self, scene_id: str) -> dict:
         """``{"id", "builtin", "scene", "created_at", "updated_at"}``; :class:`NotFoundError`."""
@@ -607,13 +614,13 @@ class Engine:
     def load_scene(self, scene_id: str) -> Scene:
         return self.store.load_scene(scene_id)
 
-    def create_scene(self, data: Any) -> dict:
+    def create_scene(self, data: Any, owner: str | None = None) -> dict:
         """Store a new user scene (its ``name`` is its id)."""
-        record = self.store.create_scene(self.validate_scene(data))
+        record = self.store.create_scene(self.validate_scene(data), owner=owner)
         self._scene_changed(record["id"], "saved", record["updated_at"])
         return record
 
-    def put_scene(self, scene_id: str, data: Any) -> tuple[dict, bool]:
+    def put_scene(self, scene_id: str, data: Any, owner: str | None = None) -> tuple[dict, bool]:
         """Create or replace a user scene; returns (record, created). A scene's name is its id:
         a body naming another is stored under the id, and the record's ``warnings`` say so."""
         scene = self.validate_scene(data)
@@ -622,7 +629,7 @@ class Engine:
             warnings.append(f"the scene's name {scene.name!r} is not its id {scene_id!r}: it is stored as "
                             f"{scene_id!r} (a scene's name is its id; POST a scene to add one under its own name)")
             scene = scene.model_copy(update={"name": scene_id})
-        record, created = self.store.put_scene(scene_id, scene)
+        record, created = self.store.put_scene(scene_id, scene, owner)
         self._scene_changed(scene_id, "saved", record["updated_at"])
         return ({**record, "warnings": warnings} if warnings else record), created
 
@@ -630,9 +637,17 @@ class Engine:
         self.store.delete_scene(scene_id)
         self._scene_changed(scene_id, "deleted", None)
 
+    def share_scene(self, scene_id: str, shared: bool) -> dict:
+        """Share a stored scene read-only with every user of the server (or stop sharing it)."""
+        if scene_id in self.store.builtin_scenes():
+            raise ConflictError(f"scene {scene_id!r} is a built-in scene: every user sees it already")
+        record = self.store.set_scene_shared(scene_id, shared)
+        self._scene_changed(scene_id, "saved", record["updated_at"])
+        return record
+
     def import_moveit_scene(self, name: str, planning_scene: str, request: str | None = None,
                             robot: str | None = None, root_link: str | None = None,
-                            text_format: str = "auto") -> dict:
+                            text_format: str = "auto", owner: str | None = None) -> dict:
         """Store a MoveIt planning scene (and a motion-plan request's start and joint goals) as
         the new user scene ``name`` (see :mod:`workbench.server.moveit_import`); its mesh parts
         become uploaded meshes. Returns the scene's record with ``warnings`` (the parts not
@@ -654,7 +669,8 @@ class Engine:
             for upload, data in meshes:
                 self.uploads.add_mesh(upload, data)
                 written.append(upload)
-            record = self.store.create_scene(self.validate_scene(imported.scene, source="imported from MoveIt"))
+            record = self.store.create_scene(self.validate_scene(imported.scene, source="imported from MoveIt"),
+                                             owner=owner)
         except BaseException:
             for upload in written:
                 (self.uploads.meshes_dir / upload).unlink(missing_ok=True)

@@ -49,6 +49,11 @@ class JobStateError(JobError):
     """The job is not in a state that allows the request (HTTP 409)."""
 
 
+class NotAllowedError(JobError):
+    """The user may not do this: a viewer that changes something, a change of another user's
+    shared scene (HTTP 403)."""
+
+
 class QueueFullError(JobError):
     """Too many jobs are waiting, in all or from one client (HTTP 503: retry later)."""
 

@@ -41,7 +41,7 @@ from workbench.server.jobs import FINAL_STATES, JobState
 
 log = logging.getLogger("workbench.server.store")
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: users; owners of jobs and scenes; shared scenes
 DEFAULT_DATA_DIR = Path(os.environ.get("WORKBENCH_DATA_DIR", Path.home() / ".local" / "share" / "workbench"))
 MAX_CONNECTIONS = 4  # each holds three files (database, WAL, shared memory)
 MAX_INDEX = 2**62  # event indices and offsets beyond this are clamped (SQLite integers are 64-bit)
@@ -64,7 +64,13 @@ CREATE TABLE IF NOT EXISTS events (
 CREATE TABLE IF NOT EXISTS artefacts (
     job_id TEXT NOT NULL, name TEXT NOT NULL, media_type TEXT NOT NULL, size INTEGER NOT NULL,
     created REAL NOT NULL, PRIMARY KEY (job_id, name));
+CREATE TABLE IF NOT EXISTS users (
+    name TEXT PRIMARY KEY, token_hash TEXT NOT NULL UNIQUE, role TEXT NOT NULL, created REAL NOT NULL);
 """
+# Columns added after version 1 (a version-1 database gains them when it is opened): the owner
+# of a job or stored scene (NULL: made without users, by whoever ran the server), and whether
+# a scene is shared read-only with every user.
+_ADDED_COLUMNS = (("jobs", "owner", "TEXT"), ("scenes", "owner", "TEXT"), ("scenes", "shared", "INTEGER NOT NULL DEFAULT 0"))
 
 
 class StoreError(Exception):
@@ -126,7 +132,11 @@ class Store:
         self.write_error: str | None = None  # the last write the file system refused, until one succeeds
         with self._write_lock, self._read() as db:
             db.executescript(_SCHEMA)
+            for table, column, kind in _ADDED_COLUMNS:
+                if column not in {row["name"] for row in db.execute(f"PRAGMA table_info({table})")}:
+                    db.execute(f"ALTER TABLE {table} ADD COLUMN {column} {kind}")
             db.execute("INSERT OR IGNORE INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
+            db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),))
         self.interrupted_at_open = self.mark_interrupted("the server stopped before the job finished") \
             if mark_interrupted else []
 
@@ -209,12 +219,14 @@ class Store:
             self._builtin_cache[path] = cached
         return cached[1]
 
-    def list_scenes(self, limit: int = 100, offset: int = 0) -> tuple[list[dict], int]:
-        """One page of summaries (no bodies): built-in scenes first, then the user's by id;
-        and the number of scenes in all."""
+    def list_scenes(self, limit: int = 100, offset: int = 0, visible_to: str | None = None) -> tuple[list[dict], int]:
+        """One page of summaries (no bodies): built-in scenes first, then the stored ones by id;
+        and the number of scenes in all. ``visible_to``: only the stored scenes that user owns
+        or that are shared (None: all)."""
         builtin = self.builtin_scenes()
+        visible, arguments = ("", ()) if visible_to is None else ("WHERE owner = ? OR shared = 1", (visible_to,))
         with self._read() as db:
-            user_count = db.execute("SELECT COUNT(*) FROM scenes").fetchone()[0]
+            user_count = db.execute(f"SELECT COUNT(*) FROM scenes {visible}", arguments).fetchone()[0]
         offset, limit = min(offset, MAX_INDEX), min(limit, MAX_INDEX)
         listed = []
         for scene_id, path in list(builtin.items())[offset:offset + limit]:
@@ -225,18 +237,19 @@ class Store:
                 continue
             listed.append({"id": scene_id, "builtin": True, "name": scene.name, "description": scene.description,
                            "robot": scene.robot.urdf, "obstacles": len(scene.obstacles),
-                           "created_at": None, "updated_at": None})
+                           "created_at": None, "updated_at": None, "owner": None, "shared": True})
         remaining = limit - len(listed)
         if remaining > 0:
             with self._read() as db:
                 rows = db.execute(
                     "SELECT id, json_extract(data, '$.name') AS name, json_extract(data, '$.description') AS description, "
                     "json_extract(data, '$.robot.urdf') AS robot, json_array_length(data, '$.obstacles') AS obstacles, "
-                    "created, updated FROM scenes ORDER BY id LIMIT ? OFFSET ?",
-                    (remaining, max(0, offset - len(builtin)))).fetchall()
+                    f"created, updated, owner, shared FROM scenes {visible} ORDER BY id LIMIT ? OFFSET ?",
+                    (*arguments, remaining, max(0, offset - len(builtin)))).fetchall()
             listed += [{"id": r["id"], "builtin": False, "name": r["name"] or r["id"], "description": r["description"] or "",
                         "robot": r["robot"], "obstacles": r["obstacles"] or 0, "created_at": _iso(r["created"]),
-                        "updated_at": _iso(r["updated"])} for r in rows]
+                        "updated_at": _iso(r["updated"]), "owner": r["owner"], "shared": bool(r["shared"])}
+                       for r in rows]
         return listed, len(builtin) + user_count
 
     def get_scene(self, scene_id: str) -> dict:
@@ -245,13 +258,14 @@ class Store:
         if builtin is not None:
             scene = self._builtin(builtin)
             return {"id": scene_id, "builtin": True, "scene": scene.model_dump(mode="json", exclude_none=True),
-                    "created_at": None, "updated_at": None}
+                    "created_at": None, "updated_at": None, "owner": None, "shared": True}
         with self._read() as db:
             row = db.execute("SELECT * FROM scenes WHERE id = ?", (scene_id,)).fetchone()
         if row is None:
             raise NotFoundError(f"scene {scene_id!r} not found")
         return {"id": scene_id, "builtin": False, "scene": json.loads(row["data"]),
-                "created_at": _iso(row["created"]), "updated_at": _iso(row["updated"])}
+                "created_at": _iso(row["created"]), "updated_at": _iso(row["updated"]), "owner": row["owner"],
+                "shared": bool(row["shared"])}
 
     def load_scene(self, scene_id: str) -> Scene:
         """The :class:`Scene` of a built-in or user scene id."""
@@ -267,26 +281,35 @@ class Store:
             raise ConflictError(f"scene {scene_id!r} is a built-in scene (read-only); choose another name")
         return json.dumps(scene.model_dump(mode="json", exclude_none=True))
 
-    def create_scene(self, scene: Scene, scene_id: str | None = None) -> dict:
+    def create_scene(self, scene: Scene, scene_id: str | None = None, owner: str | None = None) -> dict:
         scene_id = scene_id or scene.name
         data = self._writable_scene_data(scene_id, scene)
         now = _now()
         with self._db() as db:
             try:
-                db.execute("INSERT INTO scenes VALUES (?, ?, ?, ?)", (scene_id, data, now, now))
+                db.execute("INSERT INTO scenes (id, data, created, updated, owner) VALUES (?, ?, ?, ?, ?)",
+                           (scene_id, data, now, now, owner))
             except sqlite3.IntegrityError:
                 raise ConflictError(f"scene {scene_id!r} exists already; use PUT to replace it") from None
         return self.get_scene(scene_id)
 
-    def put_scene(self, scene_id: str, scene: Scene) -> tuple[dict, bool]:
-        """Create or replace a user scene; returns (record, created)."""
+    def put_scene(self, scene_id: str, scene: Scene, owner: str | None = None) -> tuple[dict, bool]:
+        """Create or replace a user scene (a replaced one keeps its owner); returns (record, created)."""
         data = self._writable_scene_data(scene_id, scene)
         now = _now()
         with self._db() as db:
             updated = db.execute("UPDATE scenes SET data = ?, updated = ? WHERE id = ?", (data, now, scene_id)).rowcount
             if not updated:
-                db.execute("INSERT INTO scenes VALUES (?, ?, ?, ?)", (scene_id, data, now, now))
+                db.execute("INSERT INTO scenes (id, data, created, updated, owner) VALUES (?, ?, ?, ?, ?)",
+                           (scene_id, data, now, now, owner))
         return self.get_scene(scene_id), not updated
+
+    def set_scene_shared(self, scene_id: str, shared: bool) -> dict:
+        """Share a stored scene read-only with every user (or stop)."""
+        with self._db() as db:
+            if not db.execute("UPDATE scenes SET shared = ? WHERE id = ?", (int(shared), scene_id)).rowcount:
+                raise NotFoundError(f"scene {scene_id!r} not found")
+        return self.get_scene(scene_id)
 
     def delete_scene(self, scene_id: str) -> None:
         if scene_id in self.builtin_scenes():
@@ -301,22 +324,60 @@ class Store:
             raise SceneError(f"scene id {scene_id!r}: use 1-64 letters, digits, '_', '-' or '.', "
                              "starting with a letter or digit")
 
+    # ------------------------------------------------------------------ users
+    def add_user(self, name: str, token_hash: str, role: str) -> None:
+        with self._db() as db:
+            try:
+                db.execute("INSERT INTO users VALUES (?, ?, ?, ?)", (name, token_hash, role, _now()))
+            except sqlite3.IntegrityError:
+                raise ConflictError(f"user {name!r} exists already") from None
+
+    def set_user(self, name: str, token_hash: str | None = None, role: str | None = None) -> None:
+        with self._db() as db:
+            if token_hash is not None:
+                changed = db.execute("UPDATE users SET token_hash = ? WHERE name = ?", (token_hash, name)).rowcount
+            if role is not None:
+                changed = db.execute("UPDATE users SET role = ? WHERE name = ?", (role, name)).rowcount
+            if not changed:
+                raise NotFoundError(f"user {name!r} not found")
+
+    def remove_user(self, name: str) -> None:
+        with self._db() as db:
+            if not db.execute("DELETE FROM users WHERE name = ?", (name,)).rowcount:
+                raise NotFoundError(f"user {name!r} not found")
+
+    def user_by_token_hash(self, token_hash: str) -> dict | None:
+        with self._read() as db:
+            row = db.execute("SELECT name, role FROM users WHERE token_hash = ?", (token_hash,)).fetchone()
+        return None if row is None else {"name": row["name"], "role": row["role"]}
+
+    def list_users(self) -> list[dict]:
+        with self._read() as db:
+            rows = db.execute("SELECT name, role, created FROM users ORDER BY name").fetchall()
+        return [{"name": r["name"], "role": r["role"], "created_at": _iso(r["created"])} for r in rows]
+
+    def user_count(self) -> int:
+        with self._read() as db:
+            return db.execute("SELECT COUNT(*) FROM users").fetchone()[0]
+
     # ------------------------------------------------------------------ jobs
-    def create_job(self, kind: str, params: dict, scene: dict | None = None, scene_id: str | None = None) -> dict:
+    def create_job(self, kind: str, params: dict, scene: dict | None = None, scene_id: str | None = None,
+                   owner: str | None = None) -> dict:
         job_id = uuid.uuid4().hex[:16]
         now = _now()
         with self._db() as db:
-            db.execute("INSERT INTO jobs (id, kind, scene_id, scene, params, state, created) VALUES (?, ?, ?, ?, ?, ?, ?)",
+            db.execute("INSERT INTO jobs (id, kind, scene_id, scene, params, state, created, owner) "
+                       "VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
                        (job_id, kind, scene_id, None if scene is None else json.dumps(scene), json.dumps(params),
-                        JobState.QUEUED, now))
+                        JobState.QUEUED, now, owner))
             self._insert_event(db, job_id, "state", {"state": JobState.QUEUED}, now)
         return self.get_job(job_id)
 
     def get_job(self, job_id: str) -> dict:
         with self._read() as db:
             row = db.execute(
-                "SELECT id, kind, scene_id, params, state, progress, summary, error, created, started, finished, events "
-                "FROM jobs WHERE id = ?", (job_id,)).fetchone()
+                "SELECT id, kind, scene_id, params, state, progress, summary, error, created, started, finished, events, "
+                "owner FROM jobs WHERE id = ?", (job_id,)).fetchone()
         if row is None:
             raise NotFoundError(f"job {job_id!r} not found")
         job = self._job_record(row)
@@ -338,9 +399,20 @@ class Store:
             raise NotFoundError(f"job {job_id!r} not found")
         return row["kind"], json.loads(row["params"]), None if row["scene"] is None else json.loads(row["scene"])
 
-    def list_jobs(self, limit: int = 50, offset: int = 0, state: str | None = None, kind: str | None = None) -> list[dict]:
-        """Newest first."""
+    def job_owner(self, job_id: str) -> str | None:
+        with self._read() as db:
+            row = db.execute("SELECT owner FROM jobs WHERE id = ?", (job_id,)).fetchone()
+        if row is None:
+            raise NotFoundError(f"job {job_id!r} not found")
+        return row["owner"]
+
+    def list_jobs(self, limit: int = 50, offset: int = 0, state: str | None = None, kind: str | None = None,
+                  owner: str | None = None) -> list[dict]:
+        """Newest first; ``owner``: only that user's jobs (None: everybody's)."""
         where, args = [], []
+        if owner is not None:
+            where.append("owner = ?")
+            args.append(owner)
         if state is not None:
             where.append("state = ?")
             args.append(state)
@@ -350,8 +422,8 @@ class Store:
         clause = f"WHERE {' AND '.join(where)}" if where else ""
         with self._read() as db:
             rows = db.execute(
-                "SELECT id, kind, scene_id, params, state, progress, summary, error, created, started, finished, events "
-                f"FROM jobs {clause} ORDER BY created DESC, rowid DESC LIMIT ? OFFSET ?", (*args, limit, offset)).fetchall()
+                "SELECT id, kind, scene_id, params, state, progress, summary, error, created, started, finished, events, "
+                f"owner FROM jobs {clause} ORDER BY created DESC, rowid DESC LIMIT ? OFFSET ?", (*args, limit, offset)).fetchall()
         return [self._job_record(row) for row in rows]
 
     @staticmethod
@@ -363,7 +435,7 @@ class Store:
             "summary": json.loads(row["summary"]) if row["summary"] else {}, "error": row["error"],
             "created_at": _iso(row["created"]), "started_at": _iso(started), "finished_at": _iso(finished),
             "duration_s": None if started is None or finished is None else round(finished - started, 4),
-            "event_count": row["events"],
+            "event_count": row["events"], "owner": row["owner"],
         }
 
     def set_running(self, job_id: str) -> bool:

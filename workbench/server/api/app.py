@@ -32,9 +32,10 @@ from workbench.server.api.guard import RequestGuard
 from workbench.server.api.gui_proxy import add_gui_proxy
 from workbench.server.api.routes import health, jobs, meshes, robots, scenes
 from workbench.server.engine import Engine
-from workbench.server.jobs import JobKind, JobRequestError, JobStateError, QueueFullError
+from workbench.server.jobs import JobKind, JobRequestError, JobStateError, NotAllowedError, QueueFullError
 from workbench.server.kinds import builtin_kinds
 from workbench.server.store import ConflictError, NotFoundError, Store, StoreUnavailableError
+from workbench.server.users import Users
 
 __all__ = ["Settings", "create_app"]
 
@@ -62,6 +63,7 @@ def create_app(settings: Settings | None = None, extra_kinds: list[JobKind] = ()
             engine.register_kind(kind)
         engine.start()
         app.state.engine = engine
+        app.state.users = Users(store)
         gui = None
         try:
             if gui_api_url is not None:
@@ -91,6 +93,7 @@ def create_app(settings: Settings | None = None, extra_kinds: list[JobKind] = ()
     app.state.settings = settings
     app.state.access = access
     app.state.gui = None
+    app.state.users = None
     app.state.kind_names = [*builtin_kinds(), *(k.name for k in extra_kinds)]
     for router in (health.router, robots.router, meshes.router, scenes.router, jobs.router):
         app.include_router(router, prefix="/api")
@@ -149,7 +152,8 @@ def _add_pages(app: FastAPI) -> None:
     def landing_page(request: Request):
         page = FileResponse(STATIC_DIR / "index.html")
         token = request.query_params.get("token")
-        if token and request.app.state.access.token:  # the guard checked it: remember it for the page's requests
+        if token and (request.app.state.access.token or getattr(request.state, "user", None) is not None):
+            # the guard checked it: remember it for the page's requests
             page.set_cookie(TOKEN_COOKIE, token, httponly=True, samesite="strict")
         return page
 
@@ -175,6 +179,7 @@ def _add_error_handlers(app: FastAPI) -> None:
         return handle
 
     app.add_exception_handler(NotFoundError, handler(404))
+    app.add_exception_handler(NotAllowedError, handler(403))
     app.add_exception_handler(ConflictError, handler(409))
     app.add_exception_handler(JobStateError, handler(409))
     app.add_exception_handler(SceneError, handler(422))

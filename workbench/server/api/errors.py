@@ -16,15 +16,16 @@ class ErrorPublic(BaseModel):
 _DESCRIPTIONS = {
     400: "the Host header does not name this server",
     401: "the access token is missing or wrong",
-    403: "a cross-site request may not change anything",
+    403: "a cross-site request, or a user who may not: a viewer, another user's shared scene",
     404: "no such robot, scene, job or artefact",
     409: "read-only, exists already, or the job is in the wrong state",
     413: "the body is larger than the server's limit",
     415: "the body is not JSON",
     422: "invalid input; the message names the field",
+    431: "the request's headers are larger than the server's limit",
     503: "the job queue is full or the store cannot write; retry later",
 }
-ALWAYS = (400, 401, 503)
+ALWAYS = (400, 401, 431, 503)
 CHANGES = (403, 413, 415, 422)
 
 

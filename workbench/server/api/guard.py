@@ -1,7 +1,9 @@
 """The checks every request passes before a route sees it (an ASGI middleware):
 
 0. its headers take at most :data:`MAX_HEADER_BYTES` (431);
-1. the Host header names an allowed host (400), and the access token is presented (401);
+1. the Host header names an allowed host (400), and the access token is presented (401): on a
+   server with users, a user's token, which names the request's user (``request.state.user``;
+   a viewer may not change anything, 403);
 2. a state-changing request (POST, PUT, PATCH, DELETE) comes from this site: its ``Origin``,
    if any, is this server, the same host and port (403, :meth:`Access.refusal`), and a body it
    carries is JSON (415), so a form on another site cannot submit, cancel or delete anything;
@@ -104,10 +106,18 @@ class RequestGuard:
         query = parse_qs(scope.get("query_string", b"").decode("latin-1"))
         cookies = SimpleCookie(headers.get("cookie", ""))
         cookie = cookies[TOKEN_COOKIE].value if TOKEN_COOKIE in cookies else None
-        if not self.access.request_allowed(scope["path"], headers.get("authorization"),
-                                           (query.get("token") or [None])[0], cookie):
-            raise RequestRefused(401, "this server needs its access token: send 'Authorization: Bearer <token>'",
+        users = getattr(scope["app"].state, "users", None) if "app" in scope else None
+        allowed, user = self.access.identify(scope["path"], headers.get("authorization"),
+                                             (query.get("token") or [None])[0], cookie, users)
+        if not allowed:
+            raise RequestRefused(401, "this server needs a user's access token: send 'Authorization: Bearer <token>' "
+                                 "(an admin makes one: workbench users add NAME)"
+                                 if users is not None and users.exist() else
+                                 "this server needs its access token: send 'Authorization: Bearer <token>'",
                                  {"WWW-Authenticate": "Bearer"})
+        scope.setdefault("state", {})["user"] = user
+        if scope["method"] in STATE_CHANGING and user is not None and not user.may_change:
+            raise RequestRefused(403, f"user {user.name!r} is a viewer: viewers read and watch, they change nothing")
         if scope["method"] in STATE_CHANGING:
             refusal = self.access.refusal(host_headers, headers.get("origin"), changes_state=True)
             if refusal is not None:

@@ -58,7 +58,8 @@ def add_gui_proxy(app: FastAPI, gui_host: str, gui_port: int) -> None:
     def gui_page(request: Request) -> FileResponse:
         page = FileResponse(VISER_PAGE, media_type="text/html; charset=utf-8")
         token = request.query_params.get("token")
-        if token and request.app.state.access.token:   # the guard checked it: the websocket sends it back
+        if token and (request.app.state.access.token or getattr(request.state, "user", None) is not None):
+            # the guard checked it: the websocket sends it back
             page.set_cookie(TOKEN_COOKIE, token, httponly=True, samesite="strict")
         return page
 

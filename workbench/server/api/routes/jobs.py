@@ -58,6 +58,7 @@ class JobPublic(BaseModel):
     finished_at: str | None
     duration_s: float | None
     event_count: int
+    owner: str | None = Field(None, description="the user who submitted it (none: a server without users)")
     artefacts: list[ArtefactPublic] = []
 
 

@@ -31,6 +31,9 @@ class SceneSummary(BaseModel):
     obstacles: int = 0
     created_at: str | None = None
     updated_at: str | None = None
+    owner: str | None = Field(None, description="the user who stored it (none: a built-in scene, or stored "
+                                                "before the server had users)")
+    shared: bool = Field(True, description="whether every user may read it (built-in scenes: always)")
     error: str | None = None
 
 
@@ -40,6 +43,8 @@ class SceneRecord(BaseModel):
     scene: dict[str, Any]
     created_at: str | None = None
     updated_at: str | None = None
+    owner: str | None = None
+    shared: bool = True
     warnings: list[str] | None = Field(None, description="what was changed to store the scene (PUT: a name "
                                        "that differs from the id is set to the id)")
 
@@ -128,6 +133,24 @@ def replace_scene(scene_id: str, engine: EngineDep, response: Response, scene: S
     if created:
         response.status_code = status.HTTP_201_CREATED
     return record
+
+
+class Sharing(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    shared: bool = Field(..., description="true: every user of the server may read the scene (not change it)")
+
+
+class SharedSceneRecord(SceneRecord):
+    links: dict[str, str] = Field(..., description="where other users open it: api (GET), gui (the 3D workbench)")
+
+
+@router.put("/{scene_id}/sharing", response_model=SharedSceneRecord, responses=errors(404, 409, changes=True))
+def share_scene(scene_id: str, body: Sharing, engine: EngineDep) -> dict:
+    """Share a stored scene of yours read-only with every user of the server (or stop sharing
+    it); the answer's ``links`` open it (403: not yours)."""
+    record = engine.share_scene(scene_id, body.shared)
+    return {**record, "links": {"api": f"/api/scenes/{scene_id}", "gui": f"/gui/?scene={scene_id}"}}
 
 
 @router.delete("/{scene_id}", status_code=status.HTTP_204_NO_CONTENT, responses=errors(404, 409, changes=True))
