@@ -34,8 +34,9 @@ EXCEPTIONS = {
     # The HTTP load test is a client of a running server and reads its event stream with the
     # API's own parser.
     ("workbench.bench.load", "workbench.server.api.sse"),
-    # `workbench serve` starts the GUI next to the API in one process.
+    # `workbench serve` starts the GUI next to the API in one process (users' own: the hub).
     ("workbench.server.api.app", "workbench.gui.app"),
+    ("workbench.server.api.app", "workbench.gui.hub"),
 }
 
 # Modules that import each other when they run (imports under ``if TYPE_CHECKING:`` never

@@ -15,6 +15,7 @@ from __future__ import annotations
 import logging
 import socket
 import threading
+from collections.abc import Callable
 
 import viser
 
@@ -54,8 +55,11 @@ class WorkbenchGui:
     checked with the API's Host and Origin rule (:mod:`workbench.gui.handshake`)."""
 
     def __init__(self, engine: Engine, scene_id: str, host: str = "127.0.0.1", port: int = 8080,
-                 api_url: str | None = None, access: Access | None = None):
+                 api_url: str | None = None, access: Access | None = None,
+                 relay_only: Callable[[], bool] = lambda: False):
+        """``relay_only()``: answer only the API's ``/gui`` relay (a lab server with users)."""
         self.engine, self.scene_id, self.host, self.port, self.api_url = engine, scene_id, host, port, api_url
+        self.relay_only = relay_only
         self.access = Access(None, access.allowed_hosts) if access is not None else Access.for_bind(host, None)
         self.server: viser.ViserServer | None = None
         self.workspace: Workspace | None = None
@@ -71,7 +75,7 @@ class WorkbenchGui:
         if taken:
             raise GuiPortError(taken)
         server = guarded_viser_server(self.access, host=self.host, port=self.port, api_url=self.api_url,
-                                      label="Planning Workbench", verbose=False)
+                                      relay_only=self.relay_only, label="Planning Workbench", verbose=False)
         if server.get_port() != self.port:
             got = server.get_port()
             server.stop()

@@ -31,6 +31,7 @@ from workbench.gui.contacts import ContactFinder, Contacts
 from workbench.scenes.schema import Scene, SceneError, parse_scene
 from workbench.scenes.world import World, build_world, obstacle_from_spec
 from workbench.server.engine import Engine
+from workbench.server.jobs import NotAllowedError
 from workbench.server.store import ConflictError, NotFoundError
 from workbench.server.uploads import MESH_TYPES
 
@@ -59,6 +60,7 @@ class Workspace:
         self._listeners: dict[str, list[Callable[[], None]]] = collections.defaultdict(list)
         self.scene_id = ""
         self.builtin = True
+        self.shared_by: str | None = None   # another user's shared scene: whose
         self.detached = False  # the stored scene was deleted elsewhere: edits stay here until Save
         self.scene: Scene | None = None
         self.saved_data: dict = {}
@@ -105,7 +107,10 @@ class Workspace:
     def _take(self, record: dict, scene: Scene) -> None:
         """Show ``scene`` (of the store's ``record``) from scratch, its start as the pose."""
         world = build_world(scene)
-        self.scene_id, self.builtin, self.scene, self.world = record["id"], record["builtin"], scene, world
+        mine = getattr(self.engine, "may_change_scene", lambda record: True)(record)
+        self.scene_id, self.scene, self.world = record["id"], scene, world
+        self.builtin = record["builtin"] or not mine   # read-only here: built in, or another user's shared scene
+        self.shared_by = None if record["builtin"] or mine else (record.get("owner") or "another user")
         self.saved_data = self.stored_data = record["scene"]
         self.detached = False
         self._finder, self._contacts = ContactFinder(world), None
@@ -256,7 +261,7 @@ class Workspace:
             self._relative_meshes(data)
             try:
                 self.engine.create_scene(data)
-            except (SceneError, ConflictError) as error:  # names the conflict: exists, built-in, bad id
+            except (SceneError, ConflictError, NotAllowedError) as error:  # exists, built-in, bad id, a viewer
                 raise EditError(str(error)) from None
         self.open(scene_id)
 
@@ -279,7 +284,7 @@ class Workspace:
     def _write(self, data: dict) -> dict:
         try:
             record, _ = self.engine.put_scene(self.scene_id, data)
-        except (SceneError, ConflictError) as error:
+        except (SceneError, ConflictError, NotAllowedError) as error:
             raise EditError(str(error)) from None
         self.stored_data = record["scene"]
         return record
@@ -296,6 +301,8 @@ class Workspace:
         stored = f"{stem}_{hashlib.sha256(content).hexdigest()[:12]}{suffix}"
         try:
             upload = self.engine.upload_mesh(stored, content)
+        except NotAllowedError as error:
+            raise EditError(str(error)) from None
         except SceneError as error:  # the upload's own checks: size, parse, triangles
             reason = str(error).split(": ", 1)[-1].replace(f"{stored!r} ", "")
             raise EditError(f"mesh file {filename!r}: {reason}") from None

@@ -18,11 +18,17 @@ from __future__ import annotations
 
 import hmac
 import ipaddress
+import secrets
 from dataclasses import dataclass, field
 from urllib.parse import urlsplit
 
 TOKEN_COOKIE = "workbench_token"
 LOOPBACK_HOSTS = ("localhost", "127.0.0.1", "::1")
+RELAY_HEADER = "X-Workbench-Relay"
+RELAY_SECRET = secrets.token_urlsafe(24)
+"""What the API's ``/gui`` relay shows the 3D workbench's loopback ports (this process's own
+secret): on a server with users a workbench answers only the relay, so nobody on the machine
+reaches another user's workbench, or one without a token, by its port."""
 
 
 def is_loopback(host: str) -> bool:

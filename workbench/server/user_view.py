@@ -64,6 +64,11 @@ class UserEngine:
             return record
         raise NotFoundError(f"scene {record['id']!r} not found")
 
+    def may_change_scene(self, record: dict) -> bool:
+        """Whether the user may change the scene of ``record`` (:meth:`scene`'s answer)."""
+        return (not record["builtin"] and (self.user is None or self.user.may_change)
+                and (self._sees_everything or record.get("owner") == self.owner))
+
     def _writable_scene(self, scene_id: str, creating: bool = False) -> bool:
         """Whether ``scene_id`` exists (as a stored scene the user may change); raises if the
         user may not change it, or may not even see it (``creating``: "the id is taken")."""

@@ -74,7 +74,9 @@ class ScenePanel(Panel):
     # ------------------------------------------------------------------ scenes
     def _show_info(self) -> None:
         workspace = self.workspace
-        if workspace.builtin:
+        if workspace.shared_by:
+            kind = f"shared by {workspace.shared_by}, read-only: *Save as* makes an editable copy of yours"
+        elif workspace.builtin:
             kind = "built-in, read-only: *Save as* makes an editable copy"
         elif workspace.detached:
             kind = "deleted from the store elsewhere: edits stay here until *Save* stores it again"

@@ -35,7 +35,8 @@ from workbench.server.engine import Engine
 from workbench.server.jobs import JobKind, JobRequestError, JobStateError, NotAllowedError, QueueFullError
 from workbench.server.kinds import builtin_kinds
 from workbench.server.store import ConflictError, NotFoundError, Store, StoreUnavailableError
-from workbench.server.users import Users
+from workbench.server.user_view import UserEngine
+from workbench.server.users import SERVER_USER, User, Users
 
 __all__ = ["Settings", "create_app"]
 
@@ -64,19 +65,27 @@ def create_app(settings: Settings | None = None, extra_kinds: list[JobKind] = ()
         engine.start()
         app.state.engine = engine
         app.state.users = Users(store)
-        gui = None
+        gui = hub = None
         try:
             if gui_api_url is not None:
                 from workbench.gui.app import WorkbenchGui
+                from workbench.gui.hub import GuiHub
 
-                gui = WorkbenchGui(engine, settings.default_scene, settings.gui_host, settings.gui_port, gui_api_url,
-                                   access=access)
+                hub = app.state.gui_hub = GuiHub(engine, settings.default_scene, settings.gui_host, gui_api_url,
+                                                 access)
+
+                users = app.state.users      # with users, the one workbench answers only the relay (its admin's)
+                gui = WorkbenchGui(UserEngine(engine, User(SERVER_USER, "admin")) if users.exist() else engine,
+                                   settings.default_scene, settings.gui_host, settings.gui_port, gui_api_url,
+                                   access=access, relay_only=users.exist)
                 # GuiPortError: the port is taken; startup fails. It returns at once: while the engine
                 # prepares its kernels the GUI shows the scene and opens its panels when they are ready
                 await run_in_threadpool(gui.start)
                 app.state.gui = gui
             yield
         finally:
+            if hub is not None:
+                await run_in_threadpool(hub.stop)
             if gui is not None:
                 await run_in_threadpool(gui.stop)
             await run_in_threadpool(engine.stop)
@@ -93,6 +102,7 @@ def create_app(settings: Settings | None = None, extra_kinds: list[JobKind] = ()
     app.state.settings = settings
     app.state.access = access
     app.state.gui = None
+    app.state.gui_hub = None
     app.state.users = None
     app.state.kind_names = [*builtin_kinds(), *(k.name for k in extra_kinds)]
     for router in (health.router, robots.router, meshes.router, scenes.router, jobs.router):
