@@ -277,7 +277,7 @@ def cmd_bench(args) -> int:
             print(format_report(report))
         return EXIT_OK
     args.runs = args.runs or 20
-    single_process = (*BENCH_TARGETS, "presets", "subdivided", "grasp", "roadmap", "checker", "world", "load")
+    single_process = (*BENCH_TARGETS, "presets", "subdivided", "grasp", "roadmap", "checker", "world")
     if args.targets[0] in single_process and (args.backend != "pool" or args.address):
         raise ValueError(f"--backend ray and --address apply to benchmarks of scenes and planners (and 'panda'), "
                          f"not to 'bench {args.targets[0]}'")
@@ -309,7 +309,8 @@ def cmd_bench(args) -> int:
     if args.targets == ["load"]:
         from workbench.bench.load import format_load_report, run_load_test
 
-        report = run_load_test(time_limit=args.time_limit or 0.5, seed=args.seed)
+        report = run_load_test(time_limit=args.time_limit or 0.5, seed=args.seed, workers=args.workers,
+                               users=args.users, backend="ray" if args.backend == "ray" else "processes")
         if args.json:
             _print_json(report)
         else:
@@ -437,6 +438,7 @@ def cmd_serve(args) -> int:
         load_scene(args.scene)  # a SceneError names the scene before anything starts
     overrides = {"data_dir": args.data_dir, "gui_port": args.gui_port, "default_scene": args.scene,
                  "max_concurrent_jobs": args.jobs, "host": args.host, "token": args.token,
+                 "backend": args.backend, "ray_address": args.ray_address,
                  "allowed_hosts": args.allow_host}
     settings = Settings(**{key: value for key, value in overrides.items() if value is not None})
     Access.for_bind(settings.host, settings.token)  # ValueError: a non-loopback bind needs a token
@@ -595,6 +597,8 @@ def build_parser() -> argparse.ArgumentParser:
                             "pip install 'planning-workbench[ray]')")
     bench.add_argument("--address", help="with --backend ray: the cluster (auto, HOST:6379, ray://HOST:10001); "
                                          "default: a local Ray instance with --workers CPUs for the sweep")
+    bench.add_argument("--users", type=flags.count(0, 1000), default=0,
+                       help="load: a lab server with this many users (their jobs, tokens, the cross-user check)")
     bench.add_argument("--compare-ompl", action="store_true", help="also run OMPL's RRTConnect and PRM")
     bench.add_argument("--ompl-plain-fcl", action="store_true",
                        help="also run OMPL's RRTConnect behind plain python-fcl, no filters (implies --compare-ompl)")
@@ -623,6 +627,12 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--data-dir", help="database and artefacts (default ~/.local/share/workbench)")
     serve.add_argument("--scene", help="the scene the 3D workbench opens; default scene of jobs that name none")
     serve.add_argument("--jobs", type=flags.count(1, 256), help="concurrent jobs (default: one per core)")
+    serve.add_argument("--backend", choices=["processes", "ray"],
+                       help="where jobs run: this machine's worker processes (default) or Ray actors "
+                            "(pip install 'planning-workbench[ray]')")
+    serve.add_argument("--address", dest="ray_address",
+                       help="with --backend ray: the cluster (auto, HOST:6379, ray://HOST:10001); "
+                            "default: a new local Ray instance with --jobs CPUs")
     serve.add_argument("--log-level", default="info", choices=["critical", "error", "warning", "info", "debug"])
     serve.set_defaults(run=cmd_serve)
 

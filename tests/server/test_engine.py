@@ -1,5 +1,7 @@
 """The engine: job life cycles of each kind, events, cancellation, failures, the queue bound,
-persistence across restarts; the store; growth batches."""
+persistence across restarts; the store; growth batches. The tests that take the ``engine``
+fixture run twice: on this machine's worker processes and on Ray actors (a local Ray
+instance, docs/architecture.md "Jobs on Ray"), which must behave the same."""
 
 from __future__ import annotations
 
@@ -15,12 +17,12 @@ from workbench.server.kinds.plan import GrowthEvents
 from workbench.server.store import NotFoundError, Store
 
 
-@pytest.fixture(scope="module")
-def engine(tmp_path_factory):
+@pytest.fixture(scope="module", params=["processes", "ray"])
+def engine(tmp_path_factory, request):
     store = Store(tmp_path_factory.mktemp("engine"))
     # niceness 0: the timing assertions must not depend on what else the machine runs
     engine = Engine(store, max_concurrent_jobs=1, max_queued_jobs=10, warmup_scene=None, worker_niceness=0,
-                    kinds=engine_kinds()).start()
+                    kinds=engine_kinds(), backend=request.param).start()
     yield engine
     engine.stop()
     store.close()
@@ -192,7 +194,10 @@ def test_job_that_raises_fails_and_the_engine_keeps_serving(engine):
 def test_worker_crash_fails_the_job_and_a_new_worker_takes_over(engine):
     job = engine.submit("test-crash", {"exit_code": 3})
     done = finished(engine, job["id"])
-    assert done["state"] == "failed" and "exit code 3" in done["error"]
+    if engine.backend == "ray":      # Ray tells a worker's death from nothing else: the job is interrupted
+        assert done["state"] == "interrupted" and "its Ray worker was lost" in done["error"]
+    else:
+        assert done["state"] == "failed" and "exit code 3" in done["error"]
     assert finished(engine, engine.submit("plan", {"time_limit": 2.0})["id"])["state"] == "succeeded"
     assert engine.status()["workers"] == 1
 
@@ -307,3 +312,23 @@ def test_importing_the_engine_does_not_load_the_geometry_stack():
             "print(json.dumps(sorted(m for m in ('fcl', 'numba', 'trimesh') if m in sys.modules)))")
     loaded = json.loads(subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True).stdout)
     assert loaded == []
+
+
+def test_a_lost_worker_ends_its_job_and_is_replaced(engine):
+    """A worker killed from outside (a Ray node lost, a process killed): its job ends, never
+    left running, and a new worker takes over."""
+    job = engine.submit("test-wait", {"seconds": 60})
+    running(engine, job["id"])
+    slot = next(slot for slot in engine._slots if slot.job_id == job["id"])
+    if engine.backend == "ray":
+        import ray
+
+        ray.kill(slot.process.actor)
+    else:
+        slot.process.kill()
+    done = finished(engine, job["id"])
+    if engine.backend == "ray":
+        assert done["state"] == "interrupted" and "its Ray worker was lost" in done["error"]
+    else:
+        assert done["state"] == "failed" and "exited unexpectedly" in done["error"]
+    assert finished(engine, engine.submit("plan", {"time_limit": 2.0})["id"])["state"] == "succeeded"

@@ -7,6 +7,12 @@ then ``clients`` concurrent HTTP clients submit ``jobs`` small plan jobs between
 request failed, every job finished with a result, every stream was complete (indices 0..n-1
 ending in a final ``state`` event). Reports latency percentiles of ``GET /api/jobs/{id}``
 measured while planning runs (target: p95 <= 50 ms), and stops the server.
+
+With ``users`` the server is a lab server (docs/security.md#users): that many planners, each
+client a user's (in turn), every request with that user's token; afterwards each user asks for
+another user's job (which must be "not found") and lists the jobs (which must all be theirs):
+the cross-user leaks. ``backend="ray"`` runs the jobs on a local Ray instance of ``workers``
+CPUs (``workbench serve --backend ray``).
 """
 
 from __future__ import annotations
@@ -39,10 +45,11 @@ def free_port(host: str = "127.0.0.1") -> int:
 
 
 def start_server(data_dir: Path, port: int, jobs: int | None = None, ready_timeout: float = 90.0,
-                 extra_env: dict | None = None) -> tuple[subprocess.Popen, str]:
+                 extra_env: dict | None = None, backend: str = "processes") -> tuple[subprocess.Popen, str]:
     """``workbench serve`` on 127.0.0.1:port; returns (process, base URL) once every worker is ready."""
     command = [sys.executable, "-m", "workbench.cli", "serve", "--host", "127.0.0.1", "--port", str(port),
-               "--data-dir", str(data_dir), "--gui-port", str(free_port()), "--log-level", "warning"]
+               "--data-dir", str(data_dir), "--gui-port", str(free_port()), "--log-level", "warning",
+               "--backend", backend]
     if jobs:
         command += ["--jobs", str(jobs)]
     env = {**os.environ, **(extra_env or {})}
@@ -82,11 +89,13 @@ def _percentile(values: list[float], q: float) -> float | None:
 
 
 async def _load(base: str, jobs: int, clients: int, readers: int, time_limit: float, seed: int,
-                poll_interval: float, deadline: float) -> dict:
+                poll_interval: float, deadline: float, tokens: list[str] | None = None,
+                admin: str | None = None) -> dict:
     pending: asyncio.Queue[int] = asyncio.Queue()
     for i in range(jobs):
         pending.put_nowait(i)
     submitted: dict[int, str] = {}
+    owner_of: dict[str, int] = {}             # job -> the user (index of tokens) who submitted it
     finished: dict[str, dict] = {}
     latencies: list[float] = []
     errors: list[str] = []
@@ -96,13 +105,17 @@ async def _load(base: str, jobs: int, clients: int, readers: int, time_limit: fl
     limits = httpx.Limits(max_connections=clients + readers + 4, max_keepalive_connections=clients + readers + 4)
     async with httpx.AsyncClient(base_url=base, timeout=30.0, limits=limits) as http:
 
-        async def client() -> None:
+        def as_user(user: int | None) -> dict:
+            return {} if user is None else {"Authorization": f"Bearer {tokens[user]}"}
+
+        async def client(user: int | None) -> None:
+            headers = as_user(user)
             while not pending.empty() and time.monotonic() < deadline:
                 index = pending.get_nowait()
                 body = {"kind": "plan", "scene": SCENE, "params": {"seed": seed + index, "time_limit": time_limit,
                                                                    "growth_interval": 0.05}}
                 while True:
-                    response = await http.post("/api/jobs", json=body)
+                    response = await http.post("/api/jobs", json=body, headers=headers)
                     if response.status_code != 503:
                         break
                     rejected[0] += 1
@@ -112,11 +125,12 @@ async def _load(base: str, jobs: int, clients: int, readers: int, time_limit: fl
                     continue
                 job_id = response.json()["id"]
                 submitted[index] = job_id
+                owner_of[job_id] = user
                 if index % max(1, jobs // (4 * max(readers, 1))) == 0:
                     to_follow.put_nowait(job_id)
                 while time.monotonic() < deadline:
                     started = time.perf_counter()
-                    response = await http.get(f"/api/jobs/{job_id}")
+                    response = await http.get(f"/api/jobs/{job_id}", headers=headers)
                     elapsed = time.perf_counter() - started
                     if response.status_code != 200:
                         errors.append(f"GET /api/jobs/{job_id} -> {response.status_code}")
@@ -135,7 +149,8 @@ async def _load(base: str, jobs: int, clients: int, readers: int, time_limit: fl
                     return
                 indices, last = [], None
                 try:
-                    async with http.stream("GET", f"/api/jobs/{job_id}/events", timeout=60.0) as response:
+                    async with http.stream("GET", f"/api/jobs/{job_id}/events", timeout=60.0,
+                                           headers=as_user(owner_of.get(job_id))) as response:
                         if response.status_code != 200:
                             errors.append(f"GET /api/jobs/{job_id}/events -> {response.status_code}")
                             continue
@@ -158,7 +173,7 @@ async def _load(base: str, jobs: int, clients: int, readers: int, time_limit: fl
 
         started = time.perf_counter()
         reader_tasks = [asyncio.create_task(reader()) for _ in range(readers)]
-        await asyncio.gather(*(client() for _ in range(clients)))
+        await asyncio.gather(*(client(None if not tokens else n % len(tokens)) for n in range(clients)))
         for _ in reader_tasks:
             to_follow.put_nowait(None)
         await asyncio.gather(*reader_tasks)
@@ -171,31 +186,43 @@ async def _load(base: str, jobs: int, clients: int, readers: int, time_limit: fl
             if job_id is None:
                 lost.append(f"job {index} was never submitted")
                 continue
-            response = await http.get(f"/api/jobs/{job_id}/result")
+            response = await http.get(f"/api/jobs/{job_id}/result", headers=as_user(owner_of[job_id]))
             if response.status_code != 200:
                 lost.append(f"job {job_id}: result -> {response.status_code} {response.text[:120]}")
                 continue
             statuses[response.json()["status"]] += 1
-        listed = (await http.get("/api/jobs", params={"limit": 500})).json()["count"]
-    return {"duration_s": duration, "latencies": latencies, "errors": errors, "lost": lost, "rejected": rejected[0],
+        admin_headers = {} if admin is None else {"Authorization": f"Bearer {admin}"}
+        listed = (await http.get("/api/jobs", params={"limit": 500}, headers=admin_headers)).json()["count"]
+        leaks = []
+        for user in range(len(tokens or [])):
+            others = [job for job, owner in owner_of.items() if owner != user]
+            for job in others[:: max(1, len(others) // 10)]:       # ten of the others' jobs, every route of them
+                for path in (f"/api/jobs/{job}", f"/api/jobs/{job}/result", f"/api/jobs/{job}/events"):
+                    answer = await http.get(path, headers=as_user(user))
+                    if answer.status_code != 404:
+                        leaks.append(f"user {user} read {path}: {answer.status_code}")
+            mine = (await http.get("/api/jobs", params={"limit": 500}, headers=as_user(user))).json()["data"]
+            leaks += [f"user {user} listed job {job['id']} of another" for job in mine if owner_of.get(job["id"]) != user]
+    return {"leaks": leaks,"duration_s": duration, "latencies": latencies, "errors": errors, "lost": lost, "rejected": rejected[0],
             "statuses": dict(statuses), "states": dict(Counter(j["state"] for j in finished.values())),
             "streams": streams, "listed": listed}
 
 
 def run_load_test(jobs: int = 200, clients: int = 20, readers: int = 5, time_limit: float = 0.5, seed: int = 0,
                   poll_interval: float = 0.1, workers: int | None = None, timeout: float = 300.0,
-                  data_dir: str | Path | None = None) -> dict:
+                  data_dir: str | Path | None = None, users: int = 0, backend: str = "processes") -> dict:
     """Run the load test against a fresh server; returns the report (``ok``: no errors and no
     lost results). Bounded: the server stops after ``timeout`` seconds at the latest."""
     temporary = tempfile.TemporaryDirectory(prefix="workbench-load-") if data_dir is None else None
     folder = Path(temporary.name if temporary else data_dir)
     folder.mkdir(parents=True, exist_ok=True)
+    tokens, admin = _make_users(folder, users) if users else (None, None)
     port = free_port()
-    process, base = start_server(folder, port, jobs=workers)
+    process, base = start_server(folder, port, jobs=workers, backend=backend)
     try:
         health = httpx.get(f"{base}/api/health", timeout=5.0).json()
         measured = asyncio.run(_load(base, jobs, clients, readers, time_limit, seed, poll_interval,
-                                     time.monotonic() + timeout))
+                                     time.monotonic() + timeout, tokens, admin))
     finally:
         stop_server(process)
         if temporary is not None:
@@ -204,8 +231,9 @@ def run_load_test(jobs: int = 200, clients: int = 20, readers: int = 5, time_lim
     errors, lost = measured["errors"], measured["lost"]
     p95 = _percentile(latencies, 0.95)
     report = {
-        "ok": not errors and not lost and measured["listed"] == jobs,
+        "ok": not errors and not lost and measured["listed"] == jobs and not measured["leaks"],
         "jobs": jobs, "clients": clients, "readers": readers, "time_limit_s": time_limit,
+        "users": users, "backend": backend, "leaks": measured["leaks"][:20], "leak_count": len(measured["leaks"]),
         "workers": health["engine"]["workers"], "cpu_count": os.cpu_count(),
         "duration_s": round(measured["duration_s"], 3),
         "jobs_per_s": round(jobs / measured["duration_s"], 2) if measured["duration_s"] else None,
@@ -224,6 +252,19 @@ def run_load_test(jobs: int = 200, clients: int = 20, readers: int = 5, time_lim
     return report
 
 
+def _make_users(folder: Path, count: int) -> tuple[list[str], str]:
+    """``count`` planners and an admin in the data directory's store: their tokens."""
+    from workbench.server.store import Store
+    from workbench.server.users import Users
+
+    store = Store(folder, mark_interrupted=False)
+    try:
+        users = Users(store)
+        return [users.add(f"user{n}", "planner") for n in range(count)], users.add("loadadmin", "admin")
+    finally:
+        store.close()
+
+
 def _ms(seconds: float | None) -> float | None:
     return None if seconds is None else round(1000 * seconds, 2)
 
@@ -240,9 +281,10 @@ def format_load_report(report: dict) -> str:
          f"{'met' if report['p95_target_met'] else 'NOT met'})"),
         (f"  {report['event_streams']} event streams, {report['events_streamed']} events; "
          f"{report['rejected_submissions']} submissions refused (queue full) and retried"),
+        (f"  jobs on {report['backend']}; {report['users'] or 'no'} users, cross-user leaks: {report['leak_count']}"),
         f"  errors: {report['error_count']}, lost results: {report['lost_count']} -> {'OK' if report['ok'] else 'FAILED'}",
     ]
-    lines += [f"    {e}" for e in report["errors"] + report["lost"]]
+    lines += [f"    {e}" for e in report["errors"] + report["lost"] + report["leaks"]]
     return "\n".join(lines)
 
 

@@ -75,6 +75,7 @@ DEFAULT_SCENE = "kr16_cell_pillar"
 EventCallback = Callable[[dict], None]
 SceneCallback = Callable[[dict], None]
 SCENE_POLL_S = 0.5  # how often stored scenes are compared while anybody listens (writes of other processes)
+BACKENDS = ("processes", "ray")  # where jobs run: this machine's worker processes, or Ray actors
 
 
 def _format_params_error(kind: str, error: ValidationError) -> str:
@@ -137,7 +138,7 @@ class Engine:
                  warmup_scene: str | None = DEFAULT_SCENE, default_scene: str | None = DEFAULT_SCENE,
                  worker_niceness: int = 19, start_method: str = "spawn", cancel_grace_s: float = 1.0,
                  kinds: Mapping[str, JobKind] | None = None, limits: Limits | None = None,
-                 prepare_kernels: bool = True):
+                 prepare_kernels: bool = True, backend: str = "processes", ray_address: str | None = None):
         self.store = store
         self.kinds: dict[str, JobKind] = dict(builtin_kinds() if kinds is None else kinds)
         self.limits = limits or Limits()
@@ -167,6 +168,10 @@ class Engine:
         self._scene_subscribers: dict[int, SceneCallback] = {}
         self._scene_stamps: dict[str, str | None] = {}  # user scene -> updated_at, as last published
         self._scene_watcher: threading.Thread | None = None
+        if backend not in BACKENDS:
+            raise ValueError(f"backend {backend!r}: one of {', '.join(BACKENDS)}")
+        self.backend, self.ray_address = backend, ray_address
+        self._ray_started = False
         self.prepare_kernels = prepare_kernels
         self.preparation: Preparation | None = None
         self._waiting_said: dict[str, str] = {}   # queued job -> the reason its last waiting event gave
@@ -177,6 +182,10 @@ class Engine:
         with self._lock:
             if self._running:
                 return self
+            if self.backend == "ray":
+                from workbench.server import ray_workers
+
+                self._ray_started = ray_workers.connect(self.ray_address, self.max_concurrent_jobs)
             self._running = True
             self._started_at = time.time()
             if self.prepare_kernels:
@@ -269,6 +278,11 @@ class Engine:
                 slot.process.terminate()
                 slot.process.join(1.0)
             self._close(slot)
+        if self._ray_started:
+            from workbench.server import ray_workers
+
+            ray_workers.disconnect()
+            self._ray_started = False
         with self._changed:
             self._changed.notify_all()
 
@@ -282,6 +296,15 @@ class Engine:
         self.kinds[kind.name] = kind
 
     def _spawn(self, index: int) -> _Slot:
+        if self.backend == "ray":
+            from workbench.server import ray_workers
+
+            holder: list[_Slot] = []
+            parts = ray_workers.spawn(self._context, index, self.warmup_scene, self.worker_niceness,
+                                      self.limits.max_job_memory_mb, lambda: holder[0].job_id if holder else None)
+            holder.append(_Slot(index, *parts))
+            self._release(holder[0])
+            return holder[0]
         task_reader, task_writer = self._context.Pipe(duplex=False)
         message_reader, message_writer = self._context.Pipe(duplex=False)
         cancel = CancelFlag(self._context)
@@ -863,8 +886,11 @@ class Engine:
                         self._give_up(slot, f"worker processes cannot start (exit code {slot.process.exitcode}); "
                                             "see the server log")
                         continue
-                    state = JobState.CANCELLED if slot.cancel_requested is not None else JobState.FAILED
-                    self._replace(slot, state, f"the worker process exited unexpectedly (exit code {slot.process.exitcode})")
+                    lost = getattr(slot.process, "lost_message", None)   # a Ray worker: its node or process is gone
+                    state = JobState.CANCELLED if slot.cancel_requested is not None else (
+                        slot.process.lost_state if lost else JobState.FAILED)
+                    self._replace(slot, state, f"the job was interrupted: {lost}" if lost else
+                                  f"the worker process exited unexpectedly (exit code {slot.process.exitcode})")
                     self._dispatch()
                 elif slot.cancel_requested is not None and time.monotonic() - slot.cancel_requested > self.cancel_grace_s:
                     self._replace(slot, JobState.CANCELLED, f"cancelled (the job did not stop within "

@@ -59,7 +59,7 @@ def create_app(settings: Settings | None = None, extra_kinds: list[JobKind] = ()
                         max_queued_jobs=settings.max_queued_jobs,
                         warmup_scene=settings.default_scene if settings.warmup else None,
                         default_scene=settings.default_scene, worker_niceness=settings.worker_niceness,
-                        limits=settings.limits)
+                        limits=settings.limits, backend=settings.backend, ray_address=settings.ray_address)
         for kind in extra_kinds:
             engine.register_kind(kind)
         engine.start()

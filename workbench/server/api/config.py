@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Literal
 
 from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -28,10 +29,14 @@ class Settings(BaseSettings):
     max_concurrent_jobs: int = Field(default_factory=lambda: os.cpu_count() or 1, ge=1,
                                      description="worker processes (default: one per core)")
     max_queued_jobs: int = Field(100, ge=0, description="waiting jobs before submissions are refused")
+    backend: Literal["processes", "ray"] = Field("processes", description="where jobs run: this machine's worker "
+                                                 "processes, or Ray actors (pip install 'planning-workbench[ray]')")
+    ray_address: str | None = Field(None, description="with backend ray: the cluster (auto, HOST:6379, "
+                                    "ray://HOST:10001); none: a new local Ray instance")
     limits: Limits = Field(default_factory=Limits)
     default_scene: str = Field(DEFAULT_SCENE, description="scene of jobs that name none; the GUI's first scene")
-    gui_host: str = Field("127.0.0.1", description="where the 3D GUI listens: loopback only, since the GUI has no "
-                          "access control of its own (reach it from elsewhere through an SSH tunnel)")
+    gui_host: str = Field("127.0.0.1", description="where the 3D GUI listens: loopback only, since viser has no "
+                          "access control of its own (from elsewhere: the API's /gui/, behind its token)")
     gui_port: int = Field(8080, ge=1, le=65535, description="where the 3D GUI (viser) listens")
     warmup: bool = Field(True, description="workers plan the default scene once at start (loads compiled code)")
 
