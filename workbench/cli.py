@@ -385,8 +385,11 @@ def cmd_users(args) -> int:
     from workbench.server.store import Store
     from workbench.server.users import Users
 
-    if args.action != "list" and not args.name:
+    names = args.name or []
+    if args.action != "list" and not names:
         raise ValueError(f"users {args.action} needs a user name: workbench users {args.action} NAME")
+    if args.action not in ("list", "add") and len(names) > 1:
+        raise ValueError(f"users {args.action} takes one user name, not {len(names)}")
     if args.action == "role" and not args.role:
         raise ValueError("users role needs --role viewer|planner|admin")
     store = Store(args.data_dir, mark_interrupted=False)
@@ -402,24 +405,22 @@ def cmd_users(args) -> int:
                 if not listed:
                     print("no users: the server is one person's (its --token, if any, grants everything)")
             return EXIT_OK
+        tokens = {}
         if args.action == "add":
-            token = users.add(args.name, args.role or "planner")
+            tokens = {name: users.add(name, args.role or "planner") for name in names}
         elif args.action == "token":
-            token = users.new_token(args.name)
+            tokens = {names[0]: users.new_token(names[0])}
         elif args.action == "role":
-            users.set_role(args.name, args.role)
-            token = None
+            users.set_role(names[0], args.role)
         else:
-            users.remove(args.name)
-            token = None
+            users.remove(names[0])
     finally:
         store.close()
-    if token is not None:
-        if args.json:
-            _print_json({"name": args.name, "token": token})
-        else:
-            print(f"token of {args.name} (shown once; the server keeps only its hash): {token}")
-            print(f"it opens the workbench at http://HOST:PORT/gui/?token={token}")
+    if args.json:
+        _print_json([{"name": name, "token": token} for name, token in tokens.items()])
+    for name, token in tokens.items() if not args.json else ():
+        print(f"token of {name} (shown once; the server keeps only its hash): {token}")
+        print(f"  it opens the workbench at http://HOST:PORT/gui/?token={token}")
     return EXIT_OK
 
 
@@ -642,7 +643,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "(reads and watches what is shared), planner (stores scenes, runs jobs, changes its own), "
                     "admin (everything). The server's --token acts as an admin. See docs/security.md.")
     users.add_argument("action", choices=["add", "token", "role", "remove", "list"])
-    users.add_argument("name", nargs="?", help="the user (add, token, role, remove)")
+    users.add_argument("name", nargs="*", help="the user (add: one or more; token, role, remove: one)")
     users.add_argument("--role", choices=["viewer", "planner", "admin"], help="add (default planner), role")
     users.add_argument("--data-dir", help="the server's data directory (default ~/.local/share/workbench)")
     users.add_argument("--json", action="store_true")

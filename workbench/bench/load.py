@@ -18,6 +18,7 @@ CPUs (``workbench serve --backend ray``).
 from __future__ import annotations
 
 import asyncio
+import json
 import os
 import signal
 import socket
@@ -253,16 +254,14 @@ def run_load_test(jobs: int = 200, clients: int = 20, readers: int = 5, time_lim
 
 
 def _make_users(folder: Path, count: int) -> tuple[list[str], str]:
-    """``count`` planners and an admin in the data directory's store: their tokens."""
-    from workbench.server.store import Store
-    from workbench.server.users import Users
+    """``count`` planners and an admin in the data directory's store, as an admin makes them
+    (``workbench users add``): their tokens."""
+    def add(names: list[str], role: str) -> list[str]:
+        done = subprocess.run([sys.executable, "-m", "workbench.cli", "users", "add", *names, "--role", role,
+                               "--data-dir", str(folder), "--json"], capture_output=True, text=True, check=True)
+        return [entry["token"] for entry in json.loads(done.stdout)]
 
-    store = Store(folder, mark_interrupted=False)
-    try:
-        users = Users(store)
-        return [users.add(f"user{n}", "planner") for n in range(count)], users.add("loadadmin", "admin")
-    finally:
-        store.close()
+    return add([f"user{n}" for n in range(count)], "planner"), add(["loadadmin"], "admin")[0]
 
 
 def _ms(seconds: float | None) -> float | None:
