@@ -15,6 +15,7 @@ from __future__ import annotations
 import logging
 import sqlite3
 from contextlib import asynccontextmanager
+from pathlib import Path
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
@@ -98,6 +99,7 @@ def create_app(settings: Settings | None = None, extra_kinds: list[JobKind] = ()
         lifespan=lifespan,
         openapi_url="/api/openapi.json",
         docs_url=None,
+        redoc_url=None,   # /docs is ours, offline (_add_pages); ReDoc would fetch its logo from a CDN
     )
     app.state.settings = settings
     app.state.access = access
@@ -151,12 +153,15 @@ def _typed(schema: dict, kind_names: list[str]) -> dict:
 def _add_pages(app: FastAPI) -> None:
     if STATIC_DIR.is_dir():
         app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
-    try:
-        import swagger_ui_bundle
+    # Swagger UI 5, which reads OpenAPI 3.1 (FastAPI's), from a package: no CDN
+    import fastapi_offline
 
-        app.mount("/docs-assets", StaticFiles(directory=swagger_ui_bundle.swagger_ui_path), name="docs-assets")
-    except ImportError:
-        swagger_ui_bundle = None
+    assets = Path(fastapi_offline.__file__).parent / "static"
+    app.mount("/docs-assets", StaticFiles(directory=assets), name="docs-assets")
+
+    @app.get("/favicon.ico", include_in_schema=False)
+    def favicon() -> FileResponse:
+        return FileResponse(assets / "favicon.png", media_type="image/png")
 
     @app.get("/", include_in_schema=False)
     def landing_page(request: Request):
@@ -169,13 +174,10 @@ def _add_pages(app: FastAPI) -> None:
 
     @app.get("/docs", include_in_schema=False)
     def docs() -> HTMLResponse:
-        if swagger_ui_bundle is None:
-            return HTMLResponse("<p>Install swagger-ui-bundle for this page; the API is described at "
-                                "<a href='/api/openapi.json'>/api/openapi.json</a>.</p>")
         return get_swagger_ui_html(openapi_url="/api/openapi.json", title="Planning Workbench API",
                                    swagger_js_url="/docs-assets/swagger-ui-bundle.js",
                                    swagger_css_url="/docs-assets/swagger-ui.css",
-                                   swagger_favicon_url="/docs-assets/favicon-32x32.png")
+                                   swagger_favicon_url="/docs-assets/favicon.png")
 
 
 def _error(status: int, detail: str, headers: dict | None = None) -> JSONResponse:
