@@ -1,6 +1,6 @@
 """The server's own pages in a real browser, offline (no CDN is reachable here): ``/docs`` (Swagger
 UI) renders the API's OpenAPI 3.1 document with its operations, and neither it nor the landing
-page logs a console error or fails to load a resource. (``/redoc`` is not offered: ReDoc fetches
+page nor the 3D workbench logs a console error or fails to load a resource. (``/redoc`` is not offered: ReDoc fetches
 its logo from a CDN.)"""
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ def _collect_problems(page) -> list[str]:
 @pytest.mark.parametrize("path, rendered", [
     ("/docs", ".opblock-summary-path"),         # one row per operation
     ("/", "#engine-status"),
+    ("/gui/", "role=tab[name='Scene']"),      # the 3D workbench through the API's door
 ])
 def test_a_page_renders_without_errors(browser, live_server, artefacts, path, rendered):
     page = browser.new_context().new_page()
