@@ -75,3 +75,16 @@ named_configurations:
     right_arm_2: -0.6981317007977318
     left_arm_1: 1.5707963267948966
     left_arm_2: 0.6981317007977318
+# Accelerations and jerks of time-parameterised trajectories (docs/trajectories.md; the
+# velocities are the URDF's, 1 m/s and 1 rad/s). Assumed values for a humanoid of this size:
+# a slow base and torso, the arms about 0.3 s to full speed, the fingers faster. The torso's
+# second and third bend joints mimic torso_bend twice and once over: their limits bound it.
+joint_limits:
+  all: {max_acceleration: 3.0, max_jerk: 30.0}
+  base_x: {max_acceleration: 0.5, max_jerk: 5.0}
+  base_y: {max_acceleration: 0.5, max_jerk: 5.0}
+  base_yaw: {max_acceleration: 1.0, max_jerk: 10.0}
+  torso_yaw: {max_acceleration: 1.0, max_jerk: 10.0}
+  torso_bend: {max_acceleration: 1.0, max_jerk: 10.0}
+  torso_bend_2: {max_acceleration: 2.0, max_jerk: 20.0}
+  torso_bend_3: {max_acceleration: 2.0, max_jerk: 20.0}

@@ -16,3 +16,11 @@ allowed_collisions: []
 named_configurations:
   home: {A2: -1.5707963, A3: 1.5707963}
   zero: {}
+# Accelerations and jerks of time-parameterised trajectories (docs/trajectories.md; the
+# velocities are the URDF's, KUKA's data sheet). KUKA publishes no acceleration limits: these
+# are assumed, about half a second to full speed on the main axes, a quarter on the wrist.
+joint_limits:
+  positioning: {max_acceleration: 6.0, max_jerk: 60.0}
+  A4: {max_acceleration: 24.0, max_jerk: 240.0}
+  A5: {max_acceleration: 24.0, max_jerk: 240.0}
+  A6: {max_acceleration: 40.0, max_jerk: 400.0}

@@ -15,3 +15,10 @@ allowed_collisions: []
 named_configurations:
   home: {a2: 0.5, a4: 1.2, a6: 0.6}
   zero: {}
+# Accelerations and jerks of time-parameterised trajectories (docs/trajectories.md; the
+# velocities are the URDF's). Assumed values, about half a second to full speed.
+joint_limits:
+  arm: {max_acceleration: 5.0, max_jerk: 50.0}
+  a5: {max_acceleration: 6.0, max_jerk: 60.0}
+  a6: {max_acceleration: 6.0, max_jerk: 60.0}
+  a7: {max_acceleration: 6.0, max_jerk: 60.0}

@@ -20,6 +20,8 @@ Groups file: ``<stem>.yaml`` next to the URDF, or ``<stem>.srdf`` as MoveIt writ
     named_configurations: {home: {a2: -1.57}}
     weights: {a1: 2.1}         # optional metric weights (metres per joint unit) overriding
                                # the automatic ones of workbench.planning.space
+    joint_limits: {arm: {max_acceleration: 6.0, max_jerk: 60.0}}   # for trajectories, see
+                               # workbench.model.joint_limits (velocities: the URDF's)
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ import trimesh
 import yaml
 import yourdfpy
 
+from workbench.model.joint_limits import JointLimitsError, moveit_joint_limits, read_joint_limits
 from workbench.model.kinematics import KinematicArrays, KinematicsError, forward_kinematics, reference_fk
 from workbench.model.shapes import LinkShape, Shape
 from workbench.model.srdf import SrdfError, apply_srdf, passive_rest_values, read_srdf
@@ -50,6 +53,7 @@ class RobotModelError(ValueError):
 # would make the collision filters' comparisons false, which reads as "no contact".
 MAX_ROBOT_LENGTH = 1000.0     # m: joint and shape offsets, sizes, mesh vertices (after scaling)
 MAX_JOINT_LIMIT = 1000.0      # rad or m
+MAX_JOINT_VELOCITY = 1e6      # rad/s or m/s, as workbench.model.joint_limits.MAX_LIMIT
 MAX_MESH_SCALE = 1000.0
 MAX_LINKS = 500               # the kinematics walk chains recursively; no real robot comes close
 
@@ -80,6 +84,7 @@ class JointInfo:
     lower: float
     upper: float
     mimic: tuple[str, float, float] | None  # (source joint, multiplier, offset)
+    velocity: float | None = None  # the URDF's <limit velocity> (None: missing or 0)
 
 
 @dataclass
@@ -104,6 +109,8 @@ class Robot:
     metric_unit: float = 0.01
     resolution: float = 1.0
     weight_overrides: dict[str, float] = field(default_factory=dict)
+    # the groups file's joint_limits: {joint: {"velocity"?, "acceleration"?, "jerk"?}}, any moving joint
+    motion_limits: dict[str, dict[str, float]] = field(default_factory=dict)
     groups_path: Path | None = None        # the groups YAML or SRDF read, if any
     end_effectors: dict[str, dict[str, str]] = field(default_factory=dict)   # SRDF end effectors
     tool_link: str | None = None           # the link IK and the GUI use as the tool (SRDF end effector)
@@ -249,7 +256,8 @@ def _build_robot(urdf: yourdfpy.URDF, path: Path, meta: dict) -> Robot:
                                               f"joint {joint.name!r} <mimic multiplier offset>", path, MAX_JOINT_LIMIT)
             mimic = (joint.mimic.joint, float(multiplier), float(offset))
         origin = _checked_origin(joint.origin, f"joint {joint.name!r} <origin>", path)
-        joints[joint.name] = JointInfo(joint.name, joint.type, joint.parent, joint.child, origin, axis, lower, upper, mimic)
+        joints[joint.name] = JointInfo(joint.name, joint.type, joint.parent, joint.child, origin, axis, lower, upper, mimic,
+                                       _velocity(joint, path))
 
     links = _topological_links(urdf, path)
     locked = {str(k): groups_file_number(v, f"locked joint {k!r}", path, -1e3, 1e3)
@@ -304,6 +312,15 @@ def _limits(joint, path: Path) -> tuple[float, float]:
     if lower > upper:
         raise RobotModelError(f"joint {joint.name!r} in {path.name} has lower limit {lower} > upper limit {upper}")
     return lower, upper
+
+
+def _velocity(joint, path: Path) -> float | None:
+    """The URDF's velocity limit of a moving joint; None where it is missing or 0 (URDFs
+    write 0 for "unknown"), which a trajectory then asks for."""
+    if joint.type == "fixed" or joint.limit is None or joint.limit.velocity in (None, 0, 0.0):
+        return None
+    return float(urdf_numbers((joint.limit.velocity,), f"joint {joint.name!r} <limit velocity>", path,
+                              MAX_JOINT_VELOCITY, positive=True)[0])
 
 
 def _topological_links(urdf: yourdfpy.URDF, path: Path) -> list[str]:
@@ -496,6 +513,15 @@ def _apply_groups(robot: Robot, meta: dict, path: Path) -> None:
         values = {joint: groups_file_number(value, f"named configuration {name!r}: joint {joint!r}", path, -1e3, 1e3)
                   for joint, value in (values or {}).items()}
         robot.named_configurations[str(name)] = robot.configuration(values)
+    moving = {name for name, joint in robot.joints.items() if joint.type != "fixed"}
+    try:
+        if "srdf" in meta:
+            section, source = moveit_joint_limits(meta["srdf"].path), f"joint_limits.yaml next to {meta['srdf'].path.name}"
+        else:
+            section, source = meta.get("joint_limits"), f"the groups file of {path.name}"
+        robot.motion_limits = read_joint_limits(section, moving, robot.groups, source)
+    except JointLimitsError as error:
+        raise RobotModelError(str(error)) from error
 
 
 def groups_file_number(value, what: str, path: Path, low: float, high: float, above: bool = False) -> float:

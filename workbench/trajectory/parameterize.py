@@ -1,0 +1,86 @@
+"""From a validated path to a trajectory: the one entry of :mod:`workbench.trajectory`.
+
+Example::
+
+    world = workbench.build_world(workbench.load_scene("kr16_cell_pillar"))
+    result = workbench.plan(world.scene, world=world)
+    trajectory = parameterize_plan(result, world, TrajectorySettings(max_velocity_scaling_factor=0.5))
+    samples = trajectory.sample()           # 100 Hz: time_from_start, positions, velocities, ...
+
+Without jerk limits the corners are blended where the collision checker allows
+(:mod:`~workbench.trajectory.blending`) and each stretch between stops is timed by TOPP-RA
+(:mod:`~workbench.trajectory.toppra_timing`), a lone line between two stops by Ruckig with
+unlimited jerk (its closed-form time-optimal profile, :mod:`~workbench.trajectory.ruckig_timing`);
+with jerk limits the trajectory stops at every waypoint and Ruckig times each line. Either way the robot
+moves on the planner's validated lines, or on blends validated the same way.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from workbench.collision.checker import CollisionChecker
+from workbench.planning.problem import PlanResult, Status
+from workbench.planning.space import ConfigurationSpace
+from workbench.trajectory.blended_path import BlendedPath
+from workbench.trajectory.blending import choose_blends, merge_collinear
+from workbench.trajectory.limits import TrajectoryError, resolve_limits
+from workbench.trajectory.ruckig_timing import segment_motion
+from workbench.trajectory.settings import TrajectorySettings
+from workbench.trajectory.toppra_timing import toppra_timing
+from workbench.trajectory.trajectory import Trajectory
+
+
+def parameterize(path: np.ndarray, space: ConfigurationSpace, checker: CollisionChecker,
+                 settings: TrajectorySettings | None = None) -> Trajectory:
+    """A trajectory along ``path`` (K, dof), which must be a path the planner validated with
+    ``checker`` at ``space``'s resolution (:func:`parameterize_plan` takes it from a result);
+    ``checker`` validates the corner blends."""
+    started = time.perf_counter()
+    settings = settings or TrajectorySettings()
+    robot = space.robot
+    path = np.asarray(path, dtype=float)
+    if path.ndim != 2 or path.shape[1] != robot.dof or len(path) == 0:
+        raise TrajectoryError(f"path: expected waypoints of {robot.dof} joints (K, {robot.dof}), got shape "
+                              f"{path.shape}")
+    if not np.all(np.isfinite(path)):
+        raise TrajectoryError("path: not every waypoint value is a finite number")
+    limits = resolve_limits(robot, settings)
+    moving_mask = np.any(path != path[0], axis=0)
+    limits.require(moving_mask)
+    moving = np.flatnonzero(moving_mask)
+    waypoints = merge_collinear(path[:, moving]) if len(moving) else path[:1, moving]
+    full = np.tile(path[0], (len(waypoints), 1))
+    full[:, moving] = waypoints
+    velocity, acceleration = limits.velocity[moving], limits.acceleration[moving]
+    pieces, blends = [], None
+    if settings.limits_jerk:
+        jerk = limits.jerk[moving]
+        pieces = [segment_motion(a, b, velocity, acceleration, jerk) for a, b in zip(waypoints[:-1], waypoints[1:],
+                                                                                      strict=True)]
+        stops, method = np.arange(len(waypoints)), "ruckig"
+    else:
+        blends = choose_blends(full, space, checker, settings.max_deviation)
+        stops, method = blends.stops, "toppra"
+        unlimited = np.full(len(moving), math.inf)
+        for first, last in zip(stops[:-1], stops[1:], strict=True):
+            if last == first + 1:      # a lone line: Ruckig's closed form is its exact time-optimal timing
+                pieces.append(segment_motion(waypoints[first], waypoints[last], velocity, acceleration, unlimited))
+            else:
+                run = BlendedPath(waypoints[first:last + 1], blends.radii[first:last + 1])
+                pieces.append(toppra_timing(run, velocity, acceleration))
+    optimal = sum(getattr(piece, "optimal_duration", piece.duration) for piece in pieces)
+    return Trajectory(list(robot.joint_names), settings, limits, method, full, moving, path[0].copy(), pieces,
+                      stops, float(optimal), blends, time.perf_counter() - started)
+
+
+def parameterize_plan(result: PlanResult, world, settings: TrajectorySettings | None = None) -> Trajectory:
+    """The trajectory of a plan's returned path in ``world`` (the world it was planned in: its
+    space and checker). A plan that found no path has none to time: :class:`TrajectoryError`."""
+    if result.status is not Status.SUCCESS or len(result.path) == 0:
+        raise TrajectoryError(f"path: the plan ended {result.status.value}, without a path to time "
+                              f"(only a successful plan's path is validated){': ' + result.message if result.message else ''}")
+    return parameterize(result.path, world.space, world.checker, settings)
