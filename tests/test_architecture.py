@@ -21,7 +21,7 @@ RANKS = {
     "collision": 2,
     "planning": 3,
     "scenes": 4,
-    "tasks": 5, "exploration": 5, "analysis": 5,
+    "tasks": 5, "exploration": 5, "analysis": 5, "trajectory": 5,
     "workbench": 6,
     "bench": 7, "studies": 7,
     "server": 8,

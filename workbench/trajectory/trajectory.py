@@ -52,7 +52,7 @@ class Trajectory:
 
     def state(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Positions, velocities and accelerations (T, dof) at ``times`` (T,), clipped to
-        [0, duration]."""
+        [0, duration]; at the end the robot is at rest (velocity and acceleration 0)."""
         times = np.clip(np.atleast_1d(np.asarray(times, dtype=float)), 0.0, self.duration)
         count, dof = len(times), len(self.rest)
         positions = np.tile(self.rest, (count, 1))
@@ -66,6 +66,8 @@ class Trajectory:
             positions[np.ix_(rows, self.moving)] = q
             velocities[np.ix_(rows, self.moving)] = dq
             accelerations[np.ix_(rows, self.moving)] = ddq
+        at_end = times >= self.duration          # at rest, exactly (not a velocity of 1e-16 rad/s)
+        velocities[at_end] = accelerations[at_end] = 0.0
         return positions, velocities, accelerations
 
     def sample_times(self, rate: float | None = None) -> np.ndarray:
@@ -77,8 +79,10 @@ class Trajectory:
                                   f"{count:,} samples of {len(self.joint_names)} joints; at most "
                                   f"{MAX_SAMPLE_VALUES:,} values (samples x joints): lower the sample rate")
         times = np.arange(count) / rate
-        if self.duration - times[-1] > 1e-9:
+        if self.duration - times[-1] > 1e-6:
             times = np.append(times, self.duration)
+        else:            # within a microsecond of the end: the end itself (rounded times stay apart)
+            times[-1] = self.duration
         return times
 
     def sample(self, rate: float | None = None) -> SampledTrajectory:
