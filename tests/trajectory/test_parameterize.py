@@ -5,6 +5,8 @@ validated lines or near the corners they blend."""
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
 import pytest
 
@@ -44,7 +46,7 @@ def samples_at_1khz(trajectory):
 def distance_to_polyline(points: np.ndarray, waypoints: np.ndarray) -> np.ndarray:
     """Joint-space distance of each point to the nearest point of the waypoints' lines."""
     best = np.full(len(points), np.inf)
-    for a, b in zip(waypoints[:-1], waypoints[1:], strict=True):
+    for a, b in pairwise(waypoints):
         step = b - a
         t = np.clip((points - a) @ step / (step @ step), 0.0, 1.0)
         best = np.minimum(best, np.linalg.norm(points - (a + t[:, None] * step), axis=1))
@@ -124,7 +126,7 @@ def test_a_path_that_does_not_move_is_a_trajectory_of_one_sample(kr16_block):
 
 
 def test_a_failed_plan_has_no_trajectory(kr16_block):
-    world, result = kr16_block
+    world, _ = kr16_block
     failed = PlanResult(Status.TIMEOUT, "rdt-connect", 0, list(world.robot.joint_names), np.empty((0, world.robot.dof)))
     with pytest.raises(TrajectoryError, match=r"^path: the plan ended timeout"):
         parameterize_plan(failed, world)

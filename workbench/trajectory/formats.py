@@ -64,7 +64,7 @@ def render(samples: SampledTrajectory, name: str, frame_id: str = "world") -> st
                                                for joint in samples.joint_names])
         table = np.column_stack([samples.time_from_start, samples.positions, samples.velocities,
                                  samples.accelerations])
-        writer.writerows(map(lambda row: list(map(repr, row.tolist())), table))
+        writer.writerows([repr(value) for value in row] for row in table.tolist())
         return buffer.getvalue()
     message = _joint_trajectory(samples, frame_id)
     if name == "moveit":
@@ -102,7 +102,7 @@ def _header(frame_id: str) -> dict:
 
 
 def _duration(seconds: float) -> dict:
-    nanoseconds = int(round(seconds * 1e9))
+    nanoseconds = round(seconds * 1e9)
     return {"sec": nanoseconds // 1_000_000_000, "nanosec": nanoseconds % 1_000_000_000}
 
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import time
+from itertools import pairwise
 
 import numpy as np
 
@@ -59,14 +60,13 @@ def parameterize(path: np.ndarray, space: ConfigurationSpace, checker: Collision
     pieces, blends = [], None
     if settings.limits_jerk:
         jerk = limits.jerk[moving]
-        pieces = [segment_motion(a, b, velocity, acceleration, jerk) for a, b in zip(waypoints[:-1], waypoints[1:],
-                                                                                      strict=True)]
+        pieces = [segment_motion(a, b, velocity, acceleration, jerk) for a, b in pairwise(waypoints)]
         stops, method = np.arange(len(waypoints)), "ruckig"
     else:
         blends = choose_blends(full, space, checker, settings.max_deviation)
         stops, method = blends.stops, "toppra"
         unlimited = np.full(len(moving), math.inf)
-        for first, last in zip(stops[:-1], stops[1:], strict=True):
+        for first, last in pairwise(stops):
             if last == first + 1:      # a lone line: Ruckig's closed form is its exact time-optimal timing
                 pieces.append(segment_motion(waypoints[first], waypoints[last], velocity, acceleration, unlimited))
             else:

@@ -57,7 +57,7 @@ class SampledTrajectory:
     @classmethod
     def from_dict(cls, data: dict) -> SampledTrajectory:
         if not isinstance(data, dict):
-            raise ValueError("a trajectory is a JSON object with joint_names, time_from_start, positions, ...")
+            raise TypeError("a trajectory is a JSON object with joint_names, time_from_start, positions, ...")
         if data.get("format", FORMAT_NAME) != FORMAT_NAME or data.get("version", FORMAT_VERSION) != FORMAT_VERSION:
             raise ValueError(f"format: expected {FORMAT_NAME!r} version {FORMAT_VERSION}, got "
                              f"{data.get('format')!r} version {data.get('version')!r}")
