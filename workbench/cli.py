@@ -134,11 +134,17 @@ def _option_values(pairs: list[str] | None) -> dict | None:
 def cmd_plan(args) -> int:
     import workbench
     from workbench.planning.problem import Status
+    from workbench.trajectory import commands as trajectory
 
+    settings = trajectory.settings_from_flags(args)        # bad trajectory flags are named before planning
+    world = trajectory.world_for(args) if settings else None
     result = workbench.plan(args.scene, planner=args.planner, bidirectional=args.bidirectional, seed=args.seed,
                             time_limit=args.time_limit, task=args.task, sampler=args.sampler,
-                            options=_option_values(args.option), resolution=args.resolution, use_via=not args.no_via)
+                            options=_option_values(args.option), resolution=args.resolution, use_via=not args.no_via,
+                            world=world)
     data = result.to_dict(include_graph=args.graph)
+    if settings and result.solved:
+        data["trajectory"] = trajectory.write_trajectory(args, settings, result, world)
     if args.json:
         _print_json(data)
     else:
@@ -156,6 +162,10 @@ def cmd_plan(args) -> int:
             length = "" if goal["path_length"] is None else f", path {goal['path_length']:.1f}"
             reason = f" ({goal['reason']})" if goal["reason"] else ""
             print(f"  goal {goal['index']:>2}: {goal['fate']}{reason}{length}")
+        if "trajectory" in data:
+            print(f"  {trajectory.describe(data['trajectory'])}")
+    if settings and not result.solved:
+        raise ValueError(f"--trajectory: nothing written, the plan ended {result.status.value} without a path to time")
     if result.status is Status.SUCCESS:
         return EXIT_OK
     if result.status in (Status.INVALID_START, Status.INVALID_GOAL):
@@ -433,6 +443,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from workbench.trajectory.commands import add_flags as add_trajectory_flags
+
     parser = _Parser(prog="workbench",
                                      description="Planning Workbench: sampling-based motion planning, headless.")
     commands = parser.add_subparsers(dest="command", required=True)
@@ -445,7 +457,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan = commands.add_parser(
         "plan", help="plan a scene's problem and print the result",
         description="Exit codes: 0 path found, 2 no path found (timeout, no path, cancelled), "
-                    "3 invalid start or goal, 1 error (bad input).")
+                    "3 invalid start or goal, 1 error (bad input; with --trajectory also a plan without a path).")
     plan.add_argument("scene", help="scene file or built-in scene name")
     plan.add_argument("--planner", help="rdt-classic, rdt-visibility, rdt-connect, rdtprm, prm-classic, "
                                         "prm-visibility, prm-star")
@@ -462,6 +474,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--resolution", type=float, help="metric units (default: the scene's, else the robot's)")
     plan.add_argument("--graph", action="store_true", help="include the planner's graph in the JSON")
     plan.add_argument("--json", action="store_true")
+    add_trajectory_flags(plan)
     plan.set_defaults(run=cmd_plan, prepares=PLANNING_STEPS)
 
     analyse = commands.add_parser(

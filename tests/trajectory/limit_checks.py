@@ -84,18 +84,22 @@ def assert_within_limits(robot, times, positions, velocities, accelerations, *, 
     a = urdf_joint_values(robot, limits, accelerations, True)
     moved = [name for name in q if np.ptp(q[name]) > 0]
     assert moved, "nothing moves"
-    for name in moved:
+    for name in moved:      # every limit the files give (a mimic joint may have none of its own)
         assert np.all(q[name] >= limits.lower[name] - 1e-9) and np.all(q[name] <= limits.upper[name] + 1e-9), name
-        v_max = limits.velocity[name] * velocity_scaling
-        a_max = limits.acceleration[name] * acceleration_scaling
-        assert np.max(np.abs(v[name])) <= v_max * (1 + RELATIVE), (name, np.max(np.abs(v[name])), v_max)
-        assert np.max(np.abs(a[name])) <= a_max * (1 + RELATIVE), (name, np.max(np.abs(a[name])), a_max)
-        assert np.all(np.abs(np.diff(v[name])) <= a_max * dt * (1 + 1e-6) + 1e-12), name
-        trapezoid = np.diff(q[name]) - dt * 0.5 * (v[name][1:] + v[name][:-1])
-        assert np.all(np.abs(trapezoid) <= a_max * dt ** 2 / 4 * (1 + 1e-6) + 1e-12), (name, np.max(np.abs(trapezoid)))
-        if jerk_limited:
-            j_max = limits.jerk[name]
-            assert np.all(np.abs(np.diff(a[name])) <= j_max * dt * (1 + 1e-6) + 1e-12), name
+        if limits.velocity.get(name) is not None:
+            v_max = limits.velocity[name] * velocity_scaling
+            assert np.max(np.abs(v[name])) <= v_max * (1 + RELATIVE), (name, np.max(np.abs(v[name])), v_max)
+            assert np.all(np.abs(np.diff(q[name])) <= v_max * dt * (1 + 1e-6) + 1e-12), name
+        if name in limits.acceleration:
+            a_max = limits.acceleration[name] * acceleration_scaling
+            assert np.max(np.abs(a[name])) <= a_max * (1 + RELATIVE), (name, np.max(np.abs(a[name])), a_max)
+            assert np.all(np.abs(np.diff(v[name])) <= a_max * dt * (1 + 1e-6) + 1e-12), name
+            trapezoid = np.diff(q[name]) - dt * 0.5 * (v[name][1:] + v[name][:-1])
+            assert np.all(np.abs(trapezoid) <= a_max * dt ** 2 / 4 * (1 + 1e-6) + 1e-12), name
+        if jerk_limited and name in limits.jerk:
+            assert np.all(np.abs(np.diff(a[name])) <= limits.jerk[name] * dt * (1 + 1e-6) + 1e-12), name
+    planned_moving = [name for name in robot.joint_names if name in moved]
+    assert all(name in limits.acceleration for name in planned_moving), "a planned joint moved without a limit"
     for side in (0, -1):
         assert np.all(velocities[side] == 0.0) or np.max(np.abs(velocities[side])) < 1e-9, "does not start/end at rest"
 

@@ -97,6 +97,17 @@ def test_no_blend_without_deviation_or_where_the_path_turns_back(space):
 
 def test_repeated_and_collinear_middle_waypoints_are_dropped():
     path = np.array([[0, 0], [0, 0], [1, 0], [2, 0], [2, 1], [2, 1], [2, 3.0]])
-    np.testing.assert_array_equal(merge_collinear(path), [[0, 0], [2, 0], [2, 3.0]])
-    np.testing.assert_array_equal(merge_collinear(np.array([[0, 0], [1, 0], [0.5, 0.0]])),
-                                  [[0, 0], [1, 0], [0.5, 0]])   # turning back is a corner
+    merged, fixed = merge_collinear(path)
+    np.testing.assert_array_equal(merged, [[0, 0], [2, 0], [2, 3.0]])
+    assert list(fixed) == [True, False, True]
+    merged, _ = merge_collinear(np.array([[0, 0], [1, 0], [0.5, 0.0]]))
+    np.testing.assert_array_equal(merged, [[0, 0], [1, 0], [0.5, 0]])   # turning back is a corner
+
+
+def test_fixed_waypoints_are_kept_and_never_blended(space):
+    path = np.array([[0, 0], [0.5, 0], [1, 0], [1, 1.0]])
+    merged, fixed = merge_collinear(path, np.array([False, True, False, False]))
+    np.testing.assert_array_equal(merged, path)
+    checker = DiskChecker([5.0, 5.0], 0.1)
+    blends = choose_blends(merged, space, checker, 1.0, fixed)
+    assert blends.radii[1] == 0.0 and blends.radii[2] > 0.0 and list(blends.stops) == [0, 1, 3]

@@ -34,8 +34,13 @@ def kr16_block():
 
 
 @pytest.fixture(scope="module")
+def justin_bin():
+    return planned("justin_workshop", "2_waste_bin")
+
+
+@pytest.fixture(scope="module")
 def justin_shelf():
-    return planned("justin_workshop", "4_shelf_box")
+    return planned("justin_workshop", "4_shelf_box")      # through an intermediate configuration
 
 
 def samples_at_1khz(trajectory):
@@ -61,7 +66,7 @@ SETTINGS = {
 }
 
 
-@pytest.mark.parametrize("case", ["kr16_block", "justin_shelf"])
+@pytest.mark.parametrize("case", ["kr16_block", "justin_bin"])
 @pytest.mark.parametrize("name", list(SETTINGS))
 def test_samples_at_1khz_keep_every_limit_and_are_collision_free(case, name, request):
     world, result = request.getfixturevalue(case)
@@ -88,6 +93,19 @@ def test_blends_pass_the_corners_without_stopping_and_are_faster(kr16_block):
     stopping = parameterize_plan(result, world, TrajectorySettings(max_deviation=0.0))
     assert blended.summary()["blends"] == len(blended.waypoints) - 2 == len(stopping.stops) - 2
     assert len(blended.stops) == 2 and blended.duration < 0.8 * stopping.duration
+
+
+def test_a_tasks_intermediate_configuration_is_reached_at_rest(justin_shelf):
+    world, result = justin_shelf
+    via = [i for i, q in enumerate(result.path) if np.allclose(q, world.configuration(
+        world.scene.tasks[3].via[0]))]
+    assert len(via) == 1
+    trajectory = parameterize_plan(result, world)
+    (stop,) = [i for i, index in enumerate(trajectory.stops) if np.array_equal(trajectory.waypoints[index],
+                                                                               result.path[via[0]])]
+    positions, velocities, _ = trajectory.state(trajectory.starts[stop:stop + 1])
+    np.testing.assert_array_equal(positions[0], result.path[via[0]])
+    assert np.all(velocities == 0.0)
 
 
 def test_scaling_the_limits_slows_the_trajectory_as_the_limits_say(kr16_block):

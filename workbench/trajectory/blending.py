@@ -39,22 +39,28 @@ class Blends:
         return np.flatnonzero(self.radii <= 0)
 
 
-def merge_collinear(waypoints: np.ndarray) -> np.ndarray:
+def merge_collinear(waypoints: np.ndarray, fixed: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The waypoints without repeats and without those in the middle of a straight run (the
-    line from the previous to the next waypoint is the same set of configurations)."""
+    line from the previous to the next waypoint is the same set of configurations), and which
+    of them are ``fixed`` (kept whatever the run, and never blended: a task's intermediate
+    configurations)."""
     waypoints = np.asarray(waypoints, dtype=float)
-    kept = [waypoints[0]]
-    for point in waypoints[1:]:
+    fixed = np.zeros(len(waypoints), dtype=bool) if fixed is None else np.asarray(fixed, dtype=bool)
+    kept, pinned = [waypoints[0]], [True]
+    for point, pin in zip(waypoints[1:], fixed[1:], strict=True):
         if np.array_equal(point, kept[-1]):
+            pinned[-1] = pinned[-1] or pin
             continue
-        if len(kept) >= 2:
+        if len(kept) >= 2 and not pinned[-1]:
             before, after = kept[-1] - kept[-2], point - kept[-1]
             cosine = before @ after / (np.linalg.norm(before) * np.linalg.norm(after))
             if cosine > 1.0 - 1e-12:
-                kept[-1] = point
+                kept[-1], pinned[-1] = point, pin
                 continue
         kept.append(point)
-    return np.array(kept)
+        pinned.append(pin)
+    pinned[-1] = True
+    return np.array(kept), np.array(pinned)
 
 
 def blend_points(corner: np.ndarray, u_in: np.ndarray, u_out: np.ndarray, radius: float,
@@ -71,10 +77,11 @@ def blend_points(corner: np.ndarray, u_in: np.ndarray, u_out: np.ndarray, radius
 
 
 def choose_blends(waypoints: np.ndarray, space: ConfigurationSpace, checker: CollisionChecker,
-                  max_deviation_m: float) -> Blends:
+                  max_deviation_m: float, fixed: np.ndarray | None = None) -> Blends:
     """Blend radii for ``waypoints`` (no repeats, no collinear middles: :func:`merge_collinear`)
     that keep each blend within ``max_deviation_m`` metres of its corner (every point of the
-    robot: the metric bounds how far any point moves) and free of collision."""
+    robot: the metric bounds how far any point moves) and free of collision; ``fixed``
+    waypoints are not blended."""
     count = len(waypoints)
     radii = np.zeros(count)
     blends = Blends(radii)
@@ -86,7 +93,7 @@ def choose_blends(waypoints: np.ndarray, space: ConfigurationSpace, checker: Col
     deviation = max_deviation_m / space.metric_unit           # metric units
     for i in range(1, count - 1):
         u_in, u_out = directions[i - 1], directions[i]
-        if u_in @ u_out < REVERSAL_COSINE:
+        if (fixed is not None and fixed[i]) or u_in @ u_out < REVERSAL_COSINE:
             continue
         # the blend's middle is 3 r |u_out - u_in| / 16 from the corner, in joint space and in the metric alike
         turn = space.distance(u_out, u_in)

@@ -7,7 +7,8 @@ Example::
     trajectory = parameterize_plan(result, world, TrajectorySettings(max_velocity_scaling_factor=0.5))
     samples = trajectory.sample()           # 100 Hz: time_from_start, positions, velocities, ...
 
-Without jerk limits the corners are blended where the collision checker allows
+Without jerk limits the corners are blended where the collision checker allows (not at a
+task's intermediate configurations, which the robot reaches and leaves at rest)
 (:mod:`~workbench.trajectory.blending`) and each stretch between stops is timed by TOPP-RA
 (:mod:`~workbench.trajectory.toppra_timing`), a lone line between two stops by Ruckig with
 unlimited jerk (its closed-form time-optimal profile, :mod:`~workbench.trajectory.ruckig_timing`);
@@ -36,10 +37,11 @@ from workbench.trajectory.trajectory import Trajectory
 
 
 def parameterize(path: np.ndarray, space: ConfigurationSpace, checker: CollisionChecker,
-                 settings: TrajectorySettings | None = None) -> Trajectory:
+                 settings: TrajectorySettings | None = None, stops: list[int] | None = None) -> Trajectory:
     """A trajectory along ``path`` (K, dof), which must be a path the planner validated with
     ``checker`` at ``space``'s resolution (:func:`parameterize_plan` takes it from a result);
-    ``checker`` validates the corner blends."""
+    ``checker`` validates the corner blends. It comes to rest at the waypoints ``stops``
+    (indices) besides the ends and wherever a corner is not blended."""
     started = time.perf_counter()
     settings = settings or TrajectorySettings()
     robot = space.robot
@@ -53,7 +55,9 @@ def parameterize(path: np.ndarray, space: ConfigurationSpace, checker: Collision
     moving_mask = np.any(path != path[0], axis=0)
     limits.require(moving_mask)
     moving = np.flatnonzero(moving_mask)
-    waypoints = merge_collinear(path[:, moving]) if len(moving) else path[:1, moving]
+    fixed = np.zeros(len(path), dtype=bool)
+    fixed[list(stops or [])] = True
+    waypoints, fixed = merge_collinear(path[:, moving], fixed) if len(moving) else (path[:1, moving], fixed[:1])
     full = np.tile(path[0], (len(waypoints), 1))
     full[:, moving] = waypoints
     velocity, acceleration = limits.velocity[moving], limits.acceleration[moving]
@@ -63,7 +67,7 @@ def parameterize(path: np.ndarray, space: ConfigurationSpace, checker: Collision
         pieces = [segment_motion(a, b, velocity, acceleration, jerk) for a, b in pairwise(waypoints)]
         stops, method = np.arange(len(waypoints)), "ruckig"
     else:
-        blends = choose_blends(full, space, checker, settings.max_deviation)
+        blends = choose_blends(full, space, checker, settings.max_deviation, fixed)
         stops, method = blends.stops, "toppra"
         unlimited = np.full(len(moving), math.inf)
         for first, last in pairwise(stops):
@@ -83,4 +87,13 @@ def parameterize_plan(result: PlanResult, world, settings: TrajectorySettings | 
     if result.status is not Status.SUCCESS or len(result.path) == 0:
         raise TrajectoryError(f"path: the plan ended {result.status.value}, without a path to time "
                               f"(only a successful plan's path is validated){': ' + result.message if result.message else ''}")
-    return parameterize(result.path, world.space, world.checker, settings)
+    return parameterize(result.path, world.space, world.checker, settings, intermediate_configurations(result))
+
+
+def intermediate_configurations(result: PlanResult) -> list[int]:
+    """The waypoints of a divided task's path where one segment ends and the next begins: the
+    task's intermediate configurations, which the robot is to reach, not to pass near."""
+    if not result.details.get("divided"):
+        return []
+    ends = np.cumsum([segment["waypoints"] - 1 for segment in result.details["segments"]])
+    return [int(end) for end in ends[:-1]]

@@ -68,7 +68,7 @@ class Trajectory:
             accelerations[np.ix_(rows, self.moving)] = ddq
         at_end = times >= self.duration          # at rest, exactly (not a velocity of 1e-16 rad/s)
         velocities[at_end] = accelerations[at_end] = 0.0
-        return positions, velocities, accelerations
+        return positions, velocities + 0.0, accelerations + 0.0      # + 0.0: no -0.0 in the files
 
     def sample_times(self, rate: float | None = None) -> np.ndarray:
         """Every ``1 / rate`` seconds from 0, and the end (``rate``: the settings' sample rate)."""
