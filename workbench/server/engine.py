@@ -547,6 +547,18 @@ class Engine:
             raise NotFoundError(f"the file of artefact {name!r} of job {job_id!r} is missing from the server's store")
         return path, media_type
 
+    def trajectory(self, job_id: str, format_name: str = "json") -> tuple[str, str]:
+        """(text, media type) of a finished plan job's trajectory in an export format
+        (:mod:`workbench.trajectory.formats`); :class:`JobStateError` says why a job has none."""
+        from workbench.trajectory.jobs import TRAJECTORY_FILE, NoTrajectory, stored_trajectory
+
+        job, result = self.job(job_id), self.result(job_id)
+        try:
+            file = self.artefact(job_id, TRAJECTORY_FILE)[0] if "file" in (result.get("trajectory") or {}) else None
+            return stored_trajectory(job, result, file, format_name)
+        except (NoTrajectory, NotFoundError) as error:
+            raise JobStateError(str(error)) from None
+
     def wait(self, job_id: str, timeout: float | None = None) -> dict:
         """Block until the job has finished (or ``timeout``); returns its record."""
         deadline = None if timeout is None else time.monotonic() + timeout

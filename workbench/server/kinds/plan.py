@@ -25,6 +25,7 @@ from workbench.server.kinds.checks import check_time_limit
 from workbench.server.limits import Limits
 from workbench.server.worker import JobContext
 from workbench.tasks import ROADMAP_FILE
+from workbench.trajectory.settings import TrajectorySettings
 
 
 class PlanParams(KindParams):
@@ -45,6 +46,9 @@ class PlanParams(KindParams):
                                 description="id of a finished roadmap job: plan on its stored roadmap")
     revalidate: StrictBool = Field(False, description="with roadmap: re-check a stale roadmap against what changed "
                                                 "instead of refusing it")
+    trajectory: TrajectorySettings | None = Field(None, description=(
+        "time-parameterise the found path ({} for the defaults; docs/trajectories.md): the result's trajectory "
+        "holds its summary, GET /api/jobs/{id}/trajectory its samples"))
 
     @field_validator("planner", "sampler")
     @classmethod
@@ -77,6 +81,23 @@ def check_plan(params: PlanParams, scene: Scene, limits: Limits) -> None:
         check_plan_settings(scene, params.overrides())
     except SceneError as error:
         raise JobRequestError(f"params: {error}") from None
+    if params.trajectory is not None:
+        check_trajectory(params, scene)
+
+
+def check_trajectory(params: PlanParams, scene: Scene) -> None:
+    """The trajectory's joints exist and the joints the plan may move have the limits it needs."""
+    from workbench.scenes.world import robot_of
+    from workbench.trajectory.jobs import check_trajectory_request
+    from workbench.trajectory.limits import TrajectoryError
+
+    robot = robot_of(scene)
+    task = next((t for t in scene.tasks if t.name == params.task), None)
+    active = (task.active_joints if task is not None else None) or scene.active_joints or robot.default_group
+    try:
+        check_trajectory_request(params.trajectory, robot, robot.indices(active))
+    except TrajectoryError as error:
+        raise JobRequestError(f"params.trajectory.{error}") from None
 
 
 class GrowthEvents:
@@ -156,6 +177,10 @@ def run_plan(context: JobContext) -> dict:
     if result.graph is not None:
         context.write_artefact("graph.json", json.dumps(result.graph.to_dict()), "application/json")
     data = result.to_dict(include_graph=params.include_graph)
+    if params.trajectory is not None:
+        from workbench.trajectory.jobs import make_trajectory
+
+        data["trajectory"] = make_trajectory(result, world, params.trajectory, context.write_artefact)
     bidirectional = getattr(request.options, "bidirectional", None)
     data.update(scene=scene.name, task=params.task, time_limit=request.time_limit, bidirectional=bidirectional)
     return data

@@ -10,7 +10,7 @@ final ``state`` event.
 from __future__ import annotations
 
 import asyncio
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Header, Query, Request, Response, status
 from fastapi.responses import FileResponse, StreamingResponse
@@ -21,6 +21,10 @@ from workbench.server.api.errors import errors
 from workbench.server.api.sse import format_event
 from workbench.server.engine import Engine
 from workbench.server.jobs import FINAL_STATES, JobState
+from workbench.trajectory.formats import FORMATS, MEDIA_TYPES
+
+FORMAT_HELP = ("json (joint_names, time_from_start, positions, velocities, accelerations), csv (a row per sample), "
+               "moveit (moveit_msgs/RobotTrajectory YAML), ros2 (trajectory_msgs/JointTrajectory YAML)")
 
 router = APIRouter(prefix="/jobs", tags=["jobs"])
 
@@ -128,6 +132,17 @@ def list_artefacts(job_id: str, engine: EngineDep) -> list[dict]:
 def read_artefact(job_id: str, name: str, engine: EngineDep) -> FileResponse:
     path, media_type = engine.artefact(job_id, name)
     return FileResponse(path, media_type=media_type, filename=name)
+
+
+@router.get("/{job_id}/trajectory", response_class=Response, responses={
+    **errors(404, 409, 422), 200: {"content": {media: {} for media in sorted(set(MEDIA_TYPES.values()))},
+                                   "description": "the trajectory in the format asked for"}})
+def read_trajectory(job_id: str, engine: EngineDep,
+                    format: Annotated[Literal[FORMATS], Query(description=FORMAT_HELP)] = "json") -> Response:
+    """A finished plan job's time-parameterised trajectory (the job needs ``params.trajectory``;
+    409 says why one has none)."""
+    text, media_type = engine.trajectory(job_id, format)
+    return Response(text, media_type=media_type)
 
 
 @router.get("/{job_id}/events", response_class=StreamingResponse, responses={
