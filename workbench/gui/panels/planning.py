@@ -1,7 +1,7 @@
 """Plan tab: planner settings, Plan and Cancel, the tree(s) or roadmap growing live, counters,
-and the found path drawn and played back. The plan runs as an engine job on the open scene
-with the shown start, goal and joint subset (or one of the scene's tasks); the GUI only draws
-its events."""
+the found path drawn and played back, and its trajectory played in real time and plotted. The
+plan runs as an engine job on the open scene with the shown start, goal and joint subset (or one
+of the scene's tasks); the GUI only draws its events."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ import json
 from workbench.gui.panels.base import Panel
 from workbench.gui.plan_runs import PlanRun
 from workbench.gui.robot_view import tool_link
+from workbench.gui.trajectory_view import TrajectoryView
 from workbench.planning.options import PLANNER_NAMES, SAMPLER_NAMES
 
 SHOWN_PROBLEM = "shown start and goal"
@@ -37,13 +38,16 @@ class PlanningPanel(Panel):
         self.counters = gui.add_markdown("no plan yet")
         self.add_status()
         self.run.add_player("Path playback", "Path position", "Play path")
+        self.trajectory = TrajectoryView(self)
         self.draw_edges.on_update(lambda event: self.run.show_edges(bool(event.target.value)))
         self.workspace.on("opened", self._on_opened)
         self.workspace.on("scene", self.run.clear)
+        self.workspace.on("scene", self.trajectory.clear)
         self._on_opened()
 
     def close(self) -> None:
         self.run.close()
+        self.trajectory.close()
 
     def _on_opened(self) -> None:
         robot = self.workspace.world.robot
@@ -79,7 +83,7 @@ class PlanningPanel(Panel):
                   ("planner", "sampler", "options", "seed", "time_limit", "bidirectional")}
         if self.task.value != SHOWN_PROBLEM:
             params["task"] = self.task.value.removeprefix("task ")
-        return params
+        return {**params, **self.trajectory.job_params()}
 
     def _on_plan(self, event) -> None:
         try:
@@ -103,6 +107,7 @@ class PlanningPanel(Panel):
 
     def _on_stopped(self, job: dict) -> None:
         self.counters.content = f"**{job['state']}** · {self._drawn()}"
+        self.trajectory.clear()
 
     def _on_result(self, result: dict) -> None:
         drawn = self._drawn()
@@ -114,3 +119,6 @@ class PlanningPanel(Panel):
                     + (f" ({result['message']})" if result.get("message") else ""))
         if result["path"]:
             self.run.show_path(result["path"], self.draw_link.value)
+            self.trajectory.show(self.run.last_job["id"])
+        else:
+            self.trajectory.clear()
