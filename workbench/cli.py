@@ -277,6 +277,12 @@ def cmd_bench(args) -> int:
 
     if args.targets == ["startup"]:
         return _bench_startup(args)
+    if args.targets == ["trajectory"]:
+        from workbench.bench.trajectory import format_report, run_trajectory_benchmark
+
+        report = run_trajectory_benchmark(runs=args.runs or 20, seed=args.seed)
+        _print_json(report) if args.json else print(format_report(report))
+        return EXIT_OK
     args.runs = args.runs or 20
     single_process = (*BENCH_TARGETS, "presets", "subdivided", "grasp", "roadmap", "checker", "world", "load")
     if args.targets[0] in single_process and (args.backend != "pool" or args.address):
@@ -544,6 +550,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="scene names/files, 'checker', 'world' (editing the collision world, voxels), 'panda' "
                             "(mesh robot among generated MoveIt-style scenes), 'load' (the API load test), "
                             "'startup' (a first run's compile cost and start-up times, cold and warm), "
+                            "'trajectory' (time parameterisation: time, optimality, limits at 1 kHz), "
                             "or a task-planning experiment: presets, subdivided, grasp, roadmap")
     bench.add_argument("--planner", action="append", help="planner (repeatable), default rdt-connect")
     bench.add_argument("--runs", type=_positive, help="runs per scene and planner (default 20; 'startup': warm "

@@ -104,21 +104,9 @@ def assert_within_limits(robot, times, positions, velocities, accelerations, *, 
         assert np.all(velocities[side] == 0.0) or np.max(np.abs(velocities[side])) < 1e-9, "does not start/end at rest"
 
 
-class Unpadded:
-    """A checker's world without its obstacle padding: what the robot must not touch. (Padding
-    makes what lies between two configurations checked at the resolution safe; a sample between
-    them may be inside the padding, never inside an obstacle.)"""
-
-    padding = 0.0
-
-    def __init__(self, checker):
-        self._checker = checker
-
-    def __getattr__(self, name):
-        return getattr(self._checker, name)
-
-
 def assert_collision_free(world, positions) -> None:
-    reference = ReferenceChecker(Unpadded(world.checker))
-    free = reference.is_valid_batch(positions)
+    """Every sample is free under plain python-fcl with the obstacles unpadded: padding makes
+    what lies between two configurations checked at the resolution safe, so a sample between
+    them may be inside the padding, never inside an obstacle."""
+    free = ReferenceChecker(world.checker, padding=0.0).is_valid_batch(positions)
     assert np.all(free), f"{np.count_nonzero(~free)} of {len(free)} samples collide (plain python-fcl)"

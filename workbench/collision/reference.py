@@ -25,18 +25,20 @@ def _manager(objects: list) -> fcl.DynamicAABBTreeCollisionManager:
 
 
 class ReferenceChecker:
-    """The world of ``checker`` (obstacles, voxels, self pairs) checked by python-fcl alone."""
+    """The world of ``checker`` (obstacles, voxels, self pairs) checked by python-fcl alone;
+    ``padding`` replaces the checker's (0: what the robot must not touch, for configurations
+    between those checked at the resolution)."""
 
-    def __init__(self, checker: CollisionChecker):
+    def __init__(self, checker: CollisionChecker, padding: float | None = None):
         self.robot = checker.robot
+        padding = checker.padding if padding is None else float(padding)
         self.base_pose = checker.base_pose
         self._objects = [fcl.CollisionObject(fcl_geometry(s.shape), fcl.Transform()) for s in self.robot.shapes]
         world = checker.world_shapes
         self._world_objects = [self._objects[i] for i in world]
         obstacles = checker.obstacles()
-        placed = [(fcl.CollisionObject(fcl_geometry(o.shape, checker.padding), transform(o.pose)), o) for o in obstacles]
-        self._padded_meshes = [(obj, checker.padding) for obj, o in placed
-                               if o.shape.kind == "mesh" and checker.padding > 0]
+        placed = [(fcl.CollisionObject(fcl_geometry(o.shape, padding), transform(o.pose)), o) for o in obstacles]
+        self._padded_meshes = [(obj, padding) for obj, o in placed if o.shape.kind == "mesh" and padding > 0]
         # (manager of world objects, manager of blocking objects) pairs
         self._blocks = []
         if placed and self._world_objects:
@@ -45,7 +47,7 @@ class ReferenceChecker:
         if voxels is not None:
             box = Shape("box", size=(voxels.voxel_size,) * 3)
             for state, prims in ((OCCUPIED, world), (UNKNOWN, checker.unknown_blocked_shapes())):
-                boxes = [fcl.CollisionObject(fcl_geometry(box, checker.padding), fcl.Transform(centre))
+                boxes = [fcl.CollisionObject(fcl_geometry(box, padding), fcl.Transform(centre))
                          for centre in voxels.blocking_centres(state)]
                 if boxes and prims:
                     self._blocks.append((_manager([self._objects[i] for i in prims]), _manager(boxes)))

@@ -81,17 +81,14 @@ def toppra_timing(path: BlendedPath, velocity: np.ndarray, acceleration: np.ndar
         raise ArithmeticError(f"TOPP-RA found no timing ({instance.problem_data.return_code})")
     sd = np.maximum(sd, 0.0)
     sd[0] = sd[-1] = 0.0
-    optimal = toppra.parametrizer.ParametrizeConstAccel(geometric, grid, sd)
     slowdown = 1.0
     if check:
         ratio_v, ratio_a = limit_ratios(path, grid, sd, velocity, acceleration)
         slowdown = max(1.0, ratio_v, math.sqrt(ratio_a))
-    if slowdown > 1.0:
-        slowdown *= 1.0 + SAFETY
-        trajectory = toppra.parametrizer.ParametrizeConstAccel(geometric, grid, sd / slowdown)
-    else:
-        trajectory = optimal
-    return ToppraTiming(path, trajectory, float(trajectory.duration), float(optimal.duration), slowdown, len(grid))
+        slowdown *= 1.0 + SAFETY if slowdown > 1.0 else 1.0
+    trajectory = toppra.parametrizer.ParametrizeConstAccel(geometric, grid, sd / slowdown)
+    duration = float(trajectory.duration)
+    return ToppraTiming(path, trajectory, duration, duration / slowdown, slowdown, len(grid))
 
 
 def bernstein_from_samples(degree: int) -> np.ndarray:
