@@ -195,6 +195,7 @@ class Bench:
             self.engine.create_scene(blocked_kr16(self.engine))
         self.gui = WorkbenchGui(self.engine, BLOCKED, port=_free_port()).start()
         self.url = f"http://127.0.0.1:{self.gui.port}/"
+        self.gui.ready.wait(900)            # the panels open once the kernels are prepared (a first run compiles)
         self.plan_panel = next(p for p in self.gui.panels if p.title == "Plan")
         deadline = time.monotonic() + 120
         while self.engine.status()["workers_ready"] < 1 and time.monotonic() < deadline:

@@ -1,8 +1,10 @@
 """The README's screenshots of the 3D workbench: ``python -m workbench.gui.screenshots DIR``
 writes ``gui_tree_growing.png`` (two RDT-connect trees growing on the blocked KR16 cell of
 :mod:`workbench.gui.bench`) and ``gui_found_path.png`` (unidirectional RDT on
-``kr16_cell_block``, the path part-way played back), through Debian's chromium; the
-browser's notices (software WebGL) are closed first."""
+``kr16_cell_block``, the path part-way played back), then ``gui_trajectory.png`` (its
+trajectory a second into its real-time playback) and ``gui_trajectory_plots.png`` (the
+trajectory's plots), through Debian's chromium; the browser's notices (software WebGL) are
+closed first."""
 
 from __future__ import annotations
 
@@ -40,6 +42,13 @@ def main(argv: list[str] | None = None) -> int:
         page.get_by_role("button", name="Play path").click()
         time.sleep(2.2)
         page.screenshot(path=str(out / "gui_found_path.png"))
+        time.sleep(2.0)                                  # the path's playback has ended
+        play = page.get_by_role("button", name="Play trajectory")
+        play.scroll_into_view_if_needed()
+        play.click()
+        time.sleep(1.0)
+        page.screenshot(path=str(out / "gui_trajectory.png"))
+        page.locator(".js-plotly-plot").last.screenshot(path=str(out / "gui_trajectory_plots.png"))
         page.close()
     return 0
 
