@@ -18,7 +18,8 @@ from workbench.server.api import Settings, create_app
 from workbench.server.kinds import builtin_kinds
 from workbench.server.limits import Limits
 
-CASES_PER_OPERATION = 20  # per operation and mode: 22 operations x 2 modes, ~700 cases in well under a minute
+CASES_PER_OPERATION = 20  # per operation and mode: 23 operations x 2 modes, ~750 cases in well under a minute
+OPERATIONS = 23
 MODES = (GenerationMode.POSITIVE, GenerationMode.NEGATIVE)
 # A schema-valid scene can still name a robot that does not exist or a joint outside its
 # limits (422 by design), and an id in a path can name no resource (404): the checks that
@@ -57,7 +58,7 @@ def test_every_route_answers_as_documented(live_schema):
             answers_as_documented()
         except Unsatisfiable:
             assert mode is GenerationMode.NEGATIVE  # an operation without inputs has no invalid requests
-    assert len(set(cases_run)) == len(operations) == 22 and len(cases_run) >= 22 * 20, len(cases_run)
+    assert len(set(cases_run)) == len(operations) == OPERATIONS and len(cases_run) >= OPERATIONS * 20, len(cases_run)
     print(f"schemathesis: {len(cases_run)} cases over {len(set(cases_run))} operations")
 
 
