@@ -34,12 +34,21 @@ def test_the_limits_hold_between_the_grid_points(timing):
     assert np.max(np.abs(accelerations) / ACCELERATION) <= 1 + 1e-9
 
 
-def test_the_interval_bounds_bound_what_dense_sampling_finds():
-    path = BlendedPath(WAYPOINTS, RADII)
-    grid = gridpoints(path)
+CORNER = np.array([[-0.6, -0.8, 0.0], [0.0, 0.0, 0.0], [0.0, 0.6, 0.8]])   # two unit segments
+
+
+@pytest.mark.parametrize("path, blend_intervals", [
+    (BlendedPath(WAYPOINTS, RADII), 16), (BlendedPath(WAYPOINTS, RADII), 2),
+    # a blend and nothing else, on one or two intervals: a joint's largest velocity and
+    # acceleration lie inside an interval, away from its ends and from the points sampled
+    (BlendedPath(CORNER, [0.0, 1.0, 0.0]), 1),
+    (BlendedPath(CORNER, [0.0, 1.0, 0.0]), 2),
+])
+def test_the_interval_bounds_bound_what_dense_sampling_finds(path, blend_intervals):
+    grid = gridpoints(path, 60, blend_intervals)
     rng = np.random.default_rng(7)
     for _ in range(20):
-        sd = np.concatenate([[0.0], rng.uniform(0.2, 2.0, len(grid) - 2), [0.0]])
+        sd = rng.uniform(0.0, 2.0, len(grid))
         bound_v, bound_a = limit_ratios(path, grid, sd, VELOCITY, ACCELERATION)
         x, delta = sd ** 2, np.diff(grid)
         u = (x[1:] - x[:-1]) / (2 * delta)
@@ -50,8 +59,9 @@ def test_the_interval_bounds_bound_what_dense_sampling_finds():
         first, second = path.evaluate(s, 1, pieces), path.evaluate(s, 2, pieces)
         sampled_v = np.max(np.abs(first) * np.sqrt(xs) / VELOCITY)
         sampled_a = np.max(np.abs(first * u[:, None, None] + second * xs) / ACCELERATION)
-        assert sampled_v <= bound_v * (1 + 1e-12) and sampled_a <= bound_a * (1 + 1e-12)
-        assert bound_v <= 1.01 * sampled_v and bound_a <= 1.05 * sampled_a      # and a close one
+        assert sampled_v <= bound_v * (1 + 1e-9) and sampled_a <= bound_a * (1 + 1e-9)   # SAFETY: rounding
+        if blend_intervals == 16:
+            assert bound_v <= 1.01 * sampled_v and bound_a <= 1.05 * sampled_a      # and a close one
 
 
 def test_the_grid_has_every_piece_boundary(timing):
