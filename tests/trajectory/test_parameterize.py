@@ -143,6 +143,21 @@ def test_a_path_that_does_not_move_is_a_trajectory_of_one_sample(kr16_block):
     assert trajectory.duration == 0.0 and len(trajectory.sample()) == 1
 
 
+def test_where_toppra_fails_the_trajectory_stops_at_the_corners_instead(kr16_block, monkeypatch):
+    world, result = kr16_block
+
+    def failing(*args, **kwargs):
+        raise ArithmeticError("TOPP-RA found no timing")
+
+    monkeypatch.setattr("workbench.trajectory.parameterize.toppra_timing", failing)
+    trajectory = parameterize_plan(result, world)
+    corners = list(range(1, len(trajectory.waypoints) - 1))
+    assert list(trajectory.stops) == [0, *corners, len(trajectory.waypoints) - 1]
+    assert trajectory.summary()["corners_toppra_failed"] == corners and trajectory.summary()["blends"] == 0
+    times, positions, velocities, accelerations = samples_at_1khz(trajectory)
+    assert_within_limits(world.robot, times, positions, velocities, accelerations)
+
+
 def test_a_failed_plan_has_no_trajectory(kr16_block):
     world, _ = kr16_block
     failed = PlanResult(Status.TIMEOUT, "rdt-connect", 0, list(world.robot.joint_names), np.empty((0, world.robot.dof)))

@@ -31,6 +31,7 @@ class Blends:
     radii: np.ndarray
     shrunk: int = 0                  # blends halved because they collided
     dropped: list[int] = field(default_factory=list)  # corners that would not blend free of collision
+    unblended: list[int] = field(default_factory=list)  # corners TOPP-RA could not time blended (a stop instead)
     checked_configurations: int = 0
 
     @property

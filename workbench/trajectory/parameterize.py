@@ -64,21 +64,34 @@ def parameterize(path: np.ndarray, space: ConfigurationSpace, checker: Collision
     pieces, blends = [], None
     if settings.limits_jerk:
         jerk = limits.jerk[moving]
-        pieces = [segment_motion(a, b, velocity, acceleration, jerk) for a, b in pairwise(waypoints)]
+        pieces = [_line(a, b, velocity, acceleration, jerk) for a, b in pairwise(waypoints)]
         stops, method = np.arange(len(waypoints)), "ruckig"
     else:
         blends = choose_blends(full, space, checker, settings.max_deviation, fixed)
         stops, method = blends.stops, "toppra"
         unlimited = np.full(len(moving), math.inf)
         for first, last in pairwise(stops):
-            if last == first + 1:      # a lone line: Ruckig's closed form is its exact time-optimal timing
-                pieces.append(segment_motion(waypoints[first], waypoints[last], velocity, acceleration, unlimited))
-            else:
+            if last > first + 1:
                 run = BlendedPath(waypoints[first:last + 1], blends.radii[first:last + 1])
-                pieces.append(toppra_timing(run, velocity, acceleration))
+                try:
+                    pieces.append(toppra_timing(run, velocity, acceleration))
+                    continue
+                except ArithmeticError:    # TOPP-RA failed numerically: stop at this run's corners instead
+                    blends.radii[first + 1:last] = 0.0
+                    blends.unblended.extend(range(first + 1, last))
+            for a, b in pairwise(range(first, last + 1)):   # a lone line: Ruckig's closed form is its exact optimum
+                pieces.append(_line(waypoints[a], waypoints[b], velocity, acceleration, unlimited))
+        stops = blends.stops
     optimal = sum(getattr(piece, "optimal_duration", piece.duration) for piece in pieces)
     return Trajectory(list(robot.joint_names), settings, limits, method, full, moving, path[0].copy(), pieces,
                       stops, float(optimal), blends, time.perf_counter() - started)
+
+
+def _line(start, end, velocity, acceleration, jerk):
+    try:
+        return segment_motion(start, end, velocity, acceleration, jerk)
+    except ArithmeticError as error:
+        raise TrajectoryError(f"path: {error}") from None
 
 
 def parameterize_plan(result: PlanResult, world, settings: TrajectorySettings | None = None) -> Trajectory:

@@ -109,5 +109,6 @@ class Trajectory:
         if self.blends is not None:
             data.update(max_deviation_m=settings.max_deviation, blends=int(np.count_nonzero(self.blends.radii)),
                         blends_shrunk=self.blends.shrunk, corners_without_blend=list(map(int, self.blends.dropped)),
+                        corners_toppra_failed=list(map(int, self.blends.unblended)),
                         blend_checks=self.blends.checked_configurations)
         return data
