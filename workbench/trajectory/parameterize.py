@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import time
+from functools import cache
 from itertools import pairwise
 
 import numpy as np
@@ -36,12 +37,29 @@ from workbench.trajectory.toppra_timing import toppra_timing
 from workbench.trajectory.trajectory import Trajectory
 
 
+@cache
+def _blas():
+    """The BLAS libraries' thread pools, once toppra (and with it scipy's OpenBLAS) is loaded."""
+    import toppra  # noqa: F401
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController()
+
+
 def parameterize(path: np.ndarray, space: ConfigurationSpace, checker: CollisionChecker,
                  settings: TrajectorySettings | None = None, stops: list[int] | None = None) -> Trajectory:
     """A trajectory along ``path`` (K, dof), which must be a path the planner validated with
     ``checker`` at ``space``'s resolution (:func:`parameterize_plan` takes it from a result);
     ``checker`` validates the corner blends. It comes to rest at the waypoints ``stops``
     (indices) besides the ends and wherever a corner is not blended."""
+    # One BLAS thread: TOPP-RA's matrices are small, and OpenBLAS's second thread only spins on
+    # the other core (measured: the same wall time at twice the CPU time, and on a busy
+    # machine twice the wall time too).
+    with _blas().limit(limits=1, user_api="blas"):
+        return _parameterize(path, space, checker, settings, stops)
+
+
+def _parameterize(path, space, checker, settings, stops) -> Trajectory:
     started = time.perf_counter()
     settings = settings or TrajectorySettings()
     robot = space.robot
