@@ -21,7 +21,7 @@ import numpy as np
 from workbench.trajectory.blended_path import BlendedPath, ToppraPath, polynomial
 
 LINE_INTERVALS = 60      # grid intervals over the piece's lines, spread by length
-BLEND_INTERVALS = 16     # grid intervals on every blend (where the limits bind most)
+BLEND_INTERVALS = 24     # grid intervals on every blend (where the limits bind most)
 SAFETY = 1e-9            # relative margin of a slow-down, against rounding
 
 
