@@ -7,13 +7,13 @@ Example::
     trajectory = parameterize_plan(result, world, TrajectorySettings(max_velocity_scaling_factor=0.5))
     samples = trajectory.sample()           # 100 Hz: time_from_start, positions, velocities, ...
 
-Without jerk limits the corners are blended where the collision checker allows (not at a
-task's intermediate configurations, which the robot reaches and leaves at rest)
-(:mod:`~workbench.trajectory.blending`) and each stretch between stops is timed by TOPP-RA
-(:mod:`~workbench.trajectory.toppra_timing`), a lone line between two stops by Ruckig with
-unlimited jerk (its closed-form time-optimal profile, :mod:`~workbench.trajectory.ruckig_timing`);
-with jerk limits the trajectory stops at every waypoint and Ruckig times each line. Either way the robot
-moves on the planner's validated lines, or on blends validated the same way.
+Without jerk limits the corners are blended where the collision checker allows
+(:mod:`~workbench.trajectory.blending`; not at a task's intermediate configurations, which
+the robot reaches and leaves at rest), each stretch between stops is timed by TOPP-RA
+(:mod:`~workbench.trajectory.toppra_timing`) and a lone line between two stops by Ruckig with
+unlimited jerk (its closed-form time-optimal profile, :mod:`~workbench.trajectory.ruckig_timing`).
+With jerk limits the trajectory stops at every waypoint and Ruckig times each line. Either way
+the robot moves on the planner's validated lines, or on blends validated the same way.
 """
 
 from __future__ import annotations

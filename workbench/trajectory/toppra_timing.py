@@ -85,7 +85,8 @@ def toppra_timing(path: BlendedPath, velocity: np.ndarray, acceleration: np.ndar
     if check:
         ratio_v, ratio_a = limit_ratios(path, grid, sd, velocity, acceleration)
         slowdown = max(1.0, ratio_v, math.sqrt(ratio_a))
-        slowdown *= 1.0 + SAFETY if slowdown > 1.0 else 1.0
+        if slowdown > 1.0:
+            slowdown *= 1.0 + SAFETY
     trajectory = toppra.parametrizer.ParametrizeConstAccel(geometric, grid, sd / slowdown)
     duration = float(trajectory.duration)
     return ToppraTiming(path, trajectory, duration, duration / slowdown, slowdown, len(grid))
