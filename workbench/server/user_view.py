@@ -122,6 +122,10 @@ class UserEngine:
         self._readable_job(job_id)
         return self.engine.artefact(job_id, name)
 
+    def trajectory(self, job_id: str, format: str = "json") -> tuple[str, str]:
+        self._readable_job(job_id)
+        return self.engine.trajectory(job_id, format)
+
     def wait(self, job_id: str, timeout: float | None = None) -> dict:
         self._readable_job(job_id)
         return self.engine.wait(job_id, timeout)
