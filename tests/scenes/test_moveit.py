@@ -82,6 +82,8 @@ def test_unsupported_parts_are_named_in_warnings():
         "world": {"collision_objects": [
             {"id": "far", "header": {"frame_id": "camera"}, "primitives": [{"type": 1, "dimensions": [1, 1, 1]}],
              "primitive_poses": [{}]},
+            {"id": "kept", "header": {"frame_id": "world"}, "primitives": [{"type": 2, "dimensions": [0.1]}],
+             "primitive_poses": [{"position": {"x": 1.0}}]},
             {"id": "gone", "operation": 1}],
             "octomap": {"octomap": {"data": [1, 2, 3]}}},
     }
@@ -89,7 +91,7 @@ def test_unsupported_parts_are_named_in_warnings():
     text = "\n".join(imported.warnings)
     for needle in ("gripper_box", "octomap", "'camera'", "'far'", "'gone'"):
         assert needle in text
-    assert imported.scene["obstacles"] == []
+    assert [obstacle["name"] for obstacle in imported.scene["obstacles"]] == ["kept"]
 
 
 def test_fixed_frame_transforms_place_objects():
@@ -161,3 +163,57 @@ def test_cli_writes_a_loadable_scene(tmp_path, capsys):
     tetra = next(o for o in scene.obstacles if o.name == "tetra")
     assert (output.parent / tetra.mesh).is_file()
     assert yaml.safe_load(output.read_text())["goal"] == {"A1": 1.0, "A2": -1.0}
+
+
+# MotionBenchMaker writes MoveIt's messages with positions and quaternions as lists, its objects in
+# the robot's root link, and the start state with every joint of the Panda (fingers included)
+MOTION_BENCH_MAKER = {
+    "name": "box_0001", "robot_model_name": "panda",
+    "fixed_frame_transforms": [{"header": {"frame_id": "world"}, "child_frame_id": "panda_link0",
+                                "transform": {"translation": [0, 0, 0], "rotation": [0, 0, 0, 1]}}],
+    "world": {"collision_objects": [
+        {"id": "box_bottom", "header": {"frame_id": "panda_link0"},
+         "pose": {"position": [0.55, -0.6, 0.2], "orientation": [0, 0, 0.7071068, 0.7071068]},
+         "primitives": [{"type": 1, "dimensions": [0.3, 0.4, 0.02]}],
+         "primitive_poses": [{"position": [0, 0, 0], "orientation": [0, 0, 0, 1]}]},
+        {"id": "box_side", "header": {"frame_id": "panda_link0"},
+         "pose": {"position": [0.55, -0.8, 0.3], "orientation": [0, 0, 0, 1]},
+         "primitives": [{"type": 1, "dimensions": [0.3, 0.02, 0.2]}],
+         "primitive_poses": [{"position": [0, 0, 0], "orientation": [0, 0, 0, 1]}]}]},
+    "robot_state": {"joint_state": {
+        "name": [f"panda_joint{i}" for i in range(1, 8)] + ["panda_finger_joint1", "panda_finger_joint2"],
+        "position": [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785, 0.065, 0.065]}},
+}
+MOTION_BENCH_MAKER_REQUEST = {
+    "group_name": "panda_arm", "allowed_planning_time": 1.0,
+    "goal_constraints": [{"joint_constraints": [{"joint_name": f"panda_joint{i}", "position": value}
+                                                for i, value in zip(range(1, 8), (1.2, -0.5, 0.0, -2.0, 0.0, 1.6, 0.785))]}],
+}
+
+
+def test_motion_bench_maker_files_import_as_they_are(tmp_path):
+    (tmp_path / "scene.yaml").write_text(yaml.safe_dump(MOTION_BENCH_MAKER))
+    (tmp_path / "request.yaml").write_text(yaml.safe_dump(MOTION_BENCH_MAKER_REQUEST))
+    imported = import_moveit(tmp_path / "scene.yaml", tmp_path / "request.yaml")
+    obstacles = _by_name(imported.scene)
+    assert sorted(obstacles) == ["box_bottom", "box_side"]          # the root link is a frame, lists are poses
+    assert _pose(obstacles["box_bottom"])[:3, 3] == pytest.approx([0.55, -0.6, 0.2])
+    assert _pose(obstacles["box_bottom"])[:3, :3] == pytest.approx(_Rz90(), abs=1e-6)
+    start = imported.scene["start"]
+    assert "panda_finger_joint2" not in start and start["panda_finger_joint1"] == pytest.approx(0.04)
+    assert any("'panda_finger_joint2' left out (follows 'panda_finger_joint1')" in w for w in imported.warnings)
+    assert any("'panda_finger_joint1' at 0.065 is beyond its limit; clamped to 0.04" in w for w in imported.warnings)
+    assert imported.scene["active_joints"] == "panda_arm"              # MoveIt's group name, as it is
+    scene = imported.save(tmp_path / "out.yaml")
+    assert main(["plan", str(tmp_path / "out.yaml"), "--time-limit", "5"]) == 0
+    assert load_scene(tmp_path / "out.yaml").active_joints == scene.active_joints == "panda_arm"
+
+
+def test_a_file_whose_objects_all_stay_out_is_an_error(tmp_path):
+    message = yaml.safe_load(yaml.safe_dump(MOTION_BENCH_MAKER))
+    for item in message["world"]["collision_objects"]:
+        item["header"]["frame_id"] = "camera_link"
+    (tmp_path / "scene.yaml").write_text(yaml.safe_dump(message))
+    with pytest.raises(SceneError, match=r"none of the 2 collision objects could be imported: object 'box_bottom' "
+                                         r"was not imported: its frame 'camera_link' is unknown here"):
+        import_moveit(tmp_path / "scene.yaml")

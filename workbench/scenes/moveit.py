@@ -5,10 +5,15 @@ workbench scene document (validated by :func:`workbench.scenes.schema.parse_scen
 
 MoveIt places each collision object at its ``pose`` in its header frame, and each primitive or
 mesh at its own pose relative to the object; here every part becomes one obstacle at the
-composed pose. Frames other than the planning frame (empty, ``world`` or the robot's root link)
-are refused with a warning, since the importer cannot know where they are. Parts the workbench
-cannot represent (attached objects, octomaps, planes, path constraints, ...) are named in
-warnings, never dropped silently; cones are refused with an error.
+composed pose. Poses are read as MoveIt's messages write them (mappings ``x, y, z`` and ``x,
+y, z, w``) and as MotionBenchMaker's files do (lists ``[x, y, z]`` and ``[x, y, z, w]``). The
+planning frame is empty, ``world``, the robot's root link (the robot stands at the origin) or
+a fixed frame the scene defines; an object in another frame is refused with a warning, since
+the importer cannot know where it is, and a file whose objects all end so is an error. Joint
+values are fitted to the robot (:func:`conform_to_robot`): joints it does not plan (mimic,
+fixed, unknown) are left out and values beyond a limit are clamped, each with a warning.
+Parts the workbench cannot represent (attached objects, octomaps, planes, path constraints,
+...) are named in warnings, never dropped silently; cones are refused with an error.
 
 Like :mod:`workbench.scenes.schema`, this module never imports the geometry stack.
 """
@@ -75,6 +80,7 @@ def import_moveit(scene_path: str | Path, request_path: str | Path | None = None
     if request_path is not None:
         request_path = Path(request_path)
         apply_request(imported, _parse_document(_read(request_path), request_path))
+    conform_to_robot(imported)
     imported.validated()
     return imported
 
@@ -89,10 +95,17 @@ def scene_from_message(message: Any, robot: str | None = None, frames: set[str] 
         raise SceneError("planning scene: no robot_model_name; name the workbench robot (--robot)")
     name = str(message.get("name") or "moveit_scene")
     imported = ImportedScene({"version": 1, "name": name, "robot": {"urdf": str(robot)}, "obstacles": []}, warnings)
+    model = robot_model(str(robot))
+    frames = frames | ({model.root_link} if model is not None else set())
     frame_poses = {frame: np.eye(4) for frame in frames} | _fixed_frames(message, warnings)
     world = _mapping(message.get("world") or {}, "world")
-    for index, item in enumerate(_sequence(world.get("collision_objects"), "world.collision_objects")):
+    objects = _sequence(world.get("collision_objects"), "world.collision_objects")
+    for index, item in enumerate(objects):
         _add_object(imported, _mapping(item, f"world.collision_objects[{index}]"), frame_poses, mesh_prefix)
+    added = [item for item in objects if isinstance(item, dict) and item.get("operation", 0) in (0, "add", "ADD")]
+    if added and not imported.scene["obstacles"]:
+        raise SceneError(f"none of the {len(added)} collision objects could be imported: "
+                         + "; ".join(warning for warning in warnings if warning.startswith("object ")))
     octomap = world.get("octomap") or {}
     if isinstance(octomap, dict) and (octomap.get("octomap") or {}).get("data"):
         warnings.append("world.octomap: octomaps are not imported (give voxels to the exploration instead)")
@@ -225,6 +238,88 @@ def apply_request(imported: ImportedScene, request: Any) -> None:
                         "the scene uses the workbench's default planner")
 
 
+# ----------------------------------------------------------------------------- the robot
+@dataclass(frozen=True)
+class RobotModel:
+    """What the import needs of a robot, read from its URDF as text (no geometry stack): its
+    root link, the joints it plans with their limits, and the joints that follow another."""
+
+    root_link: str
+    limits: dict[str, tuple[float, float]]
+    followers: dict[str, str]
+    fixed: frozenset[str]
+
+
+def robot_model(robot: str, folder: Path | None = None) -> RobotModel | None:
+    """The :class:`RobotModel` of a built-in robot's name or a URDF path (None: not found)."""
+    from xml.etree import ElementTree
+
+    from workbench.paths import ROBOTS_DIR
+
+    path = Path(robot) if robot.endswith(".urdf") else ROBOTS_DIR / robot / f"{robot}.urdf"
+    if not path.is_absolute() and folder is not None and robot.endswith(".urdf"):
+        path = folder / path
+    try:
+        root = ElementTree.parse(path).getroot()
+    except (OSError, ElementTree.ParseError):
+        return None
+    children = {joint.find("child").get("link") for joint in root.iter("joint") if joint.find("child") is not None}
+    links = [link.get("name") for link in root.iter("link")]
+    limits, followers, fixed = {}, {}, set()
+    for joint in root.iter("joint"):
+        name, kind = joint.get("name"), joint.get("type")
+        if joint.find("mimic") is not None:
+            followers[name] = joint.find("mimic").get("joint")
+        elif kind in ("revolute", "prismatic"):
+            limit = joint.find("limit")
+            lower = float(limit.get("lower", "-inf")) if limit is not None else -math.inf
+            upper = float(limit.get("upper", "inf")) if limit is not None else math.inf
+            limits[name] = (lower, upper)
+        elif kind == "continuous":
+            limits[name] = (-math.inf, math.inf)
+        elif kind == "fixed":
+            fixed.add(name)
+    roots = [link for link in links if link not in children]
+    return RobotModel(roots[0] if roots else "", limits, followers, frozenset(fixed))
+
+
+def conform_to_robot(imported: ImportedScene) -> None:
+    """Fit the scene's start, goal and goal set to its robot: joints that follow another (mimic)
+    or are fixed are left out and values beyond a joint's limits are clamped to the limit, each
+    named in a warning; a joint the robot does not have stays, for the scene's check to name.
+    Joints a goal does not name keep the start's values, as in MoveIt.
+    (A MoveIt joint state names every joint, the fingers' mimic joint included, and MoveIt keeps
+    values a little beyond the URDF's limits.)"""
+    scene = imported.scene
+    model = robot_model(str(scene["robot"]["urdf"]))
+    if model is None:
+        return
+    fields = [("start", scene.get("start")), ("goal", scene.get("goal"))]
+    fields += [(f"goal_set[{i}]", goal) for i, goal in enumerate(scene.get("goal_set") or [])]
+    for where, values in fields:
+        if not isinstance(values, dict):
+            continue
+        for name in [name for name in values if name in model.followers or name in model.fixed]:
+            reason = f"follows {model.followers[name]!r}" if name in model.followers else "a fixed joint"
+            imported.warnings.append(f"{where}: joint {name!r} left out ({reason})")
+            del values[name]
+        for name, value in values.items():
+            if name not in model.limits:
+                continue            # not the robot's: the scene's check names it
+            lower, upper = model.limits[name]
+            clamped = min(max(value, lower), upper)
+            if clamped != value:
+                imported.warnings.append(f"{where}: joint {name!r} at {value:g} is beyond its limit; clamped to "
+                                         f"{clamped:g}")
+                values[name] = clamped
+    start = scene.get("start")
+    if isinstance(start, dict):   # MoveIt's joint goals leave the other joints where the start has them
+        for where, values in fields[1:]:
+            if isinstance(values, dict):
+                for name, value in start.items():
+                    values.setdefault(name, value)
+
+
 # ----------------------------------------------------------------------------- objects
 def _add_object(imported: ImportedScene, item: dict, frame_poses: dict[str, np.ndarray], mesh_prefix: str) -> None:
     obj_id = str(item.get("id") or "")
@@ -237,8 +332,9 @@ def _add_object(imported: ImportedScene, item: dict, frame_poses: dict[str, np.n
         return
     frame = str((item.get("header") or {}).get("frame_id", "") or "")
     if frame not in frame_poses:
-        imported.warnings.append(f"object {obj_id!r}: unknown frame {frame!r} (planning frame: world or the robot's "
-                                 "root link); the object was not imported")
+        known = sorted(name for name in frame_poses if name)
+        imported.warnings.append(f"object {obj_id!r} was not imported: its frame {frame!r} is unknown here (known: "
+                                 f"{', '.join(known)}; name another planning frame with --root-link)")
         return
     object_pose = _pose(item.get("pose"), f"object {obj_id!r} pose", imported.warnings) \
         if item.get("pose") is not None else np.eye(4)
@@ -354,10 +450,19 @@ def quaternion_matrix(x: float, y: float, z: float, w: float) -> np.ndarray:
                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
+def _as_mapping(value: Any, keys: str, where: str) -> dict:
+    """A position or quaternion as a mapping; MotionBenchMaker writes them as lists."""
+    if isinstance(value, (list, tuple)):
+        if len(value) != len(keys):
+            raise SceneError(f"{where}: a list of {len(keys)} numbers ({', '.join(keys)}), got {len(value)}")
+        return dict(zip(keys, value))
+    return _mapping(value or {}, where)
+
+
 def _pose(message: Any, where: str, warnings: list[str]) -> np.ndarray:
     message = _mapping(message, where)
-    position = _mapping(message.get("position") or {}, f"{where}.position")
-    orientation = _mapping(message.get("orientation") or {}, f"{where}.orientation")
+    position = _as_mapping(message.get("position"), "xyz", f"{where}.position")
+    orientation = _as_mapping(message.get("orientation"), "xyzw", f"{where}.orientation")
     pose = np.eye(4)
     pose[:3, 3] = [_number(position.get(k, 0.0), f"{where}.position.{k}") for k in "xyz"]
     quaternion = np.array([_number(orientation.get(k, 1.0 if k == "w" else 0.0), f"{where}.orientation.{k}")

@@ -13,7 +13,14 @@ from typing import Any, Literal
 
 import yaml
 
-from workbench.scenes.moveit import WORLD_FRAMES, ImportedScene, apply_request, scene_from_message, scene_from_text
+from workbench.scenes.moveit import (
+    WORLD_FRAMES,
+    ImportedScene,
+    apply_request,
+    conform_to_robot,
+    scene_from_message,
+    scene_from_text,
+)
 from workbench.scenes.schema import SceneError
 from workbench.server.uploads import NAME
 
@@ -44,6 +51,7 @@ def import_text(planning_scene: str, request: str | None, name: str, robot: str 
     if request is not None:
         with _malformed("motion_plan_request"):
             apply_request(imported, _document(request, "motion_plan_request"))
+    conform_to_robot(imported)
     imported.scene["name"] = name
     return imported
 
