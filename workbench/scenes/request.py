@@ -174,7 +174,7 @@ def resolve_plan_request(scene: Scene, overrides: PlanOverrides | None = None,
     """The plan request for ``scene`` with ``overrides``: builds the world unless one is given
     (``overrides.resolution`` then must match it), resolves the problem (the scene's, or the
     task's) and the segments. Raises :class:`SceneError` naming a bad setting."""
-    from workbench.scenes.world import build_world
+    from workbench.scenes.world import warm_world
 
     overrides = overrides or PlanOverrides()
     check_plan_settings(scene, overrides)
@@ -185,7 +185,7 @@ def resolve_plan_request(scene: Scene, overrides: PlanOverrides | None = None,
         elif abs(world.space.resolution - overrides.resolution) > 1e-12:
             raise SceneError(f"resolution {overrides.resolution:g} differs from the given world's "
                              f"{world.space.resolution:g}")
-    world = world or build_world(scene)
+    world = world or warm_world(scene)
     settings = scene.planner
     planner = overrides.planner or settings.planner
     sampler = overrides.sampler or settings.sampler

@@ -6,6 +6,10 @@ planner (:func:`build_world`), and the checks only the robot model can do
 
 from __future__ import annotations
 
+import collections
+import dataclasses
+import json
+import threading
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -159,3 +163,44 @@ def build_world(scene: Scene, obstacles: list[Obstacle] | None = None) -> World:
         obstacles = [obstacle_from_spec(o, scene.folder) for o in scene.obstacles]
     checker = CollisionChecker(robot, obstacles, padding=padding, base_pose=base)
     return World(scene, robot, space, checker, LocalPlanner(space, checker), base)
+
+
+# ---------------------------------------------------------------------- worlds kept warm
+WARM_WORLDS = 4   # per thread: the worlds of the last scenes planned in
+_warm = threading.local()
+
+
+def world_fingerprint(scene: Scene) -> str:
+    """What a scene's world depends on: its robot (name or file, with the file's time stamp),
+    the robot's base, the metric's resolution, the padding and the obstacles (with the
+    scene's folder, from which mesh paths start). Two scenes that differ elsewhere (start,
+    goal, planner settings, tasks) share one world."""
+    urdf = scene.robot.urdf
+    stamp = None
+    if urdf.endswith(".urdf"):
+        path = Path(scene.folder) / urdf
+        stamp = path.stat().st_mtime_ns if path.is_file() else None
+    return json.dumps({"robot": [urdf, str(scene.folder), stamp], "base": [scene.robot.base_position,
+                       scene.robot.base_rpy], "resolution": scene.planner.resolution,
+                       "padding": scene.planner.padding,
+                       "obstacles": [o.model_dump(mode="json", exclude_none=True) for o in scene.obstacles]},
+                      sort_keys=True)
+
+
+def warm_world(scene: Scene) -> World:
+    """The world of ``scene``, built once per fingerprint (:func:`world_fingerprint`) and kept
+    for the next requests of this thread: a second request on a scene pays nothing for its
+    robot, meshes and collision models. The world is shared: never change its checker (the GUI
+    builds its own worlds, which it edits). Per thread, because a checker serves one caller at
+    a time."""
+    cache = getattr(_warm, "worlds", None)
+    if cache is None:
+        cache = _warm.worlds = collections.OrderedDict()
+    key = world_fingerprint(scene)
+    world = cache.get(key)
+    if world is None:
+        world = cache[key] = build_world(scene)
+        while len(cache) > WARM_WORLDS:
+            cache.popitem(last=False)
+    cache.move_to_end(key)
+    return world if world.scene is scene else dataclasses.replace(world, scene=scene)

@@ -118,19 +118,23 @@ class JobContext:
 
 
 class WorldCache:
-    """The worlds of the last few scenes a worker planned in (building one takes ~0.2 s)."""
+    """The worlds of the last few scenes a worker planned in (building one takes 20-200 ms)."""
 
     def __init__(self, size: int = 4):
         self.size = size
         self._worlds: collections.OrderedDict[str, Any] = collections.OrderedDict()
 
     def get(self, scene):
-        from workbench.scenes.world import build_world
+        """The world of ``scene``: one per world fingerprint (robot, base, resolution, padding,
+        obstacles; :func:`~workbench.scenes.world.world_fingerprint`), so that jobs on a scene
+        with another start, goal or planner share it."""
+        from workbench.scenes.world import build_world, world_fingerprint
 
-        key = json.dumps(scene.model_dump(mode="json", exclude_none=True), sort_keys=True) + str(scene.folder)
+        key = world_fingerprint(scene)
         if key in self._worlds:
             self._worlds.move_to_end(key)
-            return self._worlds[key]
+            world = self._worlds[key]
+            return world if world.scene is scene else dataclasses.replace(world, scene=scene)
         world = build_world(scene)
         self._worlds[key] = world
         while len(self._worlds) > self.size:
