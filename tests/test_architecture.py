@@ -16,7 +16,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "workbench"
 # rank are siblings and do not import each other. ``workbench`` is the package's own
 # ``__init__``: the library call ``workbench.plan`` and ``workbench.load_scene``.
 RANKS = {
-    "paths": 0, "compiled": 0, "flags": 0,
+    "paths": 0, "compiled": 0, "flags": 0, "terminal": 0,
     "model": 1,
     "collision": 2,
     "planning": 3,

@@ -17,11 +17,13 @@ from typing import TYPE_CHECKING
 from workbench.scenes.files import load_scene
 from workbench.scenes.request import scene_problem as problem_from_scene
 from workbench.scenes.schema import Scene, SceneError
+from workbench.scenes.settings import PlanSettings
 
 if TYPE_CHECKING:
     from workbench.scenes.world import World
 
-__all__ = ["Scene", "SceneError", "World", "build_world", "load_scene", "plan", "prepare", "problem_from_scene"]
+__all__ = ["PlanSettings", "Scene", "SceneError", "World", "build_world", "load_scene", "plan", "prepare",
+           "problem_from_scene"]
 
 
 def __getattr__(name: str):
@@ -57,22 +59,30 @@ def import_kernels() -> None:
 
 def plan(scene: Scene | str | Path, planner: str | None = None, *, bidirectional: bool | None = None,
          seed: int | None = None, time_limit: float | None = None, task: str | None = None,
-         sampler: str | None = None, options: dict | None = None, resolution: float | None = None,
-         use_via: bool = True, cancel: threading.Event | None = None, world: World | None = None,
-         observer=None):
+         sampler: str | None = None, sampler_options: dict | None = None, options: dict | None = None,
+         resolution: float | None = None, use_via: bool = True, cancel: threading.Event | None = None,
+         world: World | None = None, observer=None, settings: PlanSettings | None = None):
     """Plan a scene's problem, or one of its tasks; settings left out come from the scene's
     ``planner`` section (see :mod:`workbench.scenes.request`). A task with intermediate
-    configurations is planned segment by segment unless ``use_via=False``.
+    configurations is planned segment by segment unless ``use_via=False``. The settings may
+    come as keywords or as one :class:`~workbench.scenes.settings.PlanSettings` (not both).
 
     Returns a :class:`~workbench.planning.problem.PlanResult` (never ``None``): its ``status`` says
     whether a path was found; a returned path is collision-free at the resolution. An unknown
-    planner, sampler, option or task raises :class:`SceneError` naming it.
+    planner, sampler, option or task, or a value out of range, raises :class:`SceneError` naming it.
     """
-    from workbench.scenes.request import PlanOverrides, resolve_plan_request, run_plan_request
+    from workbench.scenes.request import resolve_plan_request, run_plan_request
 
+    keywords = {"planner": planner, "bidirectional": bidirectional, "seed": seed, "time_limit": time_limit,
+                "task": task, "sampler": sampler, "sampler_options": sampler_options, "options": options,
+                "resolution": resolution}
+    given = {key: value for key, value in keywords.items() if value is not None}
+    if settings is None:
+        settings = PlanSettings.checked(**given, use_via=use_via)
+    elif given or not use_via:
+        raise SceneError(f"give the settings as keywords or as settings=PlanSettings(...), not both "
+                         f"({', '.join(given) or 'use_via'} given too)")
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
-    overrides = PlanOverrides(planner=planner, bidirectional=bidirectional, sampler=sampler, options=options,
-                              seed=seed, time_limit=time_limit, task=task, resolution=resolution, use_via=use_via)
-    request = resolve_plan_request(scene, overrides, world)
+    request = resolve_plan_request(scene, settings, world)
     return run_plan_request(request, cancel=cancel, observer=observer)

@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 
-from workbench import flags
+from workbench import flags, terminal
 
 EXIT_OK, EXIT_ERROR, EXIT_NO_PATH, EXIT_INVALID_PROBLEM = 0, 1, 2, 3
 
@@ -107,13 +107,12 @@ def cmd_info(args) -> int:
     return EXIT_OK
 
 
-def _option_values(pairs: list[str] | None) -> dict | None:
+def _option_values(pairs: list[str] | None, flag: str = "--option") -> dict | None:
     """``KEY=VALUE`` pairs; values are read as JSON scalars (``true``/``false``, finite numbers,
     ``null``), anything else as a string: ``yes`` stays the string "yes", which a boolean
     option refuses, and ``nan`` a string, which a number option refuses."""
     if not pairs:
         return None
-    import json
 
     def constant(name: str):
         raise ValueError(name)
@@ -122,7 +121,7 @@ def _option_values(pairs: list[str] | None) -> dict | None:
     for pair in pairs:
         key, sep, value = pair.partition("=")
         if not sep or not key:
-            raise ValueError(f"--option {pair!r}: write KEY=VALUE")
+            raise ValueError(f"{flag} {pair!r}: write KEY=VALUE")
         try:
             parsed = json.loads(value, parse_constant=constant)
         except ValueError:
@@ -131,17 +130,46 @@ def _option_values(pairs: list[str] | None) -> dict | None:
     return values
 
 
+PLAN_FLAGS = {"planner": "--planner", "bidirectional": "--bidirectional/--unidirectional", "seed": "--seed",
+              "time_limit": "--time-limit", "task": "--task", "sampler": "--sampler",
+              "sampler_options": "--sampler-option", "options": "--option", "resolution": "--resolution",
+              "use_via": "--no-via"}
+"""Each plan setting's flag: an error names the flag."""
+
+
+def plan_settings(args):
+    """The plan settings of ``workbench plan``'s flags, validated once here (an error names the flag)."""
+    from pydantic import ValidationError
+
+    from workbench.scenes.settings import PlanSettings
+
+    values = {"planner": args.planner, "bidirectional": args.bidirectional, "seed": args.seed,
+              "time_limit": args.time_limit, "task": args.task, "sampler": args.sampler,
+              "sampler_options": _option_values(args.sampler_option, "--sampler-option"),
+              "options": _option_values(args.option), "resolution": args.resolution, "use_via": not args.no_via}
+    try:
+        return PlanSettings.model_validate({key: value for key, value in values.items() if value is not None})
+    except ValidationError as error:
+        parts = []
+        for item in error.errors():
+            field = str(item["loc"][0]) if item["loc"] else ""
+            message, flag = item["msg"].removeprefix("Value error, "), PLAN_FLAGS.get(field, field)
+            if message.startswith(f"{field}."):      # a parameter inside it: sampler_options.per_axis: ...
+                parts.append(f"{flag} {message[len(field) + 1:]}")
+            else:
+                parts.append(f"{flag}: {message}")
+        raise ValueError("; ".join(parts)) from None
+
+
 def cmd_plan(args) -> int:
     import workbench
     from workbench.planning.problem import Status
     from workbench.trajectory import commands as trajectory
 
+    plan = plan_settings(args)
     settings = trajectory.settings_from_flags(args)        # bad trajectory flags are named before planning
     world = trajectory.world_for(args) if settings else None
-    result = workbench.plan(args.scene, planner=args.planner, bidirectional=args.bidirectional, seed=args.seed,
-                            time_limit=args.time_limit, task=args.task, sampler=args.sampler,
-                            options=_option_values(args.option), resolution=args.resolution, use_via=not args.no_via,
-                            world=world)
+    result = workbench.plan(args.scene, settings=plan, world=world)
     data = result.to_dict(include_graph=args.graph)
     if settings and result.solved:
         data["trajectory"] = trajectory.write_trajectory(args, settings, result, world)
@@ -201,30 +229,46 @@ def cmd_roadmap(args) -> int:
     from workbench.scenes.world import build_world
     from workbench.tasks import roadmaps
 
+    _refuse_unused(args, {"build": ("output", "planner", "samples", "group", "sampler", "sampler_option",
+                                    "time_limit", "seed"),
+                          "query": ("roadmap", "task", "revalidate", "time_limit", "seed")})
     if args.action == "info":
         info = roadmaps.read_roadmap(args.target).info()
+        warning = roadmaps.connectivity_note(info)
         if args.json:
-            _print_json(info)
+            _print_json({**info, "warning": warning})
         else:
-            print(f"{args.target}: {info['planner']} roadmap, {info['vertices']} vertices, {info['edges']} edges, "
-                  f"{info['components']} components, {info['samples']} samples, {len(info['active_joints'])} active "
-                  f"joints, built in {info['build_time_s']:.2f} s; keep-out {info['keep_out']}")
+            print(f"{args.target}: {info['planner']} roadmap, {terminal.count(info['vertices'])} vertices, "
+                  f"{terminal.count(info['edges'])} edges, {terminal.count(info['components'])} components, "
+                  f"{terminal.count(info['samples'])} samples, {len(info['active_joints'])} active joints, built in "
+                  f"{terminal.duration(info['build_time_s'])}; keep-out {info['keep_out']}")
             for note in info["notes"]:
                 print(f"  {note}")
+            if warning:
+                print(warning, file=sys.stderr)
         return EXIT_OK
     world = build_world(load_scene(args.target))
+    seed = 0 if args.seed is None else args.seed
     if args.action == "build":
-        keep_out, intermediate = roadmaps.scene_roadmap_settings(world)
-        active = world.active_indices(_joint_list(args.group)) if args.group else None
-        stored = roadmaps.build_roadmap(world, args.planner, active, keep_out=keep_out, intermediate=intermediate,
-                                        samples=args.samples, time_limit=args.time_limit or 600.0, seed=args.seed)
+        samples = args.samples or 2000
+        with terminal.progress_bar(samples, "building the roadmap", "sample", args.json) as report:
+            stored = roadmaps.build_scene_roadmap(
+                world, args.planner or "prm-visibility", samples, seed, args.time_limit or 600.0,
+                _joint_list(args.group) if args.group else None, args.sampler,
+                _option_values(args.sampler_option, "--sampler-option"), report)
         path = roadmaps.save_roadmap(stored, args.output or f"{world.scene.name}.roadmap.npz")
         info = stored.info()
+        warning = roadmaps.connectivity_note(info)
         if args.json:
-            _print_json({**info, "path": str(path)})
+            _print_json({**info, "path": str(path), "warning": warning})
         else:
-            print(f"wrote {path}: {info['vertices']} vertices, {info['edges']} edges, {info['components']} components "
-                  f"in {info['build_time_s']:.2f} s")
+            print(f"wrote {path}: {terminal.count(info['vertices'])} vertices, {terminal.count(info['edges'])} edges, "
+                  f"{terminal.count(info['components'])} {'component' if info['components'] == 1 else 'components'}, "
+                  f"{terminal.count(info['samples'])} samples drawn in {terminal.duration(info['build_time_s'])}")
+            for note in info["notes"]:
+                print(f"  {note}")
+            if warning:
+                print(warning, file=sys.stderr)
         return EXIT_OK
     import workbench
     from workbench.planning.problem import Status
@@ -232,18 +276,31 @@ def cmd_roadmap(args) -> int:
     if args.roadmap is None:
         raise ValueError("roadmap query needs a roadmap file: workbench roadmap query SCENE ROADMAP")
     stored = roadmaps.load_roadmap(args.roadmap, world, revalidate=args.revalidate)
-    problem = workbench.problem_from_scene(world, args.task, args.seed)
+    problem = workbench.problem_from_scene(world, args.task, seed)
     result = stored.query(world, problem.start, problem.goal if problem.goal is not None else problem.goals[0],
-                          time_limit=args.time_limit or 5.0, seed=args.seed)
+                          time_limit=args.time_limit or 5.0, seed=seed)
     data = result.to_dict()
     if args.json:
         _print_json({**data, "notes": stored.notes})
     else:
-        print(f"{data['planner']} (stored roadmap): {data['status']} in {1000 * data['planning_time_s']:.2f} ms, "
-              f"path length {data['path_length']:.1f} units, {data['collision_checks']} collision checks")
+        print(f"{data['planner']} (stored roadmap): {data['status']} in {terminal.duration(data['planning_time_s'])}, "
+              f"path length {data['path_length']:.1f} units, {terminal.count(data['collision_checks'])} collision checks")
+        if result.message:
+            print(f"  {result.message}")
         for note in stored.notes:
             print(f"  {note}")
     return EXIT_OK if result.status is Status.SUCCESS else EXIT_NO_PATH
+
+
+def _refuse_unused(args, used_by: dict[str, tuple[str, ...]]) -> None:
+    """Refuse, by name, a flag given to an action that does not use it (``used_by``: the flags
+    of each action that only some actions take; a flag not given is ``None`` or ``False``)."""
+    own = set(used_by.get(args.action, ()))
+    others = sorted({name for names in used_by.values() for name in names} - own)
+    given = [name for name in others if getattr(args, name, None) not in (None, False, [])]
+    if given:
+        flags_given = ", ".join(name if name == "roadmap" else "--" + name.replace("_", "-") for name in given)
+        raise ValueError(f"{args.command} {args.action} does not use {flags_given}")
 
 
 def _joint_list(text: str):
@@ -506,6 +563,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from workbench.planning import catalog
     from workbench.trajectory.commands import add_flags as add_trajectory_flags
 
     parser = _Parser(prog="workbench",
@@ -522,16 +580,17 @@ def build_parser() -> argparse.ArgumentParser:
         description="Exit codes: 0 path found, 2 no path found (timeout, no path, cancelled), "
                     "3 invalid start or goal, 1 error (bad input; with --trajectory also a plan without a path).")
     plan.add_argument("scene", help="scene file or built-in scene name")
-    plan.add_argument("--planner", help="rdt-classic, rdt-visibility, rdt-connect, rdtprm, prm-classic, "
-                                        "prm-visibility, prm-star")
+    plan.add_argument("--planner", help=f"one of {catalog.describe_planners()} (default: the scene's)")
     direction = plan.add_mutually_exclusive_group()
     direction.add_argument("--bidirectional", dest="bidirectional", action="store_true", default=None)
     direction.add_argument("--unidirectional", dest="bidirectional", action="store_false")
     plan.add_argument("--seed", type=int)
-    plan.add_argument("--time-limit", type=float, help="seconds")
+    plan.add_argument("--time-limit", type=float, help="seconds (default: the scene's)")
     plan.add_argument("--task", help="one of the scene's named tasks (planned through its via configurations)")
     plan.add_argument("--no-via", action="store_true", help="plan the task undivided, ignoring its via configurations")
-    plan.add_argument("--sampler", help="uniform or halton (default: the scene's)")
+    plan.add_argument("--sampler", help=f"one of {catalog.describe_samplers()} (default: the scene's)")
+    plan.add_argument("--sampler-option", action="append", metavar="KEY=VALUE",
+                      help="sampler parameter (repeatable), e.g. --sampler grid --sampler-option per_axis=3")
     plan.add_argument("--option", action="append", metavar="KEY=VALUE",
                       help="planner option over the scene's (repeatable), e.g. --option mode=connect-all")
     plan.add_argument("--resolution", type=float, help="metric units (default: the scene's, else the robot's)")
@@ -563,13 +622,17 @@ def build_parser() -> argparse.ArgumentParser:
     roadmap.add_argument("target", help="scene (build, query) or roadmap file (info)")
     roadmap.add_argument("roadmap", nargs="?", help="roadmap file (query)")
     roadmap.add_argument("--output", help="roadmap file to write (build; default SCENE.roadmap.npz)")
-    roadmap.add_argument("--planner", default="prm-visibility", choices=["prm-visibility", "prm-classic", "prm-star"])
-    roadmap.add_argument("--samples", type=flags.count(1, 10_000_000), default=2000, help="samples drawn while building")
+    roadmap.add_argument("--planner", choices=catalog.planner_names("roadmap"),
+                         help="build: a roadmap planner (default prm-visibility)")
+    roadmap.add_argument("--sampler", choices=catalog.sampler_names(), help="build: default the scene's")
+    roadmap.add_argument("--sampler-option", action="append", metavar="KEY=VALUE",
+                         help="build: sampler parameter (repeatable)")
+    roadmap.add_argument("--samples", type=flags.count(1, 10_000_000), help="build: samples drawn (default 2,000)")
     roadmap.add_argument("--group", help="joint group or comma-separated joints (default: the scene's)")
     roadmap.add_argument("--task", help="query: one of the scene's tasks")
     roadmap.add_argument("--revalidate", action="store_true", help="query: re-check a stale roadmap")
     roadmap.add_argument("--time-limit", type=flags.SECONDS, help="seconds (build: default 600; query: default 5)")
-    roadmap.add_argument("--seed", type=flags.SEED, default=0)
+    roadmap.add_argument("--seed", type=flags.SEED, help="build, query (default 0)")
     roadmap.add_argument("--json", action="store_true")
     roadmap.set_defaults(run=cmd_roadmap, prepares=PLANNING_STEPS)
 
@@ -700,10 +763,9 @@ def _one_line(error: Exception) -> str:
     """A settings error (pydantic's, several lines) as one line naming each field."""
     from pydantic import ValidationError
 
-    if isinstance(error, ValidationError):
-        return "; ".join(f"{'.'.join(map(str, item['loc'])) or 'settings'}: {item['msg'].removeprefix('Value error, ')}"
-                         for item in error.errors())
-    return str(error)
+    from workbench.scenes.schema import field_errors
+
+    return field_errors(error, whole="settings") if isinstance(error, ValidationError) else str(error)
 
 
 if __name__ == "__main__":

@@ -7,10 +7,10 @@ import pytest
 
 from workbench.collision.checker import CollisionChecker, Obstacle
 from workbench.model.robot import Robot
-from workbench.planning.options import SAMPLER_NAMES
-from workbench.planning.planners import OPTIONS, PLANNERS, GrowthBatch, make_planner
+from workbench.planning import catalog
+from workbench.planning.planners import GrowthBatch, make_planner
 from workbench.planning.problem import Problem, Termination
-from workbench.planning.sampling import SAMPLERS, HaltonSampler
+from workbench.planning.sampling import HaltonSampler
 from workbench.planning.space import ConfigurationSpace
 from workbench.planning.union_find import UnionFind
 
@@ -43,7 +43,7 @@ class Collect:
         return np.concatenate([b.vertices for b in self.batches])
 
 
-@pytest.mark.parametrize("name", sorted(PLANNERS))
+@pytest.mark.parametrize("name", catalog.planner_names())
 def test_observer_sees_every_vertex_and_does_not_change_the_plan(kr16_world, name):
     robot, space, checker = kr16_world
     plain = make_planner(name, space, checker, sampler="halton").solve(problem(robot), Termination.iterations(3000))
@@ -98,9 +98,15 @@ def test_factory_rejects_unknown_names_and_options(kr16_world):
     assert planner.options.max_samples == 10 and planner.options.radius == 2
 
 
-def test_sampler_names_agree_with_the_samplers():
-    assert set(SAMPLER_NAMES) == set(SAMPLERS)
-    assert set(OPTIONS) == set(PLANNERS)
+def test_every_catalogue_entry_names_a_class_of_its_kind():
+    from workbench.planning import sampling
+    from workbench.planning.planners.base import GivenParts
+
+    for entry in catalog.PLANNERS.values():
+        assert issubclass(entry.planner_class(), GivenParts) and entry.planner_class().Options is entry.options, \
+            entry.name
+    for entry in catalog.SAMPLERS.values():
+        assert entry.sampler_class().__module__ == sampling.__name__, entry.name
 
 
 def test_halton_sampler_reaches_the_planner(kr16_world):

@@ -17,7 +17,8 @@ from workbench.collision.checker import Obstacle
 from workbench.model.robot import Robot
 from workbench.planning.nearest import NearestNeighbors
 from workbench.planning.options import RDTOptions
-from workbench.planning.planners import PLANNERS, TREE_PLANNERS, PRMOptions, PRMVisibility, RDTConnect
+from workbench.planning import catalog
+from workbench.planning.planners import PRMOptions, PRMVisibility, RDTConnect
 from workbench.planning.problem import PlanResult, Problem, Status, Termination
 from workbench.planning.shortcut import shortcut_path
 from workbench.planning.solve import solve
@@ -25,7 +26,8 @@ from workbench.planning.solve import solve
 from .worlds import PLANAR_URDF
 from .worlds import CheckedWorld as World
 
-ALL_VARIANTS = [(name, True) for name in PLANNERS] + [(name, False) for name in sorted(TREE_PLANNERS)]
+ALL_VARIANTS = ([(name, True) for name in catalog.planner_names()]
+                + [(name, False) for name in catalog.bidirectional_planners()])
 
 
 @pytest.fixture(scope="module")
@@ -134,7 +136,7 @@ def test_goal_set_reports_reached_goal(planar):
 
 
 # ---------------------------------------------------------------------- statuses
-@pytest.mark.parametrize("name", sorted(PLANNERS))
+@pytest.mark.parametrize("name", sorted(catalog.planner_names()))
 def test_invalid_start_and_goal(planar, name):
     colliding = [1.5708, 0.0]  # stretched arm through the post
     result = solve(planar.space, planar.checker, Problem(colliding, [2.6, 0.0]), planner=name)
@@ -189,7 +191,7 @@ def test_cancel_stops_within_100_ms(planar_walled, name, bidirectional):
 
 
 # ---------------------------------------------------------------------- determinism, roadmap reuse
-@pytest.mark.parametrize("name", sorted(PLANNERS))
+@pytest.mark.parametrize("name", sorted(catalog.planner_names()))
 def test_halton_runs_are_identical(kr16, name):
     def run() -> PlanResult:
         options = None
@@ -213,7 +215,7 @@ def test_uniform_seed_reproducible_and_seed_matters(planar):
     assert not np.array_equal(runs[0].graph.vertices, runs[2].graph.vertices)
 
 
-@pytest.mark.parametrize("planner_class", [PRMVisibility, PLANNERS["prm-classic"]])
+@pytest.mark.parametrize("planner_class", [PRMVisibility, catalog.planner("prm-classic").planner_class()])
 def test_prm_roadmap_reused_between_queries(kr16, planner_class):
     robot = kr16.robot
     planner = planner_class(kr16.space, kr16.checker, PRMOptions())
@@ -339,7 +341,7 @@ def test_prm_star_paths_shorten_as_the_roadmap_grows(planar):
     (before shortcutting) is never longer; and it is shorter than PRM-classic's forest path."""
     lengths = []
     for improve in (0, 100, 400):
-        options = PLANNERS["prm-star"].Options(improve_samples=improve)
+        options = catalog.planner("prm-star").options(improve_samples=improve)
         result = solve(planar.space, planar.checker, planar_problem(seed=4), planner="prm-star", options=options,
                        time_limit=None, shortcut=False)
         assert result.solved, result.message

@@ -145,12 +145,12 @@ def test_scene_files_round_trip_the_bounded_numbers(tmp_path):
 
 
 @pytest.mark.parametrize("arguments, named", [
-    (["--time-limit", "inf"], "time_limit"),
-    (["--time-limit", "nan"], "time_limit"),
-    (["--time-limit", "-1"], "time_limit"),
-    (["--resolution", "nan"], "resolution"),
-    (["--resolution", "1e-5"], "resolution"),
-    (["--seed", "-5"], "seed"),
+    (["--time-limit", "inf"], "error: --time-limit: "),
+    (["--time-limit", "nan"], "error: --time-limit: "),
+    (["--time-limit", "-1"], "error: --time-limit: "),
+    (["--resolution", "nan"], "error: --resolution: "),
+    (["--resolution", "1e-5"], "error: --resolution: "),
+    (["--seed", "-5"], "error: --seed: "),
 ])
 def test_command_line_overrides_are_bounded_like_the_scene(arguments, named, capsys):
     assert main(["plan", "kr16_cell_pillar", *arguments]) == EXIT_ERROR
@@ -160,7 +160,7 @@ def test_command_line_overrides_are_bounded_like_the_scene(arguments, named, cap
 
 @pytest.mark.parametrize("limit", [INF, NAN, True, 0.0])
 def test_a_segment_time_limit_is_bounded_like_the_scene(limit):
-    from workbench.scenes.request import PlanOverrides, check_plan_settings
+    from workbench.scenes.request import PlanSettings, check_plan_settings
 
     data = yaml.safe_load((SCENES_DIR / "justin_workshop.yaml").read_text())
     task = data["tasks"][3]["name"]
@@ -171,7 +171,7 @@ def test_a_segment_time_limit_is_bounded_like_the_scene(limit):
             parse_scene(data)
         return
     with pytest.raises(SceneError, match=rf"task_segments\.{re.escape(task)}\.1\.time_limit"):
-        check_plan_settings(scene, PlanOverrides(task=task))
+        check_plan_settings(scene, PlanSettings(task=task))
 
 
 def test_a_scene_read_over_the_api_can_be_written_back(tmp_path):

@@ -9,7 +9,7 @@ import pytest
 import workbench
 from workbench.planning.problem import Termination
 from workbench.scenes.files import load_scene
-from workbench.scenes.request import PlanOverrides, check_plan_settings, resolve_plan_request
+from workbench.scenes.request import PlanSettings, check_plan_settings, resolve_plan_request
 from workbench.scenes.schema import SceneError
 from workbench.scenes.segments import planner_for
 
@@ -38,7 +38,7 @@ def grown_vertices(request, world, seed: int) -> np.ndarray:
 
 def test_scene_sampler_halton_is_honoured(world):
     halton = resolve_plan_request(with_planner(sampler="halton"), world=world)
-    assert halton.sampler == "halton" and planner_for(halton.segments[0], world).sampler == "halton"
+    assert halton.sampler.name == "halton" and planner_for(halton.segments[0], world).sampler.name == "halton"
     # Halton sequences ignore the seed, uniform sampling does not
     np.testing.assert_array_equal(grown_vertices(halton, world, 0), grown_vertices(halton, world, 7))
     uniform = resolve_plan_request(with_planner(sampler="uniform"), world=world)
@@ -50,31 +50,53 @@ def test_scene_options_and_overrides_are_honoured(world):
     request = resolve_plan_request(scene, world=world)
     assert request.options.step_size == 0.5 and request.options.bidirectional is False
     assert planner_for(request, world).step_size == 0.5
-    request = resolve_plan_request(scene, PlanOverrides(bidirectional=True, options={"goal_bias": 0.2}), world=world)
+    request = resolve_plan_request(scene, PlanSettings(bidirectional=True, options={"goal_bias": 0.2}), world=world)
     assert request.options.bidirectional is True and request.options.goal_bias == 0.2
     assert request.options.step_size == 0.5
     # the scene's options belong to its planner: another planner does not inherit them
-    other = resolve_plan_request(scene, PlanOverrides(planner="prm-classic"), world=world)
+    other = resolve_plan_request(scene, PlanSettings(planner="prm-classic"), world=world)
     assert other.planner == "prm-classic" and other.options.max_samples is None
 
 
 @pytest.mark.parametrize("settings,overrides,named", [
-    ({"sampler": "sobol"}, None, "unknown sampler 'sobol'"),
-    ({"planner": "rrt-star"}, None, "planner.planner: unknown planner 'rrt-star'"),
-    ({"options": {"max_nieghbors": 3}, "planner": "prm-classic"}, None, r"no option\(s\) \['max_nieghbors'\]"),
-    ({"options": {"step_size": "long"}, "planner": "rdt-classic"}, None, "'step_size': 'long' is not a number"),
-    ({}, PlanOverrides(sampler="grid"), "unknown sampler 'grid'"),
-    ({}, PlanOverrides(task="no_such_task"), "has no task 'no_such_task'"),
-    ({}, PlanOverrides(options={"mode": "connect-all"}), r"no option\(s\) \['mode'\]"),
-    ({}, PlanOverrides(planner="rdtprm", options={"mode": "all"}), "rdtprm mode must be one of"),
+    ({"sampler": "sobol"}, {}, "unknown sampler 'sobol'"),
+    ({"planner": "rrt-star"}, {}, "planner.planner: unknown planner 'rrt-star'"),
+    ({"options": {"max_nieghbors": 3}, "planner": "prm-classic"}, {}, r"no option\(s\) \['max_nieghbors'\]"),
+    ({"options": {"step_size": "long"}, "planner": "rdt-classic"}, {}, "'step_size': 'long' is not a number"),
+    ({"sampler": "grid", "sampler_options": {"per_axis": 0}}, {}, r"planner.sampler_options.per_axis: Input should be"),
+    ({"sampler": "bridge"}, {"sampler_options": {"length": 2.0, "widht": 1}},
+     "sampler_options.widht: sampler 'bridge' has no such parameter"),
+    ({"sampler": "halton"}, {"sampler_options": {"per_axis": 3}}, "sampler_options.per_axis: sampler 'halton' has no"),
+    ({}, {"sampler": "grid", "sampler_options": {"source": "halton"}}, "sampler_options.source: sampler 'grid' has no"),
+    ({}, {"sampler": "bridge", "sampler_options": {"source": "bridge"}}, "sampler_options.source: source must be one of"),
+    ({}, {"task": "no_such_task"}, "has no task 'no_such_task'"),
+    ({}, {"options": {"mode": "connect-all"}}, r"no option\(s\) \['mode'\]"),
+    ({}, {"planner": "rdtprm", "options": {"mode": "all"}}, "rdtprm mode must be one of"),
+    ({}, {"time_limit": -1.0}, "time_limit: Input should be greater than 0"),
+    ({}, {"use_via": False}, "use_via: only a task has intermediate configurations"),
 ])
 def test_bad_settings_are_rejected_by_name(settings, overrides, named):
+    """Whether the settings model refuses them (the edge) or the check against the scene does."""
     scene = with_planner(**settings)
     with pytest.raises(SceneError, match=named):
-        check_plan_settings(scene, overrides)
+        check_plan_settings(scene, PlanSettings.checked(**overrides))
     with pytest.raises(SceneError, match=named):
-        workbench.plan(scene, **({} if overrides is None else
-                                 {k: v for k, v in vars(overrides).items() if v is not None and k != "use_via"}))
+        workbench.plan(scene, **overrides)
+
+
+def test_every_sampler_plans_from_its_name(world):
+    """All samplers of the catalogue reach a planner from a scene's settings, with parameters."""
+    from workbench.planning import catalog
+
+    parameters = {"grid": {"per_axis": 3, "shuffle": True}, "dispersion": {"pool_size": 200},
+                  "bridge": {"length": 40.0, "max_candidates_per_sample": 20}, "halton": {"scramble": True}}
+    for name in catalog.sampler_names():
+        scene = with_planner(planner="prm-visibility", sampler=name, sampler_options=parameters.get(name, {}))
+        request = resolve_plan_request(scene, world=world)
+        planner = planner_for(request.segments[0], world)
+        assert planner.sampler == request.sampler and request.sampler.name == name
+        planner.construct(Termination.iterations(30), request.problem.active_joints, request.problem.start, 0)
+        assert planner.samples_drawn > 0, name
 
 
 def test_checking_loads_no_geometry():
@@ -82,8 +104,8 @@ def test_checking_loads_no_geometry():
     import sys
 
     code = ("import sys; from workbench.scenes.files import load_scene; from workbench.scenes.request import "
-            "check_plan_settings, PlanOverrides; check_plan_settings(load_scene('kr16_cell_pillar'), "
-            "PlanOverrides(planner='prm-star', options={'max_samples': 9})); "
+            "check_plan_settings, PlanSettings; check_plan_settings(load_scene('kr16_cell_pillar'), "
+            "PlanSettings(planner='prm-star', options={'max_samples': 9})); "
             "print(sorted(m for m in ('fcl', 'numba', 'trimesh') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
@@ -91,10 +113,10 @@ def test_checking_loads_no_geometry():
 
 def test_resolution_override(world):
     scene = load_scene(SCENE)
-    request = resolve_plan_request(scene, PlanOverrides(resolution=2 * world.space.resolution))
+    request = resolve_plan_request(scene, PlanSettings(resolution=2 * world.space.resolution))
     assert request.world.space.resolution == pytest.approx(2 * world.space.resolution)
     with pytest.raises(SceneError, match="differs from the given world"):
-        resolve_plan_request(scene, PlanOverrides(resolution=2 * world.space.resolution), world=world)
+        resolve_plan_request(scene, PlanSettings(resolution=2 * world.space.resolution), world=world)
 
 
 def test_plan_goes_through_the_request(world):

@@ -7,7 +7,7 @@ import pytest
 
 from workbench.collision.reference import ReferenceChecker
 from workbench.scenes.files import load_scene
-from workbench.scenes.request import PlanOverrides, resolve_plan_request
+from workbench.scenes.request import PlanSettings, resolve_plan_request
 from workbench.scenes.world import build_world
 from workbench.tasks.jobs import ROADMAP_FILE, build_roadmap_job, plan_on_roadmap
 from workbench.tasks.roadmaps import RoadmapError
@@ -20,7 +20,7 @@ def test_roadmap_job_builds_an_artefact_that_a_plan_can_use(tmp_path):
     world = build_world(scene)
     summary = build_roadmap_job(world, tmp_path / "job", samples=400, seed=1)
     assert summary["file"] == ROADMAP_FILE and summary["vertices"] > 0
-    request = resolve_plan_request(scene, PlanOverrides(seed=2), world)
+    request = resolve_plan_request(scene, PlanSettings(seed=2), world)
     result = plan_on_roadmap(request, tmp_path / "job" / ROADMAP_FILE)
     assert result.details["roadmap"]["vertices"] == summary["vertices"]
     if result.solved:

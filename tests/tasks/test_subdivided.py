@@ -11,7 +11,7 @@ from workbench.cli import main
 from workbench.collision.reference import ReferenceChecker
 from workbench.planning.problem import Status
 from workbench.scenes.files import load_scene
-from workbench.scenes.request import PlanOverrides, resolve_plan_request
+from workbench.scenes.request import PlanSettings, resolve_plan_request
 from workbench.scenes.schema import SceneError
 from workbench.scenes.world import build_world
 from workbench.tasks.subdivided import approach_configuration
@@ -81,7 +81,7 @@ def test_no_via_plans_undivided(tmp_path):
     scene = load_scene(scene_file(tmp_path, segments=SEGMENTS))
     result = workbench.plan(scene, task="chain", seed=1, use_via=False)
     assert result.solved and "segments" not in result.details
-    request = resolve_plan_request(scene, PlanOverrides(task="chain", use_via=False))
+    request = resolve_plan_request(scene, PlanSettings(task="chain", use_via=False))
     assert not request.divided and request.planner == "rdt-connect"
 
 

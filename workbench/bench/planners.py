@@ -23,8 +23,8 @@ import numpy as np
 
 from workbench.collision.checker import CollisionChecker, Obstacle
 from workbench.model.robot import Robot
+from workbench.planning import catalog
 from workbench.planning.local_planner import LocalPlanner
-from workbench.planning.planners import PLANNERS, TREE_PLANNERS
 from workbench.planning.problem import Problem
 from workbench.planning.solve import solve
 from workbench.planning.space import ConfigurationSpace
@@ -99,8 +99,9 @@ def run_planner_benchmark(planners=("rdt-connect",), bidirectional=(True,), prob
              "problem_generation_s": time.perf_counter() - made}
     results = {}
     for name in planners:
-        for both_ways in (bidirectional if name in TREE_PLANNERS else (True,)):
-            label = name if name not in TREE_PLANNERS else f"{name} {'bi' if both_ways else 'uni'}"
+        two_ways = catalog.planner(name).bidirectional
+        for both_ways in (bidirectional if two_ways else (True,)):
+            label = f"{name} {'bi' if both_ways else 'uni'}" if two_ways else name
             runs, watched = [], []
             for problem in problem_set:
                 def run(subscriber=None, problem=problem, name=name, both_ways=both_ways):
@@ -168,7 +169,7 @@ def format_table(report: dict) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--planners", nargs="+", default=["rdt-connect"], choices=sorted(PLANNERS))
+    parser.add_argument("--planners", nargs="+", default=["rdt-connect"], choices=catalog.planner_names())
     parser.add_argument("--unidirectional", action="store_true", help="also run the RDTs unidirectionally")
     parser.add_argument("--problems", type=int, default=100)
     parser.add_argument("--obstacles", type=int, default=10)

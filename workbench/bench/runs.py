@@ -7,7 +7,7 @@ Example::
     report.write_json("bench.json"); report.write_csv("bench.csv")
     report.write_ompl_log("bench.log")   # then: ompl_benchmark_statistics bench.log -d bench.db
 
-Planners are named as in :data:`workbench.planning.planners.PLANNERS`; a suffix ``:bi`` or ``:uni``
+Planners are named as in the catalogue (:mod:`workbench.planning.catalog`); a suffix ``:bi`` or ``:uni``
 selects the bidirectional or unidirectional form of a tree planner (without a suffix the
 scene's setting applies). Run ``i`` of every pair uses seed ``seed + i``, so two planners see
 the same seeds. Each run goes through :func:`workbench.plan` (planning, shortcutting and
@@ -83,11 +83,9 @@ class PlannerChoice:
         directions = {"": None, "bi": True, "uni": False}
         if suffix not in directions:
             raise ValueError(f"planner {text!r}: the suffix must be ':bi' or ':uni'")
-        from workbench.planning.planners import PLANNERS, TREE_PLANNERS
+        from workbench.planning import catalog
 
-        if name not in PLANNERS:
-            raise ValueError(f"unknown planner {name!r}; known: {sorted(PLANNERS)}")
-        if suffix and name not in TREE_PLANNERS:
+        if suffix and not catalog.planner(name).bidirectional:
             raise ValueError(f"planner {name!r} has no unidirectional/bidirectional forms")
         return cls(name, directions[suffix])
 

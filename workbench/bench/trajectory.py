@@ -33,9 +33,9 @@ FINER = 10
 
 def _plan(scene_name: str, seed: int, task: str | None = None, planner: str | None = None, shortcut: bool = True):
     from workbench.scenes.files import load_scene
-    from workbench.scenes.request import PlanOverrides, resolve_plan_request, run_plan_request
+    from workbench.scenes.request import PlanSettings, resolve_plan_request, run_plan_request
 
-    request = resolve_plan_request(load_scene(scene_name), PlanOverrides(seed=seed, task=task, planner=planner))
+    request = resolve_plan_request(load_scene(scene_name), PlanSettings(seed=seed, task=task, planner=planner))
     return request.world, run_plan_request(request, shortcut=shortcut)
 
 

@@ -22,11 +22,11 @@ from workbench.exploration.mapped_world import METHODS
 from workbench.exploration.scan import run_scan, scan_configurations
 from workbench.exploration.sensors import MapSensing, Sensor, sensor_pose
 from workbench.exploration.viewpoints import generate_candidates
+from workbench.planning import catalog
 from workbench.scenes.files import load_scene
 from workbench.scenes.world import build_world
 
 SCAN_SCENES = ["kr16_cell_empty", "kr16_cell_pillar_scan", "kr16_cell_block"]
-SCAN_PLANNERS = ["rdt-classic", "rdt-visibility", "rdt-connect"]
 EXPLORE_SCENES = ["kr16_explore_open", "kr16_explore_narrow"]
 
 
@@ -49,7 +49,7 @@ def bench_scan(scenes=None, planners=None, runs: int = 20, direct_first: bool = 
         poses = scan_configurations(world, trajectory, start, joints)
         ik_time = time.perf_counter() - began
         sensing = MapSensing(world) if sense else None
-        for planner in planners or SCAN_PLANNERS:
+        for planner in planners or catalog.planner_names("tree"):
             results = [run_scan(world, trajectory, planner=planner, seed=seed, direct_first=direct_first,
                                 configurations=poses, sense=sensing) for seed in range(runs)]
             complete = [r for r in results if all(s.status == "success" for s in r.segments)]

@@ -1,11 +1,11 @@
-"""The options of every planner, and the names of planners and samplers, without the geometry
-stack: scene files and job submissions are checked against these (``fields(OPTIONS[name])``)
-in processes that never plan."""
+"""The options of every planner, without the geometry stack: scene files and job submissions
+are checked against these in processes that never plan. Which planner has which options is
+the catalogue's (:mod:`workbench.planning.catalog`)."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 
 @dataclass
@@ -120,54 +120,9 @@ class PRMStarOptions(PRMOptions):
     improve_samples: int | None = 300
 
 
-OPTIONS: dict[str, type[PlannerOptions]] = {
-    "rdt-classic": RDTOptions,
-    "rdt-visibility": RDTOptions,
-    "rdt-connect": RDTOptions,
-    "rdtprm": RDTPRMOptions,
-    "prm-classic": PRMOptions,
-    "prm-visibility": PRMOptions,
-    "prm-star": PRMStarOptions,
-}
-"""Each planner's options class, by planner name."""
-
-PLANNER_NAMES = tuple(OPTIONS)
-TREE_PLANNERS = frozenset({"rdt-classic", "rdt-visibility", "rdt-connect"})
-"""Planners with a ``bidirectional`` option."""
-ROADMAP_PLANNERS = frozenset({"prm-classic", "prm-visibility", "prm-star"})
-"""Planners whose roadmap survives between queries (``construct``, ``clear_query``)."""
-SAMPLER_NAMES = ("uniform", "halton")
-"""Samplers a planner builds by name (:data:`workbench.planning.sampling.SAMPLERS`)."""
-
-
-def check_planner_name(name: str) -> None:
-    if name not in OPTIONS:
-        raise ValueError(f"unknown planner {name!r}; known: {sorted(OPTIONS)}")
-
-
-def check_sampler_name(name: str) -> None:
-    if name not in SAMPLER_NAMES:
-        raise ValueError(f"unknown sampler {name!r}; known: {sorted(SAMPLER_NAMES)}")
-
-
-def options_from_dict(name: str, values: dict | None = None, **overrides) -> PlannerOptions:
-    """The options of planner ``name`` from a mapping (a scene's ``planner.options``), with
-    ``overrides`` on top (``None`` values are left out). An unknown option is an error naming
-    it and the planner's options; a value of the wrong kind is an error naming the option."""
-    check_planner_name(name)
-    cls = OPTIONS[name]
-    merged = {**(values or {}), **{k: v for k, v in overrides.items() if v is not None}}
-    known = {f.name: f for f in fields(cls)}
-    unknown = sorted(set(merged) - set(known))
-    if unknown:
-        raise ValueError(f"planner {name!r} has no option(s) {unknown}; its options: {sorted(known)}")
-    for key, value in merged.items():
-        _check_kind(name, key, known[key].default, value)
-    return cls(**merged)
-
-
-def _check_kind(planner: str, key: str, default, value) -> None:
-    """Reject values whose kind differs from the option's default (numbers stay numbers)."""
+def check_option_kind(planner: str, key: str, default, value) -> None:
+    """Reject a value of option ``key`` whose kind differs from the option's default (numbers
+    stay numbers), a negative or non-finite number, and a probability above 1."""
     if value is None:
         return
     if isinstance(default, bool):

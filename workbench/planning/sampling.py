@@ -4,10 +4,11 @@ Every sampler draws ``sample(n) -> (n, dof)`` configurations whose active joints
 the joint limits and whose other joints are copied from ``base`` (the configuration planning
 starts from), as the study's variable degrees of freedom require.
 
-Base samplers: :class:`UniformSampler` (seeded), :class:`HaltonSampler` (deterministic,
-Halton 1960), :class:`GridSampler`, :class:`DispersionSampler` (farthest point). Narrow-passage
-filters wrap any base sampler and may return fewer than ``n`` rows when candidates are scarce
-(planners simply ask again): :class:`BridgeSampler` (Hsu et al. 2003),
+Each is declared once in :mod:`workbench.planning.catalog` (its name and parameters), and
+:func:`make_sampler` builds it by name. Base samplers: :class:`UniformSampler` (seeded),
+:class:`HaltonSampler` (deterministic, Halton 1960), :class:`GridSampler`,
+:class:`DispersionSampler` (farthest point). Narrow-passage filters wrap any base sampler and
+may return fewer than ``n`` rows when candidates are scarce (planners simply ask again): :class:`BridgeSampler` (Hsu et al. 2003),
 :class:`NearObstacleSampler` (Gaussian sampling, Boor, Overmars, van der Stappen 1999) and
 :class:`FarFromObstacleSampler`.
 """
@@ -21,6 +22,8 @@ from abc import ABC, abstractmethod
 import numpy as np
 from scipy.stats import qmc
 
+from workbench.planning import catalog
+from workbench.planning.catalog import SamplerChoice
 from workbench.planning.space import ConfigurationSpace
 
 
@@ -180,15 +183,21 @@ def _gaussian_neighbours(space, active, Q: np.ndarray, length: float, rng) -> np
 class _FilterSampler(ABC):
     """A filter on a base sampler: draws candidates from ``source`` in batches, keeps what
     :meth:`_select` returns, and stops after ``max_candidates_per_sample * n`` candidates, so
-    one call may return fewer than ``n`` samples (the work per call stays bounded)."""
+    one call may return fewer than ``n`` samples (the work per call stays bounded). Filters
+    that perturb candidates draw from ``self.rng`` (seeded with ``seed``)."""
 
-    def __init__(self, source, checker, max_candidates_per_sample: int = 100):
+    def __init__(self, source, checker, max_candidates_per_sample: int = 100, seed: int = 0):
         self.source = source
         self.space = source.space
         self.checker = checker
         self.active_joints = source.active_joints
         self.base = source.base
         self.max_candidates = int(max_candidates_per_sample)
+        self.rng = np.random.default_rng(seed)
+
+    def _length(self, value: float | None) -> float:
+        """A length parameter in metric units; by default 10 resolutions."""
+        return 10.0 * self.space.resolution if value is None else float(value)
 
     def sample(self, n: int) -> np.ndarray:
         found, budget = [], self.max_candidates * n
@@ -206,12 +215,13 @@ class _FilterSampler(ABC):
 
 class BridgeSampler(_FilterSampler):
     """Bridge test (Hsu, Jiang, Reif, Sun 2003): a free midpoint between two colliding
-    configurations about ``length`` metric units apart, i.e. a sample inside a narrow passage."""
+    configurations about ``length`` metric units apart (default 10 resolutions), i.e. a sample
+    inside a narrow passage."""
 
-    def __init__(self, source, checker, length: float, seed: int = 0, max_candidates_per_sample: int = 100):
-        super().__init__(source, checker, max_candidates_per_sample)
-        self.length = float(length)
-        self.rng = np.random.default_rng(seed)
+    def __init__(self, source, checker, length: float | None = None, seed: int = 0,
+                 max_candidates_per_sample: int = 100):
+        super().__init__(source, checker, max_candidates_per_sample, seed)
+        self.length = self._length(length)
 
     def _select(self, candidates: np.ndarray) -> np.ndarray:
         first = candidates[~self.checker.is_valid_batch(candidates)]
@@ -226,12 +236,12 @@ class BridgeSampler(_FilterSampler):
 class NearObstacleSampler(_FilterSampler):
     """Free configurations near the boundary of C_occ (Gaussian sampling: Boor, Overmars,
     van der Stappen 1999): of a candidate and a Gaussian neighbour about ``distance`` metric
-    units away, keep the free one when exactly one of them is free."""
+    units away (default 10 resolutions), keep the free one when exactly one of them is free."""
 
-    def __init__(self, source, checker, distance: float, seed: int = 0, max_candidates_per_sample: int = 100):
-        super().__init__(source, checker, max_candidates_per_sample)
-        self.distance = float(distance)
-        self.rng = np.random.default_rng(seed)
+    def __init__(self, source, checker, distance: float | None = None, seed: int = 0,
+                 max_candidates_per_sample: int = 100):
+        super().__init__(source, checker, max_candidates_per_sample, seed)
+        self.distance = self._length(distance)
 
     def _select(self, candidates: np.ndarray) -> np.ndarray:
         second = _gaussian_neighbours(self.space, self.active_joints, candidates, self.distance, self.rng)
@@ -242,12 +252,14 @@ class NearObstacleSampler(_FilterSampler):
 
 class FarFromObstacleSampler(_FilterSampler):
     """Free configurations with clearance: the candidate and the 2k corners of its weighted-L1
-    ball of radius ``clearance`` (metric units; one corner per active joint and direction)
-    must all be free. Keeps samples away from C_occ, e.g. for robust view points."""
+    ball of radius ``clearance`` (metric units, default 10 resolutions; one corner per active
+    joint and direction) must all be free. Keeps samples away from C_occ, e.g. for robust view
+    points. Deterministic given its source (``seed`` is the filters' common argument)."""
 
-    def __init__(self, source, checker, clearance: float, max_candidates_per_sample: int = 100):
-        super().__init__(source, checker, max_candidates_per_sample)
-        self.clearance = float(clearance)
+    def __init__(self, source, checker, clearance: float | None = None, seed: int = 0,
+                 max_candidates_per_sample: int = 100):
+        super().__init__(source, checker, max_candidates_per_sample, seed)
+        self.clearance = self._length(clearance)
         weights = self.space.unit_weights[self.active_joints]
         offsets = np.zeros((2 * len(self.active_joints), self.space.dof))
         for k, (joint, weight) in enumerate(zip(self.active_joints, weights)):
@@ -268,21 +280,28 @@ class FarFromObstacleSampler(_FilterSampler):
         return candidates[clear]
 
 
-SAMPLERS = {
-    "uniform": UniformSampler,
-    "halton": HaltonSampler,
-}
-"""Base samplers a planner can build by name: ``SAMPLERS[name](space, active_joints, base, seed)``."""
+def make_sampler(choice, space: ConfigurationSpace, active_joints, base, seed: int, checker=None):
+    """The sampler a planner uses: a catalogue name or a :class:`SamplerChoice` built for the
+    problem's active joints, start and seed (a filter also needs the planner's ``checker``), or
+    a ready sampler object used as it is.
 
-
-def make_sampler(choice, space: ConfigurationSpace, active_joints, base, seed: int):
-    """The sampler a planner uses: a name of :data:`SAMPLERS` built for the problem's active
-    joints, start and seed, or a ready sampler object used as it is."""
+    Base samplers are built as ``Class(space, active_joints=, base=, seed=, **parameters)``,
+    filters as ``Class(source, checker, seed=, **parameters)``; a ``source`` parameter names
+    the base sampler built first (docs/architecture.md, "The catalogue")."""
     if isinstance(choice, str):
-        if choice not in SAMPLERS:
-            raise ValueError(f"unknown sampler {choice!r}; known: {sorted(SAMPLERS)}")
-        return SAMPLERS[choice](space, active_joints=active_joints, base=base, seed=seed)
-    return choice
+        choice = catalog.sampler_choice(choice)
+    if not isinstance(choice, SamplerChoice):
+        return choice
+    entry = catalog.sampler(choice.name)
+    parameters = choice.parameters.model_dump()
+    if "source" in parameters:
+        parameters["source"] = make_sampler(parameters["source"], space, active_joints, base, seed, checker)
+    if entry.kind == "filter":
+        if checker is None:
+            raise ValueError(f"sampler {choice.name!r} keeps samples by checking them: it needs the collision checker")
+        source = parameters.pop("source")
+        return entry.sampler_class()(source, checker, seed=seed, **parameters)
+    return entry.sampler_class()(space, active_joints=active_joints, base=base, seed=seed, **parameters)
 
 
 class SampleStream:

@@ -21,8 +21,9 @@ import numpy as np
 from workbench import compiled
 from workbench.collision import preparation as _collision_preparation  # noqa: F401 (declares its steps)
 from workbench.collision.checker import CollisionChecker
+from workbench.planning import catalog
 from workbench.planning.local_planner import CheckedSegments, LocalPlanner
-from workbench.planning.planners import TREE_PLANNERS, GrowthObserver, make_planner
+from workbench.planning.planners import GrowthObserver, make_planner
 from workbench.planning.problem import PlanResult, Problem, Status, Termination, path_length
 from workbench.planning.shortcut import ShortcutOptions, shortcut_path
 from workbench.planning.space import ConfigurationSpace
@@ -54,7 +55,7 @@ def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem
           shortcut: bool = True, shortcut_options: ShortcutOptions | None = None) -> PlanResult:
     """Plan ``problem`` and return a path that is collision-free at the resolution.
 
-    The planner (a name of :data:`~workbench.planning.planners.PLANNERS` or a planner object, e.g. a PRM
+    The planner (a name in :mod:`~workbench.planning.catalog` or a planner object, e.g. a PRM
     whose roadmap should be reused) validates start and goals (``INVALID_START`` /
     ``INVALID_GOAL``) and plans until it succeeds or ``time_limit``, ``cancel`` or
     ``termination`` stops it. A found path is shortcut within what is left of the time limit
@@ -84,7 +85,7 @@ def solve(space: ConfigurationSpace, checker: CollisionChecker, problem: Problem
     if seed is not None:
         problem = dataclasses.replace(problem, seed=seed)
     if isinstance(planner, str):
-        if bidirectional is not None and planner in TREE_PLANNERS:
+        if bidirectional is not None and catalog.planner(planner).bidirectional:
             options = {**(options or {}), "bidirectional": bidirectional} if not dataclasses.is_dataclass(options) \
                 else dataclasses.replace(options, bidirectional=bidirectional)
         planner = make_planner(planner, space, checker, options=options, sampler=sampler, observer=observer)

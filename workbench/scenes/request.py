@@ -1,20 +1,25 @@
-"""From a scene and overrides to a plan request: the one place scene settings are resolved.
+"""From a scene and a request's settings to a plan request: the one place scene settings are
+resolved.
 
 The library call :func:`workbench.plan`, the command ``workbench plan``, the benchmarks and the
 server's ``plan`` job all go through :func:`resolve_plan_request` and then
 :func:`run_plan_request` (or build planners with :func:`workbench.scenes.segments.planner_for`,
 which calls the one factory :func:`workbench.planning.planners.make_planner`).
 
-Every setting is honoured or rejected: :func:`check_plan_settings` names an unknown planner,
-sampler, planner option, task or segment setting, without loading the robot or the geometry
-stack (a server can call it when a job is submitted).
+The request's own settings arrive as one validated :class:`~workbench.scenes.settings.PlanSettings`;
+what is left to check needs the scene: :func:`check_plan_settings` names a planner option or
+sampler parameter that the chosen planner or sampler (the request's or the scene's) does not
+have, an unknown task or segment setting, without loading the robot or the geometry stack (a
+server can call it when a job is submitted).
 
-A scene's ``planner`` section gives the defaults; ``PlanOverrides`` replace single fields
-(``options`` are merged over the scene's). A task with intermediate configurations (``via``)
+A scene's ``planner`` section gives the defaults; the settings replace single fields
+(``options`` are merged over the scene's when the planner is the scene's, ``sampler_options``
+likewise when the sampler is). A task with intermediate configurations (``via``)
 becomes a chain of segments, start → via 1 → ... → goal, planned one after the other
 (:mod:`workbench.scenes.segments`); ``use_via=False`` plans it undivided. Per-segment
 settings come from ``extensions.task_segments.<task>``: a list with one mapping per segment
-of ``planner``, ``sampler``, ``active_joints``, ``options``, ``time_limit`` (each optional).
+of ``planner``, ``sampler``, ``sampler_options``, ``active_joints``, ``options``,
+``time_limit`` (each optional).
 """
 
 from __future__ import annotations
@@ -24,37 +29,19 @@ from dataclasses import dataclass, field
 from functools import partial
 from typing import TYPE_CHECKING
 
-from workbench.planning.options import (
-    TREE_PLANNERS,
-    PlannerOptions,
-    check_planner_name,
-    check_sampler_name,
-    options_from_dict,
-)
+from workbench.planning import catalog
+from workbench.planning.catalog import SamplerChoice, options_from_dict, sampler_choice
+from workbench.planning.options import PlannerOptions
 from workbench.scenes.schema import Scene, SceneError, check_planner_numbers
+from workbench.scenes.settings import PlanSettings
 
 if TYPE_CHECKING:
     from workbench.planning.planners.base import GrowthObserver
     from workbench.planning.problem import PlanResult, Problem
     from workbench.scenes.world import World
 
-SEGMENT_KEYS = frozenset({"planner", "sampler", "active_joints", "options", "time_limit"})
+SEGMENT_KEYS = frozenset({"planner", "sampler", "sampler_options", "active_joints", "options", "time_limit"})
 TASK_SEGMENTS = "task_segments"  # the scene extension with per-segment settings
-
-
-@dataclass(frozen=True)
-class PlanOverrides:
-    """Settings that replace the scene's (``None``: keep the scene's)."""
-
-    planner: str | None = None
-    bidirectional: bool | None = None
-    sampler: str | None = None
-    options: dict | None = None
-    seed: int | None = None
-    time_limit: float | None = None
-    task: str | None = None
-    resolution: float | None = None
-    use_via: bool = True
 
 
 @dataclass
@@ -65,7 +52,7 @@ class Segment:
     problem: Problem
     planner: str
     options: PlannerOptions
-    sampler: str
+    sampler: SamplerChoice
     time_limit: float | None  # None: the rest of the request's time limit
 
 
@@ -79,7 +66,7 @@ class PlanRequest:
     problem: Problem
     planner: str
     options: PlannerOptions
-    sampler: str
+    sampler: SamplerChoice
     time_limit: float
     seed: int
     task: str | None = None
@@ -91,27 +78,29 @@ class PlanRequest:
 
 
 # ---------------------------------------------------------------------- checking (light)
-def check_plan_settings(scene: Scene, overrides: PlanOverrides | None = None) -> None:
-    """Reject what cannot be planned as asked, naming the setting: an unknown planner,
-    sampler, planner option (or a value of the wrong kind), task, or per-segment setting; a
-    time limit that is not positive. Loads neither the robot nor the geometry."""
-    overrides = overrides or PlanOverrides()
-    settings = scene.planner
-    _named("planner.planner", check_planner_name, settings.planner)
-    _named("planner.options", lambda _: options_from_dict(settings.planner, settings.options), None)
-    planner = overrides.planner or settings.planner
-    _named("planner", check_planner_name, planner)
-    _named("planner.sampler", check_sampler_name, overrides.sampler or settings.sampler)
-    _named("options", lambda _: _options(scene, planner, overrides), None)
-    check_planner_numbers(time_limit=overrides.time_limit, seed=overrides.seed, resolution=overrides.resolution)
-    if overrides.task is not None:
-        task = _task(scene, overrides.task)
+def check_plan_settings(scene: Scene, settings: PlanSettings | None = None) -> None:
+    """Reject what cannot be planned as asked, naming the setting: a planner option or sampler
+    parameter the chosen planner or sampler does not have (or of the wrong kind), an unknown
+    task, a bad per-segment setting. Loads neither the robot nor the geometry."""
+    settings = settings or PlanSettings()
+    section = scene.planner
+    # the scene's own section: a scene made in code (model_copy) was never validated
+    _named("planner.planner", catalog.check_planner_name, section.planner)
+    _named("planner.options", lambda _: options_from_dict(section.planner, section.options), None)
+    _named("planner.sampler", catalog.check_sampler_name, section.sampler)
+    _named("planner.sampler_options", lambda _: sampler_choice(section.sampler, section.sampler_options), None)
+    planner = settings.planner or section.planner
+    _named("options", lambda _: _options(scene, planner, settings), None)
+    _named("sampler_options", lambda _: sampler_of(scene, settings), None)
+    if settings.task is not None:
+        task = _task(scene, settings.task)
         for i, entry in enumerate(_segment_settings(scene, task.name, len(task.via) + 1)):
             where = f"extensions.{TASK_SEGMENTS}.{task.name}.{i}"
-            seg_planner = overrides.planner or entry.get("planner", settings.planner)
-            _named(f"{where}.planner", check_planner_name, seg_planner)
-            _named(f"{where}.sampler", check_sampler_name, overrides.sampler or entry.get("sampler", settings.sampler))
-            _named(f"{where}.options", partial(_options, scene, overrides=overrides, segment=entry), seg_planner)
+            seg_planner = settings.planner or entry.get("planner", section.planner)
+            _named(f"{where}.planner", catalog.check_planner_name, seg_planner)
+            _named(f"{where}.sampler", catalog.check_sampler_name, settings.sampler or entry.get("sampler", section.sampler))
+            _named(f"{where}.options", partial(_options, scene, settings=settings, segment=entry), seg_planner)
+            _named(f"{where}.sampler_options", lambda _, e=entry: sampler_of(scene, settings, e), None)
             check_planner_numbers(f"{where}.", time_limit=entry.get("time_limit"))
     elif scene.start is None:
         raise SceneError(f"scene {scene.name} has no start configuration (name a task?)")
@@ -120,25 +109,43 @@ def check_plan_settings(scene: Scene, overrides: PlanOverrides | None = None) ->
 
 
 def _named(where: str, check, value) -> None:
+    """Run ``check(value)``; its ValueError becomes a SceneError naming ``where`` (a message that
+    names a field inside it, ``sampler_options.per_axis: ...``, is placed under ``where``)."""
     try:
         check(value)
     except ValueError as error:
-        raise SceneError(f"{where}: {error}") from None
+        message, field = str(error), where.rsplit(".", 1)[-1].rsplit(" ", 1)[-1]
+        if message.startswith((f"{field}.", f"{field}:")):
+            raise SceneError(where[:len(where) - len(field)] + message) from None
+        raise SceneError(f"{where}: {message}") from None
 
 
-def _options(scene: Scene, planner: str, overrides: PlanOverrides, segment: dict | None = None) -> PlannerOptions:
+def _options(scene: Scene, planner: str, settings: PlanSettings, segment: dict | None = None) -> PlannerOptions:
     """The planner's options: the scene's ``planner.options`` when ``planner`` is the scene's
-    planner (they belong to it), a segment's options, the overrides' on top, then
-    ``bidirectional`` (the override's, else the scene's ``planner.bidirectional``)."""
+    planner (they belong to it), a segment's options, the settings' on top, then
+    ``bidirectional`` (the settings', else the scene's ``planner.bidirectional``)."""
     values = dict(scene.planner.options) if planner == scene.planner.planner else {}
     values.update((segment or {}).get("options", {}))
-    values.update(overrides.options or {})
-    if planner in TREE_PLANNERS:
-        if overrides.bidirectional is not None:
-            values["bidirectional"] = overrides.bidirectional
+    values.update(settings.options or {})
+    if catalog.planner(planner).bidirectional:
+        if settings.bidirectional is not None:
+            values["bidirectional"] = settings.bidirectional
         else:
             values.setdefault("bidirectional", scene.planner.bidirectional)
     return options_from_dict(planner, values)
+
+
+def sampler_of(scene: Scene, settings: PlanSettings, segment: dict | None = None) -> SamplerChoice:
+    """The sampler and its parameters, by the rule of :func:`_options` (a stored roadmap's sampler too): the scene's
+    ``planner.sampler_options`` belong to the scene's sampler, a segment's to its sampler, the
+    settings' on top."""
+    segment = segment or {}
+    name = settings.sampler or segment.get("sampler", scene.planner.sampler)
+    values = dict(scene.planner.sampler_options) if name == scene.planner.sampler else {}
+    if name == segment.get("sampler", scene.planner.sampler):
+        values.update(segment.get("sampler_options", {}))
+    values.update(settings.sampler_options or {})
+    return sampler_choice(name, values)
 
 
 def _task(scene: Scene, name: str):
@@ -169,35 +176,38 @@ def _segment_settings(scene: Scene, task: str, count: int) -> list[dict]:
 
 
 # ---------------------------------------------------------------------- resolving
-def resolve_plan_request(scene: Scene, overrides: PlanOverrides | None = None,
+def resolve_plan_request(scene: Scene, settings: PlanSettings | None = None,
                          world: World | None = None) -> PlanRequest:
-    """The plan request for ``scene`` with ``overrides``: builds the world unless one is given
-    (``overrides.resolution`` then must match it), resolves the problem (the scene's, or the
+    """The plan request for ``scene`` with ``settings``: builds the world unless one is given
+    (``settings.resolution`` then must match it), resolves the problem (the scene's, or the
     task's) and the segments. Raises :class:`SceneError` naming a bad setting."""
     from workbench.scenes.world import build_world
 
-    overrides = overrides or PlanOverrides()
-    check_plan_settings(scene, overrides)
-    if overrides.resolution is not None:
+    settings = settings or PlanSettings()
+    check_plan_settings(scene, settings)
+    if settings.resolution is not None:
         if world is None:
             scene = scene.model_copy(update={"planner": scene.planner.model_copy(
-                update={"resolution": float(overrides.resolution)})})
-        elif abs(world.space.resolution - overrides.resolution) > 1e-12:
-            raise SceneError(f"resolution {overrides.resolution:g} differs from the given world's "
+                update={"resolution": float(settings.resolution)})})
+        elif abs(world.space.resolution - settings.resolution) > 1e-12:
+            raise SceneError(f"resolution {settings.resolution:g} differs from the given world's "
                              f"{world.space.resolution:g}")
     world = world or build_world(scene)
-    settings = scene.planner
-    planner = overrides.planner or settings.planner
-    sampler = overrides.sampler or settings.sampler
-    options = _options(scene, planner, overrides)
-    seed = settings.seed if overrides.seed is None else int(overrides.seed)
-    time_limit = float(settings.time_limit if overrides.time_limit is None else overrides.time_limit)
-    problem = scene_problem(world, overrides.task, seed)
-    request = PlanRequest(scene, world, problem, planner, options, sampler, time_limit, seed, overrides.task)
-    if overrides.task is not None and overrides.use_via:
-        request.segments = _task_segments(request, overrides)
+    section = scene.planner
+    planner = settings.planner or section.planner
+    sampler = sampler_of(scene, settings)
+    options = _options(scene, planner, settings)
+    seed = section.seed if settings.seed is None else int(settings.seed)
+    time_limit = float(section.time_limit if settings.time_limit is None else settings.time_limit)
+    problem = scene_problem(world, settings.task, seed)
+    request = PlanRequest(scene, world, problem, planner, options, sampler, time_limit, seed, settings.task)
+    if settings.task is not None and settings.use_via:
+        request.segments = _task_segments(request, settings)
     if not request.segments:
-        request.segments = [Segment(overrides.task or scene.name, problem, planner, options, sampler, None)]
+        request.segments = [Segment(settings.task or scene.name, problem, planner, options, sampler, None)]
+    for i, segment in enumerate(request.segments):
+        where = "sampler_options" if len(request.segments) == 1 else f"segment {segment.name}: sampler_options"
+        _named(where, lambda _, s=segment: s.sampler.parameters.check_dimensions(len(s.problem.active_joints)), None)
     return request
 
 
@@ -225,7 +235,7 @@ def scene_problem(world: World, task: str | None = None, seed: int | None = None
     return Problem(start, goal=world.configuration(scene.goal, "goal"), active_joints=active, seed=seed)
 
 
-def _task_segments(request: PlanRequest, overrides: PlanOverrides) -> list[Segment]:
+def _task_segments(request: PlanRequest, settings: PlanSettings) -> list[Segment]:
     """start → via 1 → ... → goal, each leg with the scene's per-segment settings."""
     from workbench.planning.problem import Problem
 
@@ -237,16 +247,15 @@ def _task_segments(request: PlanRequest, overrides: PlanOverrides) -> list[Segme
     points += [world.configuration(v, f"tasks.{spec.name}.via.{i}") for i, v in enumerate(spec.via)]
     points.append(request.problem.goal)
     names = ["start"] + [f"via {i + 1}" for i in range(len(spec.via))] + ["goal"]
-    settings = _segment_settings(scene, spec.name, len(points) - 1)
     segments = []
-    for i, entry in enumerate(settings):
-        planner = overrides.planner or entry.get("planner", request.planner)
+    for i, entry in enumerate(_segment_settings(scene, spec.name, len(points) - 1)):
+        planner = settings.planner or entry.get("planner", request.planner)
         active = entry.get("active_joints", spec.active_joints)
         problem = Problem(points[i], goal=points[i + 1], active_joints=world.active_indices(active),
                           seed=request.seed + i)
         segments.append(Segment(f"{names[i]} → {names[i + 1]}", problem, planner,
-                                _options(scene, planner, overrides, entry), overrides.sampler or entry.get(
-                                    "sampler", request.sampler), entry.get("time_limit")))
+                                _options(scene, planner, settings, entry), sampler_of(scene, settings, entry),
+                                entry.get("time_limit")))
     return segments
 
 
@@ -267,11 +276,21 @@ def run_plan_request(request: PlanRequest, cancel: threading.Event | None = None
         result = solve(request.world.space, request.world.checker, segment.problem, planner,
                        time_limit=request.time_limit, cancel=cancel, shortcut=shortcut)
     result.joint_names = list(request.world.robot.joint_names)
-    result.details.setdefault("sampler", request.sampler)
+    result.details.setdefault("sampler", request.sampler.name)
+    if request.sampler.options:
+        result.details.setdefault("sampler_options", request.sampler.options)
     if request.task is not None:
         result.details["task"] = request.task
     return result
 
 
-__all__ = ["PlanOverrides", "PlanRequest", "Segment", "check_plan_settings", "resolve_plan_request",
-           "run_plan_request", "scene_problem"]
+__all__ = [
+    "PlanRequest",
+    "PlanSettings",
+    "Segment",
+    "check_plan_settings",
+    "resolve_plan_request",
+    "run_plan_request",
+    "sampler_of",
+    "scene_problem",
+]

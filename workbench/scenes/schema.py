@@ -19,9 +19,20 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, ValidationError, field_validator, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    StrictBool,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 
 from workbench.paths import SCENES_DIR
+from workbench.planning import catalog
 
 SCENE_VERSION = 1
 
@@ -53,6 +64,19 @@ Position = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]
 Orientation = Annotated[list[Angle], Field(min_length=3, max_length=3,
                                            description="roll, pitch, yaw (rad, fixed axes x, y, z)")]
 ConfigurationSpec = dict[str, JointValue] | str | Annotated[list[JointValue], Field(max_length=MAX_CONFIGURATIONS)]
+
+# The plan settings' numbers and names, here once for the scene's planner section and for a
+# request's settings (workbench/scenes/settings.py). Names are checked against the catalogue
+# when they are read, so a planner added to it is accepted at once.
+TimeLimit = Annotated[FiniteFloat, Field(gt=0, le=MAX_TIME_LIMIT, description="seconds")]
+Seed = Annotated[int, Field(ge=0, le=MAX_SEED)]
+Resolution = Annotated[FiniteFloat, Field(ge=MIN_RESOLUTION, le=MAX_RESOLUTION,
+                                          description="metric units; default: the robot's")]
+Padding = Annotated[FiniteFloat, Field(ge=0, le=MAX_PADDING, description="metres; default: half the resolution")]
+PlannerName = Annotated[str, AfterValidator(catalog.check_planner_name),
+                        Field(description="a planner of the catalogue (workbench/planning/catalog.py)")]
+SamplerName = Annotated[str, AfterValidator(catalog.check_sampler_name),
+                        Field(description="a sampler of the catalogue (workbench/planning/catalog.py)")]
 
 
 class SceneError(ValueError):
@@ -114,17 +138,32 @@ class RobotSpec(_Strict):
 
 
 class PlannerSettings(_Strict):
-    planner: str = "rdt-connect"
+    """A scene's plan settings: the defaults of every plan of the scene."""
+
+    planner: PlannerName = "rdt-connect"
     bidirectional: StrictBool = True
-    sampler: str = "uniform"
-    time_limit: FiniteFloat = Field(5.0, gt=0, le=MAX_TIME_LIMIT, description="seconds")
-    seed: int = Field(0, ge=0, le=MAX_SEED)
-    resolution: FiniteFloat | None = Field(None, ge=MIN_RESOLUTION, le=MAX_RESOLUTION,
-                                     description="metric units; default: the robot's")
-    padding: FiniteFloat | None = Field(None, ge=0, le=MAX_PADDING, description="metres; default: half the resolution")
+    sampler: SamplerName = "uniform"
+    sampler_options: dict[str, Any] = Field(default_factory=dict, description="the sampler's parameters")
+    time_limit: TimeLimit = 5.0
+    seed: Seed = 0
+    resolution: Resolution | None = None
+    padding: Padding | None = None
     options: dict[str, Any] = Field(default_factory=dict, description="planner options; numbers finite")
 
-    _options_finite = field_validator("options")(_finite_everywhere)
+    _options_fit = field_validator("options", "sampler_options")(lambda value, info: fitting_options(value, info))
+    _options_finite = field_validator("options", "sampler_options")(_finite_everywhere)
+
+
+def fitting_options(value: dict | None, info: ValidationInfo) -> dict | None:
+    """``options`` that the settings' planner has, ``sampler_options`` that its sampler has (a
+    ValueError naming the option otherwise; not checked when the name is missing or bad)."""
+    if value is None:
+        return value
+    if info.field_name == "options" and info.data.get("planner"):
+        catalog.options_from_dict(info.data["planner"], value)
+    elif info.field_name == "sampler_options" and info.data.get("sampler"):
+        catalog.sampler_choice(info.data["sampler"], value)
+    return value
 
 
 def check_planner_numbers(where: str = "", **values) -> None:
@@ -191,12 +230,26 @@ def scene_json_schema() -> dict:
     return Scene.model_json_schema()
 
 
-def _format_validation_error(error: ValidationError, source: str) -> str:
-    lines = []
+def field_errors(error: ValidationError, prefix: str = "", whole: str = "") -> str:
+    """A validation error as one line naming each field (``prefix`` before every name; ``whole``
+    names an error of the whole model). A message that names a field inside its own
+    (``sampler_options.per_axis: ...`` under ``planner.sampler_options``) is placed there."""
+    parts = []
     for item in error.errors():
-        where = ".".join(str(part) for part in item["loc"]) or "(scene)"
-        lines.append(f"{where}: {item['msg'].removeprefix('Value error, ')}")
-    return f"invalid scene {source}: " + "; ".join(lines)
+        where = ".".join(str(part) for part in item["loc"])
+        message = item["msg"].removeprefix("Value error, ")
+        field = where.rsplit(".", 1)[-1]
+        if field and (message.startswith((f"{field}.", f"{field}:"))):
+            parts.append(prefix + where[:len(where) - len(field)] + message)
+        elif not where and whole:
+            parts.append(f"{whole}: {message}")
+        else:
+            parts.append(f"{prefix}{where}: {message}" if where else f"{prefix}{message}")
+    return "; ".join(parts)
+
+
+def _format_validation_error(error: ValidationError, source: str) -> str:
+    return f"invalid scene {source}: " + field_errors(error, whole="(scene)")
 
 
 def parse_scene(data: Any, source: str = "<data>", folder: Path | None = None) -> Scene:

@@ -109,7 +109,7 @@ def plan_segments(request: PlanRequest, cancel: threading.Event | None = None,
 
 def _report(segment: Segment, world: World, result: PlanResult | None) -> dict:
     joints = [world.robot.joint_names[i] for i in segment.problem.active_joints]
-    entry = {"name": segment.name, "planner": segment.planner, "sampler": segment.sampler,
+    entry = {"name": segment.name, "planner": segment.planner, "sampler": segment.sampler.name,
              "active_joints": joints, "dof": len(joints)}
     if result is None:
         return {**entry, "status": Status.TIMEOUT.value, "planning_time_s": 0.0, "planner_time_s": 0.0,

@@ -51,7 +51,7 @@ from typing import Any, Self
 from pydantic import ValidationError
 
 from workbench.paths import ROBOTS_DIR, SCENES_DIR
-from workbench.scenes.schema import Scene, SceneError, parse_scene, scene_json_schema
+from workbench.scenes.schema import Scene, SceneError, field_errors, parse_scene, scene_json_schema
 from workbench.server.jobs import (
     FINAL_STATES,
     JobKind,
@@ -79,12 +79,7 @@ BACKENDS = ("processes", "ray")  # where jobs run: this machine's worker process
 
 
 def _format_params_error(kind: str, error: ValidationError) -> str:
-    parts = []
-    for item in error.errors():
-        where = ".".join(str(p) for p in item["loc"])
-        message = item["msg"].removeprefix("Value error, ")
-        parts.append(f"params.{where}: {message}" if where else f"params: {message}")
-    return f"invalid parameters for a {kind} job: " + "; ".join(parts)
+    return f"invalid parameters for a {kind} job: " + field_errors(error, prefix="params.", whole="params")
 
 
 def builtin_robot_names() -> list[str]:

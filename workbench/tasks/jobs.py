@@ -13,18 +13,16 @@ from pathlib import Path
 from workbench.planning.problem import PlanResult
 from workbench.scenes.request import PlanRequest
 from workbench.tasks import ROADMAP_FILE
-from workbench.tasks.roadmaps import RoadmapError, build_roadmap, load_roadmap, save_roadmap, scene_roadmap_settings
+from workbench.tasks.roadmaps import RoadmapError, build_scene_roadmap, load_roadmap, save_roadmap
 
 
 def build_roadmap_job(world, artefact_dir: Path, planner: str = "prm-visibility", samples: int = 2000,
-                      seed: int = 0, time_limit: float = 600.0, active_joints=None) -> dict:
-    """Build a roadmap of ``world``'s scene (keep-out volumes and intermediate configurations
-    from ``extensions.roadmap`` and the tasks' vias), save it as ``artefact_dir/roadmap.npz``
-    and return its summary (``info`` plus ``file``)."""
-    keep_out, intermediate = scene_roadmap_settings(world)
-    active = world.active_indices(active_joints) if active_joints is not None else None
-    stored = build_roadmap(world, planner, active, keep_out=keep_out, intermediate=intermediate, samples=samples,
-                           time_limit=time_limit, seed=seed)
+                      seed: int = 0, time_limit: float = 600.0, active_joints=None, sampler: str | None = None,
+                      sampler_options: dict | None = None, progress=None) -> dict:
+    """Build a roadmap of ``world``'s scene (:func:`build_scene_roadmap`), save it as
+    ``artefact_dir/roadmap.npz`` and return its summary (``info`` plus ``file``)."""
+    stored = build_scene_roadmap(world, planner, samples, seed, time_limit, active_joints, sampler, sampler_options,
+                                 progress)
     path = save_roadmap(stored, Path(artefact_dir) / ROADMAP_FILE)
     return {**stored.info(), "file": path.name}
 

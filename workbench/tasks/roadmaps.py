@@ -26,6 +26,7 @@ import json
 import time
 import zipfile
 import zlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -35,8 +36,8 @@ from workbench import compiled
 from workbench.collision.checker import CollisionChecker
 from workbench.collision.obstacles import Obstacle
 from workbench.paths import atomic_write, npz_layout
+from workbench.planning import catalog
 from workbench.planning.local_planner import LocalPlanner
-from workbench.planning.options import ROADMAP_PLANNERS
 from workbench.planning.planners import make_planner
 from workbench.planning.planners.prm import PRM, Roadmap
 from workbench.planning.problem import PlanResult, Problem, Status, Termination
@@ -215,7 +216,8 @@ class StoredRoadmap:
 def build_roadmap(world, planner: str = "prm-visibility", active_joints: np.ndarray | None = None,
                   base: np.ndarray | None = None, keep_out: list[Obstacle] | None = None,
                   intermediate: np.ndarray | None = None, samples: int = 2000, time_limit: float = 60.0,
-                  seed: int = 0, sampler: str = "uniform", options: dict | None = None) -> StoredRoadmap:
+                  seed: int = 0, sampler="uniform", options: dict | None = None,
+                  progress: Callable[[int, int], None] | None = None) -> StoredRoadmap:
     """Build a roadmap over the world's static obstacles and the keep-out volumes.
 
     Parameters
@@ -226,9 +228,11 @@ def build_roadmap(world, planner: str = "prm-visibility", active_joints: np.ndar
     keep_out : volumes the roadmap keeps clear of (around the parts that change).
     intermediate : configurations to add as roadmap vertices (e.g. approach configurations).
     samples : samples drawn while building (or ``time_limit``, whichever comes first).
+    sampler : a sampler's name or a :class:`~workbench.planning.catalog.SamplerChoice`.
+    progress : called as ``progress(samples drawn, samples)`` about ten times a second while
+        building.
     """
-    if planner not in ROADMAP_PLANNERS:
-        raise ValueError(f"a stored roadmap needs a roadmap planner ({sorted(ROADMAP_PLANNERS)}), not {planner!r}")
+    catalog.check_planner_name(planner, family="roadmap")
     active = world.active_indices() if active_joints is None else np.asarray(active_joints, dtype=np.int64)
     if base is None:
         base = world.configuration(world.scene.start, "start") if world.scene.start is not None else world.robot.home()
@@ -250,10 +254,55 @@ def build_roadmap(world, planner: str = "prm-visibility", active_joints: np.ndar
         if len(added) < len(np.atleast_2d(intermediate)):
             notes.append(f"{len(np.atleast_2d(intermediate)) - len(added)} intermediate configurations were in "
                          "collision and left out")
-    builder.construct(Termination.time(max(time_limit - (time.perf_counter() - started), 1e-3)), active, base, seed)
+    stop = Termination.time(max(time_limit - (time.perf_counter() - started), 1e-3))
+    if progress is not None:
+        stop = stop | _reporting(lambda: progress(builder.samples_drawn, int(samples)))
+    builder.construct(stop, active, base, seed)
+    if progress is not None:
+        progress(builder.samples_drawn, int(samples))
     stored_options = {k: v for k, v in vars(builder.options).items() if k not in ("max_samples", "stable_samples")}
     return StoredRoadmap(planner, stored_options, active, base, builder.roadmap, builder.samples_drawn,
                          fingerprint(world, active, base, keep_out), keep_out, time.perf_counter() - started, notes)
+
+
+def _reporting(report: Callable[[], None], interval: float = 0.1) -> Termination:
+    """A termination that never fires and calls ``report`` every ``interval`` seconds: the
+    planner evaluates it once per iteration."""
+    due = [time.perf_counter() + interval]
+
+    def check() -> bool:
+        if time.perf_counter() >= due[0]:
+            due[0] = time.perf_counter() + interval
+            report()
+        return False
+
+    return Termination.when(check, "never")
+
+
+def build_scene_roadmap(world, planner: str = "prm-visibility", samples: int = 2000, seed: int = 0,
+                        time_limit: float = 600.0, active_joints=None, sampler: str | None = None,
+                        sampler_options: dict | None = None, progress=None) -> StoredRoadmap:
+    """The stored roadmap of ``world``'s scene, as ``workbench roadmap build`` and the
+    ``roadmap`` job build it: keep-out volumes and intermediate configurations from
+    ``extensions.roadmap`` and the tasks' vias, the scene's active joints unless
+    ``active_joints`` (a group or joint names), the scene's sampler unless ``sampler``."""
+    from workbench.scenes.request import sampler_of
+    from workbench.scenes.settings import PlanSettings
+
+    keep_out, intermediate = scene_roadmap_settings(world)
+    active = world.active_indices(active_joints) if active_joints is not None else None
+    choice = sampler_of(world.scene, PlanSettings.checked(sampler=sampler, sampler_options=sampler_options))
+    return build_roadmap(world, planner, active, keep_out=keep_out, intermediate=intermediate, samples=samples,
+                         time_limit=time_limit, seed=seed, sampler=choice, progress=progress)
+
+
+def connectivity_note(info: dict) -> str | None:
+    """What a roadmap's component count means for queries, when it is more than one."""
+    if info["components"] <= 1:
+        return None
+    return (f"warning: the roadmap is disconnected ({info['components']:,} components of {info['vertices']:,} "
+            f"vertices): a query whose start and goal join different components finds no path; draw more "
+            f"samples (--samples) or plan fewer joints (--group)")
 
 
 # ---------------------------------------------------------------------- files

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from workbench.scenes.request import PlanOverrides, resolve_plan_request
+from workbench.scenes.request import PlanSettings, resolve_plan_request
 from workbench.scenes.schema import SceneError
 
 
@@ -41,12 +41,12 @@ def scene_tasks(world) -> list[dict]:
     intermediate configurations (arrays) and each segment's planner, sampler and active joints."""
     tasks = []
     for task in world.scene.tasks:
-        request = resolve_plan_request(world.scene, PlanOverrides(task=task.name), world)
+        request = resolve_plan_request(world.scene, PlanSettings(task=task.name), world)
         tasks.append({
             "name": task.name, "description": task.description,
             "start": request.problem.start, "goal": request.problem.goal,
             "via": [segment.problem.goal for segment in request.segments[:-1]],
-            "segments": [{"name": s.name, "planner": s.planner, "sampler": s.sampler,
+            "segments": [{"name": s.name, "planner": s.planner, "sampler": s.sampler.name,
                           "active_joints": [world.robot.joint_names[i] for i in s.problem.active_joints]}
                          for s in request.segments],
         })

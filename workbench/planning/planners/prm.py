@@ -195,8 +195,9 @@ class PRM(GivenParts):
     space, checker : the configuration space and the collision checker.
     options : the planner's options (:class:`PRMOptions`).
     local_planner : checks straight lines (default: one over ``space`` and ``checker``).
-    sampler : a name of :data:`workbench.planning.sampling.SAMPLERS` (built for the active
-        joints, base configuration and seed of the roadmap) or a sampler object.
+    sampler : a sampler's name in the catalogue or a :class:`~workbench.planning.catalog.SamplerChoice`
+        (built for the active joints, base configuration and seed of the roadmap), or a sampler
+        object.
     observer : receives :class:`~workbench.planning.planners.base.GrowthBatch` increments;
         ``trees`` is a vertex's roadmap index at insertion (its own component then).
     """
@@ -349,7 +350,7 @@ class PRM(GivenParts):
             message = ""
         self._active_joints = np.array(active_joints, dtype=np.int64)
         self._base = np.array(base, dtype=float)
-        sampler = make_sampler(self.sampler, self.space, self._active_joints, self._base, seed)
+        sampler = make_sampler(self.sampler, self.space, self._active_joints, self._base, seed, self.checker)
         self._stream = SampleStream(sampler, self.options.sample_batch)
         return message
 

@@ -22,6 +22,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from workbench.planning.catalog import SamplerChoice
 from workbench.planning.local_planner import LocalPlanner
 from workbench.planning.nearest import NearestNeighbors
 from workbench.planning.options import RDTOptions
@@ -95,8 +96,8 @@ class RDT(GivenParts):
     space, checker : the configuration space and the collision checker.
     options : the planner's options (:class:`RDTOptions`).
     local_planner : checks straight lines (default: one over ``space`` and ``checker``).
-    sampler : a name of :data:`workbench.planning.sampling.SAMPLERS` (built per tree for each
-        problem) or a sampler object shared by all trees.
+    sampler : a sampler's name in the catalogue or a :class:`SamplerChoice` (built per tree for
+        each problem), or a sampler object shared by all trees.
     observer : receives :class:`~workbench.planning.planners.base.GrowthBatch` increments.
     """
 
@@ -162,11 +163,11 @@ class RDT(GivenParts):
         Halton sequence between two trees would give each tree only every other element, which
         covers half of the first joint's range. A sampler object is shared by all trees."""
         batch = self.options.sample_batch
-        if not isinstance(self.sampler, str):
+        if not isinstance(self.sampler, (str, SamplerChoice)):
             streams = [SampleStream(self.sampler, batch)] * count
         else:
             streams = [SampleStream(make_sampler(self.sampler, self.space, problem.active_joints, problem.start,
-                                                 problem.seed + tree), batch) for tree in range(count)]
+                                                 problem.seed + tree, self.checker), batch) for tree in range(count)]
         self._distinct_streams = list({id(stream): stream for stream in streams}.values())
         return streams
 

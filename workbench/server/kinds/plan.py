@@ -12,14 +12,13 @@ from __future__ import annotations
 import json
 import threading
 import time
-from typing import Any
 
 import numpy as np
-from pydantic import Field, StrictBool, ValidationInfo, field_validator
+from pydantic import Field, StrictBool
 
-from workbench.planning.options import check_planner_name, check_sampler_name
-from workbench.scenes.request import PlanOverrides, check_plan_settings
+from workbench.scenes.request import check_plan_settings
 from workbench.scenes.schema import Scene, SceneError
+from workbench.scenes.settings import PlanSettings
 from workbench.server.jobs import JobKind, JobRequestError, KindParams
 from workbench.server.kinds.checks import check_time_limit
 from workbench.server.limits import Limits
@@ -28,18 +27,10 @@ from workbench.tasks import ROADMAP_FILE
 from workbench.trajectory.settings import TrajectorySettings
 
 
-class PlanParams(KindParams):
-    """Like :func:`workbench.plan`: settings left out come from the scene's ``planner`` section."""
+class PlanParams(KindParams, PlanSettings):
+    """The plan settings (:class:`~workbench.scenes.settings.PlanSettings`, as :func:`workbench.plan`
+    takes them; left out: the scene's) and what only a job has."""
 
-    planner: str | None = Field(None, description="a name of workbench.planning.planners.PLANNERS")
-    bidirectional: StrictBool | None = None
-    sampler: str | None = Field(None, description="uniform, halton, ...; default: the scene's")
-    options: dict[str, Any] | None = Field(None, description="planner options, merged over the scene's")
-    seed: int | None = Field(None, ge=0, le=2**63 - 1)
-    time_limit: float | None = Field(None, gt=0, le=86400, description="seconds; default: the scene's")
-    task: str | None = Field(None, description="one of the scene's named tasks")
-    use_via: StrictBool = Field(True, description="with task: plan it through its intermediate configurations, segment by "
-                                            "segment (false: undivided, as `workbench plan --no-via`)")
     include_graph: StrictBool = Field(False, description="put the planner's graph into the result (it is always an artefact)")
     growth_interval: float = Field(0.1, ge=0.02, le=10, description="seconds between growth batches")
     roadmap: str | None = Field(None, pattern=r"^[0-9a-f]{8,64}$",
@@ -50,17 +41,9 @@ class PlanParams(KindParams):
         "time-parameterise the found path ({} for the defaults; docs/trajectories.md): the result's trajectory "
         "holds its summary, GET /api/jobs/{id}/trajectory its samples"))
 
-    @field_validator("planner", "sampler")
-    @classmethod
-    def _known_name(cls, name: str | None, info: ValidationInfo) -> str | None:
-        if name is not None:
-            (check_planner_name if info.field_name == "planner" else check_sampler_name)(name)
-        return name
-
-    def overrides(self) -> PlanOverrides:
-        return PlanOverrides(planner=self.planner, bidirectional=self.bidirectional, sampler=self.sampler,
-                             options=self.options, seed=self.seed, time_limit=self.time_limit, task=self.task,
-                             use_via=self.use_via)
+    def settings(self) -> PlanSettings:
+        """The plan settings alone."""
+        return PlanSettings.model_validate(self.model_dump(include=set(PlanSettings.model_fields), exclude_unset=True))
 
 
 def check_plan(params: PlanParams, scene: Scene, limits: Limits) -> None:
@@ -68,8 +51,6 @@ def check_plan(params: PlanParams, scene: Scene, limits: Limits) -> None:
     is complete, and the time limit is within the server's."""
     if params.roadmap is not None and params.task is not None:
         raise JobRequestError("params.roadmap: a stored roadmap answers the scene's start and goal, not a task")
-    if not params.use_via and params.task is None:
-        raise JobRequestError("params.use_via: only a task has intermediate configurations (name params.task)")
     if params.time_limit is not None:
         check_time_limit(params.time_limit, limits, "params.time_limit")
     else:
@@ -78,7 +59,7 @@ def check_plan(params: PlanParams, scene: Scene, limits: Limits) -> None:
     if params.task is not None and params.task not in tasks:
         raise JobRequestError(f"params.task: scene {scene.name} has no task {params.task!r}; tasks: {tasks}")
     try:
-        check_plan_settings(scene, params.overrides())
+        check_plan_settings(scene, params.settings())
     except SceneError as error:
         raise JobRequestError(f"params: {error}") from None
     if params.trajectory is not None:
@@ -141,8 +122,10 @@ def run_plan(context: JobContext) -> dict:
     from workbench.scenes.request import resolve_plan_request, run_plan_request
 
     params = PlanParams.model_validate(context.params)
-    scene, world = context.scene, context.world()
-    request = resolve_plan_request(scene, params.overrides(), world)
+    scene = context.scene
+    # a resolution of the request's own needs a world of its own; the worker keeps the scene's
+    request = resolve_plan_request(scene, params.settings(), context.world() if params.resolution is None else None)
+    world = request.world
     growth = GrowthEvents()
     checks_before = world.checker.counter.configurations
     started = time.perf_counter()

@@ -28,7 +28,7 @@ class ScanParams(KindParams):
 def check_scan(params: ScanParams, scene: Scene, limits: Limits) -> None:
     """A known planner, a trajectory that gives poses, a join time limit within the server's."""
     from workbench.exploration.scan import scan_pose_count
-    from workbench.planning.options import check_planner_name
+    from workbench.planning.catalog import check_planner_name
 
     try:
         check_planner_name(params.planner)
