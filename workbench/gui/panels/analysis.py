@@ -10,7 +10,7 @@ import plotly.graph_objects as go
 from workbench.gui.jobs import JobFollower
 from workbench.gui.panels.base import Panel
 from workbench.gui.panels.joints import preset_options
-from workbench.planning.options import PLANNER_NAMES
+from workbench.planning import catalog
 from workbench.server.jobs import JobError
 
 ANALYSES = ("free_ratio", "diagonal", "connectivity")
@@ -40,7 +40,7 @@ class AnalysisPanel(Panel):
             self.analysis_plot = gui.add_plotly(_figure("free ratio per preset"), aspect=1.3, visible=False)
         with gui.add_folder("Benchmark"):
             self.bench_planners = {name: gui.add_checkbox(f"bench {name}", name == "rdt-connect")
-                                   for name in PLANNER_NAMES}
+                                   for name in catalog.planner_names()}
             self.runs = gui.add_number("Runs per planner", 5, min=1, step=1)
             self.bench_time = gui.add_number("Time limit per run (s)", 2.0, step=0.5)
             gui.add_button("Run benchmark").on_click(self._on_bench)

@@ -19,6 +19,7 @@ from workbench.exploration.sensors import Sensor, sensor_pose
 from workbench.exploration.voxels import FREE, OCCUPIED, UNKNOWN
 from workbench.gui.jobs import JobFollower
 from workbench.gui.panels.base import Panel
+from workbench.planning import catalog
 from workbench.server.jobs import JobError
 
 POSE_COLOURS = {"pending": (150, 150, 150), "reachable": (40, 170, 60), "in collision": (220, 40, 40),
@@ -71,7 +72,7 @@ class ExplorePanel(Panel):
             self.trajectory = gui.add_text("Polyline (JSON, m)", SCENE_TRAJECTORY,
                                            hint="[[x, y, z], ...] drawn through the cell, or the scene's meander")
             self.spacing = gui.add_number("Pose spacing (m)", 0.125, min=0.01, step=0.025)
-            self.scan_planner = gui.add_dropdown("Join planner", ["rdt-connect", "rdt-classic", "rdt-visibility"],
+            self.scan_planner = gui.add_dropdown("Join planner", list(catalog.planner_names("tree")),
                                                  initial_value="rdt-connect")
             gui.add_button("Show poses").on_click(self._on_show_poses)
             self.scan_button = gui.add_button("Run scan", icon="player-play", color="green")

@@ -11,9 +11,29 @@ from workbench.gui.panels.base import Panel
 from workbench.gui.plan_runs import PlanRun
 from workbench.gui.robot_view import tool_link
 from workbench.gui.trajectory_view import TrajectoryView
-from workbench.planning.options import PLANNER_NAMES, SAMPLER_NAMES
+from workbench.planning import catalog
 
 SHOWN_PROBLEM = "shown start and goal"
+
+
+def planner_choices() -> list[str]:
+    """The Plan tab's planners: every planner of the catalogue."""
+    return list(catalog.planner_names())
+
+
+def sampler_choices() -> list[str]:
+    """The Plan tab's samplers: every sampler of the catalogue."""
+    return list(catalog.sampler_names())
+
+
+def _json_object(text: str, label: str, example: str) -> dict:
+    try:
+        value = json.loads(text or "{}")
+    except json.JSONDecodeError as error:
+        raise ValueError(f"{label}: not JSON ({error.msg} at character {error.pos})") from None
+    if isinstance(value, dict):
+        return value
+    raise ValueError(f"{label}: expected a JSON object such as {example}")
 
 
 class PlanningPanel(Panel):
@@ -24,8 +44,10 @@ class PlanningPanel(Panel):
         gui = self.server.gui
         settings = self.workspace.scene.planner
         self.task = gui.add_dropdown("Problem", [SHOWN_PROBLEM], initial_value=SHOWN_PROBLEM)
-        self.planner = gui.add_dropdown("Planner", list(PLANNER_NAMES), initial_value=settings.planner)
-        self.sampler = gui.add_dropdown("Sampler", list(SAMPLER_NAMES), initial_value=settings.sampler)
+        self.planner = gui.add_dropdown("Planner", planner_choices(), initial_value=settings.planner)
+        self.sampler = gui.add_dropdown("Sampler", sampler_choices(), initial_value=settings.sampler)
+        self.sampler_options = gui.add_text("Sampler parameters (JSON)", json.dumps(settings.sampler_options),
+                                            hint=catalog.describe_samplers())
         self.seed = gui.add_number("Seed", settings.seed, step=1)
         self.time_limit = gui.add_number("Time limit (s)", settings.time_limit, step=0.5)
         self.bidirectional = gui.add_checkbox("Bidirectional", settings.bidirectional)
@@ -60,27 +82,25 @@ class PlanningPanel(Panel):
         self.seed.value, self.time_limit.value = settings.seed, settings.time_limit
         self.bidirectional.value = settings.bidirectional
         self.options.value = json.dumps(settings.options)
+        self.sampler_options.value = json.dumps(settings.sampler_options)
 
     # ------------------------------------------------------------------ submitting
     def problem_data(self) -> dict:
         """The open scene with the shown start, the goal (locked joints at the start's values),
         the subset and these settings: what the plan job gets."""
         data = self.workspace.problem_data()
-        try:
-            options = json.loads(self.options.value or "{}")
-        except json.JSONDecodeError as error:
-            raise ValueError(f"planner options: not JSON ({error.msg} at character {error.pos})") from None
-        if isinstance(options, dict):
-            data["planner"] = dict(data.get("planner", {}), planner=self.planner.value, sampler=self.sampler.value,
-                                   seed=int(self.seed.value), time_limit=float(self.time_limit.value),
-                                   bidirectional=bool(self.bidirectional.value), options=options)
-            return data
-        raise ValueError("planner options: expected a JSON object such as {\"goal_bias\": 0.1}")
+        options = _json_object(self.options.value, "planner options", '{"goal_bias": 0.1}')
+        sampler_options = _json_object(self.sampler_options.value, "sampler parameters", '{"per_axis": 3}')
+        data["planner"] = dict(data.get("planner", {}), planner=self.planner.value, sampler=self.sampler.value,
+                               sampler_options=sampler_options, seed=int(self.seed.value),
+                               time_limit=float(self.time_limit.value),
+                               bidirectional=bool(self.bidirectional.value), options=options)
+        return data
 
     def job_params(self, data: dict) -> dict:
         """The plan job's parameters for ``problem_data()``: these settings and the task."""
         params = {key: data["planner"][key] for key in
-                  ("planner", "sampler", "options", "seed", "time_limit", "bidirectional")}
+                  ("planner", "sampler", "sampler_options", "options", "seed", "time_limit", "bidirectional")}
         if self.task.value != SHOWN_PROBLEM:
             params["task"] = self.task.value.removeprefix("task ")
         return {**params, **self.trajectory.job_params()}

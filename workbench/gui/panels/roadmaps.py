@@ -17,11 +17,11 @@ from workbench.gui.panels.base import Panel
 from workbench.gui.plan_runs import PlanRun
 from workbench.gui.robot_view import tool_link
 from workbench.paths import atomic_write
+from workbench.planning import catalog
 from workbench.server.store import NotFoundError
 from workbench.tasks.jobs import ROADMAP_FILE
 from workbench.tasks.roadmaps import RoadmapError, load_roadmap, read_roadmap
 
-BUILDERS = ("prm-visibility", "prm-classic", "prm-star")
 ROADMAP_EDGES, ROADMAP_VERTICES = (0, 160, 170), (0, 110, 120)
 NONE = "(none yet)"
 # what loading a stale roadmap notes (workbench.tasks.roadmaps.load_roadmap), unlike the build's notes
@@ -56,7 +56,8 @@ class RoadmapsPanel(Panel):
 
     def build(self) -> None:
         gui = self.server.gui
-        self.builder = gui.add_dropdown("Roadmap planner", list(BUILDERS), initial_value=BUILDERS[0])
+        builders = catalog.planner_names("roadmap")
+        self.builder = gui.add_dropdown("Roadmap planner", list(builders), initial_value=builders[0])
         self.samples = gui.add_number("Roadmap samples", 500, step=100, min=1)
         self.seed = gui.add_number("Roadmap seed", 0, step=1)
         self.time_limit = gui.add_number("Build time limit (s)", 120.0, step=10.0)

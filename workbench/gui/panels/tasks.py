@@ -9,7 +9,7 @@ import numpy as np
 
 from workbench.gui.panels.ghosted import GhostedPlanPanel
 from workbench.gui.plan_runs import PlanRun
-from workbench.planning.options import PLANNER_NAMES
+from workbench.planning import catalog
 from workbench.scenes.schema import SceneError
 from workbench.tasks.subdivided import scene_tasks
 
@@ -49,7 +49,7 @@ class TasksPanel(GhostedPlanPanel):
         self.show_ghosts = gui.add_checkbox("Show start, vias and goal", True)
         self.show_ghosts.on_update(lambda _: self._draw_ghosts())
         self.divided = gui.add_checkbox("Divided at the vias", True)
-        self.planner = gui.add_dropdown("Task planner", [SCENE_PLANNERS, *PLANNER_NAMES], initial_value=SCENE_PLANNERS)
+        self.planner = gui.add_dropdown("Task planner", [SCENE_PLANNERS, *catalog.planner_names()], initial_value=SCENE_PLANNERS)
         self.run = PlanRun(self, "/tasks", "Run task", self._on_run, self._on_result, cancel_label="Cancel task",
                            settings_prefix="Task")
         self.add_status()
