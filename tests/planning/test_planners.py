@@ -15,9 +15,9 @@ import pytest
 
 from workbench.collision.checker import Obstacle
 from workbench.model.robot import Robot
+from workbench.planning import catalog
 from workbench.planning.nearest import NearestNeighbors
 from workbench.planning.options import RDTOptions
-from workbench.planning import catalog
 from workbench.planning.planners import PRMOptions, PRMVisibility, RDTConnect
 from workbench.planning.problem import PlanResult, Problem, Status, Termination
 from workbench.planning.shortcut import shortcut_path

@@ -54,6 +54,19 @@ def test_plan_job_on_a_roadmap_job_returns_a_checked_path(engine, scene_data):
         assert result["status"] == "no_path_in_roadmap"
 
 
+def test_plan_job_with_a_filter_sampler_and_its_own_resolution(engine, scene_data):
+    """The bridge sampler from the request, with parameters, in a world of the request's own
+    resolution (the worker's world of the scene has another)."""
+    job = engine.submit("plan", {"planner": "prm-visibility", "sampler": "bridge", "time_limit": 20.0,
+                                 "sampler_options": {"source": "halton", "max_candidates_per_sample": 50},
+                                 "resolution": 8.0, "seed": 3}, scene_data)
+    done = engine.wait(job["id"], timeout=300)
+    assert done["state"] == "succeeded", done["error"]
+    result = engine.result(job["id"])
+    assert result["details"]["sampler"] == "bridge" and result["samples"] > 0
+    assert result["details"]["sampler_options"] == {"source": "halton", "max_candidates_per_sample": 50}
+
+
 def test_plan_job_naming_a_missing_roadmap_is_refused(engine, scene_data):
     with pytest.raises(JobRequestError, match="roadmap.npz"):
         engine.submit("plan", {"roadmap": "0123456789abcdef"}, scene_data)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -73,10 +74,18 @@ Seed = Annotated[int, Field(ge=0, le=MAX_SEED)]
 Resolution = Annotated[FiniteFloat, Field(ge=MIN_RESOLUTION, le=MAX_RESOLUTION,
                                           description="metric units; default: the robot's")]
 Padding = Annotated[FiniteFloat, Field(ge=0, le=MAX_PADDING, description="metres; default: half the resolution")]
+def catalogue_enum(names) -> Callable[[dict], None]:
+    """A JSON Schema hook that lists ``names()`` as the field's enumeration when the schema is
+    made (the scene schema, the OpenAPI document): always the catalogue as it is."""
+    return lambda schema: schema.update(enum=list(names()))
+
+
 PlannerName = Annotated[str, AfterValidator(catalog.check_planner_name),
-                        Field(description="a planner of the catalogue (workbench/planning/catalog.py)")]
+                        Field(description="a planner of the catalogue (workbench/planning/catalog.py)",
+                              json_schema_extra=catalogue_enum(catalog.planner_names))]
 SamplerName = Annotated[str, AfterValidator(catalog.check_sampler_name),
-                        Field(description="a sampler of the catalogue (workbench/planning/catalog.py)")]
+                        Field(description="a sampler of the catalogue (workbench/planning/catalog.py)",
+                              json_schema_extra=catalogue_enum(catalog.sampler_names))]
 
 
 class SceneError(ValueError):

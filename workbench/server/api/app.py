@@ -106,7 +106,7 @@ def create_app(settings: Settings | None = None, extra_kinds: list[JobKind] = ()
     app.state.gui = None
     app.state.gui_hub = None
     app.state.users = None
-    app.state.kind_names = [*builtin_kinds(), *(k.name for k in extra_kinds)]
+    app.state.kinds = {**builtin_kinds(), **{k.name: k for k in extra_kinds}}
     for router in (health.router, robots.router, meshes.router, scenes.router, jobs.router):
         app.include_router(router, prefix="/api")
     if gui_api_url is not None:
@@ -118,26 +118,33 @@ def create_app(settings: Settings | None = None, extra_kinds: list[JobKind] = ()
 
     def openapi() -> dict:
         if app.openapi_schema is None:
-            app.openapi_schema = _typed(original_openapi(), app.state.kind_names)
+            app.openapi_schema = _typed(original_openapi(), app.state.kinds)
         return app.openapi_schema
 
     app.openapi = openapi
     return app
 
 
-def _typed(schema: dict, kind_names: list[str]) -> dict:
+def _typed(schema: dict, kinds: dict) -> dict:
     """The OpenAPI document with the scene schema for scene bodies (the routes take them as
     objects so that the engine's validation, with its messages, is the only one), the job
-    kinds as an enumeration, and our error model for every 422."""
+    kinds as an enumeration and their parameters as schemas (``PlanParams``, ... with the
+    planner and sampler catalogue as enumerations), and our error model for every 422."""
     components = schema["components"]["schemas"]
     scene = Scene.model_json_schema(ref_template="#/components/schemas/{model}")
     components.update(scene.pop("$defs", {}))
     components["Scene"] = scene
+    for kind in kinds.values():
+        params = kind.params.model_json_schema(ref_template="#/components/schemas/{model}")
+        components.update(params.pop("$defs", {}))
+        components[kind.params.__name__] = params
+    kind_names = list(kinds)
     reference = {"$ref": "#/components/schemas/Scene"}
     for path, method in (("/api/scenes", "post"), ("/api/scenes/{scene_id}", "put")):
         schema["paths"][path][method]["requestBody"]["content"]["application/json"]["schema"] = reference
     job = components["JobCreate"]["properties"]
     job["kind"]["enum"] = kind_names
+    job["params"]["description"] += "; schemas: " + ", ".join(k.params.__name__ for k in kinds.values())
     job["scene"]["anyOf"] = [{"type": "string"}, reference, {"type": "null"}]
     # FastAPI documents request-validation errors with its own model; ours answer ErrorPublic
     error = {"application/json": {"schema": {"$ref": "#/components/schemas/ErrorPublic"}}}

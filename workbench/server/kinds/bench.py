@@ -4,30 +4,41 @@ artefacts."""
 
 from __future__ import annotations
 
-from pydantic import Field, field_validator
+from typing import Annotated
 
-from workbench.scenes.schema import Scene
+from pydantic import AfterValidator, Field
+
+from workbench.planning import catalog
+from workbench.scenes.schema import Scene, catalogue_enum
 from workbench.server.jobs import JobKind, JobRequestError, KindParams
 from workbench.server.kinds.checks import check_time_limit
 from workbench.server.limits import Limits
 from workbench.server.worker import JobContext
 
 
+def _bench_planner(name: str) -> str:
+    from workbench.bench.runs import PlannerChoice
+
+    PlannerChoice.parse(name)
+    return name
+
+
+def bench_planner_names() -> list[str]:
+    """The names a benchmark takes: every planner, and the tree planners with ``:bi`` or ``:uni``."""
+    return [*catalog.planner_names(), *(f"{name}:{way}" for name in catalog.bidirectional_planners()
+                                        for way in ("bi", "uni"))]
+
+
+BenchPlanner = Annotated[str, AfterValidator(_bench_planner), Field(json_schema_extra=catalogue_enum(bench_planner_names))]
+
+
 class BenchParams(KindParams):
-    planners: list[str] = Field(default_factory=list, max_length=32,
-                                description="planner names, optionally ':bi'/':uni'; default: the scene's planner")
+    planners: list[BenchPlanner] = Field(default_factory=list, max_length=32,
+                                         description="planner names, optionally ':bi'/':uni'; default: the scene's "
+                                                     "planner")
     runs: int = Field(5, ge=1, le=1000, description="runs per planner")
     seed: int = Field(0, ge=0, le=2**63 - 1)
     time_limit: float | None = Field(None, gt=0, le=86400, description="seconds per run; default: the scene's")
-
-    @field_validator("planners")
-    @classmethod
-    def _known_planners(cls, names: list[str]) -> list[str]:
-        from workbench.bench.runs import PlannerChoice
-
-        for name in names:
-            PlannerChoice.parse(name)
-        return names
 
 
 def check_bench(params: BenchParams, scene: Scene, limits: Limits) -> None:

@@ -9,14 +9,15 @@ from typing import Annotated
 from pydantic import AfterValidator, Field, field_validator
 
 from workbench.planning import catalog
-from workbench.scenes.schema import SamplerName, Scene, fitting_options
+from workbench.scenes.schema import SamplerName, Scene, catalogue_enum, fitting_options
 from workbench.server.jobs import JobKind, KindParams
 from workbench.server.kinds.checks import check_active_joints, check_time_limit
 from workbench.server.limits import Limits
 from workbench.server.worker import JobContext
 
 RoadmapPlanner = Annotated[str, AfterValidator(lambda name: catalog.check_planner_name(name, family="roadmap")),
-                           Field(description="a roadmap planner of the catalogue")]
+                           Field(description="a roadmap planner of the catalogue",
+                                 json_schema_extra=catalogue_enum(lambda: catalog.planner_names("roadmap")))]
 
 
 class RoadmapParams(KindParams):

@@ -9,14 +9,14 @@ from typing import Literal
 
 from pydantic import Field, StrictBool
 
-from workbench.scenes.schema import Scene
+from workbench.scenes.schema import PlannerName, Scene
 from workbench.server.jobs import JobKind, JobRequestError, KindParams
 from workbench.server.limits import Limits
 from workbench.server.worker import JobContext
 
 
 class ScanParams(KindParams):
-    planner: str = Field("rdt-connect", description="planner for joins whose straight line is blocked")
+    planner: PlannerName = Field("rdt-connect", description="planner for joins whose straight line is blocked")
     seed: int = Field(0, ge=0, le=2**63 - 1)
     segment_time_limit: float = Field(2.0, gt=0, le=86400, description="seconds per join")
     always_plan: StrictBool = Field(False, description="plan every join, even when its straight line is free")
@@ -28,12 +28,7 @@ class ScanParams(KindParams):
 def check_scan(params: ScanParams, scene: Scene, limits: Limits) -> None:
     """A known planner, a trajectory that gives poses, a join time limit within the server's."""
     from workbench.exploration.scan import scan_pose_count
-    from workbench.planning.catalog import check_planner_name
 
-    try:
-        check_planner_name(params.planner)
-    except ValueError as error:
-        raise JobRequestError(f"params.planner: {error}") from None
     trajectory = params.trajectory if params.trajectory is not None else scene.extensions.get("scan_trajectory")
     if trajectory is None:
         raise JobRequestError(f"scene {scene.name} has no scan trajectory; give params.trajectory")
