@@ -4,6 +4,8 @@ enumerations and the GUI's Plan tab, and plans from a scene's settings and from 
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import pytest
 
 from workbench.planning import catalog
@@ -26,7 +28,7 @@ class CornerSampler(UniformSampler):
     """Uniform samples; it records the ``corner`` parameter it was built with, to show that a
     new sampler's parameters reach it."""
 
-    built_with: list[float] = []
+    built_with: ClassVar[list[float]] = []
 
     def __init__(self, space, active_joints=None, base=None, seed: int = 0, corner: float = 0.0):
         super().__init__(space, active_joints, base, seed)
