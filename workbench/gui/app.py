@@ -19,6 +19,7 @@ from collections.abc import Callable
 
 import viser
 
+from workbench.gui.camera import obstacle_boxes, robot_points, view
 from workbench.gui.handshake import guarded_viser_server
 from workbench.gui.panels import PANELS, Panel
 from workbench.gui.preview import ScenePreview
@@ -90,7 +91,7 @@ class WorkbenchGui:
             else:
                 self._notice = server.gui.add_markdown(self._preparing_text(preparation.status()))
                 self._preview = ScenePreview(server.scene, self.engine, self.scene_id)
-                self._aim_camera_at(self._preview.link_positions())
+                self._aim_camera_from(*self._preview.camera())
                 preparation.on_change(self._preparation_changed)
                 threading.Thread(target=self._open_when_prepared, args=(preparation,), name="gui-open",
                                  daemon=True).start()
@@ -174,14 +175,22 @@ class WorkbenchGui:
         self.ready.set()
 
     def _aim_camera(self) -> None:
-        world = self.workspace.world
-        self._aim_camera_at(world.robot.fk(self.workspace.start[None, :], world.base_pose)[0, :, :3, 3])
+        """Frame the opened scene in every browser, and for the browsers still to come."""
+        workspace = self.workspace
+        with workspace.lock:
+            world, scene = workspace.world, workspace.scene
+            points = robot_points(world.robot, workspace.start, world.base_pose)
+            boxes = obstacle_boxes(scene, scene.folder)
+        position, look_at = view(points, boxes)
+        self._aim_camera_from(position, look_at)
+        for client in self.server.get_clients().values():
+            with client.atomic():
+                client.camera.position = tuple(position)
+                client.camera.look_at = tuple(look_at)  # after the position: a position alone moves both
 
-    def _aim_camera_at(self, link_positions) -> None:
-        """New browsers look at the robot from behind its left shoulder, over the cell."""
-        centre = link_positions.mean(axis=0)
-        self.server.initial_camera.look_at = tuple(centre)
-        self.server.initial_camera.position = tuple(centre + (-2.4, -3.0, 1.9))
+    def _aim_camera_from(self, position, look_at) -> None:
+        self.server.initial_camera.look_at = tuple(look_at)
+        self.server.initial_camera.position = tuple(position)
 
     def stop(self) -> None:
         self._stopped = True

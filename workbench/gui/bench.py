@@ -197,6 +197,9 @@ class Bench:
         self.url = f"http://127.0.0.1:{self.gui.port}/"
         self.gui.ready.wait(900)            # the panels open once the kernels are prepared (a first run compiles)
         self.plan_panel = next(p for p in self.gui.panels if p.title == "Plan")
+        # the large-tree and click benches measure what 20,000 segments cost a browser: the
+        # drawing's budget (growth.EDGE_BUDGET) is lifted here so that they can be drawn
+        self.plan_panel.run.edge_budget = 10**9
         deadline = time.monotonic() + 120
         while self.engine.status()["workers_ready"] < 1 and time.monotonic() < deadline:
             time.sleep(0.2)
@@ -213,13 +216,13 @@ class Bench:
         panel.task.value = f"task {task}" if task else panel.task.options[0]
         panel.planner.value = planner
         panel.bidirectional.value = True
-        panel.time_limit.value = time_limit
-        panel.options.value = options
+        panel.time_limit.set(time_limit)
+        panel.options.set(json.loads(options))
 
     def headless(self, seed: int) -> dict:
         """The plan job the panel would submit, submitted without any browser connected."""
         panel = self.plan_panel
-        panel.seed.value = seed
+        panel.seed.set(seed)
         data = panel.problem_data()
         job = self.engine.submit("plan", panel.job_params(data), scene=data)
         self.engine.wait(job["id"], timeout=600)
@@ -227,7 +230,7 @@ class Bench:
 
     def watched(self, page, seed: int) -> dict:
         """Click Plan in the browser and wait until the page shows the whole drawn graph."""
-        self.plan_panel.seed.value = seed
+        self.plan_panel.seed.set(seed)
         before = self.engine.jobs(limit=1)
         click_plan(page)
         deadline = time.monotonic() + 600
@@ -238,7 +241,7 @@ class Bench:
             time.sleep(0.05)
         job = self.engine.wait(jobs[0]["id"], timeout=600)
         result = self.engine.result(job["id"])
-        page.get_by_text(f"plan {job['id'][:8]} succeeded").first.wait_for(timeout=120_000)
+        page.get_by_text(f"plan {job['id'][:8]} ").first.wait_for(timeout=120_000)  # its outcome
         return result
 
 
@@ -311,7 +314,7 @@ def large_tree(bench: Bench, browser, edges: int = 20_000) -> dict:
     bench.open(BLOCKED, None, "rdt-classic", 600.0)
     bench.plan_panel.bidirectional.value = False
     page = open_page(browser, bench.url)
-    bench.plan_panel.seed.value = 0
+    bench.plan_panel.seed.set(0)
     started = time.monotonic()
     click_plan(page)
     run = bench.plan_panel.run
@@ -323,8 +326,7 @@ def large_tree(bench: Bench, browser, edges: int = 20_000) -> dict:
     job = bench.engine.wait(job_id, timeout=600)
     ended = time.monotonic()
     drawing = run.drawing
-    page.get_by_text(f"drawn {drawing.vertex_count} vertices, {drawing.edge_count} edges").first.wait_for(
-        timeout=120_000)
+    page.get_by_text(drawing.describe()).first.wait_for(timeout=120_000)
     shown = time.monotonic() - ended
     page.screenshot(path=str(Path(tempfile.gettempdir()) / "workbench_gui_bench_large_tree.png"))
     page.close()

@@ -4,8 +4,13 @@ Each vertex is drawn at the position of one link of the robot in that configurat
 study's way of showing a C-space graph in the workspace); each tree (or roadmap component at
 insertion) gets its own colour. Edges go into line-segment chunks and vertices into point
 clouds of at most ``chunk_edges`` / ``chunk_vertices`` elements: only the newest, still
-growing chunk is sent again on an update, the full ones stay as they are in the browser. A
-browser that cannot keep up (software rendering, a slow link) is not flooded: while it lags
+growing chunk is sent again on an update, the full ones stay as they are in the browser.
+
+A drawing has a budget (``max_edges``, ``max_vertices``): what the browsers get is at most
+that, whatever the size of the tree, because every page that opens is sent the whole drawing
+and a software renderer pays per line segment (docs/gui.md). Beyond the budget a tree is drawn
+as it grew up to it (its first edges: the skeleton that spans the space) and its later
+vertices as points only. A browser that cannot keep up (software rendering, a slow link) is not flooded: while it lags
 behind, new vertices wait (see :func:`client_backlog`), so a click's answer never queues
 behind seconds of growth.
 """
@@ -21,6 +26,8 @@ import numpy as np
 from workbench.model.robot import Robot
 
 UPDATE_S = 0.1  # growth updates are sent at most ten times a second
+EDGE_BUDGET = 5_000      # line segments of one drawing (20,000 took 3-5 s a frame in a software renderer)
+VERTEX_BUDGET = 50_000   # points of one drawing (20,000 cost no measurable frame time)
 
 
 class BrowserLag:
@@ -116,16 +123,18 @@ class GrowthDrawing:
 
     def __init__(self, scene, robot: Robot, base_pose: np.ndarray, link: str, root: str = "/plan/graph",
                  chunk_edges: int = 2000, chunk_vertices: int = 2000, point_size: float = 0.008,
-                 line_pixels: float = 1.5):
+                 line_pixels: float = 1.5, max_edges: int = EDGE_BUDGET, max_vertices: int = VERTEX_BUDGET):
         self.scene, self.robot, self.base_pose, self.root = scene, robot, base_pose, root
         self.link = robot.link_index[link]
         self.chunk_edges, self.chunk_vertices = chunk_edges, chunk_vertices
+        self.max_edges, self.max_vertices = max_edges, max_vertices
         self.point_size, self.line_pixels = point_size, line_pixels
         self.positions = _Growing(3, np.float32)
         self.components = _Growing(0, np.int64)
         self.edges = _Growing(2, np.int64)
         self._edge_chunk_start = 0     # first edge of the growing chunk
         self._vertex_chunk_start = 0
+        self._edges_sent = self._vertices_sent = 0   # what the browsers have (or is on its way)
         self._edge_chunks: list = []    # nodes of the full chunks and of the growing one
         self._vertex_chunks: list = []
         self.updates_sent = 0
@@ -138,6 +147,30 @@ class GrowthDrawing:
     @property
     def edge_count(self) -> int:
         return self.edges.size
+
+    @property
+    def edges_drawn(self) -> int:
+        """Edges sent (or to be sent) to the browsers: at most the budget."""
+        return min(self.edges.size, self.max_edges)
+
+    @property
+    def vertices_drawn(self) -> int:
+        return min(self.positions.size, self.max_vertices)
+
+    @property
+    def over_budget(self) -> bool:
+        return self.edges.size > self.max_edges or self.positions.size > self.max_vertices
+
+    def describe(self) -> str:
+        """``drawn 812 vertices, 1,203 edges`` (and what the budget left out)."""
+        vertices, edges = self.vertex_count, self.edge_count
+        drawn_v, drawn_e = self.vertices_drawn, self.edges_drawn
+        text = (f"drawn {drawn_v:,} vertices" if drawn_v == vertices else f"drawn {drawn_v:,} of {vertices:,} vertices")
+        text += f", {drawn_e:,} edges" if drawn_e == edges else f", {drawn_e:,} of {edges:,} edges"
+        if self.over_budget:
+            text += (f" (the drawing's budget is {self.max_edges:,} edges and {self.max_vertices:,} vertices: "
+                     "the first edges, the later vertices as points)")
+        return text
 
     def add(self, batch: dict) -> None:
         """Take one ``growth`` event's data (see the engine's growth events)."""
@@ -153,23 +186,23 @@ class GrowthDrawing:
             self.edges.extend(edges)
 
     def flush(self) -> None:
-        """Send the growing chunks (and start new ones where they are full)."""
-        with_updates = False
-        while self._edge_chunk_start < self.edges.size:
-            end = min(self.edges.size, self._edge_chunk_start + self.chunk_edges)
+        """Send what is new of the growing chunks, within the budget (and start new chunks
+        where they are full)."""
+        sent = False
+        edges, vertices = self.edges_drawn, self.vertices_drawn
+        while self._edges_sent < edges:
+            end = min(edges, self._edge_chunk_start + self.chunk_edges)
             self._send_edges(self._edge_chunk_start, end)
-            with_updates = True
-            if end - self._edge_chunk_start < self.chunk_edges:
-                break
-            self._edge_chunk_start = end
-        while self._vertex_chunk_start < self.positions.size:
-            end = min(self.positions.size, self._vertex_chunk_start + self.chunk_vertices)
+            self._edges_sent, sent = end, True
+            if end - self._edge_chunk_start == self.chunk_edges:
+                self._edge_chunk_start = end
+        while self._vertices_sent < vertices:
+            end = min(vertices, self._vertex_chunk_start + self.chunk_vertices)
             self._send_vertices(self._vertex_chunk_start, end)
-            with_updates = True
-            if end - self._vertex_chunk_start < self.chunk_vertices:
-                break
-            self._vertex_chunk_start = end
-        self.updates_sent += with_updates
+            self._vertices_sent, sent = end, True
+            if end - self._vertex_chunk_start == self.chunk_vertices:
+                self._vertex_chunk_start = end
+        self.updates_sent += sent
 
     def _colours(self, vertex_ids: np.ndarray) -> np.ndarray:
         return TREE_COLOURS[self.components.view[vertex_ids] % len(TREE_COLOURS)]

@@ -9,6 +9,8 @@ import time
 
 import numpy as np
 
+from workbench.gui.fields import Invalid, Number
+
 DENSE_SAMPLES = 240  # configurations along the path, evenly spaced in C-space
 PLAYBACK_SECONDS = 4.0
 PLAYBACK_FPS = 30.0
@@ -55,7 +57,7 @@ class PathPlayer:
         self._line = self.panel.server.scene.add_line_segments(self.node, segments, PATH_COLOUR, thickness=5.0,
                                                                thickness_units="screen")
         self.position.disabled = self.play_button.disabled = False
-        self.position.value = 0.0
+        self.position.value = self._fraction = 0.0
         self.panel.workspace.set_pose(self.dense[0])
 
     def clear(self) -> None:
@@ -69,14 +71,25 @@ class PathPlayer:
     def close(self) -> None:
         self._playing.clear()
 
+    _fraction = 0.0
+
     def _show_at(self, fraction: float) -> None:
+        self._fraction = fraction
         dense = self.dense
         if len(dense):
             self.panel.workspace.set_pose(dense[round(fraction * (len(dense) - 1))])
 
     def _on_position(self, event) -> None:
-        if event.client is not None:
-            self._show_at(float(event.target.value))
+        if event.client is None:
+            return
+        try:
+            fraction = Number(minimum=0.0, maximum=1.0).check(float(event.target.value))
+        except Invalid as error:  # typed into the slider's box: never clamped without a word
+            self.position.value = self._fraction
+            self.panel.report(f"Not applied: {self.position.label} {error} (0 is the start, 1 the goal); "
+                              f"still {self._fraction:g}", error=True)
+            return
+        self._show_at(fraction)
 
     def _on_play(self, event) -> None:
         if self._playing.is_set():

@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
         page.reload()
         page.get_by_role("tab", name="Plan").wait_for(timeout=60_000)
         click_plan(page)
-        page.get_by_text("succeeded: success").first.wait_for(timeout=60_000)
+        page.get_by_text("found a path").first.wait_for(timeout=60_000)
         dismiss_notices(page)
         page.get_by_role("button", name="Play path").click()
         time.sleep(2.2)

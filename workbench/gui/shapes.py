@@ -9,6 +9,10 @@ import viser.transforms as vtf
 OBSTACLE_COLOUR = (120, 144, 168)
 TOUCHING_COLOUR = (220, 40, 40)
 SELECTED_COLOUR = (240, 190, 60)
+# Transform gizmos are drawn at a fixed size on screen (viser's ``fixed``): in world units an
+# obstacle's gizmo of 0.35 m was some 30 pixels across at the default view, its handles 4-5
+# pixels wide, and a press beside a handle orbits the camera instead of dragging.
+GIZMO_LINE = 4.0
 
 
 def wxyz_position(pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -62,6 +62,8 @@ class Workspace:
         self.builtin = True
         self.shared_by: str | None = None   # another user's shared scene: whose
         self.detached = False  # the stored scene was deleted elsewhere: edits stay here until Save
+        self.edited = False    # changed since opened or last saved: a built-in's edits are kept only by Save as
+        self.openings = 0      # scenes opened so far: a job started before the last one belongs to another scene
         self.scene: Scene | None = None
         self.saved_data: dict = {}
         self.stored_data: dict = {}  # the scene as this workspace last read or wrote it in the store
@@ -112,7 +114,8 @@ class Workspace:
         self.builtin = record["builtin"] or not mine   # read-only here: built in, or another user's shared scene
         self.shared_by = None if record["builtin"] or mine else (record.get("owner") or "another user")
         self.saved_data = self.stored_data = record["scene"]
-        self.detached = False
+        self.detached = self.edited = False
+        self.openings += 1
         self._finder, self._contacts = ContactFinder(world), None
         self._problem_from_scene()
         self.q = self.start.copy()
@@ -163,7 +166,7 @@ class Workspace:
                     self._problem_from_scene()
                     self.q = np.clip(self.q, self.world.robot.lower, self.world.robot.upper)
                     self.saved_data = self.stored_data = record["scene"]
-                    self.detached = False
+                    self.detached = self.edited = False
         self.emit(*topics)
         return True
 
@@ -206,6 +209,7 @@ class Workspace:
             change(data)
             self._replace_scene(self._validated(data, "after this edit"))
             self._persist()
+            self.edited = True
         self.emit("scene", "pose")
 
     def _replace_scene(self, scene: Scene) -> None:
@@ -249,7 +253,7 @@ class Workspace:
                 raise EditError(f"scene {self.scene_id!r} is built-in and read-only: use 'Save as' to make a copy")
             record = self._write(self.data)
             self.saved_data = record["scene"]
-            self.detached = False
+            self.detached = self.edited = False
         self.emit("saved")
 
     def save_as(self, scene_id: str) -> None:
@@ -364,12 +368,14 @@ class Workspace:
         with self.lock:
             self.start = np.asarray(q, dtype=float).copy()
             self._persist()
+            self.edited = True
         self.emit("problem")
 
     def set_goal(self, q: np.ndarray) -> None:
         with self.lock:
             self.goal = np.asarray(q, dtype=float).copy()
             self._persist()
+            self.edited = True
         self.emit("problem")
 
     def set_active(self, joints: list[str]) -> None:
@@ -380,4 +386,5 @@ class Workspace:
                 raise EditError("active joints: choose at least one joint")
             self.active = chosen
             self._persist()
+            self.edited = True
         self.emit("problem")

@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 
+from workbench.gui.fields import Field, Invalid, Number, checked
 from workbench.gui.trajectory_plots import ALL_JOINTS, moving_joints, trajectory_figure
 from workbench.server.jobs import JobError
 from workbench.trajectory.formats import parse
@@ -34,10 +35,11 @@ class TrajectoryView:
         self._playing = threading.Event()
         with gui.add_folder(folder):
             self.enabled = gui.add_checkbox("Time-parameterise", True, hint="the plan job also makes a trajectory")
-            self.velocity_scaling = gui.add_number("Max velocity scaling", 1.0, min=0.01, max=1.0, step=0.01)
-            self.acceleration_scaling = gui.add_number("Max acceleration scaling", 1.0, min=0.01, max=1.0, step=0.01)
-            self.deviation = gui.add_number("Max blend deviation (m)", 0.05, min=0.0, max=10.0, step=0.01,
-                                            hint="0: stop at every waypoint")
+            scaling = Number(above=0.0, maximum=1.0)  # MoveIt's factors, as TrajectorySettings takes them
+            self.velocity_scaling = Field(gui, "Max velocity scaling", 1.0, scaling, hint="in (0, 1]")
+            self.acceleration_scaling = Field(gui, "Max acceleration scaling", 1.0, scaling, hint="in (0, 1]")
+            self.deviation = Field(gui, "Max blend deviation (m)", 0.05, Number(minimum=0.0, maximum=10.0, unit="m"),
+                                   hint="0: stop at every waypoint")
             self.jerk_limited = gui.add_checkbox("Jerk-limited (Ruckig)", False)
             self.summary = gui.add_markdown("no trajectory yet")
             self.time = gui.add_slider("Trajectory time (s)", min=0.0, max=1.0, step=0.01, initial_value=0.0,
@@ -52,14 +54,14 @@ class TrajectoryView:
 
     # ------------------------------------------------------------------ the job's settings
     def job_params(self) -> dict:
-        """``{"trajectory": settings}`` for the plan job, or ``{}`` when not asked for (the engine
-        checks the values and names a bad one)."""
+        """``{"trajectory": settings}`` for the plan job, or ``{}`` when not asked for;
+        :class:`~workbench.gui.fields.Invalid` while a field shows a refused value."""
         if not self.enabled.value:
             return {}
-        return {"trajectory": {"max_velocity_scaling_factor": float(self.velocity_scaling.value),
-                               "max_acceleration_scaling_factor": float(self.acceleration_scaling.value),
-                               "max_deviation": float(self.deviation.value),
-                               "jerk_limited": bool(self.jerk_limited.value)}}
+        velocity, acceleration, deviation = checked(self.velocity_scaling, self.acceleration_scaling, self.deviation)
+        return {"trajectory": {"max_velocity_scaling_factor": float(velocity),
+                               "max_acceleration_scaling_factor": float(acceleration),
+                               "max_deviation": float(deviation), "jerk_limited": bool(self.jerk_limited.value)}}
 
     # ------------------------------------------------------------------ showing a job's trajectory
     def show(self, job_id: str) -> None:
@@ -76,10 +78,10 @@ class TrajectoryView:
         self.samples = samples
         info = samples.info
         blends = f" · {info['blends']} blended corners" if "blends" in info else ""
-        self.summary.content = (f"**{samples.duration:.3f} s** ({info.get('method')}{blends}, {info.get('stops')} "
-                                f"stops) · {len(samples)} samples at {info.get('sample_rate', 0):g} Hz · velocity "
-                                f"x{info.get('max_velocity_scaling_factor')}, acceleration "
-                                f"x{info.get('max_acceleration_scaling_factor')}")
+        self._summary = self.summary.content = (
+            f"**{samples.duration:.3f} s** ({info.get('method')}{blends}, {info.get('stops')} stops) · "
+            f"{len(samples)} samples at {info.get('sample_rate', 0):g} Hz · velocity "
+            f"x{info.get('max_velocity_scaling_factor')}, acceleration x{info.get('max_acceleration_scaling_factor')}")
         self.time.max = max(samples.duration, 0.01)
         self.time.value = 0.0
         self.time.disabled = self.play_button.disabled = False
@@ -95,7 +97,7 @@ class TrajectoryView:
         self.time.disabled = self.play_button.disabled = True
         self.time.value = 0.0
         self.plot.visible = False
-        self.summary.content = "no trajectory yet"
+        self._summary = self.summary.content = "no trajectory yet"
 
     def close(self) -> None:
         self._playing.clear()
@@ -118,14 +120,26 @@ class TrajectoryView:
         times = samples.time_from_start
         return np.array([np.interp(seconds, times, samples.positions[:, j]) for j in range(len(samples.joint_names))])
 
+    _shown_s = 0.0
+    _summary = ""
+
     def _show_at(self, seconds: float) -> None:
+        self._shown_s = seconds
         pose = self.pose_at(seconds)
         if pose is not None:
             self.panel.workspace.set_pose(pose)
 
     def _on_time(self, event) -> None:
-        if event.client is not None:
-            self._show_at(float(event.target.value))
+        if event.client is None or self.samples is None:
+            return
+        try:
+            seconds = Number(minimum=0.0, maximum=self.samples.duration, unit="s").check(float(event.target.value))
+        except Invalid as error:  # typed into the slider's box: never clamped without a word
+            self.time.value = self._shown_s
+            self.summary.content = f"{self._summary}\n\n**Not applied:** trajectory time {error}; still {self._shown_s:g} s"
+            return
+        self.summary.content = self._summary
+        self._show_at(seconds)
 
     def _on_play(self, event) -> None:
         if self._playing.is_set():

@@ -1,5 +1,6 @@
 """Analyse tab: C-space analyses and benchmarks of the open scene as engine jobs, with
-progress bars, tables and plots (free ratio per preset, time distribution per planner)."""
+progress bars, tables and plots (free ratio per preset, time distribution per planner). A job's
+place in the queue is shown while it waits; results of a scene no longer open are not shown."""
 
 from __future__ import annotations
 
@@ -7,13 +8,18 @@ import threading
 
 import plotly.graph_objects as go
 
+from workbench.gui.fields import Field, Invalid, Number, checked
 from workbench.gui.jobs import JobFollower
 from workbench.gui.panels.base import Panel
 from workbench.gui.panels.joints import preset_options
+from workbench.gui.plan_runs import time_limit_rule
+from workbench.gui.wording import job_news, length_unit, stopped
 from workbench.planning.options import PLANNER_NAMES
 from workbench.server.jobs import JobError
 
 ANALYSES = ("free_ratio", "diagonal", "connectivity")
+DEFAULT_SAMPLES, MAX_SAMPLES = 20_000, 10_000_000          # the analyse job's bound
+DEFAULT_RUNS, MAX_RUNS, DEFAULT_RUN_S = 5, 1000, 2.0       # the bench job's bound on runs per planner
 
 
 def _figure(title: str) -> go.Figure:
@@ -32,7 +38,7 @@ class AnalysisPanel(Panel):
         self._lock = threading.Lock()
         with gui.add_folder("C-space analysis"):
             self.analysis = gui.add_dropdown("Analysis", list(ANALYSES), initial_value="free_ratio")
-            self.samples = gui.add_number("Samples", 20_000, min=1, step=1000)
+            self.samples = Field(gui, "Samples", DEFAULT_SAMPLES, Number(integer=True, minimum=1, maximum=MAX_SAMPLES))
             gui.add_button("Run analysis (current subset)").on_click(self._on_analyse)
             gui.add_button("Free ratio per preset").on_click(self._on_presets)
             self.analysis_progress = gui.add_progress_bar(0.0)
@@ -41,32 +47,58 @@ class AnalysisPanel(Panel):
         with gui.add_folder("Benchmark"):
             self.bench_planners = {name: gui.add_checkbox(f"bench {name}", name == "rdt-connect")
                                    for name in PLANNER_NAMES}
-            self.runs = gui.add_number("Runs per planner", 5, min=1, step=1)
-            self.bench_time = gui.add_number("Time limit per run (s)", 2.0, step=0.5)
+            self.runs = Field(gui, "Runs per planner", DEFAULT_RUNS, Number(integer=True, minimum=1, maximum=MAX_RUNS))
+            self.bench_time = Field(gui, "Time limit per run (s)", DEFAULT_RUN_S, time_limit_rule(self.engine))
             gui.add_button("Run benchmark").on_click(self._on_bench)
             self.bench_progress = gui.add_progress_bar(0.0)
             self.bench_table = gui.add_markdown("")
             self.bench_plot = gui.add_plotly(_figure("planning time per planner"), aspect=1.3, visible=False)
         self.add_status()
+        self.workspace.on("opened", self._on_opened)
 
     def close(self) -> None:
         for follower in self._followers:
             follower.stop()
 
-    def _submit(self, kind: str, params: dict, event, on_end, progress) -> str | None:
+    def _on_opened(self) -> None:
+        """Another scene: the tables, plots and bars of the last one go, the inputs start anew."""
+        self.analysis_table.content = self.bench_table.content = ""
+        self.analysis_plot.visible = self.bench_plot.visible = False
+        self.analysis_progress.value = self.bench_progress.value = 0.0
+        self.samples.set(DEFAULT_SAMPLES)
+        self.runs.set(DEFAULT_RUNS)
+        self.bench_time.set(DEFAULT_RUN_S)
+
+    def _submit(self, kind: str, params: dict, event, what: str, on_end, progress) -> str | None:
+        """Submit a job on the open scene; its waiting and start are reported as ``what``, its end
+        goes to ``on_end(job)`` only while its scene is still the open one."""
+        workspace = self.workspace
+        opening, scene_id = workspace.openings, workspace.scene_id
         try:
-            job = self.engine.submit(kind, params, scene=self.workspace.problem_data())
+            job = self.engine.submit(kind, params, scene=workspace.problem_data())
         except (JobError, ValueError) as error:
             self.report(str(error), error=True, event=event)
             return None
 
         def on_events(events: list[dict]) -> None:
+            if workspace.openings != opening:
+                return
+            news = job_news(events)
+            if news is not None:
+                self.report(f"{what}: job {job['id'][:8]} {news}")
             for item in events:
                 fraction = (item.get("data") or {}).get("fraction") if item["type"] == "progress" else None
                 if fraction is not None:
                     progress(fraction)
 
-        self._followers.append(JobFollower(self.engine, job["id"], on_events, on_end))
+        def ended(record: dict) -> None:
+            if workspace.openings != opening:
+                self.report(f"{what} {record['id'][:8]} of scene {scene_id} {record['state']}; not shown: "
+                            f"scene {workspace.scene_id} is open now")
+                return
+            on_end(record)
+
+        self._followers.append(JobFollower(self.engine, job["id"], on_events, ended))
         return job["id"]
 
     def _run(self, kind: str, params: dict, event, bar, what: str, show) -> None:
@@ -74,30 +106,35 @@ class AnalysisPanel(Panel):
         bar.value = 0.0
 
         def on_end(job: dict) -> None:
-            bar.value = 100.0
             if job["state"] != "succeeded":
-                self.report(f"{what} {job['state']}: {job.get('error') or ''}", error=True)
+                bar.value = 0.0  # a full bar would say it was done
+                self.report(stopped(what, job), error=job["state"] == "failed")
                 return
+            bar.value = 100.0
             show(self.engine.result(job["id"]))
             self.report(f"{what} done")
 
-        if self._submit(kind, params, event, on_end, lambda fraction: setattr(bar, "value", 100.0 * fraction)):
-            self.report(f"{what} running")
+        job_id = self._submit(kind, params, event, what, on_end, lambda fraction: setattr(bar, "value", 100.0 * fraction))
+        if job_id is not None:
+            self.report(f"{what}: job {job_id[:8]} queued")
 
     # ------------------------------------------------------------------ analyses
     def _on_analyse(self, event) -> None:
         analysis = self.analysis.value
         params = {"analysis": analysis, "active_joints": list(self.workspace.active)}
         if analysis != "diagonal":
-            params["samples"] = int(self.samples.value)
+            try:
+                params["samples"] = self.samples.checked()
+            except Invalid as error:
+                self.report(f"not run: {error}", error=True, event=event)
+                return
 
         def show(result: dict) -> None:
             self.analysis_table.content = self._analysis_table(result)
 
         self._run("analyse", params, event, self.analysis_progress, analysis, show)
 
-    @staticmethod
-    def _analysis_table(result: dict) -> str:
+    def _analysis_table(self, result: dict) -> str:
         kind = result["analysis"]
         if kind == "free_ratio":
             return ("| joints | samples | free | ratio | 95 % interval |\n|---|---|---|---|---|\n"
@@ -106,13 +143,19 @@ class AnalysisPanel(Panel):
         if kind == "diagonal":
             rows = "\n".join(f"| {name} | {span:.1f} |" for name, span in
                              sorted(result["spans"].items(), key=lambda item: -item[1])[:12])
-            return (f"diagonal **{result['diagonal']:.1f}** units ({result['diagonal_m']:.2f} m), "
-                    f"{result['checks_to_cross']} checks to cross it\n\n| joint | span |\n|---|---|\n{rows}")
+            unit = length_unit(self.workspace.world.robot.metric_unit)
+            return (f"diagonal **{result['diagonal']:.1f}** {unit} ({result['diagonal_m']:.2f} m), "
+                    f"{result['checks_to_cross']:,} checks to cross it\n\n| joint | span ({unit}) |\n|---|---|\n{rows}")
         return (f"| samples | free | roadmap vertices | components | discarded |\n|---|---|---|---|---|\n"
                 f"| {result['samples']} | {result['free_samples']} | {result['roadmap_vertices']} | "
                 f"{result['components']} | {result['discarded_share']:.1%} |")
 
     def _on_presets(self, event) -> None:
+        try:
+            samples = self.samples.checked()
+        except Invalid as error:
+            self.report(f"not run: {error}", error=True, event=event)
+            return
         robot = self.workspace.world.robot
         presets = list(robot.presets) or preset_options(robot)
         results: dict[str, dict] = {}
@@ -134,8 +177,8 @@ class AnalysisPanel(Panel):
             return on_end
 
         for name in presets:
-            params = {"analysis": "free_ratio", "active_joints": name, "samples": int(self.samples.value)}
-            if self._submit("analyse", params, event, end_of(name), progress_of(name)) is None:
+            params = {"analysis": "free_ratio", "active_joints": name, "samples": samples}
+            if self._submit("analyse", params, event, f"free ratio of {name}", end_of(name), progress_of(name)) is None:
                 return
         self.report(f"free ratio of {len(presets)} presets running")
 
@@ -157,11 +200,17 @@ class AnalysisPanel(Panel):
         if not planners:
             self.report("benchmark: tick at least one planner", error=True, event=event)
             return
-        params = {"planners": planners, "runs": int(self.runs.value), "time_limit": float(self.bench_time.value)}
+        try:
+            runs, time_limit = checked(self.runs, self.bench_time)
+        except Invalid as error:
+            self.report(f"not run: {error}", error=True, event=event)
+            return
+        params = {"planners": planners, "runs": runs, "time_limit": float(time_limit)}
         self._run("bench", params, event, self.bench_progress, f"benchmark of {', '.join(planners)}", self._show_bench)
 
     def _show_bench(self, report: dict) -> None:
-        lines = ["| planner | solved | median time (s) | mean length | median checks |", "|---|---|---|---|---|"]
+        unit = length_unit(self.workspace.world.robot.metric_unit)
+        lines = [f"| planner | solved | median time (s) | mean length ({unit}) | median checks |", "|---|---|---|---|---|"]
         for summary in report["summaries"]:
             time_s, length, checks = summary["time_s"], summary["path_length"], summary["collision_checks"]
             lines.append(f"| {summary['planner']} | {summary['successes']}/{summary['runs']} | "

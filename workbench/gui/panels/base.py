@@ -33,6 +33,8 @@ class Panel(abc.ABC):
         self._status = None
         self._tab_lock = threading.RLock()
         self._in_tab = False
+        if self.workspace is not None:  # a message about the previous scene is no news about the next
+            self.workspace.on("opened", lambda: self.report(""))
 
     @abc.abstractmethod
     def build(self) -> None:
@@ -61,7 +63,8 @@ class Panel(abc.ABC):
         return self._status
 
     def report(self, text: str, error: bool = False, event=None) -> None:
-        """Show a message in the panel; errors also pop up in the browser that caused them."""
+        """Show a message in the panel; errors also pop up in the browser that caused them. The
+        line is emptied when another scene opens."""
         if self._status is not None:
             self._status.content = f"**Error:** {text}" if error else text
         if error and event is not None and getattr(event, "client", None) is not None:

@@ -3,7 +3,8 @@
 never one node per voxel; free ones at the border of unknown space unless all are asked
 for), the trajectory's poses coloured by their IK outcome, the sensor
 frustum at the latest pose, the view-point candidates coloured by score, and the known-C
-fraction per iteration."""
+fraction per iteration. A job's place in the queue is shown while it waits. Another scene opens
+with nothing of the last one drawn, and a job still running for it is no longer drawn."""
 
 from __future__ import annotations
 
@@ -14,17 +15,23 @@ import threading
 import numpy as np
 import plotly.graph_objects as go
 
-from workbench.exploration.scan import scan_poses
+from workbench.exploration.budgets import MIN_SPACING
+from workbench.exploration.scan import scan_pose_count, scan_poses
 from workbench.exploration.sensors import Sensor, sensor_pose
 from workbench.exploration.voxels import FREE, OCCUPIED, UNKNOWN
+from workbench.gui.fields import Field, Invalid, Json, Number, checked
 from workbench.gui.jobs import JobFollower
 from workbench.gui.panels.base import Panel
+from workbench.gui.plan_runs import seed_rule
+from workbench.gui.wording import job_news, path_length, stopped
 from workbench.server.jobs import JobError
 
 POSE_COLOURS = {"pending": (150, 150, 150), "reachable": (40, 170, 60), "in collision": (220, 40, 40),
                 "out of reach": (230, 150, 20), "no path": (140, 40, 200)}
 FREE_COLOUR, OCCUPIED_COLOUR, FRUSTUM_COLOUR = (120, 190, 255), (230, 80, 30), (40, 40, 40)
 SCENE_TRAJECTORY = "the scene's scan trajectory"
+EXAMPLE_POLYLINE = "[[1.2, 0.8, 1.6], [1.2, -0.8, 1.6]]"
+DEFAULTS = {"spacing": 0.125, "iterations": 5, "candidates": 200, "visits": 10, "seed": 0}
 
 
 def score_colours(scores: np.ndarray) -> np.ndarray:
@@ -42,6 +49,27 @@ def frontier(states: np.ndarray) -> np.ndarray:
         for step in (-1, 1):
             touching |= np.roll(unknown, step, axis=axis)[1:-1, 1:-1, 1:-1]
     return (states == FREE) & touching
+
+
+class Polyline:
+    """The Polyline field's rule: a JSON list of ``[x, y, z]`` corners, or the scene's own
+    trajectory (``SCENE_TRAJECTORY``, or nothing typed: ``None``); ``check(points)`` counts the
+    poses against the server's limit."""
+
+    unit = ""
+
+    def __init__(self, check):
+        self.json, self.check = Json(list, EXAMPLE_POLYLINE), check
+
+    def parse(self, text: str):
+        if text.strip() in ("", SCENE_TRAJECTORY):
+            return None
+        points = self.json.parse(text)
+        self.check(points)
+        return points
+
+    def show(self, value) -> str:
+        return SCENE_TRAJECTORY if value is None else json.dumps(value)
 
 
 def frustum_segments(pose: np.ndarray, sensor: Sensor, length: float = 0.4) -> np.ndarray:
@@ -67,10 +95,13 @@ class ExplorePanel(Panel):
         self.pose_status: list[str] = []
         self.poses = np.zeros((0, 3))
         self.known = []
+        self._nodes: dict[str, object] = {}   # what is drawn, by node name
+        self._opening = self.workspace.openings   # the scene the running job (if any) belongs to
         with gui.add_folder("Scan trajectory"):
-            self.trajectory = gui.add_text("Polyline (JSON, m)", SCENE_TRAJECTORY,
-                                           hint="[[x, y, z], ...] drawn through the cell, or the scene's meander")
-            self.spacing = gui.add_number("Pose spacing (m)", 0.125, min=0.01, step=0.025)
+            self.trajectory = Field(gui, "Polyline (JSON, m)", None, Polyline(self._count_poses),
+                                    hint="[[x, y, z], ...] drawn through the cell, or the scene's meander")
+            self.spacing = Field(gui, "Pose spacing (m)", DEFAULTS["spacing"],
+                                 Number(minimum=MIN_SPACING, maximum=1000.0, unit="m"), on_change=self._spaced)
             self.scan_planner = gui.add_dropdown("Join planner", ["rdt-connect", "rdt-classic", "rdt-visibility"],
                                                  initial_value="rdt-connect")
             gui.add_button("Show poses").on_click(self._on_show_poses)
@@ -79,10 +110,12 @@ class ExplorePanel(Panel):
         with gui.add_folder("Exploration"):
             self.method = gui.add_dropdown("View points", ["M0", "M1", "M2", "M3"], initial_value="M0")
             self.score = gui.add_dropdown("Next-best view", ["mer", "mpv"], initial_value="mer")
-            self.iterations = gui.add_number("Iterations", 5, min=1, step=1)
-            self.candidates = gui.add_number("Candidates", 200, min=1, step=10)
-            self.visits = gui.add_number("Visits per iteration", 10, min=1, step=1)
-            self.seed = gui.add_number("Seed", 0, min=0, step=1)
+            # the bounds of the explore job's parameters
+            self.iterations = Field(gui, "Iterations", DEFAULTS["iterations"], Number(integer=True, minimum=1, maximum=100))
+            self.candidates = Field(gui, "Candidates", DEFAULTS["candidates"],
+                                    Number(integer=True, minimum=1, maximum=10_000))
+            self.visits = Field(gui, "Visits per iteration", DEFAULTS["visits"], Number(integer=True, minimum=1, maximum=1000))
+            self.seed = Field(gui, "Seed", DEFAULTS["seed"], seed_rule())
             self.explore_button = gui.add_button("Run exploration", icon="player-play", color="green")
             self.explore_button.on_click(self._on_explore)
         self.all_free = gui.add_checkbox("Show all free voxels", False,
@@ -94,24 +127,64 @@ class ExplorePanel(Panel):
         self.counters = gui.add_markdown("")
         self.plot = gui.add_plotly(self._known_figure(), aspect=1.3, visible=False)
         self.add_status()
+        gui.add_button("Clear exploration drawing", icon="eraser").on_click(self._on_clear)
+        self.workspace.on("opened", self._on_opened)
 
     def close(self) -> None:
         if self.follower is not None:
             self.follower.stop()
 
+    # ------------------------------------------------------------------ starting clean
+    def _on_opened(self) -> None:
+        """Another scene: nothing of the last one stays drawn, the inputs start anew, and a job
+        still running belongs to the previous scene (its events are not drawn any more)."""
+        self._clear_drawing()
+        self.trajectory.set(None)
+        for name, value in DEFAULTS.items():
+            getattr(self, name).set(value)
+        if self.job_id is not None:
+            self.report(f"the {self._kind} job {self.job_id[:8]} still runs on the previous scene: it is not drawn "
+                        "(Cancel stops it)")
+
+    def _clear_drawing(self) -> None:
+        with self._lock:
+            nodes, self._nodes = self._nodes, {}
+            self.grid, self.known, self.pose_status, self.poses = None, [], [], np.zeros((0, 3))
+        for node in nodes.values():
+            node.remove()
+        self.plot.visible = False
+        self.counters.content = ""
+        self.progress.value = 0.0
+
+    def _on_clear(self, event) -> None:
+        if self.job_id is not None and self._opening == self.workspace.openings:
+            self.report("a job is drawing: its drawing goes with Cancel, or when it ends", error=True, event=event)
+            return
+        self._clear_drawing()
+
+    def _draw(self, kind: str, name: str, *args, **kwargs) -> None:
+        """Add (or replace) the scene node ``name`` through ``self.server.scene.add_<kind>``."""
+        self._nodes[name] = getattr(self.server.scene, f"add_{kind}")(name, *args, **kwargs)
+
+    def _count_poses(self, points: list) -> None:
+        """The polyline's poses at the current spacing within the server's limit (or a refusal)."""
+        scan_pose_count({"polyline": points, "spacing": self.spacing.value}, self.engine.limits.max_scan_poses)
+
+    def _spaced(self, spacing: float) -> None:
+        points = self.trajectory.value
+        if points is not None:
+            scan_pose_count({"polyline": points, "spacing": spacing}, self.engine.limits.max_scan_poses)
+
     # ------------------------------------------------------------------ trajectories
     def _trajectory(self) -> dict | None:
-        """The polyline typed in, or None for the scene's own trajectory."""
-        text = self.trajectory.value.strip()
-        if text in ("", SCENE_TRAJECTORY):
+        """The polyline typed in, or None for the scene's own trajectory; :class:`Invalid` while
+        a field shows a refused value."""
+        points, spacing = checked(self.trajectory, self.spacing)
+        if points is None:
             if "scan_trajectory" not in self.workspace.scene.extensions:
-                raise ValueError(f"scene {self.workspace.scene.name} has no scan trajectory: type a polyline")
+                raise Invalid(f"scene {self.workspace.scene.name} has no scan trajectory: type a polyline")
             return None
-        try:
-            points = json.loads(text)
-        except json.JSONDecodeError as error:
-            raise ValueError(f"polyline: not JSON ({error.msg} at character {error.pos})") from None
-        return {"polyline": points, "spacing": float(self.spacing.value)}
+        return {"polyline": points, "spacing": float(spacing)}
 
     def _on_show_poses(self, event) -> None:
         try:
@@ -129,8 +202,8 @@ class ExplorePanel(Panel):
 
     def _draw_poses(self) -> None:
         colours = np.array([POSE_COLOURS.get(s, POSE_COLOURS["pending"]) for s in self.pose_status], dtype=np.uint8)
-        self.server.scene.add_point_cloud("/explore/poses", self.poses.reshape(-1, 3).astype(np.float32),
-                                          colours.reshape(-1, 3), point_size=0.04, point_shape="circle")
+        self._draw("point_cloud", "/explore/poses", self.poses.reshape(-1, 3).astype(np.float32),
+                   colours.reshape(-1, 3), point_size=0.04, point_shape="circle")
 
     # ------------------------------------------------------------------ jobs
     def _start(self, kind: str, params: dict, event) -> None:
@@ -144,6 +217,7 @@ class ExplorePanel(Panel):
                 self.report(str(error), error=True, event=event)
                 return
             self.job_id, self.grid, self.known = job["id"], None, []
+            self._kind, self._opening = kind, self.workspace.openings
             self.scan_button.disabled = self.explore_button.disabled = True
             self.cancel_button.disabled = False
             self.progress.value = 0.0
@@ -163,10 +237,14 @@ class ExplorePanel(Panel):
         self._start("scan", params, event)
 
     def _on_explore(self, event) -> None:
+        try:
+            iterations, candidates, visits, seed = checked(self.iterations, self.candidates, self.visits, self.seed)
+        except Invalid as error:
+            self.report(f"not run: {error}", error=True, event=event)
+            return
         self.plot.visible = False
-        self._start("explore", {"method": self.method.value, "score": self.score.value,
-                                "iterations": int(self.iterations.value), "candidates": int(self.candidates.value),
-                                "visits": int(self.visits.value), "seed": int(self.seed.value)}, event)
+        self._start("explore", {"method": self.method.value, "score": self.score.value, "iterations": iterations,
+                                "candidates": candidates, "visits": visits, "seed": seed}, event)
 
     def _on_cancel(self, event) -> None:
         if self.job_id is not None:
@@ -176,7 +254,17 @@ class ExplorePanel(Panel):
                 self.report(str(error), error=True, event=event)
 
     # ------------------------------------------------------------------ following
+    _kind = "scan"
+
     def _on_events(self, events: list[dict]) -> None:
+        with self._lock:  # a scene opening meanwhile clears the drawing after this batch, not amid it
+            if self._opening == self.workspace.openings:  # else another scene's job: not drawn
+                self._take_events(events)
+
+    def _take_events(self, events: list[dict]) -> None:
+        news = job_news(events)
+        if news is not None:
+            self.report(f"{self._kind} job {(self.job_id or '')[:8]} {news}")
         voxels_changed, last_q = False, None
         for event in events:
             kind, data = event["type"], event.get("data")
@@ -223,15 +311,15 @@ class ExplorePanel(Panel):
         for mask, name, colour, point in ((free, "free", FREE_COLOUR, 0.35),
                                           (grid == OCCUPIED, "occupied", OCCUPIED_COLOUR, 0.9)):
             centres = origin + (np.argwhere(mask) + 0.5) * size
-            self.server.scene.add_point_cloud(f"/explore/voxels/{name}", centres.astype(np.float32), colour,
-                                              point_size=point * size, point_shape="square")
+            self._draw("point_cloud", f"/explore/voxels/{name}", centres.astype(np.float32), colour,
+                       point_size=point * size, point_shape="square")
 
     def _show_sensor(self, q: np.ndarray) -> None:
         world = self.workspace.world
         self.workspace.set_pose(q)
         pose = sensor_pose(world.robot, world.base_pose, q, Sensor().link)
-        self.server.scene.add_line_segments("/explore/frustum", frustum_segments(pose, Sensor()), FRUSTUM_COLOUR,
-                                            thickness=2.0, thickness_units="screen")
+        self._draw("line_segments", "/explore/frustum", frustum_segments(pose, Sensor()), FRUSTUM_COLOUR,
+                   thickness=2.0, thickness_units="screen")
 
     def _draw_candidates(self, Q: np.ndarray, scores: np.ndarray) -> None:
         if len(Q) == 0:
@@ -239,8 +327,8 @@ class ExplorePanel(Panel):
         world = self.workspace.world
         link = world.robot.link_index[Sensor().link]
         positions = world.robot.fk(Q, world.base_pose)[:, link, :3, 3]
-        self.server.scene.add_point_cloud("/explore/candidates", positions.astype(np.float32), score_colours(scores),
-                                          point_size=0.03, point_shape="diamond")
+        self._draw("point_cloud", "/explore/candidates", positions.astype(np.float32), score_colours(scores),
+                   point_size=0.03, point_shape="diamond")
 
     @staticmethod
     def _known_figure() -> go.Figure:
@@ -262,14 +350,19 @@ class ExplorePanel(Panel):
             self.job_id, self.follower = None, None
             self.scan_button.disabled = self.explore_button.disabled = False
             self.cancel_button.disabled = True
+            of_open_scene = self._opening == self.workspace.openings
+        if not of_open_scene:
+            self.report(f"the {job['kind']} job {job['id'][:8]} of the previous scene {job['state']}; not shown")
+            return
         if job["state"] != "succeeded":
-            self.report(f"{job['kind']} {job['state']}" + (f": {job['error']}" if job.get("error") else ""),
-                        error=job["state"] == "failed")
+            self.progress.value = 0.0  # a full bar would say it was done
+            self.report(stopped(job["kind"], job), error=job["state"] == "failed")
             return
         result = self.engine.result(job["id"])
         self.progress.value = 100.0
         if job["kind"] == "scan":
+            length = path_length(result["path_length"], self.workspace.world.robot.metric_unit)
             self.counters.content = (f"{result['reached']} of {result['poses']} poses reached, "
                                      f"{len(result['skipped'])} skipped · joins {1000 * result['planning_time_s']:.0f} ms · "
-                                     f"path length {result['path_length']:.0f} units")
+                                     f"path length {length}")
         self.report(f"{job['kind']} done")

@@ -7,10 +7,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.gui.fields import Invalid
 from workbench.gui.ghosts import GHOST_GREY
 from workbench.gui.panels.ghosted import GhostedPlanPanel
 from workbench.gui.plan_runs import PlanRun
 from workbench.gui.state import EditError
+from workbench.gui.wording import outcome
 
 MODES = ("connect-break", "connect-all")
 FATE_COLOURS = {"reached": (100, 220, 0), "dropped": (215, 40, 40), "not_reached": (240, 170, 0)}
@@ -62,7 +64,7 @@ class GraspsPanel(GhostedPlanPanel):
 
     def _forget_result(self) -> None:
         self.fates = {}
-        self.fates_text.content = ""
+        self.fates_text.content = self.counters.content = ""
         self.run.clear()
 
     def _draw_goals(self) -> None:
@@ -135,14 +137,18 @@ class GraspsPanel(GhostedPlanPanel):
         if not len(self.goals()):
             self.report("the scene has no goal set: add the shown pose as a goal first", error=True, event=event)
             return
-        params = {"planner": "rdtprm", "options": {"mode": self.mode.value}, **self.run.settings()}
+        try:
+            params = {"planner": "rdtprm", "options": {"mode": self.mode.value}, **self.run.settings()}
+        except Invalid as error:
+            self.report(f"not run: {error}", error=True, event=event)
+            return
         if self.run.start(params, self.workspace.problem_data(), event, f"rdtprm {self.mode.value}"):
             self._forget_result()
             self._draw_goals()
 
     def _on_progress(self, progress: dict) -> None:
-        self.counters.content = (f"vertices {progress.get('nodes', 0)} · collision checks "
-                                 f"{progress.get('checks', 0)} · {progress.get('elapsed_s', 0):.2f} s")
+        self.counters.content = (f"vertices {progress.get('nodes', 0):,} · collision checks "
+                                 f"{progress.get('checks', 0):,} · {progress.get('elapsed_s', 0):.2f} s")
 
     def _on_result(self, result: dict) -> None:
         self.fates = {goal["index"]: goal for goal in result["details"].get("goals", [])}
@@ -150,20 +156,28 @@ class GraspsPanel(GhostedPlanPanel):
         self.fates_text.content = self._fate_table()
         chosen = result["goal_index"]
         self.counters.content = (f"**{result['status']}** in {result['planning_time_s']:.3f} s · "
-                                 f"{result['collision_checks']} collision checks · chosen goal "
+                                 f"{result['collision_checks']:,} collision checks · chosen goal "
                                  f"{chosen if chosen >= 0 else 'none'}")
-        self.report(f"rdtprm {result['details'].get('mode', '')} {result['status']}"
-                    + (f" ({result['message']})" if result.get("message") else ""))
+        self.report(f"rdtprm {result['details'].get('mode', '')} {outcome(result)}", error=result["status"] != "success")
         if chosen >= 0 and result["path"]:
             self.goal.value = goal_label(chosen, self.fates.get(chosen))
             self.run.show_path(result["path"])
 
     def _fate_table(self) -> str:
-        counts = {fate: sum(g["fate"] == fate for g in self.fates.values()) for fate in FATE_WORDS}
-        rows = ["| goal | fate | quality | reached after | why |", "| ---: | --- | ---: | ---: | --- |"]
-        for index in sorted(self.fates):
-            goal = self.fates[index]
-            after = "" if goal["reached_after_s"] is None else f"{goal['reached_after_s']:.3f} s"
-            rows.append(f"| {index} | {FATE_WORDS[goal['fate']]} | {goal['quality']:g} | {after} | {goal['reason']} |")
-        head = " · ".join(f"{counts[fate]} {word}" for fate, word in FATE_WORDS.items())
-        return f"**Fates:** {head} (lime reached, red dropped, amber not reached)\n\n" + "\n".join(rows)
+        return fate_table(self.fates)
+
+
+def fate_table(fates: dict[int, dict]) -> str:
+    """The goals' fates as a markdown table; the quality column only where the goals were given
+    qualities (``options.qualities``: without them every goal scores 0, which says nothing)."""
+    counts = {fate: sum(g["fate"] == fate for g in fates.values()) for fate in FATE_WORDS}
+    scored = len({goal["quality"] for goal in fates.values()}) > 1
+    rows = ["| goal | fate |" + (" quality |" if scored else "") + " reached after | why |",
+            "| ---: | --- |" + (" ---: |" if scored else "") + " ---: | --- |"]
+    for index in sorted(fates):
+        goal = fates[index]
+        after = "" if goal["reached_after_s"] is None else f"{goal['reached_after_s']:.3f} s"
+        quality = f" {goal['quality']:g} |" if scored else ""
+        rows.append(f"| {index} | {FATE_WORDS[goal['fate']]} |{quality} {after} | {goal['reason']} |")
+    head = " · ".join(f"{counts[fate]} {word}" for fate, word in FATE_WORDS.items())
+    return f"**Fates:** {head} (lime reached, red dropped, amber not reached)\n\n" + "\n".join(rows)

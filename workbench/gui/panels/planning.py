@@ -5,15 +5,16 @@ of the scene's tasks); the GUI only draws its events."""
 
 from __future__ import annotations
 
-import json
-
+from workbench.gui.fields import Field, Invalid, Json, checked
 from workbench.gui.panels.base import Panel
-from workbench.gui.plan_runs import PlanRun
+from workbench.gui.plan_runs import PlanRun, seed_rule, time_limit_rule
 from workbench.gui.robot_view import tool_link
 from workbench.gui.trajectory_view import TrajectoryView
+from workbench.gui.wording import outcome, path_length
 from workbench.planning.options import PLANNER_NAMES, SAMPLER_NAMES
 
 SHOWN_PROBLEM = "shown start and goal"
+NO_PLAN = "no plan yet"
 
 
 class PlanningPanel(Panel):
@@ -26,23 +27,23 @@ class PlanningPanel(Panel):
         self.task = gui.add_dropdown("Problem", [SHOWN_PROBLEM], initial_value=SHOWN_PROBLEM)
         self.planner = gui.add_dropdown("Planner", list(PLANNER_NAMES), initial_value=settings.planner)
         self.sampler = gui.add_dropdown("Sampler", list(SAMPLER_NAMES), initial_value=settings.sampler)
-        self.seed = gui.add_number("Seed", settings.seed, step=1)
-        self.time_limit = gui.add_number("Time limit (s)", settings.time_limit, step=0.5)
+        self.seed = Field(gui, "Seed", settings.seed, seed_rule())
+        self.time_limit = Field(gui, "Time limit (s)", settings.time_limit, time_limit_rule(self.engine))
         self.bidirectional = gui.add_checkbox("Bidirectional", settings.bidirectional)
-        self.options = gui.add_text("Planner options (JSON)", json.dumps(settings.options))
+        self.options = Field(gui, "Planner options (JSON)", dict(settings.options), Json(dict, '{"goal_bias": 0.1}'))
         self.draw_link = gui.add_dropdown("Draw graph at link", ["(tool)"], initial_value="(tool)")
         self.draw_edges = gui.add_checkbox("Draw edges", True, hint="untick: vertices only, for large trees in a "
                                            "slow (software-rendering) browser")
         self.run = PlanRun(self, "/plan", "Plan", self._on_plan, self._on_result, on_progress=self._on_progress,
                            on_stopped=self._on_stopped)
-        self.counters = gui.add_markdown("no plan yet")
+        self.counters = gui.add_markdown(NO_PLAN)
         self.add_status()
+        self.run.add_clear_button("Clear trees and path", self._on_clear)
         self.run.add_player("Path playback", "Path position", "Play path")
         self.trajectory = TrajectoryView(self)
         self.draw_edges.on_update(lambda event: self.run.show_edges(bool(event.target.value)))
         self.workspace.on("opened", self._on_opened)
-        self.workspace.on("scene", self.run.clear)
-        self.workspace.on("scene", self.trajectory.clear)
+        self.workspace.on("scene", self._on_scene)
         self._on_opened()
 
     def close(self) -> None:
@@ -57,25 +58,32 @@ class PlanningPanel(Panel):
         self.task.options = [SHOWN_PROBLEM] + [f"task {t.name}" for t in self.workspace.scene.tasks]
         self.task.value = SHOWN_PROBLEM
         self.planner.value, self.sampler.value = settings.planner, settings.sampler
-        self.seed.value, self.time_limit.value = settings.seed, settings.time_limit
+        self.seed.set(settings.seed)
+        self.time_limit.set(settings.time_limit)
         self.bidirectional.value = settings.bidirectional
-        self.options.value = json.dumps(settings.options)
+        self.options.set(dict(settings.options))
+        self.counters.content = NO_PLAN
+
+    def _on_scene(self) -> None:
+        """The scene changed: the last result is another scene's (a running job's result still comes)."""
+        if not self.run.running:
+            self._on_clear()
+
+    def _on_clear(self) -> None:
+        self.run.clear()
+        self.trajectory.clear()
+        self.counters.content = NO_PLAN
 
     # ------------------------------------------------------------------ submitting
     def problem_data(self) -> dict:
         """The open scene with the shown start, the goal (locked joints at the start's values),
         the subset and these settings: what the plan job gets."""
+        seed, time_limit, options = checked(self.seed, self.time_limit, self.options)
         data = self.workspace.problem_data()
-        try:
-            options = json.loads(self.options.value or "{}")
-        except json.JSONDecodeError as error:
-            raise ValueError(f"planner options: not JSON ({error.msg} at character {error.pos})") from None
-        if isinstance(options, dict):
-            data["planner"] = dict(data.get("planner", {}), planner=self.planner.value, sampler=self.sampler.value,
-                                   seed=int(self.seed.value), time_limit=float(self.time_limit.value),
-                                   bidirectional=bool(self.bidirectional.value), options=options)
-            return data
-        raise ValueError("planner options: expected a JSON object such as {\"goal_bias\": 0.1}")
+        data["planner"] = dict(data.get("planner", {}), planner=self.planner.value, sampler=self.sampler.value,
+                               seed=seed, time_limit=float(time_limit), bidirectional=bool(self.bidirectional.value),
+                               options=options)
+        return data
 
     def job_params(self, data: dict) -> dict:
         """The plan job's parameters for ``problem_data()``: these settings and the task."""
@@ -88,35 +96,39 @@ class PlanningPanel(Panel):
     def _on_plan(self, event) -> None:
         try:
             data = self.problem_data()
-        except ValueError as error:
-            self.report(str(error), error=True, event=event)
+            params = self.job_params(data)
+        except Invalid as error:
+            self.report(f"not planned: {error}", error=True, event=event)
             return
-        if self.run.start(self.job_params(data), data, event, "plan", link=self.draw_link.value):
+        if self.run.start(params, data, event, "plan", link=self.draw_link.value):
             self.counters.content = "planning …"
 
     # ------------------------------------------------------------------ following the job
     def _drawn(self) -> str:
         drawn = self.run.drawing
-        return f"drawn {drawn.vertex_count} vertices, {drawn.edge_count} edges" if drawn else ""
+        return drawn.describe() if drawn else ""
 
     def _on_progress(self, counters: dict) -> None:
         drawn = self._drawn()
-        self.counters.content = (f"vertices {counters.get('nodes', 0)} · edges {counters.get('edges', 0)} · "
-                                 f"collision checks {counters.get('checks', 0)} · {counters.get('elapsed_s', 0):.2f} s"
+        self.counters.content = (f"vertices {counters.get('nodes', 0):,} · edges {counters.get('edges', 0):,} · "
+                                 f"collision checks {counters.get('checks', 0):,} · {counters.get('elapsed_s', 0):.2f} s"
                                  + (f" · {drawn}" if drawn else ""))
 
     def _on_stopped(self, job: dict) -> None:
-        self.counters.content = f"**{job['state']}** · {self._drawn()}"
+        drawn = self._drawn()
+        self.counters.content = f"**{job['state']}**" + (f" · {drawn}" if drawn else "")
         self.trajectory.clear()
 
     def _on_result(self, result: dict) -> None:
         drawn = self._drawn()
+        unit = self.workspace.world.robot.metric_unit
+        path = (f"path length {path_length(result['path_length'], unit)} over {len(result['path'])} waypoints"
+                if result["path"] else "no path")
         self.counters.content = (
-            f"**{result['status']}** in {result['planning_time_s']:.3f} s · {result['graph_vertices']} vertices · "
-            f"{result['graph_edges']} edges · {result['collision_checks']} collision checks · path length "
-            f"{result['path_length']:.1f} over {len(result['path'])} waypoints" + (f" · {drawn}" if drawn else ""))
-        self.report(f"plan {self.run.last_job['id'][:8]} succeeded: {result['status']}"
-                    + (f" ({result['message']})" if result.get("message") else ""))
+            f"**{result['status']}** in {result['planning_time_s']:.3f} s · {result['graph_vertices']:,} vertices · "
+            f"{result['graph_edges']:,} edges · {result['collision_checks']:,} collision checks · {path}"
+            + (f" · {drawn}" if drawn else ""))
+        self.report(f"plan {self.run.last_job['id'][:8]} {outcome(result)}", error=result["status"] != "success")
         if result["path"]:
             self.run.show_path(result["path"], self.draw_link.value)
             self.trajectory.show(self.run.last_job["id"])

@@ -13,9 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench.gui.fields import Field, Invalid, Number, checked
+from workbench.gui.growth import EDGE_BUDGET
 from workbench.gui.panels.base import Panel
-from workbench.gui.plan_runs import PlanRun
+from workbench.gui.plan_runs import PlanRun, seed_rule, time_limit_rule
 from workbench.gui.robot_view import tool_link
+from workbench.gui.wording import outcome, path_length
 from workbench.paths import atomic_write
 from workbench.server.store import NotFoundError
 from workbench.tasks.jobs import ROADMAP_FILE
@@ -27,18 +30,21 @@ NONE = "(none yet)"
 # what loading a stale roadmap notes (workbench.tasks.roadmaps.load_roadmap), unlike the build's notes
 LOADING_NOTES = ("re-validated", "static obstacles removed")
 FILE_NAME = re.compile(r"[A-Za-z0-9_.-]{1,64}")
+DEFAULT_SAMPLES, MAX_SAMPLES, DEFAULT_BUILD_S = 500, 10_000_000, 120.0   # MAX_SAMPLES: the roadmap job's
 
 
-def roadmap_answer(result: dict) -> str:
+def roadmap_answer(result: dict, metric_unit: float = 0.01) -> str:
     """A plan result on a stored roadmap in one line: status, query time (and the graph
-    search's share), path, the roadmap's size, and whether re-validation dropped anything."""
+    search's share), path (its length in metric units of ``metric_unit`` metres), the roadmap's
+    size, and whether re-validation dropped anything."""
     details = result.get("details", {})
     roadmap = details.get("roadmap", {})
     loading = [note for note in roadmap.get("notes", []) if note.startswith(LOADING_NOTES)]
     search = details.get("planner_time_s")
     text = (f"**{result['status']}** in {1000 * result['planning_time_s']:.1f} ms"
             + (f" (graph search {1000 * search:.1f} ms)" if search is not None else "")
-            + (f" · path length {result['path_length']:.1f} over {len(result['path'])} waypoints" if result["path"] else "")
+            + (f" · path length {path_length(result['path_length'], metric_unit)} over {len(result['path'])} waypoints"
+               if result["path"] else "")
             + f" · roadmap {roadmap.get('vertices', '?')} vertices, {roadmap.get('edges', '?')} edges")
     return text + " · " + ("; ".join(loading) if loading else "no re-validation: the roadmap matched the scene")
 
@@ -57,11 +63,12 @@ class RoadmapsPanel(Panel):
     def build(self) -> None:
         gui = self.server.gui
         self.builder = gui.add_dropdown("Roadmap planner", list(BUILDERS), initial_value=BUILDERS[0])
-        self.samples = gui.add_number("Roadmap samples", 500, step=100, min=1)
-        self.seed = gui.add_number("Roadmap seed", 0, step=1)
-        self.time_limit = gui.add_number("Build time limit (s)", 120.0, step=10.0)
+        self.samples = Field(gui, "Roadmap samples", DEFAULT_SAMPLES, Number(integer=True, minimum=1, maximum=MAX_SAMPLES))
+        self.seed = Field(gui, "Roadmap seed", 0, seed_rule())
+        self.time_limit = Field(gui, "Build time limit (s)", DEFAULT_BUILD_S, time_limit_rule(self.engine))
         self.building = PlanRun(self, "/roadmaps/build", "Build roadmap", self._on_build, self._on_built,
-                                cancel_label="Cancel build", draw_growth=False, kind="roadmap")
+                                cancel_label="Cancel build", draw_growth=False, kind="roadmap",
+                                on_other_scene=lambda job: self._list())
         self.add_status()
         self.choice = gui.add_dropdown("Roadmap", [NONE], initial_value=NONE)
         self.load_button = gui.add_button("Load and draw", icon="eye")
@@ -92,6 +99,10 @@ class RoadmapsPanel(Panel):
     def _on_opened(self) -> None:
         self._clear_drawing()
         self._forget_answer()
+        self.info.content = self.name.value = ""
+        self.samples.set(DEFAULT_SAMPLES)
+        self.seed.set(0)
+        self.time_limit.set(DEFAULT_BUILD_S)
         self._list()
 
     # ------------------------------------------------------------------ listing
@@ -134,15 +145,20 @@ class RoadmapsPanel(Panel):
 
     # ------------------------------------------------------------------ building
     def _on_build(self, event) -> None:
-        params = {"planner": self.builder.value, "samples": int(self.samples.value), "seed": int(self.seed.value),
-                  "time_limit": float(self.time_limit.value), "active_joints": list(self.workspace.active)}
+        try:
+            samples, seed, time_limit = checked(self.samples, self.seed, self.time_limit)
+        except Invalid as error:
+            self.report(f"not built: {error}", error=True, event=event)
+            return
+        params = {"planner": self.builder.value, "samples": samples, "seed": seed, "time_limit": float(time_limit),
+                  "active_joints": list(self.workspace.active)}
         self.building.start(params, self.workspace.problem_data(), event, "roadmap build")
 
     def _on_built(self, summary: dict) -> None:
         job_id = self.building.last_job["id"]
         label = f"built {job_id[:8]}: {summary['planner']}, {summary['vertices']} vertices"
         self._list(label)
-        self.report(f"roadmap {job_id[:8]} built: {summary['vertices']} vertices, {summary['edges']} edges, "
+        self.report(f"roadmap {job_id[:8]} built: {summary['vertices']:,} vertices, {summary['edges']:,} edges, "
                     f"{summary['components']} component(s) in {summary['build_time_s']:.1f} s")
         self._load()
 
@@ -158,9 +174,8 @@ class RoadmapsPanel(Panel):
             self.answer.content = ""
 
     def _on_answer(self, result: dict) -> None:
-        self.answer.content = roadmap_answer(result)
-        self.report(f"planned on the roadmap: {result['status']}"
-                    + (f" ({result['message']})" if result.get("message") else ""), error=not result["path"])
+        self.answer.content = roadmap_answer(result, self.workspace.world.robot.metric_unit)
+        self.report(f"planned on the roadmap: {outcome(result)}", error=not result["path"])
         if result["path"]:
             self.query.show_path(result["path"])
 
@@ -207,8 +222,10 @@ class RoadmapsPanel(Panel):
         except RoadmapError as error:
             verdict = f"**does not match the open scene**: {error}"
         info = stored.info()
-        self.info.content = (f"{info['planner']}: {info['vertices']} vertices, {info['edges']} edges, "
-                             f"{info['components']} component(s), {info['samples']} samples, "
+        shown = (f" (drawn: every vertex and {EDGE_BUDGET:,} of the edges, evenly chosen: the drawing's budget)"
+                 if info["edges"] > EDGE_BUDGET else "")
+        self.info.content = (f"{info['planner']}: {info['vertices']:,} vertices, {info['edges']:,} edges{shown}, "
+                             f"{info['components']} component(s), {info['samples']:,} samples, "
                              f"{len(info['active_joints'])} joints, built in {info['build_time_s']:.1f} s; "
                              f"keep-out {info['keep_out'] or 'none'}; {verdict}")
         self._draw(stored.roadmap.to_arrays())
@@ -226,6 +243,8 @@ class RoadmapsPanel(Panel):
             return
         points = robot.fk(vertices, world.base_pose)[:, robot.link_index[tool_link(robot)], :3, 3].astype(np.float32)
         edges = roadmap_segments(vertices, arrays["offsets"], arrays["targets"])
+        if len(edges) > EDGE_BUDGET:  # an even share of them: the whole roadmap's spread, in the budget
+            edges = edges[np.linspace(0, len(edges) - 1, EDGE_BUDGET).round().astype(int)]
         self._nodes.append(self.server.scene.add_point_cloud("/roadmaps/vertices", points, ROADMAP_VERTICES,
                                                              point_size=0.015, point_shape="circle"))
         if len(edges):

@@ -7,12 +7,14 @@ from __future__ import annotations
 import numpy as np
 import viser.transforms as vtf
 
+from workbench.gui.fields import Invalid, Number
 from workbench.gui.panels.base import Panel
 from workbench.gui.robot_view import RobotView, tool_link
-from workbench.gui.shapes import wxyz_position
+from workbench.gui.shapes import GIZMO_LINE, wxyz_position
 from workbench.model.ik import Target, solve_ik
 
 IK_AXIS_WEIGHT = 0.3  # metres per unit of axis misalignment: position first, orientation after
+GIZMO_PIXELS = 100.0  # the end effector's gizmo, a little smaller than an obstacle's
 
 
 def joint_folders(robot) -> dict[str, list[str]]:
@@ -94,7 +96,19 @@ class RobotPanel(Panel):
     def _on_slider(self, name: str, event) -> None:
         if event.client is None:
             return
-        self.workspace.set_joint(name, float(event.target.value))
+        robot = self.workspace.world.robot
+        i = robot.joint_index[name]
+        unit = "m" if robot.joints[name].type == "prismatic" else "rad"
+        try:  # a value typed into the slider's box may lie outside the limits: refused, never clamped
+            value = Number(minimum=float(robot.lower[i]), maximum=float(robot.upper[i]), unit=unit).check(
+                float(event.target.value))
+        except Invalid as error:
+            current = float(self.workspace.q[i])
+            event.target.value = current
+            self.report(f"Not applied: {name} {error} (its limits are {robot.lower[i]:.4g} to {robot.upper[i]:.4g} "
+                        f"{unit}); still {current:.4g} {unit}", error=True, event=event)
+            return
+        self.workspace.set_joint(name, value)
 
     def _show_pose(self) -> None:
         q = self.workspace.q
@@ -137,8 +151,9 @@ class RobotPanel(Panel):
         pose = self.view.link_poses(self.workspace.q)[self.workspace.world.robot.link_index[self.tool]]
         wxyz, position = wxyz_position(pose)
         if self._gizmo is None:
-            self._gizmo = self.server.scene.add_transform_controls(
-                "/end_effector_gizmo", scale=0.25, depth_test=False, wxyz=wxyz, position=position)
+            self._gizmo = self.server.scene.add_transform_controls(  # fixed: a constant size on screen, see scene.py
+                "/end_effector_gizmo", scale=GIZMO_PIXELS, line_width=GIZMO_LINE, fixed=True, depth_test=False,
+                wxyz=wxyz, position=position)
             self._gizmo.on_update(self._on_gizmo)
         else:
             self._gizmo.wxyz, self._gizmo.position = wxyz, position

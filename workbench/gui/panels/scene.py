@@ -1,5 +1,7 @@
 """Scene tab: pick, save, save as and revert scenes; add, select, move, resize, duplicate and
-delete obstacles. Obstacles that touch the robot in its shown pose are drawn red."""
+delete obstacles. Obstacles that touch the robot in its shown pose are drawn red. Another scene
+opens with nothing selected; an edited scene says so next to its name (a built-in's edits are
+kept only by *Save as*)."""
 
 from __future__ import annotations
 
@@ -8,8 +10,9 @@ import threading
 import numpy as np
 import viser.transforms as vtf
 
+from workbench.gui.fields import Field, Invalid, Number, Vector
 from workbench.gui.panels.base import Panel
-from workbench.gui.shapes import OBSTACLE_COLOUR, SELECTED_COLOUR, TOUCHING_COLOUR, add_obstacle
+from workbench.gui.shapes import GIZMO_LINE, OBSTACLE_COLOUR, SELECTED_COLOUR, TOUCHING_COLOUR, add_obstacle
 from workbench.gui.state import EditError
 from workbench.server.uploads import MESH_TYPES
 
@@ -21,6 +24,8 @@ NEW_SHAPES = {
 }
 NEW_POSITION = [0.9, -0.6, 0.4]
 NO_SELECTION = "(none)"
+GIZMO_PIXELS = 130.0  # the obstacle gizmo's arrows on screen (viser's fixed size, shapes.GIZMO_LINE)
+XYZ, RPY = ("x", "y", "z"), ("roll", "pitch", "yaw")
 
 
 class ScenePanel(Panel):
@@ -53,23 +58,34 @@ class ScenePanel(Panel):
             self.mesh_upload.on_upload(self._on_mesh_upload)
             self.choice = gui.add_dropdown("Obstacle", [NO_SELECTION], initial_value=NO_SELECTION)
             self.choice.on_update(self._on_choose)
-            self.position = gui.add_vector3("Position", (0.0, 0.0, 0.0), step=0.01)
-            self.rpy = gui.add_vector3("Rotation rpy", (0.0, 0.0, 0.0), step=0.01)
-            self.size = gui.add_vector3("Size", (0.1, 0.1, 0.1), step=0.01)
-            self.radius = gui.add_number("Radius", 0.1, step=0.01)
-            self.length = gui.add_number("Length", 0.1, step=0.01)
-            self.scale = gui.add_number("Mesh scale", 1.0, step=0.001)
-            for handle in self._dimensions:
-                handle.on_update(self._on_dimension)
+            # the numbers are checked by the scene's validation (as the API's), the fields only parse them
+            metres = Number(unit="m")
+            self.position = Field(gui, "Position (m)", [0.0, 0.0, 0.0], Vector(XYZ, metres),
+                                  on_change=self._edit_field("position"), hint="x, y, z")
+            self.rpy = Field(gui, "Rotation rpy (rad)", [0.0, 0.0, 0.0], Vector(RPY, Number(unit="rad")),
+                             on_change=self._edit_field("rpy"), hint="roll, pitch, yaw about the fixed x, y, z axes")
+            self.size = Field(gui, "Size (m)", [0.1, 0.1, 0.1], Vector(XYZ, metres), on_change=self._edit_field("size"))
+            self.radius = Field(gui, "Radius (m)", 0.1, metres, on_change=self._edit_field("radius"))
+            self.length = Field(gui, "Length (m)", 0.1, metres, on_change=self._edit_field("length"))
+            self.scale = Field(gui, "Mesh scale", 1.0, Number(), on_change=self._edit_field("scale"))
             gui.add_button("Duplicate", icon="copy").on_click(self._on_duplicate)
             gui.add_button("Delete", icon="trash", color="red").on_click(self._on_delete)
         self.add_status()
+        workspace.on("opened", self._on_opened)
         workspace.on("scene", self._draw_obstacles)
         workspace.on("pose", self._colour_obstacles)
-        workspace.on("saved", self._show_info)
+        for topic in ("scene", "problem", "saved"):
+            workspace.on(topic, self._show_info)
+        workspace.on("saved", self._list_scenes)
         workspace.on("catalogue", self._list_scenes)
         self._draw_obstacles()
         self._show_info()
+        self._list_scenes()
+
+    def _on_opened(self) -> None:
+        """Another scene: nothing selected, no name typed for a copy."""
+        self.selected = None
+        self.save_as_name.value = ""
 
     # ------------------------------------------------------------------ scenes
     def _show_info(self) -> None:
@@ -82,10 +98,12 @@ class ScenePanel(Panel):
             kind = "deleted from the store elsewhere: edits stay here until *Save* stores it again"
         else:
             kind = "your scene: every edit is stored at once; *Revert* returns to the last *Save*"
+        if workspace.edited:
+            kind += (" · **unsaved changes**: *Save as* keeps them" if workspace.builtin or workspace.shared_by
+                     else " · **changed since the last Save**")
         robot = workspace.world.robot
         self.info.content = f"**{workspace.scene_id}** ({kind}) · robot {robot.name}, {robot.dof} joints"
         self.save_button.disabled = workspace.builtin
-        self._list_scenes()
 
     def _list_scenes(self) -> None:
         workspace = self.workspace
@@ -190,31 +208,30 @@ class ScenePanel(Panel):
         return self.position, self.rpy, self.size, self.radius, self.length, self.scale
 
     def _show_selected(self) -> None:
+        """The selected obstacle's numbers in the fields (blank and disabled without one)."""
         spec = self.workspace.obstacle(self.selected) if self.selected else None
-        self._updating = True
-        try:
-            for handle in self._dimensions:
-                handle.disabled = spec is None
-            if spec is None:
-                if self._gizmo is not None:
-                    self._gizmo.visible = False
-                return
-            self.position.value = tuple(spec.position)
-            self.rpy.value = tuple(spec.rpy)
-            self.size.visible = spec.shape == "box"
-            self.radius.visible = spec.shape in ("sphere", "cylinder", "capsule")
-            self.length.visible = spec.shape in ("cylinder", "capsule")
-            self.scale.visible = spec.shape == "mesh"
-            self.scale.value = spec.scale
-            if spec.size:
-                self.size.value = tuple(spec.size)
-            if spec.radius:
-                self.radius.value = spec.radius
-            if spec.length:
-                self.length.value = spec.length
-            self._place_gizmo(spec)
-        finally:
-            self._updating = False
+        for field in self._dimensions:
+            field.disabled = spec is None
+        if spec is None:
+            for field in self._dimensions:
+                field.blank()
+            if self._gizmo is not None:
+                self._gizmo.visible = False
+            return
+        self.position.set(list(spec.position))
+        self.rpy.set(list(spec.rpy))
+        self.size.visible = spec.shape == "box"
+        self.radius.visible = spec.shape in ("sphere", "cylinder", "capsule")
+        self.length.visible = spec.shape in ("cylinder", "capsule")
+        self.scale.visible = spec.shape == "mesh"
+        self.scale.set(spec.scale)
+        if spec.size:
+            self.size.set(list(spec.size))
+        if spec.radius:
+            self.radius.set(spec.radius)
+        if spec.length:
+            self.length.set(spec.length)
+        self._place_gizmo(spec)
 
     def _place_gizmo(self, spec) -> None:
         """One gizmo, moved to the selected obstacle (never re-created: a browser replaying the
@@ -222,14 +239,14 @@ class ScenePanel(Panel):
         wxyz = vtf.SO3.from_matrix(spec.pose()[:3, :3]).wxyz
         if self._gizmo is None:
             self._gizmo = self.server.scene.add_transform_controls(
-                "/obstacle_gizmo", scale=0.35, depth_test=False, wxyz=wxyz, position=spec.position)
+                "/obstacle_gizmo", scale=GIZMO_PIXELS, line_width=GIZMO_LINE, fixed=True, depth_test=False,
+                wxyz=wxyz, position=spec.position)
             self._gizmo.on_update(self._on_gizmo)
         elif not self._dragging:
             self._gizmo.wxyz, self._gizmo.position = wxyz, tuple(spec.position)
         self._gizmo.visible = True
 
     _dragging = False
-    _updating = False
 
     # ------------------------------------------------------------------ edits
     def _edit_selected(self, change, event) -> bool:
@@ -256,19 +273,27 @@ class ScenePanel(Panel):
 
         self._edit_selected(move, event)
 
-    def _on_dimension(self, event) -> None:
-        if event.client is None or self._updating or self.selected is None:
-            return
-        handle = event.target
-        value = handle.value
-        field = {id(self.position): "position", id(self.rpy): "rpy", id(self.size): "size",
-                 id(self.radius): "radius", id(self.length): "length", id(self.scale): "scale"}[id(handle)]
-        value = [float(v) for v in value] if isinstance(value, tuple) else float(value)
+    def _edit_field(self, key: str):
+        """The ``on_change`` of a dimension field: set ``key`` of the selected obstacle through the
+        scene's validation; a refusal raises (the field shows it and keeps the obstacle's value)."""
 
-        def resize(obstacle: dict) -> None:
-            obstacle[field] = value
+        def change(value) -> None:
+            name = self.selected
+            if name is None:
+                raise Invalid("select an obstacle first")
 
-        self._edit_selected(resize, event)
+            def apply(data: dict) -> None:
+                for obstacle in data["obstacles"]:
+                    if obstacle["name"] == name:
+                        obstacle[key] = value
+
+            try:
+                self.workspace.edit(apply)
+            except EditError as error:
+                raise Invalid(f"obstacle {name}: {error}") from None
+            self.report(f"changed {name}")
+
+        return change
 
     def _on_add(self, event) -> None:
         kind = self.new_shape.value

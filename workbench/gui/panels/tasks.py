@@ -7,8 +7,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.gui.fields import Invalid
 from workbench.gui.panels.ghosted import GhostedPlanPanel
 from workbench.gui.plan_runs import PlanRun
+from workbench.gui.wording import length_unit, outcome
 from workbench.planning.options import PLANNER_NAMES
 from workbench.scenes.schema import SceneError
 from workbench.tasks.subdivided import scene_tasks
@@ -18,8 +20,9 @@ NO_TASKS = "(no tasks)"
 START_COLOUR, VIA_COLOUR, GOAL_COLOUR = (40, 110, 230), (170, 60, 200), (235, 120, 20)
 
 
-def segment_table(result: dict) -> str:
-    """The result's segments as a markdown table (one row for an undivided plan)."""
+def segment_table(result: dict, metric_unit: float = 0.01) -> str:
+    """The result's segments as a markdown table (one row for an undivided plan); path lengths
+    in the planner's metric units of ``metric_unit`` metres."""
     details = result.get("details", {})
     rows = details.get("segments") or [{
         "name": "start → goal (undivided)", "planner": result["planner"], "dof": None,
@@ -27,7 +30,7 @@ def segment_table(result: dict) -> str:
         "planner_time_s": details.get("planner_time_s", result["planning_time_s"]),
         "collision_checks": result["collision_checks"], "path_length": result["path_length"],
         "waypoints": len(result["path"]), "message": result.get("message", "")}]
-    lines = ["| segment | planner | dof | status | time ms | planner ms | checks | length |",
+    lines = [f"| segment | planner | dof | status | time ms | planner ms | checks | length ({length_unit(metric_unit)}) |",
              "| --- | --- | ---: | --- | ---: | ---: | ---: | ---: |"]
     for row in rows:
         dof = "" if row.get("dof") is None else row["dof"]
@@ -113,7 +116,11 @@ class TasksPanel(GhostedPlanPanel):
             self.report("choose a task", error=True, event=event)
             return
         divided = bool(self.divided.value) and bool(self.tasks[name]["via"])
-        params = {"task": name, "use_via": divided, **self.run.settings()}
+        try:
+            params = {"task": name, "use_via": divided, **self.run.settings()}
+        except Invalid as error:
+            self.report(f"not run: {error}", error=True, event=event)
+            return
         if self.planner.value != SCENE_PLANNERS:
             params["planner"] = self.planner.value
         if self.run.start(params, self.workspace.problem_data(), event,
@@ -121,10 +128,9 @@ class TasksPanel(GhostedPlanPanel):
             self.table.content = ""
 
     def _on_result(self, result: dict) -> None:
-        self.table.content = segment_table(result)
+        self.table.content = segment_table(result, self.workspace.world.robot.metric_unit)
         solved = result["status"] == "success"
-        self.report(f"task {result.get('task')} {result['status']} in {1000 * result['planning_time_s']:.1f} ms, "
-                    f"{result['collision_checks']} checks" + (f": {result['message']}" if result.get("message") else ""),
+        self.report(f"task {result.get('task')} {outcome(result)} ({result['collision_checks']:,} collision checks)",
                     error=not solved)
         if solved and result["path"]:
             self.run.show_path(result["path"])
