@@ -85,7 +85,8 @@ class PlannerChoice:
             raise ValueError(f"planner {text!r}: the suffix must be ':bi' or ':uni'")
         from workbench.planning import catalog
 
-        if suffix and not catalog.planner(name).bidirectional:
+        entry = catalog.planner(name)
+        if suffix and not entry.bidirectional:
             raise ValueError(f"planner {name!r} has no unidirectional/bidirectional forms")
         return cls(name, directions[suffix])
 
