@@ -57,7 +57,8 @@ def test_plan_on_a_roadmap_then_on_a_stale_one_re_validated(browser, live_server
 
     tab(page, "Scene")
     choose(page, "Obstacle", "pillar")
-    type_into(row_inputs(page, "Position").nth(0), "0.8")
+    position = row_inputs(page, "Position (m)").first
+    type_into(position, "0.8, " + position.input_value().split(", ", 1)[1])
     wait_text(page, "changed pillar")
     tab(page, "Roadmaps")
     page.get_by_role("button", name="Plan on this roadmap").click()

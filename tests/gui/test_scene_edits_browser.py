@@ -90,7 +90,7 @@ def test_a_rest_api_edit_appears_in_the_open_page_within_a_second(page, live_ser
     answered = time.monotonic()
     page.wait_for_function(
         "() => { const values = [...document.querySelectorAll('input')].map(i => i.value);"
-        " return values.includes('0.6') && values.includes('0.9'); }", timeout=5000)
+        " return values.includes('0.6, 0.9, 0.8'); }", timeout=5000)
     shown = time.monotonic()
     (artefacts / "10_rest_edit_timing.txt").write_text(
         f"PUT answered after {answered - started:.3f} s; the page showed the edit {shown - answered:.3f} s later\n")
@@ -100,7 +100,7 @@ def test_a_rest_api_edit_appears_in_the_open_page_within_a_second(page, live_ser
     assert before.sum() > 300 and after.sum() > 300, (before.sum(), after.sum())
     moved = np.linalg.norm(centre(after) - centre(before))
     assert moved > 30, f"the pillar moved {moved:.0f} px on the canvas"
-    assert [row_inputs(page, "Position").nth(i).input_value() for i in range(3)] == ["0.6", "0.9", "0.8"]
+    assert row_inputs(page, "Position (m)").first.input_value() == "0.6, 0.9, 0.8"
 
 
 def test_an_uploaded_stl_becomes_a_mesh_obstacle(page, live_server, artefacts):
@@ -153,7 +153,8 @@ def test_dragging_an_obstacle_gizmo_moves_it_in_the_saved_scene(page, live_serve
     stored = obstacle(scene_data(live_server, COPY), "bracket_1")
     assert stored["rpy"] == pytest.approx([0.0, 0.0, 0.5], abs=1e-4)
     page.wait_for_function(
-        f"() => [...document.querySelectorAll('input')].some(i => i.value === '{round(end[1], 4):g}')", timeout=5000)
+        f"() => [...document.querySelectorAll('input')].some(i => i.value.includes(', {round(end[1], 4):g}, '))",
+        timeout=5000)
     page.wait_for_timeout(1500)
     page.screenshot(path=str(artefacts / "13_gizmo_moved_mesh.png"))
 

@@ -137,7 +137,7 @@ def test_plan_grows_a_tree_and_shows_the_path(browser, live_server, artefacts):
     result = plan_and_wait(page, live_server)
     assert result["status"] == "success" and result["planner"] == "rdt-classic"
     assert 10 <= result["graph_vertices"] <= 2000
-    wait_text(page, "succeeded: success")
+    wait_text(page, "found a path in")
     page.wait_for_timeout(1500)
     pixels = canvas_pixels(page, artefacts / "02_tree_and_path.png")
     assert near(pixels, TREE_BLUE, 50).sum() > 50, "no start-tree pixels on the canvas"
@@ -155,13 +155,14 @@ def test_moving_an_obstacle_is_saved_and_seen_by_a_second_page(browser, live_ser
     choose(page, "Obstacle", "pillar")
     second = open_gui(browser, live_server, width=800, height=500)  # already open when the edit happens
     tab(second, "Scene")
-    x, y, _ = (row_inputs(page, "Position").nth(i) for i in range(3))
-    type_into(y, "-0.45")
+    position = row_inputs(page, "Position (m)").first
+    _, _, z = position.input_value().split(", ")
+    type_into(position, f"0.5, -0.45, {z}")
     wait_text(page, "changed pillar")
     started = time.monotonic()
-    type_into(x, "0.7")
+    type_into(position, f"0.7, -0.45, {z}")
     second.wait_for_function(
-        "() => [...document.querySelectorAll('input')].some(i => i.value === '0.7')", timeout=20000)
+        "() => [...document.querySelectorAll('input')].some(i => i.value.startsWith('0.7, -0.45'))", timeout=20000)
     propagated = time.monotonic() - started
     pillar = next(o for o in scene_data(live_server, COPY)["obstacles"] if o["name"] == "pillar")
     assert pillar["position"][:2] == pytest.approx([0.7, -0.45])
@@ -179,11 +180,15 @@ def test_a_bad_size_gives_a_message_and_changes_nothing(browser, live_server, ar
     saved = scene_data(live_server, COPY)
     tab(page, "Scene")
     choose(page, "Obstacle", "wall_front")
-    type_into(row_inputs(page, "Size").nth(0), "-0.3")
+    size = row_inputs(page, "Size (m)").first
+    shown = size.input_value()
+    type_into(size, "-0.3, " + shown.split(", ", 1)[1])
     wait_text(page, "size.0: Input should be greater than 0")
     page.screenshot(path=str(artefacts / "04_bad_size.png"))
     assert scene_data(live_server, COPY) == saved
-    assert row_inputs(page, "Size").nth(0).input_value() == "0.05"
+    assert shown.startswith("0.05, ")
+    wall = next(o for o in saved["obstacles"] if o["name"] == "wall_front")
+    assert [float(v) for v in shown.split(", ")] == pytest.approx(wall["size"])   # it showed the saved size
     page.close()
 
 
