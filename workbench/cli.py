@@ -212,15 +212,22 @@ def cmd_analyse(args) -> int:
     active = args.group
     if active and "," in active:
         active = [name.strip() for name in active.split(",")]
-    reports = [diagonal_report(world, active),
-               free_ratio(world, active, samples=args.samples, seed=args.seed)]
+
+    def done(report) -> None:          # each part as soon as it is ready
+        if not args.json:
+            print(("\n" if reports else "") + report.format_table(), flush=True)
+        reports.append(report)
+
+    reports: list = []
+    done(diagonal_report(world, active))
+    with terminal.progress_bar(args.samples, "free ratio", "sample", args.json) as report:
+        done(free_ratio(world, active, samples=args.samples, seed=args.seed, progress=report))
     if args.roadmap_samples > 0:
-        reports.append(connectivity_report(world, active, samples=args.roadmap_samples, seed=args.seed,
-                                           time_limit=args.time_limit))
+        with terminal.progress_bar(args.roadmap_samples, "connectivity roadmap", "sample", args.json) as report:
+            done(connectivity_report(world, active, samples=args.roadmap_samples, seed=args.seed,
+                                     time_limit=args.time_limit, progress=report))
     if args.json:
         _print_json({"scene": world.scene.name, "reports": [r.to_dict() for r in reports]})
-    else:
-        print("\n\n".join(r.format_table() for r in reports))
     return EXIT_OK
 
 
@@ -329,6 +336,10 @@ def cmd_import(args) -> int:
     return EXIT_OK
 
 
+STUDY_TARGETS = ("presets", "subdivided", "grasp", "roadmap")
+"""The ``bench`` targets that run a study experiment (``workbench study NAME``)."""
+
+
 def cmd_bench(args) -> int:
     from workbench.exploration.commands import BENCH_TARGETS, bench_command
 
@@ -352,22 +363,17 @@ def cmd_bench(args) -> int:
         else:
             print(format_report(report))
         return EXIT_OK
-    args.runs = args.runs or 20
-    single_process = (*BENCH_TARGETS, "presets", "subdivided", "grasp", "roadmap", "checker", "world")
+    single_process = (*BENCH_TARGETS, *STUDY_TARGETS, "checker", "world")
     if args.targets[0] in single_process and (args.backend != "pool" or args.address):
         raise ValueError(f"--backend ray and --address apply to benchmarks of scenes and planners (and 'panda'), "
                          f"not to 'bench {args.targets[0]}'")
+    if args.targets[0] in STUDY_TARGETS:
+        from workbench.studies.commands import bench_study
+
+        return bench_study(args)
     if args.targets[0] in BENCH_TARGETS:
         return bench_command(args)
-    if args.targets[0] in ("presets", "subdivided", "grasp", "roadmap"):
-        from workbench.studies.experiments import format_rows, run
-
-        rows = run(args.targets[0], runs=args.runs, time_limit=args.time_limit or 10.0)
-        if args.json:
-            _print_json(rows)
-        else:
-            print(format_rows(rows))
-        return EXIT_OK
+    args.runs = args.runs or 20
     if args.targets in (["checker"], ["world"]):
         if args.targets == ["checker"]:
             from workbench.bench.checker import format_report, run_checker_benchmark
@@ -672,7 +678,11 @@ def build_parser() -> argparse.ArgumentParser:
                             "'startup' (a first run's compile cost and start-up times, cold and warm), "
                             "'gui-proxy' (the 3D workbench through the API's /gui against its own port), "
                             "'trajectory' (time parameterisation: time, optimality, limits at 1 kHz), "
-                            "or a task-planning experiment: presets, subdivided, grasp, roadmap")
+                            "an exploration benchmark ('scan' and 'scan:plan-all' [SCENE...]: the meander scans, "
+                            "joins planned where the line is blocked or always; 'viewpoints', 'explore', 'sensing' "
+                            "[SCENE...]: view-point candidates, the exploration loop, one map update per sensor), "
+                            "or a task-planning experiment of the study: presets, subdivided, grasp, roadmap "
+                            "(as workbench study NAME)")
     bench.add_argument("--planner", action="append", help="planner (repeatable), default rdt-connect")
     bench.add_argument("--runs", type=_positive, help="runs per scene and planner (default 20; 'startup': warm "
                                                        "repetitions, default 3)")
@@ -697,8 +707,10 @@ def build_parser() -> argparse.ArgumentParser:
     bench.set_defaults(run=cmd_bench, prepares="all")
 
     from workbench.exploration.commands import add_parsers as add_exploration_parsers
+    from workbench.studies.commands import add_parsers as add_study_parsers
 
     add_exploration_parsers(commands)
+    add_study_parsers(commands)
 
     serve = commands.add_parser("serve", help="the REST API and landing page (uvicorn)",
                                 description="Refuses to start if the port is taken. Settings not given here "

@@ -162,11 +162,13 @@ class FreeRatioReport:
 
 
 def free_ratio(world: World, active=None, samples: int = 100_000, seed: int = 0, base=None,
-               with_obstacles: bool = True, confidence: float = 0.95, batch: int = 20_000) -> FreeRatioReport:
+               with_obstacles: bool = True, confidence: float = 0.95, batch: int = 20_000,
+               progress=None) -> FreeRatioReport:
     """Estimate |C_free| / |C| over the active joints from ``samples`` uniform samples.
 
     ``with_obstacles=False`` checks self-collision only (the "free space without obstacles"
     of the study's Table 4.2). Reproducible: the same seed gives the same samples.
+    ``progress(done)`` hears of the samples checked after every batch.
     """
     if samples <= 0:
         raise ValueError("samples must be positive")
@@ -183,6 +185,8 @@ def free_ratio(world: World, active=None, samples: int = 100_000, seed: int = 0,
         Q = np.repeat(q0[None, :], n, axis=0)
         Q[:, indices] = lower + rng.random((n, len(indices))) * (upper - lower)
         free += int(np.count_nonzero(checker.is_valid_batch(Q)))
+        if progress is not None:
+            progress(offset + n)
     low, high = wilson_interval(free, samples, confidence)
     return FreeRatioReport(
         robot=world.robot.name, active_joints=_joint_names(world, indices), samples=samples, free=free,
@@ -374,13 +378,20 @@ def interpret(report: ConnectivityReport) -> list[str]:
 
 
 def connectivity_report(world: World, active=None, samples: int = 1000, seed: int = 0, base=None,
-                        time_limit: float = 60.0) -> ConnectivityReport:
+                        time_limit: float = 60.0, progress=None) -> ConnectivityReport:
     """Grow a PRM-visibility roadmap (Nissoux, Siméon, Laumond 1999) over the active joints
-    for ``samples`` samples (or ``time_limit`` seconds) and report how it grew."""
+    for ``samples`` samples (or ``time_limit`` seconds) and report how it grew;
+    ``progress(samples_drawn)`` hears of every batch of growth."""
     indices = active_indices(world, active)
     log = GrowthLog()
+
+    def observe(batch: GrowthBatch) -> None:
+        log(batch)
+        if progress is not None:
+            progress(int(batch.counters["samples"]))
+
     planner = make_planner("prm-visibility", world.space, world.checker, options={"max_samples": samples},
-                           observer=log)
+                           observer=observe)
     started = time.perf_counter()
     planner.construct(Termination.time(time_limit), indices, base_configuration(world, base), seed)
     lives, curve, guards = component_history(log)

@@ -17,6 +17,7 @@ import time
 
 import numpy as np
 
+from workbench import terminal
 from workbench.exploration.loop import ExploreOptions, explore, prepare
 from workbench.exploration.mapped_world import METHODS
 from workbench.exploration.scan import run_scan, scan_configurations
@@ -30,17 +31,26 @@ SCAN_SCENES = ["kr16_cell_empty", "kr16_cell_pillar_scan", "kr16_cell_block"]
 EXPLORE_SCENES = ["kr16_explore_open", "kr16_explore_narrow"]
 
 
+def _no_progress(done, total=None, note=None) -> None:
+    """A progress report that goes nowhere."""
+
+
 def _median(values) -> float:
     values = [v for v in values if v is not None and not (isinstance(v, float) and math.isnan(v))]
     return float(statistics.median(values)) if values else math.nan
 
 
 def bench_scan(scenes=None, planners=None, runs: int = 20, direct_first: bool = True,
-               sense: bool = False) -> list[dict]:
+               sense: bool = False, seed: int = 0, segment_time_limit: float = 2.0, progress=None) -> list[dict]:
     """One row per (scene, planner): medians of planning time, path length and checks over
-    ``runs`` seeds, the successful runs, and the skipped poses (IK is done once)."""
+    ``runs`` seeds (``seed``, ``seed + 1``, ...), the successful runs, and the skipped poses (IK
+    is done once). ``progress(done, total, note)`` hears of every run."""
+    report = progress or _no_progress
+    scenes, planners = list(scenes or SCAN_SCENES), list(planners or catalog.planner_names("tree"))
+    total = len(scenes) * len(planners) * runs
     rows = []
-    for name in scenes or SCAN_SCENES:
+    for name in scenes:
+        report(len(rows) * runs, total, f"{name}: inverse kinematics of the poses")
         world = build_world(load_scene(name))
         start = world.configuration(world.scene.start)
         trajectory = world.scene.extensions["scan_trajectory"]
@@ -49,9 +59,12 @@ def bench_scan(scenes=None, planners=None, runs: int = 20, direct_first: bool = 
         poses = scan_configurations(world, trajectory, start, joints)
         ik_time = time.perf_counter() - began
         sensing = MapSensing(world) if sense else None
-        for planner in planners or catalog.planner_names("tree"):
-            results = [run_scan(world, trajectory, planner=planner, seed=seed, direct_first=direct_first,
-                                configurations=poses, sense=sensing) for seed in range(runs)]
+        for planner in planners:
+            results = []
+            for run in range(runs):
+                report(len(rows) * runs + run, total, f"{name} {planner}")
+                results.append(run_scan(world, trajectory, planner=planner, seed=seed + run, direct_first=direct_first,
+                                        segment_time_limit=segment_time_limit, configurations=poses, sense=sensing))
             complete = [r for r in results if all(s.status == "success" for s in r.segments)]
             rows.append({
                 "scene": name, "planner": planner, "runs": runs, "complete": len(complete),
@@ -68,16 +81,22 @@ def bench_scan(scenes=None, planners=None, runs: int = 20, direct_first: bool = 
 
 
 def bench_viewpoints(scenes=None, methods=None, limits=(math.inf, 50.0, 10.0), count: int = 100,
-                     runs: int = 5) -> list[dict]:
+                     runs: int = 5, seed: int = 0, progress=None) -> list[dict]:
     """One row per (scene, method, limit): median time and samples for ``count`` candidates
-    from the start in the initial map."""
+    from the start in the initial map, over ``runs`` seeds from ``seed``."""
+    report = progress or _no_progress
+    scenes, methods = list(scenes or EXPLORE_SCENES), list(methods or METHODS)
+    total = len(scenes) * sum(1 if m == "M0" else len(limits) for m in methods) * runs
     rows = []
-    for name in scenes or EXPLORE_SCENES:
-        for method in methods or METHODS:
+    for name in scenes:
+        for method in methods:
             mapped = prepare(build_world(load_scene(name)), ExploreOptions(method=method))
             for limit in ([math.inf] if method == "M0" else limits):
-                sets = [generate_candidates(mapped, method, count, mapped.start, np.random.default_rng(seed), limit)
-                        for seed in range(runs)]
+                sets = []
+                for run in range(runs):
+                    report(len(rows) * runs + run, total, f"{name} {method} limit {limit:g}")
+                    sets.append(generate_candidates(mapped, method, count, mapped.start,
+                                                    np.random.default_rng(seed + run), limit))
                 rows.append({"scene": name, "method": method, "limit": None if math.isinf(limit) else limit,
                              "runs": runs, "count": count,
                              "found_median": _median([len(s.candidates) for s in sets]),
@@ -86,15 +105,27 @@ def bench_viewpoints(scenes=None, methods=None, limits=(math.inf, 50.0, 10.0), c
     return rows
 
 
-def bench_explore(scenes=None, methods=None, runs: int = 5, iterations: int = 5, score: str = "mer") -> list[dict]:
+def bench_explore(scenes=None, methods=None, runs: int = 5, iterations: int = 5, score: str = "mer",
+                  seed: int = 0, progress=None) -> list[dict]:
     """One row per (scene, method): median known fraction per iteration over ``runs`` seeds
-    and the median run time."""
+    from ``seed`` and the median run time; ``progress`` hears of every iteration."""
+    report = progress or _no_progress
+    scenes, methods = list(scenes or EXPLORE_SCENES), list(methods or METHODS)
+    total = len(scenes) * len(methods) * runs * iterations
     rows = []
-    for name in scenes or EXPLORE_SCENES:
-        for method in methods or METHODS:
-            results = [explore(build_world(load_scene(name)), ExploreOptions(method=method, iterations=iterations,
-                                                                              seed=seed, score=score))
-                       for seed in range(runs)]
+    for name in scenes:
+        for method in methods:
+            results = []
+            for run in range(runs):
+                done = (len(rows) * runs + run) * iterations
+
+                def heard(event, done=done, note=f"{name} {method} seed {seed + run}"):
+                    if event["type"] == "iteration":
+                        report(done + event["data"]["iteration"], total, note)
+
+                results.append(explore(build_world(load_scene(name)),
+                                       ExploreOptions(method=method, iterations=iterations, seed=seed + run,
+                                                      score=score), observer=heard))
             fractions = np.array([[r.known_fraction for r in result.iterations] for result in results])
             rows.append({"scene": name, "method": method, "score": score, "runs": runs,
                          "known_fraction_median": np.median(fractions, axis=0).tolist(),
@@ -104,30 +135,46 @@ def bench_explore(scenes=None, methods=None, runs: int = 5, iterations: int = 5,
 
 
 def format_rows(rows: list[dict]) -> str:
-    """A plain table of the rows (lists shown as percentages when they are fractions)."""
+    """A plain table of the rows: times (keys ending in ``_s`` or ``_ms``) in milliseconds,
+    counts with thousands separators, lists of fractions as percentages."""
     if not rows:
         return "(no rows)"
     columns = list(rows[0])
 
-    def cell(value):
+    def header(key: str) -> str:
+        return key[:-2] + "_ms" if key.endswith("_s") else key
+
+    def cell(key: str, value) -> str:
+        if value is None or (isinstance(value, float) and math.isnan(value)):
+            return "–"
         if isinstance(value, list):
             return " ".join(f"{100 * v:.0f}" for v in value)
-        if isinstance(value, float):
-            return "inf" if math.isinf(value) else f"{value:.4g}"
-        return "-" if value is None else str(value)
+        if key.endswith("_s"):
+            return terminal.milliseconds(value)
+        if key.endswith("_ms"):
+            return f"{value:,.2f}"
+        if isinstance(value, float) and math.isinf(value):
+            return "inf"
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return terminal.count(value)
+        return str(value)
 
-    table = [columns] + [[cell(row[c]) for c in columns] for row in rows]
+    table = [[header(c) for c in columns]] + [[cell(c, row[c]) for c in columns] for row in rows]
     widths = [max(len(line[i]) for line in table) for i in range(len(columns))]
-    return "\n".join("  ".join(v.ljust(w) for v, w in zip(line, widths)) for line in table)
+    return "\n".join("  ".join(v.ljust(w) if isinstance(rows[0][c], str) else v.rjust(w)
+                               for v, w, c in zip(line, widths, columns)) for line in table)
 
 
-def bench_sensing(scenes=None, scans: int = 50, seed: int = 0) -> list[dict]:
+def bench_sensing(scenes=None, scans: int = 50, seed: int = 0, progress=None) -> list[dict]:
     """One row per (scene, sensor model): median milliseconds of one scan at random free
     configurations: the measurement (ray casting), the fusion into the map, and handing the
     new states to the four collision checkers of the planning worlds."""
+    report = progress or _no_progress
+    scenes = list(scenes or EXPLORE_SCENES[:1])
     rows = []
-    for name in scenes or EXPLORE_SCENES[:1]:
+    for name in scenes:
         for model in ("point", "ray", "bundle"):
+            report(len(rows), 3 * len(scenes), f"{name} {model}")
             options = ExploreOptions(sensor=Sensor(model))
             mapped = prepare(build_world(load_scene(name)), options)
             candidates = generate_candidates(mapped, "M0", scans, mapped.start, np.random.default_rng(seed))

@@ -60,7 +60,8 @@ def _write_map(path: str | None, grid) -> None:
 
 
 def scan_command(args) -> int:
-    from workbench.exploration.scan import run_scan
+    from workbench import terminal
+    from workbench.exploration.scan import run_scan, scan_poses
     from workbench.exploration.sensors import MapSensing, Sensor
     from workbench.scenes.files import load_scene
     from workbench.scenes.world import build_world
@@ -69,8 +70,17 @@ def scan_command(args) -> int:
     scene = world.scene
     sense = MapSensing(world, Sensor(args.sensor))
     grid = sense.grid
-    result = run_scan(world, planner=args.planner, seed=args.seed, segment_time_limit=args.segment_time_limit,
-                      direct_first=not args.always_plan, sense=sense)
+    poses = len(scan_poses(scene.extensions["scan_trajectory"])) if "scan_trajectory" in scene.extensions else None
+    with terminal.progress_bar(poses, f"scan of {scene.name}", "pose", args.json) as report:
+        reached = 0
+
+        def heard(event) -> None:
+            nonlocal reached
+            reached += event["reason"] == "reachable"
+            report(event["index"] + 1, note=f"pose {event['index'] + 1}: {event['reason']}, {reached} reached")
+
+        result = run_scan(world, planner=args.planner, seed=args.seed, segment_time_limit=args.segment_time_limit,
+                          direct_first=not args.always_plan, sense=sense, observer=heard)
     result.map_summary = grid.summary()
     _write_map(args.map, grid)
     data = result.to_dict()
@@ -97,6 +107,7 @@ def scan_command(args) -> int:
 
 
 def explore_command(args) -> int:
+    from workbench import terminal
     from workbench.exploration.loop import ExploreOptions, explore
     from workbench.exploration.sensors import Sensor
     from workbench.scenes.files import load_scene
@@ -106,7 +117,14 @@ def explore_command(args) -> int:
                              candidates=args.candidates, visits=args.visits, density=args.density,
                              limit=math.inf if args.limit is None else args.limit, voxel_size=args.voxel_size,
                              log_odds=args.log_odds, sensor=Sensor(args.sensor))
-    result = explore(build_world(load_scene(args.scene)), options)
+    with terminal.progress_bar(args.iterations, f"exploring {args.scene}", "iteration", args.json) as report:
+        def heard(event) -> None:
+            if event["type"] == "iteration":
+                data = event["data"]
+                report(data["iteration"], note=f"iteration {data['iteration']}: {100 * data['known_fraction']:.1f} % "
+                                               "of C known")
+
+        result = explore(build_world(load_scene(args.scene)), options, observer=heard)
     _write_map(args.map, result.mapped.grid)
     if args.json:
         _print_json(result.to_dict())
@@ -121,19 +139,37 @@ def explore_command(args) -> int:
 
 
 def bench_command(args) -> int:
+    """``workbench bench scan|scan:plan-all|viewpoints|explore|sensing [SCENE...]``; a flag the
+    target cannot use is refused by name."""
+    from workbench import terminal
     from workbench.exploration.bench import bench_explore, bench_scan, bench_sensing, bench_viewpoints, format_rows
 
     target, scenes = args.targets[0], args.targets[1:] or None
-    if target in ("scan", "scan:plan-all"):
-        rows = bench_scan(scenes, args.planner, runs=args.runs, direct_first=target == "scan")
-    elif target == "sensing":
-        rows = bench_sensing(scenes)
-    elif target == "viewpoints":
-        rows = bench_viewpoints(scenes, runs=args.runs)
-    else:
-        rows = bench_explore(scenes, runs=args.runs)
+    scan = target in ("scan", "scan:plan-all")
+    refused = [flag for flag, given in (("--workers", args.workers is not None),
+                                        ("--planner", args.planner and not scan),
+                                        ("--time-limit", args.time_limit is not None and not scan),
+                                        ("--compare-ompl", args.compare_ompl), ("--ompl-plain-fcl", args.ompl_plain_fcl))
+               if given]
+    if refused:
+        raise ValueError(f"bench {target} does not use {', '.join(refused)}")
+    runs = args.runs or (50 if target == "sensing" else 20)      # sensing: --runs scans
+    with terminal.progress_bar(None, f"bench {target}", "run", args.json) as report:
+        if scan:
+            rows = bench_scan(scenes, args.planner, runs=runs, direct_first=target == "scan", seed=args.seed,
+                              segment_time_limit=args.time_limit or 2.0, progress=report)
+        elif target == "sensing":
+            rows = bench_sensing(scenes, scans=runs, seed=args.seed, progress=report)
+        elif target == "viewpoints":
+            rows = bench_viewpoints(scenes, runs=runs, seed=args.seed, progress=report)
+        else:
+            rows = bench_explore(scenes, runs=runs, seed=args.seed, progress=report)
+    written = terminal.write_rows(args.output, {"target": target, "seed": args.seed, "rows": rows}, rows) \
+        if args.output else []
     if args.json:
         _print_json(rows)
     else:
         print(format_rows(rows))
+        if written:
+            print("wrote " + ", ".join(written))
     return EXIT_OK

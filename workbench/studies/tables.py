@@ -1,104 +1,70 @@
-"""The study's C-space tables (4.2, 4.3, 4.4) recomputed with our models, as a rerunnable
-benchmark: ``python -m workbench.studies.tables [--samples 100000] [--seed 0] [--table 4.2]``.
+"""The study's C-space tables (4.2, 4.3, 4.4) recomputed with our models, as rows for
+``workbench study diagonals|free-abstract|free-workshop`` (:mod:`workbench.studies.commands`).
 
-Each table prints our numbers beside the study's (where the study gives them). Our metric
-weights are physical (metres moved per joint unit, docs/algorithms.md#metric), so our diagonals are not the
-study's units; the free ratios are directly comparable.
+Our metric weights are physical (metres moved per joint unit, docs/algorithms.md#metric), so
+our diagonals are not the study's units; the free ratios are directly comparable. Free ratios
+come with a 95 % Wilson interval.
 """
 
 from __future__ import annotations
 
-import argparse
-import time
-from dataclasses import dataclass
-
 from workbench.analysis.cspace import diagonal_report, free_ratio
 from workbench.scenes.files import load_scene
 from workbench.scenes.world import build_world
+from workbench.studies.experiments import ABSTRACT_SCENES, WORKSHOP, Progress, no_progress
 
 PRESET_LABELS = {"all": "1 all", "no_hands": "2 no hands", "arms": "3 arms only",
                  "no_hands_left_arm": "4 no hands/left arm", "right_arm": "5 right arm"}
-STUDY_DIAGONAL = {"all": 894, "no_hands": 699, "arms": 547, "no_hands_left_arm": 425, "right_arm": 273}
-STUDY_FREE = {"all": 0.744, "no_hands": 76.5, "arms": 78.5, "no_hands_left_arm": 87.0, "right_arm": 88.1}  # %
-ABSTRACT_SCENES = ["justin_empty", "justin_wall_0.5", "justin_wall_1.0", "justin_plate", "justin_two_plates"]
+ABSTRACT_PRESETS = ("no_hands", "arms")
 
 
-@dataclass
-class Table:
-    title: str
-    header: list[str]
-    rows: list[list[str]]
-    seconds: float
-
-    def format(self) -> str:
-        widths = [max(len(h), *(len(r[i]) for r in self.rows)) for i, h in enumerate(self.header)]
-        line = "  ".join(h.ljust(w) if i == 0 else h.rjust(w) for i, (h, w) in enumerate(zip(self.header, widths)))
-        out = [self.title, line, "-" * len(line)]
-        for row in self.rows:
-            out.append("  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(row, widths))))
-        out.append(f"({self.seconds:.1f} s)")
-        return "\n".join(out)
+def _free(report) -> dict:
+    return {"free": report.ratio, "free_low": report.ci_low, "free_high": report.ci_high}
 
 
-def _percent(report) -> str:
-    return f"{100 * report.ratio:.2f} [{100 * report.ci_low:.2f}, {100 * report.ci_high:.2f}]"
-
-
-def table_4_2(samples: int = 100_000, seed: int = 0) -> Table:
-    """Per preset: diagonal, checks to cross it, free ratio without obstacles (self-collision)."""
-    started = time.perf_counter()
+def diagonals(samples: int = 100_000, seed: int = 0, progress: Progress | None = None) -> list[dict]:
+    """Table 4.2, per preset: diagonal, checks to cross it, and the free ratio without
+    obstacles (self-collision only)."""
+    report = progress or no_progress
     world = build_world(load_scene("justin_empty"))
     rows = []
-    for preset in world.robot.presets:
+    for done, preset in enumerate(world.robot.presets):
+        report(done, len(world.robot.presets), PRESET_LABELS.get(preset, preset))
         diagonal = diagonal_report(world, preset)
         free = free_ratio(world, preset, samples=samples, seed=seed, with_obstacles=False)
-        rows.append([PRESET_LABELS.get(preset, preset), str(diagonal.dof), f"{diagonal.diagonal:.0f}",
-                     str(STUDY_DIAGONAL.get(preset, "")), str(diagonal.checks_to_cross), _percent(free),
-                     f"{STUDY_FREE[preset]:g}" if preset in STUDY_FREE else ""])
-    return Table(f"Table 4.2 - Justin presets, no obstacles ({samples} samples, seed {seed}; free % with 95 % "
-                 f"Wilson interval)",
-                 ["preset", "DoF", "diagonal", "study", "checks", "free % (ours)", "study %"], rows,
-                 time.perf_counter() - started)
+        rows.append({"preset": preset, "label": PRESET_LABELS.get(preset, preset), "dof": diagonal.dof,
+                     "diagonal": diagonal.diagonal, "checks": diagonal.checks_to_cross, "samples": samples,
+                     **_free(free)})
+    report(len(rows), len(rows))
+    return rows
 
 
-def table_4_3(samples: int = 100_000, seed: int = 0, presets=("no_hands", "arms")) -> Table:
-    """Free ratio of presets 2 and 3 in the abstract scenes (robot at x 1.2, y 1.0)."""
-    started = time.perf_counter()
-    rows = []
+def free_abstract(samples: int = 100_000, seed: int = 0, progress: Progress | None = None) -> list[dict]:
+    """Table 4.3: the free ratio of presets 2 and 3 in each abstract scene (robot at x 1.2, y 1.0)."""
+    report = progress or no_progress
+    total, rows = len(ABSTRACT_SCENES) * len(ABSTRACT_PRESETS), []
     for name in ABSTRACT_SCENES:
         world = build_world(load_scene(name))
-        rows.append([name] + [_percent(free_ratio(world, p, samples=samples, seed=seed)) for p in presets])
-    return Table(f"Table 4.3 - free % in the abstract scenes ({samples} samples, seed {seed})",
-                 ["scene"] + [PRESET_LABELS[p] for p in presets], rows, time.perf_counter() - started)
+        for preset in ABSTRACT_PRESETS:
+            report(len(rows), total, f"{name} {preset}")
+            free = free_ratio(world, preset, samples=samples, seed=seed)
+            rows.append({"scene": name, "preset": preset, "label": PRESET_LABELS[preset], "dof": free.dof,
+                         "samples": samples, **_free(free)})
+    report(total, total)
+    return rows
 
 
-def table_4_4(samples: int = 100_000, seed: int = 0) -> Table:
-    """Free ratio of every preset in the workshop (the base roams the whole floor where it is
-    active; otherwise it stays at the first task's start)."""
-    started = time.perf_counter()
-    world = build_world(load_scene("justin_workshop"))
+def free_workshop(samples: int = 100_000, seed: int = 0, progress: Progress | None = None) -> list[dict]:
+    """Table 4.4: the free ratio of every preset in the workshop (the base roams the whole
+    floor where it is active; otherwise it stays at the first task's start)."""
+    report = progress or no_progress
+    world = build_world(load_scene(WORKSHOP))
     base = world.configuration(world.scene.tasks[0].start) if world.scene.tasks else None
     rows = []
     for preset in world.robot.presets:
-        with_obstacles = free_ratio(world, preset, samples=samples, seed=seed, base=base)
-        rows.append([PRESET_LABELS.get(preset, preset), str(with_obstacles.dof), _percent(with_obstacles)])
-    return Table(f"Table 4.4 - free % in the workshop ({samples} samples, seed {seed})",
-                 ["preset", "DoF", "free % (ours)"], rows, time.perf_counter() - started)
-
-
-TABLES = {"4.2": table_4_2, "4.3": table_4_3, "4.4": table_4_4}
-
-
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--samples", type=int, default=100_000)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--table", choices=sorted(TABLES), action="append")
-    args = parser.parse_args(argv)
-    for key in args.table or sorted(TABLES):
-        print(TABLES[key](args.samples, args.seed).format())
-        print()
-
-
-if __name__ == "__main__":
-    main()
+        report(len(rows), len(world.robot.presets), PRESET_LABELS.get(preset, preset))
+        free = free_ratio(world, preset, samples=samples, seed=seed, base=base)
+        rows.append({"preset": preset, "label": PRESET_LABELS.get(preset, preset), "dof": free.dof,
+                     "samples": samples, **_free(free)})
+    report(len(rows), len(rows))
+    return rows
