@@ -143,12 +143,15 @@ def benchmark_scene(robot_name: str, column_radius: float, column_height: float,
 
 
 def run_checker_benchmark(configurations: int = 1000, repeats: int = 7, seed: int = 0,
-                          agreement_samples: int = 2000, near_lines: int = 250) -> dict:
-    """Run the scenes; see the module docstring. Raises AssertionError on any disagreement."""
-    scenes = [
-        benchmark_scene(robot, radius, height, configurations, repeats, seed, agreement_samples, near_lines)
-        for robot, radius, height in SCENES.values()
-    ]
+                          agreement_samples: int = 2000, near_lines: int = 250, progress=None) -> dict:
+    """Run the scenes; see the module docstring. Raises AssertionError on any disagreement.
+    ``progress(done, total, note)`` hears of every scene."""
+    scenes = []
+    for name, (robot, radius, height) in SCENES.items():
+        if progress is not None:
+            progress(len(scenes), len(SCENES), name)
+        scenes.append(benchmark_scene(robot, radius, height, configurations, repeats, seed, agreement_samples,
+                                      near_lines))
     return {
         "configurations": configurations,
         "repeats": repeats,

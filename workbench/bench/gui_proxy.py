@@ -68,7 +68,7 @@ def _seed_input(client: _Client) -> str:
     raise RuntimeError("the Plan tab's seed input did not arrive")
 
 
-def run_gui_proxy_benchmark(updates: int = 200) -> dict:
+def run_gui_proxy_benchmark(updates: int = 200, progress=None) -> dict:
     port, gui_port = _free_port(), _free_port()
     with tempfile.TemporaryDirectory(prefix="workbench-gui-proxy-") as data:
         server = subprocess.Popen(
@@ -91,6 +91,8 @@ def run_gui_proxy_benchmark(updates: int = 200) -> dict:
             latency = {name: [] for name in readers}
             value = 1000
             for n in range(updates):
+                if progress is not None:
+                    progress(n, updates, "updates")
                 order = list(readers) if n % 2 == 0 else list(reversed(readers))
                 for name in order:
                     value += 1

@@ -211,9 +211,13 @@ async def _load(base: str, jobs: int, clients: int, readers: int, time_limit: fl
 
 def run_load_test(jobs: int = 200, clients: int = 20, readers: int = 5, time_limit: float = 0.5, seed: int = 0,
                   poll_interval: float = 0.1, workers: int | None = None, timeout: float = 300.0,
-                  data_dir: str | Path | None = None, users: int = 0, backend: str = "processes") -> dict:
+                  data_dir: str | Path | None = None, users: int = 0, backend: str = "processes",
+                  progress=None) -> dict:
     """Run the load test against a fresh server; returns the report (``ok``: no errors and no
-    lost results). Bounded: the server stops after ``timeout`` seconds at the latest."""
+    lost results). Bounded: the server stops after ``timeout`` seconds at the latest.
+    ``progress(done, total, note)`` hears of each stage."""
+    stage = progress or (lambda done, total=None, note=None: None)
+    stage(0, 3, "starting a server")
     temporary = tempfile.TemporaryDirectory(prefix="workbench-load-") if data_dir is None else None
     folder = Path(temporary.name if temporary else data_dir)
     folder.mkdir(parents=True, exist_ok=True)
@@ -222,9 +226,11 @@ def run_load_test(jobs: int = 200, clients: int = 20, readers: int = 5, time_lim
     process, base = start_server(folder, port, jobs=workers, backend=backend)
     try:
         health = httpx.get(f"{base}/api/health", timeout=5.0).json()
+        stage(1, 3, f"{jobs:,} jobs from {clients} clients")
         measured = asyncio.run(_load(base, jobs, clients, readers, time_limit, seed, poll_interval,
                                      time.monotonic() + timeout, tokens, admin))
     finally:
+        stage(2, 3, "stopping the server")
         stop_server(process)
         if temporary is not None:
             temporary.cleanup()

@@ -105,13 +105,16 @@ def _case(name: str, world, path: np.ndarray, runs: int) -> dict:
             "toppra_optimal_s": reference, "over_optimal": trajectory.duration / reference - 1.0}
 
 
-def _scene_rows(seed: int, fcl: bool) -> list[dict]:
+def _scene_rows(seed: int, fcl: bool, progress=None) -> list[dict]:
     from workbench.trajectory.limits import TrajectoryError
     from workbench.trajectory.parameterize import parameterize_plan
     from workbench.trajectory.settings import TrajectorySettings
 
     rows = []
-    for file in sorted(SCENES_DIR.glob("*.yaml")):
+    files = sorted(SCENES_DIR.glob("*.yaml"))
+    for done, file in enumerate(files):
+        if progress is not None:
+            progress(2 + done, 2 + len(files), f"scene {file.stem}")
         world, result = _plan(file.stem, seed)
         for mode, settings in (("toppra", TrajectorySettings()), ("ruckig", TrajectorySettings(jerk_limited=True))):
             row = {"scene": file.stem, "mode": mode, "status": result.status.value, "waypoints": len(result.path)}
@@ -139,8 +142,12 @@ def _in_collision(world, positions: np.ndarray) -> int:
     return int(np.count_nonzero(~ReferenceChecker(world.checker, padding=0.0).is_valid_batch(positions)))
 
 
-def run_trajectory_benchmark(runs: int = 20, seed: int = 0, fcl: bool = True) -> dict:
+def run_trajectory_benchmark(runs: int = 20, seed: int = 0, fcl: bool = True, progress=None) -> dict:
+    """The two timed cases, then every scene's plan parameterised; ``progress(done, total,
+    note)`` hears of each."""
     import workbench
+
+    report = progress or (lambda done, total=None, note=None: None)
 
     workbench.prepare()
     load = os.getloadavg()[0]           # the shared machine's, when the timed runs start
@@ -148,13 +155,15 @@ def run_trajectory_benchmark(runs: int = 20, seed: int = 0, fcl: bool = True) ->
     if len(raw.path) < KR16_WAYPOINTS:
         raise RuntimeError(f"{KR16_PLANNER}'s path in {KR16_SCENE} (seed {seed}) has {len(raw.path)} waypoints, "
                            f"fewer than {KR16_WAYPOINTS}: choose another seed")
+    report(0, None, f"KR16, {runs} runs")
     cases = [_case(f"KR16, {KR16_WAYPOINTS} waypoints ({KR16_SCENE}, {KR16_PLANNER} unshortened)", world,
                    raw.path[:KR16_WAYPOINTS], runs)]
+    report(1, None, f"Justin, {runs} runs")
     world, planned = _plan(JUSTIN_SCENE, seed, task=JUSTIN_TASK)
     cases.append(_case(f"Justin, task {JUSTIN_TASK} ({JUSTIN_SCENE})", world, planned.path, runs))
     return {"runs": runs, "seed": seed, "numba_threads": os.environ.get("NUMBA_NUM_THREADS", "default"),
             "load_average": load,
-            "cases": cases, "scenes": _scene_rows(seed, fcl)}
+            "cases": cases, "scenes": _scene_rows(seed, fcl, report)}
 
 
 def format_report(report: dict) -> str:

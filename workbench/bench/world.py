@@ -107,10 +107,16 @@ def voxel_benchmark(configurations: int, repeats: int, seed: int, agreement_samp
 
 
 def run_world_benchmark(configurations: int = 1000, repeats: int = 21, seed: int = 0,
-                        agreement_samples: int = 300) -> dict:
+                        agreement_samples: int = 300, progress=None) -> dict:
+    """Obstacle edits, then voxels; ``progress(done, total, note)`` hears of each part."""
+    report = progress or (lambda done, total=None, note=None: None)
+    report(0, 2, "moving, adding and removing obstacles")
+    edits = edit_benchmark(repeats, seed)
+    report(1, 2, "checking against voxels")
+    voxels = voxel_benchmark(configurations, repeats, seed, agreement_samples)
+    report(2, 2)
     return {"repeats": repeats, "seed": seed, "numba_threads": os.environ.get("NUMBA_NUM_THREADS", "default"),
-            "cell_low": CELL_LOW.tolist(), "edits": edit_benchmark(repeats, seed),
-            "voxels": voxel_benchmark(configurations, repeats, seed, agreement_samples)}
+            "cell_low": CELL_LOW.tolist(), "edits": edits, "voxels": voxels}
 
 
 def format_report(result: dict) -> str:

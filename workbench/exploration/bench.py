@@ -81,9 +81,10 @@ def bench_scan(scenes=None, planners=None, runs: int = 20, direct_first: bool = 
 
 
 def bench_viewpoints(scenes=None, methods=None, limits=(math.inf, 50.0, 10.0), count: int = 100,
-                     runs: int = 5, seed: int = 0, progress=None) -> list[dict]:
+                     runs: int = 5, seed: int = 0, time_limit: float = 30.0, progress=None) -> list[dict]:
     """One row per (scene, method, limit): median time and samples for ``count`` candidates
-    from the start in the initial map, over ``runs`` seeds from ``seed``."""
+    from the start in the initial map, over ``runs`` seeds from ``seed`` (each set within
+    ``time_limit`` seconds)."""
     report = progress or _no_progress
     scenes, methods = list(scenes or EXPLORE_SCENES), list(methods or METHODS)
     total = len(scenes) * sum(1 if m == "M0" else len(limits) for m in methods) * runs
@@ -96,7 +97,7 @@ def bench_viewpoints(scenes=None, methods=None, limits=(math.inf, 50.0, 10.0), c
                 for run in range(runs):
                     report(len(rows) * runs + run, total, f"{name} {method} limit {limit:g}")
                     sets.append(generate_candidates(mapped, method, count, mapped.start,
-                                                    np.random.default_rng(seed + run), limit))
+                                                    np.random.default_rng(seed + run), limit, time_limit=time_limit))
                 rows.append({"scene": name, "method": method, "limit": None if math.isinf(limit) else limit,
                              "runs": runs, "count": count,
                              "found_median": _median([len(s.candidates) for s in sets]),

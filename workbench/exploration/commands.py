@@ -148,7 +148,8 @@ def bench_command(args) -> int:
     scan = target in ("scan", "scan:plan-all")
     refused = [flag for flag, given in (("--workers", args.workers is not None),
                                         ("--planner", args.planner and not scan),
-                                        ("--time-limit", args.time_limit is not None and not scan),
+                                        ("--time-limit", args.time_limit is not None
+                                         and target in ("explore", "sensing")),
                                         ("--compare-ompl", args.compare_ompl), ("--ompl-plain-fcl", args.ompl_plain_fcl))
                if given]
     if refused:
@@ -161,7 +162,8 @@ def bench_command(args) -> int:
         elif target == "sensing":
             rows = bench_sensing(scenes, scans=runs, seed=args.seed, progress=report)
         elif target == "viewpoints":
-            rows = bench_viewpoints(scenes, runs=runs, seed=args.seed, progress=report)
+            rows = bench_viewpoints(scenes, runs=runs, seed=args.seed, time_limit=args.time_limit or 30.0,
+                                    progress=report)
         else:
             rows = bench_explore(scenes, runs=runs, seed=args.seed, progress=report)
     written = terminal.write_rows(args.output, {"target": target, "seed": args.seed, "rows": rows}, rows) \

@@ -33,7 +33,8 @@ def add_parsers(commands) -> None:
     study.add_argument("--time-limit", type=flags.SECONDS, help="seconds per run (scan: per join)")
     study.add_argument("--seed", type=flags.SEED, help="seed of the first run (run i uses seed + i; default 0)")
     study.add_argument("--samples", type=flags.count(1, 10_000_000),
-                       help="uniform samples per free ratio (C-space tables; default 100,000)")
+                       help="uniform samples per free ratio (C-space tables; default 100,000), or of the stored "
+                            "roadmap (roadmap; default 1,000)")
     study.add_argument("--planner", action="append", help="planner (repeatable) where the experiment compares planners")
     study.add_argument("--output", help="write STEM.json (table, options, findings) and STEM.csv (the rows)")
     study.add_argument("--json", action="store_true")

@@ -197,7 +197,7 @@ def subdivided(runs: int = 20, time_limit: float = 10.0, seed: int = 0,
     return rows
 
 
-SECOND_BOX_SHIFT = -0.35
+SECOND_BOX_SHIFT = -0.3
 """The second box stands on the lower shelf this far (metres, along y) from task 4's box."""
 
 

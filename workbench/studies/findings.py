@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 from workbench.exploration import bench as exploration
 from workbench.studies import experiments, tables
 
+SHOWN = 3
+"""Comparisons a finding that holds names (all of those that fail are named)."""
 PLANNING_OPTIONS = ("runs", "time_limit", "seed")
 SAMPLING_OPTIONS = ("samples", "seed")
 
@@ -70,7 +72,12 @@ def _all_hold(pairs: list[tuple[bool, str]]) -> tuple[bool, str]:
     failing = [text for ok, text in pairs if not ok]
     if not pairs:
         return False, "nothing to compare (no rows)"
-    return not failing, "; ".join(failing or [text for _, text in pairs])
+    if failing:
+        return False, "; ".join(failing) + f" ({len(failing)} of {len(pairs)} comparisons fail)"
+    shown = [text for _, text in pairs[:SHOWN]]
+    rest = len(pairs) - SHOWN
+    more = f"; {rest} more {'comparison holds' if rest == 1 else 'comparisons hold'}" if rest > 0 else ""
+    return True, "; ".join(shown) + more
 
 
 # ---------------------------------------------------------------------- C-space tables
@@ -345,7 +352,7 @@ EXPERIMENTS: dict[str, StudyExperiment] = {e.name: e for e in (
         (Finding("from the intermediate configuration the second box is reached faster than from the task's start",
                  _intermediate_faster),),
         defaults={"runs": 10, "time_limit": 10.0}, study_column=STUDY_MS,
-        note="the second box stands 0.35 m beside task 4's; its grasp and approach come from inverse kinematics"),
+        note="the second box stands 0.3 m beside task 4's; its grasp and approach come from inverse kinematics"),
     StudyExperiment(
         "presets", "Table 4.7", "task 1 (a deep box) with the five presets, RDT-connect against RDT-visibility",
         experiments.presets, (Column("preset", "preset"), Column("dof", "DoF", "count"), Column("planner", "planner"),
@@ -378,12 +385,14 @@ EXPERIMENTS: dict[str, StudyExperiment] = {e.name: e for e in (
         "roadmap", "stored roadmaps", "task 1 on a stored, loaded roadmap of the workshop against planning from scratch",
         experiments.stored_roadmap, (Column("method", "method"), Column("preset", "preset"), *TIMES),
         (Finding("a query on the loaded roadmap is faster than planning from scratch", _roadmap_faster),),
-        defaults={"runs": 20, "time_limit": 10.0}, bench="roadmap", study_column=STUDY_MS,
+        options=(*PLANNING_OPTIONS, "samples"), defaults={"runs": 20, "time_limit": 10.0, "samples": 1000},
+        bench="roadmap", study_column=STUDY_MS,
         note="the study states the finding (a query costs only the connection and a graph search), no figure"),
     StudyExperiment(
-        "scan", "scan trajectories", "the meander scan of the KR16 cells, IK once, the joins planned",
+        "scan", "scan trajectories", "the meander scan of the KR16 cells, IK once, every join planned",
         lambda runs, seed, time_limit, planners=None, progress=None: exploration.bench_scan(
-            None, planners, runs=runs, seed=seed, segment_time_limit=time_limit, progress=progress),
+            None, planners, runs=runs, direct_first=False, seed=seed, segment_time_limit=time_limit,
+            progress=progress),
         (Column("scene", "scene"), Column("planner", "planner"), Column("complete", "complete", "count"),
          Column("runs", "runs", "count"), Column("poses", "poses", "count"), Column("skipped", "skipped", "count"),
          Column("planning_time_median_s", "median ms", "ms"), Column("planning_time_max_s", "max ms", "ms"),
@@ -393,16 +402,20 @@ EXPERIMENTS: dict[str, StudyExperiment] = {e.name: e for e in (
          Finding("the block scene is the fastest (many poses drop out)", _block_fastest)),
         options=(*PLANNING_OPTIONS, "planners"), defaults={"runs": 5, "time_limit": 2.0},
         study=lambda row: "< 4,000" if (row["scene"], row["planner"]) == ("kr16_cell_empty", "rdt-connect") else None,
-        study_column=STUDY_MS, bench="scan", note="time limit: seconds per join"),
+        study_column=STUDY_MS, bench="scan:plan-all",
+        note="every join is planned, as in the study (workbench bench scan tries the straight line first); "
+             "time limit: seconds per join"),
     StudyExperiment(
         "viewpoints", "view-point candidates", "100 view-point candidates per method and distance limit",
-        lambda runs, seed, progress=None: exploration.bench_viewpoints(runs=runs, seed=seed, progress=progress),
+        lambda runs, seed, time_limit, progress=None: exploration.bench_viewpoints(
+            runs=runs, seed=seed, time_limit=time_limit, progress=progress),
         (Column("scene", "scene"), Column("method", "method"), Column("limit", "limit", "number"),
          Column("found_median", "found", "count"), Column("samples_median", "samples", "count"),
          Column("time_median_s", "median ms", "ms")),
         (Finding("tighter distance limits cost more samples", _tighter_limits_cost_samples),),
-        options=("runs", "seed"), defaults={"runs": 5}, bench="viewpoints",
-        note="the study states the finding, no figure"),
+        options=PLANNING_OPTIONS, defaults={"runs": 3, "time_limit": 30.0}, bench="viewpoints",
+        note="the study states the finding, no figure; time limit: seconds per candidate set (at most 200,000 "
+             "samples)"),
     StudyExperiment(
         "explore", "exploration loop", "the exploration loop per method: known C per iteration (5 iterations, MER)",
         lambda runs, seed, progress=None: exploration.bench_explore(runs=runs, seed=seed, progress=progress),
