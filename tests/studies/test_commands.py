@@ -25,9 +25,9 @@ TINY = {
     "subdivided": (["--runs", "1", "--time-limit", "0.5"], 5),
     "grasp": (["--runs", "1", "--time-limit", "0.5"], 5),
     "roadmap": (["--runs", "1", "--time-limit", "0.5", "--samples", "60"], 3),
-    "scan": (["--runs", "1", "--time-limit", "0.3", "--planner", "rdt-connect"], 3),
-    "viewpoints": (["--runs", "1"], 20),
-    "explore": (["--runs", "1"], 8),
+    "scan": (["--runs", "1", "--time-limit", "0.3", "--planner", "rdt-classic", "--scene", "kr16_cell_block"], 1),
+    "viewpoints": (["--runs", "1", "--time-limit", "0.3", "--scene", "kr16_explore_open"], 10),
+    "explore": (["--runs", "1", "--scene", "kr16_explore_narrow"], 4),
 }
 
 
@@ -98,6 +98,8 @@ def test_the_study_list_names_every_experiment(capsys):
     (["bench", "viewpoints", "--planner", "rdt-connect"], "bench viewpoints does not use --planner"),
     (["bench", "sensing", "--workers", "2"], "bench sensing does not use --workers"),
     (["bench", "explore", "--time-limit", "1"], "bench explore does not use --time-limit"),
+    (["study", "scan", "--scene", "kr16_explore_open"], "scene kr16_explore_open has no scan trajectory"),
+    (["study", "grasp", "--scene", "justin_empty"], "study grasp does not use --scene"),
 ])
 def test_an_option_an_experiment_cannot_use_is_refused_by_name(argv, message, capsys):
     assert main(argv) == EXIT_ERROR

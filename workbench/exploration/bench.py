@@ -53,7 +53,9 @@ def bench_scan(scenes=None, planners=None, runs: int = 20, direct_first: bool = 
         report(len(rows) * runs, total, f"{name}: inverse kinematics of the poses")
         world = build_world(load_scene(name))
         start = world.configuration(world.scene.start)
-        trajectory = world.scene.extensions["scan_trajectory"]
+        trajectory = world.scene.extensions.get("scan_trajectory")
+        if trajectory is None:
+            raise ValueError(f"scene {name} has no scan trajectory (extensions.scan_trajectory)")
         joints = [world.robot.joint_names[i] for i in world.active_indices()]
         began = time.perf_counter()
         poses = scan_configurations(world, trajectory, start, joints)

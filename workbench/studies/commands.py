@@ -13,7 +13,7 @@ from workbench import flags, terminal
 
 EXIT_OK = 0
 OPTION_FLAGS = {"runs": "--runs", "time_limit": "--time-limit", "seed": "--seed", "samples": "--samples",
-                "planners": "--planner", "planner": "--planner"}
+                "planners": "--planner", "planner": "--planner", "scenes": "--scene"}
 NOT_IN_THE_STUDY = {"sensing": "our own benchmark of one map update per sensor model (the study gives no "
                                "figure): workbench bench sensing"}
 
@@ -36,6 +36,7 @@ def add_parsers(commands) -> None:
                        help="uniform samples per free ratio (C-space tables; default 100,000), or of the stored "
                             "roadmap (roadmap; default 1,000)")
     study.add_argument("--planner", action="append", help="planner (repeatable) where the experiment compares planners")
+    study.add_argument("--scene", action="append", help="only this scene (repeatable; scan, viewpoints, explore)")
     study.add_argument("--output", help="write STEM.json (table, options, findings) and STEM.csv (the rows)")
     study.add_argument("--json", action="store_true")
     study.set_defaults(run=study_command, prepares="all")
@@ -45,13 +46,13 @@ def study_command(args) -> int:
     from workbench.studies.findings import EXPERIMENTS
 
     if args.name == "list":
-        given = [OPTION_FLAGS.get(name, "--" + name) for name in ("runs", "time_limit", "seed", "samples", "planner",
-                                                                    "output") if getattr(args, name) is not None]
+        given = [OPTION_FLAGS.get(name, "--" + name.replace("_", "-")) for name in ("runs", "time_limit", "seed", "samples", "planner",
+                                                                    "scene", "output") if getattr(args, name) is not None]
         if given:
             raise ValueError(f"study list does not use {', '.join(given)}")
         return _list(EXPERIMENTS, args.json)
     given = {"runs": args.runs, "time_limit": args.time_limit, "seed": args.seed, "samples": args.samples,
-             "planner": args.planner}
+             "planner": args.planner, "scenes": args.scene}
     return run_and_report(EXPERIMENTS[args.name], given, args.output, args.json, f"study {args.name}")
 
 
@@ -145,6 +146,8 @@ def _describe_options(options: dict) -> str:
         if key in options:
             value = options[key]
             parts.append("planners " + ", ".join(value) if isinstance(value, (list, tuple)) else f"planner {value}")
+    if options.get("scenes"):
+        parts.append("scenes " + ", ".join(options["scenes"]))
     parts.append(f"seed {options.get('seed', 0)}")
     return ", ".join(parts)
 

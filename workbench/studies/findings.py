@@ -390,8 +390,8 @@ EXPERIMENTS: dict[str, StudyExperiment] = {e.name: e for e in (
         note="the study states the finding (a query costs only the connection and a graph search), no figure"),
     StudyExperiment(
         "scan", "scan trajectories", "the meander scan of the KR16 cells, IK once, every join planned",
-        lambda runs, seed, time_limit, planners=None, progress=None: exploration.bench_scan(
-            None, planners, runs=runs, direct_first=False, seed=seed, segment_time_limit=time_limit,
+        lambda runs, seed, time_limit, planners=None, scenes=None, progress=None: exploration.bench_scan(
+            scenes, planners, runs=runs, direct_first=False, seed=seed, segment_time_limit=time_limit,
             progress=progress),
         (Column("scene", "scene"), Column("planner", "planner"), Column("complete", "complete", "count"),
          Column("runs", "runs", "count"), Column("poses", "poses", "count"), Column("skipped", "skipped", "count"),
@@ -400,30 +400,31 @@ EXPERIMENTS: dict[str, StudyExperiment] = {e.name: e for e in (
         (Finding("rdt-connect plans the empty cell's scan in under 4 s", _scan_connect_under_4_s),
          Finding("rdt-classic is the fastest planner with the pillar", _classic_best_with_pillar),
          Finding("the block scene is the fastest (many poses drop out)", _block_fastest)),
-        options=(*PLANNING_OPTIONS, "planners"), defaults={"runs": 5, "time_limit": 2.0},
+        options=(*PLANNING_OPTIONS, "planners", "scenes"), defaults={"runs": 5, "time_limit": 2.0},
         study=lambda row: "< 4,000" if (row["scene"], row["planner"]) == ("kr16_cell_empty", "rdt-connect") else None,
         study_column=STUDY_MS, bench="scan:plan-all",
         note="every join is planned, as in the study (workbench bench scan tries the straight line first); "
              "time limit: seconds per join"),
     StudyExperiment(
         "viewpoints", "view-point candidates", "100 view-point candidates per method and distance limit",
-        lambda runs, seed, time_limit, progress=None: exploration.bench_viewpoints(
-            runs=runs, seed=seed, time_limit=time_limit, progress=progress),
+        lambda runs, seed, time_limit, scenes=None, progress=None: exploration.bench_viewpoints(
+            scenes, runs=runs, seed=seed, time_limit=time_limit, progress=progress),
         (Column("scene", "scene"), Column("method", "method"), Column("limit", "limit", "number"),
          Column("found_median", "found", "count"), Column("samples_median", "samples", "count"),
          Column("time_median_s", "median ms", "ms")),
         (Finding("tighter distance limits cost more samples", _tighter_limits_cost_samples),),
-        options=PLANNING_OPTIONS, defaults={"runs": 3, "time_limit": 30.0}, bench="viewpoints",
+        options=(*PLANNING_OPTIONS, "scenes"), defaults={"runs": 3, "time_limit": 30.0}, bench="viewpoints",
         note="the study states the finding, no figure; time limit: seconds per candidate set (at most 200,000 "
              "samples)"),
     StudyExperiment(
         "explore", "exploration loop", "the exploration loop per method: known C per iteration (5 iterations, MER)",
-        lambda runs, seed, progress=None: exploration.bench_explore(runs=runs, seed=seed, progress=progress),
+        lambda runs, seed, scenes=None, progress=None: exploration.bench_explore(scenes, runs=runs, seed=seed,
+                                                                                 progress=progress),
         (Column("scene", "scene"), Column("method", "method"),
          Column("known_fraction_median", "known C % per iteration", "percents"),
          Column("time_median_s", "median ms", "ms"), Column("contacts_median", "contacts", "count")),
         (Finding("M0 knows the most C after five iterations, then M3, then M1 and M2", _m0_first_m3_second),),
-        options=("runs", "seed"), defaults={"runs": 3}, bench="explore",
+        options=("runs", "seed", "scenes"), defaults={"runs": 3}, bench="explore",
         study=lambda row: f"~{STUDY_KNOWN[row['method']]}" if row["method"] in STUDY_KNOWN else None,
         study_column=Column("study", "study % after 5")),
 )}
