@@ -74,23 +74,3 @@ def steps(items: list, description: str, quiet: bool = False, name=str) -> Itera
             yield item
         report(len(items))
 
-
-def write_rows(stem: str, data: dict, rows: list[dict]) -> list[str]:
-    """``STEM.json`` (``data``) and ``STEM.csv`` (``rows``, one line each; lists joined by
-    spaces), each written atomically; the paths written."""
-    import csv
-    import io
-    import json
-
-    from workbench.paths import atomic_write
-
-    columns = list(dict.fromkeys(key for row in rows for key in row))
-    text = io.StringIO()
-    writer = csv.DictWriter(text, columns, lineterminator="\n")
-    writer.writeheader()
-    for row in rows:
-        writer.writerow({key: " ".join(map(str, value)) if isinstance(value, list) else value
-                         for key, value in row.items()})
-    atomic_write(f"{stem}.json", json.dumps(data, indent=2) + "\n")
-    atomic_write(f"{stem}.csv", text.getvalue())
-    return [f"{stem}.json", f"{stem}.csv"]

@@ -91,9 +91,9 @@ def scan_command(args) -> int:
         planned = sum(s.method != "direct" for s in result.segments)
         print(f"{scene.name}: {data['reached']} of {data['poses']} poses reached, {len(data['skipped'])} skipped; "
               f"{len(result.segments)} joins ({planned} planned by {args.planner}, the rest straight lines) in "
-              f"{1000 * result.planning_time_s:.1f} ms, path length {result.path_length:.1f} units, "
-              f"{result.collision_checks} collision checks; IK {result.ik_time_s:.2f} s, "
-              f"sensing {1000 * result.sensing_time_s:.1f} ms")
+              f"{terminal.duration(result.planning_time_s)}, path length {result.path_length:,.1f} units, "
+              f"{terminal.count(result.collision_checks)} collision checks; IK {terminal.duration(result.ik_time_s)}, "
+              f"sensing {terminal.duration(result.sensing_time_s)}")
         for pose in data["skipped"]:
             x, y, z = pose["position"]
             print(f"  skipped pose {pose['index']:3d} at ({x:.3f}, {y:.3f}, {z:.3f}): {pose['reason']}")
@@ -101,7 +101,8 @@ def scan_command(args) -> int:
         for segment in failed:
             print(f"  join {segment.source} -> {segment.target}: {segment.status}")
         counts = grid.counts()
-        print(f"  map: {counts['free']} free, {counts['occupied']} occupied, {counts['unknown']} unknown voxels "
+        print(f"  map: {terminal.count(counts['free'])} free, {terminal.count(counts['occupied'])} occupied, "
+              f"{terminal.count(counts['unknown'])} unknown voxels "
               f"of {grid.voxel_size:g} m")
     return EXIT_OK if complete else EXIT_INCOMPLETE
 
@@ -143,6 +144,7 @@ def bench_command(args) -> int:
     target cannot use is refused by name."""
     from workbench import terminal
     from workbench.exploration.bench import bench_explore, bench_scan, bench_sensing, bench_viewpoints, format_rows
+    from workbench.paths import write_rows
 
     target, scenes = args.targets[0], args.targets[1:] or None
     scan = target in ("scan", "scan:plan-all")
@@ -166,7 +168,7 @@ def bench_command(args) -> int:
                                     progress=report)
         else:
             rows = bench_explore(scenes, runs=runs, seed=args.seed, progress=report)
-    written = terminal.write_rows(args.output, {"target": target, "seed": args.seed, "rows": rows}, rows) \
+    written = write_rows(args.output, {"target": target, "seed": args.seed, "rows": rows}, rows) \
         if args.output else []
     if args.json:
         _print_json(rows)

@@ -10,6 +10,7 @@ import math
 import sys
 
 from workbench import flags, terminal
+from workbench.paths import write_rows
 
 EXIT_OK = 0
 OPTION_FLAGS = {"runs": "--runs", "time_limit": "--time-limit", "seed": "--seed", "samples": "--samples",
@@ -123,7 +124,7 @@ def run_and_report(experiment, given: dict, output: str | None, as_json: bool, c
     with terminal.progress_bar(None, command, "run", as_json) as report:
         rows = experiment.run(**options, progress=lambda done, total=None, note=None: report(done, total, note))
     result = evaluate(experiment, rows, options)
-    written = terminal.write_rows(output, result, result["rows"]) if output else []
+    written = write_rows(output, result, result["rows"]) if output else []
     if as_json:
         json.dump(result, sys.stdout, indent=2)
         sys.stdout.write("\n")
