@@ -348,7 +348,7 @@ def cmd_bench(args) -> int:
     if args.targets == ["gui-proxy"]:
         from workbench.bench.gui_proxy import format_report, run_gui_proxy_benchmark
 
-        with terminal.progress_bar(None, "bench gui-proxy", "update", args.json) as progress:
+        with terminal.progress_bar(None, "bench gui-proxy", "update", args.json, every=True) as progress:
             report = run_gui_proxy_benchmark(updates=args.runs or 200, progress=progress)
         if args.json:
             _print_json(report)
@@ -358,7 +358,7 @@ def cmd_bench(args) -> int:
     if args.targets == ["trajectory"]:
         from workbench.bench.trajectory import format_report, run_trajectory_benchmark
 
-        with terminal.progress_bar(None, "bench trajectory", "step", args.json) as progress:
+        with terminal.progress_bar(None, "bench trajectory", "step", args.json, every=True) as progress:
             report = run_trajectory_benchmark(runs=args.runs or 20, seed=args.seed, progress=progress)
         if args.json:
             _print_json(report)
@@ -380,13 +380,13 @@ def cmd_bench(args) -> int:
         if args.targets == ["checker"]:
             from workbench.bench.checker import format_report, run_checker_benchmark
 
-            with terminal.progress_bar(None, "bench checker", "scene", args.json) as progress:
+            with terminal.progress_bar(None, "bench checker", "scene", args.json, every=True) as progress:
                 report = run_checker_benchmark(configurations=args.configurations, repeats=args.repeats,
                                                seed=args.seed, progress=progress)
         else:
             from workbench.bench.world import format_report, run_world_benchmark
 
-            with terminal.progress_bar(None, "bench world", "part", args.json) as progress:
+            with terminal.progress_bar(None, "bench world", "part", args.json, every=True) as progress:
                 report = run_world_benchmark(configurations=args.configurations, seed=args.seed, progress=progress)
         if args.json:
             _print_json(report)
@@ -396,7 +396,7 @@ def cmd_bench(args) -> int:
     if args.targets == ["load"]:
         from workbench.bench.load import format_load_report, run_load_test
 
-        with terminal.progress_bar(None, "bench load", "stage", args.json) as progress:
+        with terminal.progress_bar(None, "bench load", "stage", args.json, every=True) as progress:
             report = run_load_test(time_limit=args.time_limit or 0.5, seed=args.seed, workers=args.workers,
                                    users=args.users, backend="ray" if args.backend == "ray" else "processes",
                                    progress=progress)

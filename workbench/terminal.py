@@ -42,16 +42,19 @@ def percent(fraction) -> str:
 
 @contextmanager
 def progress_bar(total: int | None, description: str, unit: str = "step",
-                 quiet: bool = False) -> Iterator[Callable[..., None]]:
+                 quiet: bool = False, every: bool = False) -> Iterator[Callable[..., None]]:
     """A progress bar on stderr for ``total`` units of work; yields ``report(done, total=None,
     note=None)``, which moves it to ``done`` (``note``: what runs now). ``quiet`` (JSON output)
-    shows nothing. The bar disappears when the work ends, so only the result stays."""
+    shows nothing; ``every`` redraws it at every report (for a few slow steps, such as scan
+    poses or exploration iterations, each of which should be seen; otherwise at most ten times
+    a second). The bar disappears when the work ends, so only the result stays."""
     if quiet:
         yield lambda done, total=None, note=None: None
         return
     from tqdm import tqdm
 
-    bar = tqdm(total=total, desc=description, unit=unit, file=sys.stderr, leave=False, dynamic_ncols=True)
+    bar = tqdm(total=total, desc=description, unit=unit, file=sys.stderr, leave=False, dynamic_ncols=True,
+               **({"mininterval": 0.0, "miniters": 1} if every else {}))
 
     def report(done: int, new_total: int | None = None, note: str | None = None) -> None:
         if new_total is not None and new_total != bar.total:

@@ -71,7 +71,7 @@ def scan_command(args) -> int:
     sense = MapSensing(world, Sensor(args.sensor))
     grid = sense.grid
     poses = len(scan_poses(scene.extensions["scan_trajectory"])) if "scan_trajectory" in scene.extensions else None
-    with terminal.progress_bar(poses, f"scan of {scene.name}", "pose", args.json) as report:
+    with terminal.progress_bar(poses, f"scan of {scene.name}", "pose", args.json, every=True) as report:
         reached = 0
 
         def heard(event) -> None:
@@ -118,7 +118,8 @@ def explore_command(args) -> int:
                              candidates=args.candidates, visits=args.visits, density=args.density,
                              limit=math.inf if args.limit is None else args.limit, voxel_size=args.voxel_size,
                              log_odds=args.log_odds, sensor=Sensor(args.sensor))
-    with terminal.progress_bar(args.iterations, f"exploring {args.scene}", "iteration", args.json) as report:
+    with terminal.progress_bar(args.iterations, f"exploring {args.scene}", "iteration", args.json,
+                               every=True) as report:
         def heard(event) -> None:
             if event["type"] == "iteration":
                 data = event["data"]
@@ -157,7 +158,7 @@ def bench_command(args) -> int:
     if refused:
         raise ValueError(f"bench {target} does not use {', '.join(refused)}")
     runs = args.runs or (50 if target == "sensing" else 20)      # sensing: --runs scans
-    with terminal.progress_bar(None, f"bench {target}", "run", args.json) as report:
+    with terminal.progress_bar(None, f"bench {target}", "run", args.json, every=True) as report:
         if scan:
             rows = bench_scan(scenes, args.planner, runs=runs, direct_first=target == "scan", seed=args.seed,
                               segment_time_limit=args.time_limit or 2.0, progress=report)

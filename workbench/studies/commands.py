@@ -121,7 +121,7 @@ def evaluate(experiment, rows: list[dict], options: dict) -> dict:
 
 def run_and_report(experiment, given: dict, output: str | None, as_json: bool, command: str) -> int:
     options = resolve_options(experiment, given, command)
-    with terminal.progress_bar(None, command, "run", as_json) as report:
+    with terminal.progress_bar(None, command, "run", as_json, every=True) as report:
         rows = experiment.run(**options, progress=lambda done, total=None, note=None: report(done, total, note))
     result = evaluate(experiment, rows, options)
     written = write_rows(output, result, result["rows"]) if output else []
