@@ -25,7 +25,6 @@ note)`` hears of every finished run.
 from __future__ import annotations
 
 import itertools
-import math
 import statistics
 import tempfile
 import time
@@ -339,8 +338,3 @@ def stored_roadmap(runs: int = 20, time_limit: float = 10.0, seed: int = 0, samp
                  on_roadmap=True),
             _row("roadmap", scratch, method="rdt-connect from scratch", preset=preset, on_roadmap=False)]
 
-
-def mean_time(rows: list[dict], **match) -> float:
-    """The mean time of the one row whose fields equal ``match`` (NaN when none does)."""
-    found = [r["mean_s"] for r in rows if all(r.get(k) == v for k, v in match.items())]
-    return found[0] if found else math.nan
