@@ -70,11 +70,11 @@ def test_a_finding_is_computed_from_the_rows():
     fails = commands.evaluate(experiment, _rows({"undivided": 0.2, "divided a": 0.5, "divided b": 0.1}), {})
     assert [f["holds"] for f in holds["findings"]] == [True, True]
     assert [f["holds"] for f in fails["findings"]] == [False, True]
-    assert "divided a 500.0 ms < undivided 200.0 ms" in fails["findings"][0]["figures"]
+    assert fails["findings"][0]["figures"] == "false: divided a 500.0 ms < undivided 200.0 ms (1 of 2 comparisons fail)"
     text = commands.format_result(experiment, {**fails, "rows": [
         {**row, "runs": 1, "successes": 1, "median_s": 0.1, "min_s": 0.1, "max_s": 0.1, "std_s": 0.0,
          "planner_mean_s": 0.1, "checks_mean": 10_820.0} for row in fails["rows"]]})
-    assert "finding does NOT hold: divided is faster than undivided: divided a 500.0 ms" in text
+    assert "finding does NOT hold: divided is faster than undivided: false: divided a 500.0 ms" in text
     assert "10,820" in text and "~33,000" in text
 
 

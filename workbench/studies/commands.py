@@ -164,7 +164,7 @@ def _cell(kind: str, row: dict, key: str) -> str:
     if kind == "ms":
         return terminal.milliseconds(value)
     if kind == "count":
-        return terminal.count(value)
+        return terminal.count(round(value))     # a mean of counts to the nearest whole
     if kind == "number":
         return f"{value:,.1f}"
     if kind == "percents":

@@ -67,13 +67,18 @@ def _pick(rows: list[dict], **match) -> list[dict]:
     return [r for r in rows if all(r.get(k) == v for k, v in match.items())]
 
 
+def _compared(holds: bool, text: str) -> tuple[bool, str]:
+    """One comparison as a verdict: its figures, marked false when it fails."""
+    return holds, text if holds else f"false: {text}"
+
+
 def _all_hold(pairs: list[tuple[bool, str]]) -> tuple[bool, str]:
     """Holds when every compared pair holds; the figures of those that fail (else of all)."""
     failing = [text for ok, text in pairs if not ok]
     if not pairs:
         return False, "nothing to compare (no rows)"
     if failing:
-        return False, "; ".join(failing) + f" ({len(failing)} of {len(pairs)} comparisons fail)"
+        return False, "false: " + "; ".join(failing) + f" ({len(failing)} of {len(pairs)} comparisons fail)"
     shown = [text for _, text in pairs[:SHOWN]]
     rest = len(pairs) - SHOWN
     more = f"; {rest} more {'comparison holds' if rest == 1 else 'comparisons hold'}" if rest > 0 else ""
@@ -159,7 +164,8 @@ def _connect_succeeds_more(rows):
     runs = sum(r["runs"] for r in _pick(rows, planner="rdt-connect"))
     if not runs or not _pick(rows, planner="rdt-visibility"):
         return False, "needs rows of both rdt-connect and rdt-visibility"
-    return connect >= visibility, f"rdt-connect {connect} of {runs} successes, rdt-visibility {visibility} of {runs}"
+    return _compared(connect >= visibility, f"rdt-connect {connect} of {runs} successes >= rdt-visibility "
+                                            f"{visibility} of {runs}")
 
 
 STUDY_TASKS = {"4_shelf_box": "~33,000"}
@@ -209,7 +215,8 @@ def _faster(label_key: str, quick: str, slow: str):
         a, b = _pick(rows, **{label_key: quick}), _pick(rows, **{label_key: slow})
         if not a or not b:
             return False, f"needs the rows {quick!r} and {slow!r}"
-        return a[0]["mean_s"] < b[0]["mean_s"], f"{quick} {_ms(a[0]['mean_s'])} < {slow} {_ms(b[0]['mean_s'])}"
+        return _compared(a[0]["mean_s"] < b[0]["mean_s"], f"{quick} {_ms(a[0]['mean_s'])} < {slow} "
+                                                          f"{_ms(b[0]['mean_s'])}")
 
     return check
 
@@ -228,7 +235,7 @@ def _scan_connect_under_4_s(rows):
     if not empty:
         return False, "no row of rdt-connect in kr16_cell_empty"
     time = empty[0]["planning_time_median_s"]
-    return time < 4.0, f"rdt-connect in the empty cell {_ms(time)} (median) < 4 s"
+    return _compared(time < 4.0, f"rdt-connect in the empty cell {_ms(time)} (median) < 4 s")
 
 
 def _classic_best_with_pillar(rows):
@@ -237,8 +244,8 @@ def _classic_best_with_pillar(rows):
     if not classic or len(pillar) < 2:
         return False, "needs rdt-classic and another planner in kr16_cell_pillar_scan"
     best = min(pillar, key=lambda r: r["planning_time_median_s"])
-    return best["planner"] == "rdt-classic", ", ".join(
-        f"{r['planner']} {_ms(r['planning_time_median_s'])}" for r in pillar) + " (medians)"
+    return _compared(best["planner"] == "rdt-classic", "fastest " + best["planner"] + ": " + ", ".join(
+        f"{r['planner']} {_ms(r['planning_time_median_s'])}" for r in pillar) + " (medians)")
 
 
 def _block_fastest(rows):
