@@ -61,7 +61,11 @@ def progress_bar(total: int | None, description: str, unit: str = "step",
             bar.total = new_total
         if note is not None:
             bar.set_description_str(f"{description}: {note}", refresh=False)
-        bar.update(max(0, int(done) - bar.n))
+        step = max(0, int(done) - bar.n)
+        if step:
+            bar.update(step)
+        elif every:
+            bar.refresh()          # a new step began: show what runs now
 
     try:
         yield report
