@@ -16,9 +16,6 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from workbench.exploration import bench as exploration
-from workbench.studies import experiments, tables
-
 SHOWN = 3
 """Comparisons a finding that holds names (all of those that fail are named)."""
 PLANNING_OPTIONS = ("runs", "time_limit", "seed")
@@ -110,7 +107,7 @@ def _free_grows_without_hands(rows):
 
 def _obstacles_take_space(rows):
     pairs = []
-    for preset in tables.ABSTRACT_PRESETS:
+    for preset in sorted({r["preset"] for r in rows}):
         empty = _pick(rows, scene="justin_empty", preset=preset)
         for r in _pick(rows, preset=preset):
             if empty and r["scene"] != "justin_empty":
@@ -121,7 +118,7 @@ def _obstacles_take_space(rows):
 
 def _nearer_wall_takes_more(rows):
     pairs = []
-    for preset in tables.ABSTRACT_PRESETS:
+    for preset in sorted({r["preset"] for r in rows}):
         near, far = _pick(rows, scene="justin_wall_0.5", preset=preset), _pick(rows, scene="justin_wall_1.0", preset=preset)
         if near and far:
             pairs.append((near[0]["free"] < far[0]["free"], (f"{preset}: wall 0.5 m {100 * near[0]['free']:.2f} % < "
@@ -297,11 +294,62 @@ def _with_study_ms(figures: dict, key: str):
     return study
 
 
+# ---------------------------------------------------------------------- runners
+# The experiments' modules are imported when an experiment runs, so that the command line
+# (which lists the experiments in its help) starts without the planning stack.
+
+
+def _planning(function: str, **fixed):
+    """``workbench.studies.experiments.<function>``, with ``fixed`` keyword arguments."""
+
+    def run(**options):
+        from workbench.studies import experiments
+
+        return getattr(experiments, function)(**fixed, **options)
+
+    return run
+
+
+def _c_space(function: str):
+    """``workbench.studies.tables.<function>``."""
+
+    def run(**options):
+        from workbench.studies import tables
+
+        return getattr(tables, function)(**options)
+
+    return run
+
+
+def _diagonals(**options) -> list[dict]:
+    from workbench.studies import tables
+
+    return [{**row, "study_diagonal": STUDY_DIAGONAL.get(row["preset"])} for row in tables.diagonals(**options)]
+
+
+def _scan(runs, seed, time_limit, planners=None, scenes=None, progress=None) -> list[dict]:
+    from workbench.exploration.bench import bench_scan
+
+    return bench_scan(scenes, planners, runs=runs, direct_first=False, seed=seed, segment_time_limit=time_limit,
+                      progress=progress)
+
+
+def _viewpoints(runs, seed, time_limit, scenes=None, progress=None) -> list[dict]:
+    from workbench.exploration.bench import bench_viewpoints
+
+    return bench_viewpoints(scenes, runs=runs, seed=seed, time_limit=time_limit, progress=progress)
+
+
+def _explore(runs, seed, scenes=None, progress=None) -> list[dict]:
+    from workbench.exploration.bench import bench_explore
+
+    return bench_explore(scenes, runs=runs, seed=seed, progress=progress)
+
+
 EXPERIMENTS: dict[str, StudyExperiment] = {e.name: e for e in (
     StudyExperiment(
         "diagonals", "Table 4.2", "Justin's presets without obstacles: diagonal, checks to cross it, free ratio",
-        lambda **options: [{**row, "study_diagonal": STUDY_DIAGONAL.get(row["preset"])}
-                           for row in tables.diagonals(**options)],
+        _diagonals,
         (Column("label", "preset"), Column("dof", "DoF", "count"),
                            Column("diagonal", "diagonal", "count"), Column("study_diagonal", "study diagonal", "count"),
                            Column("checks", "checks", "count"), FREE_COLUMN),
@@ -314,7 +362,7 @@ EXPERIMENTS: dict[str, StudyExperiment] = {e.name: e for e in (
              f"units; {SAMPLES_NOTE}"),
     StudyExperiment(
         "free-abstract", "Table 4.3", "free ratio of presets 2 and 3 in the abstract scenes",
-        tables.free_abstract, (Column("scene", "scene"), Column("label", "preset"), Column("dof", "DoF", "count"),
+        _c_space("free_abstract"), (Column("scene", "scene"), Column("label", "preset"), Column("dof", "DoF", "count"),
                                FREE_COLUMN),
         (Finding("every obstacle lowers the free ratio against the empty scene", _obstacles_take_space),
          Finding("the wall 0.5 m from the robot takes more free space than the wall 1.0 m away",
@@ -323,13 +371,13 @@ EXPERIMENTS: dict[str, StudyExperiment] = {e.name: e for e in (
         note=f"the study's figures of this table are not in the workbench's record; {SAMPLES_NOTE}"),
     StudyExperiment(
         "free-workshop", "Table 4.4", "free ratio of every preset in the workshop",
-        tables.free_workshop, (Column("label", "preset"), Column("dof", "DoF", "count"), FREE_COLUMN),
+        _c_space("free_workshop"), (Column("label", "preset"), Column("dof", "DoF", "count"), FREE_COLUMN),
         (Finding("the free ratio grows as the hands are left out", _free_grows_without_hands),),
         options=SAMPLING_OPTIONS, defaults={"samples": 100_000}, study_column=Column("study", "study free %"),
         note=f"the study's figures of this table are not in the workbench's record; {SAMPLES_NOTE}"),
     StudyExperiment(
         "abstract", "Fig. 4.5", "abstract scenes x presets x planners: zero pose to the right arm stretched forward",
-        experiments.abstract_scenes, (Column("scene", "scene"), Column("preset", "preset"),
+        _planning("abstract_scenes"), (Column("scene", "scene"), Column("preset", "preset"),
                                       Column("dof", "DoF", "count"), Column("planner", "planner"), *TIMES),
         (Finding("fewer joints plan faster: the right arm (7) is faster than all 43 joints in every scene, with "
                  "each planner", _fewer_joints_faster(("scene", "planner"))),),
@@ -337,7 +385,7 @@ EXPERIMENTS: dict[str, StudyExperiment] = {e.name: e for e in (
         study_column=STUDY_MS, note="the study shows this as a figure; its values are not in the workbench's record"),
     StudyExperiment(
         "tasks", "Fig. 4.6", "the five workshop tasks, all 43 joints, undivided",
-        experiments.workshop_tasks, (Column("task", "task"), Column("dof", "DoF", "count"),
+        _planning("workshop_tasks"), (Column("task", "task"), Column("dof", "DoF", "count"),
                                      Column("planner", "planner"), *TIMES),
         (Finding("task 4 is the hardest of the five", _task_4_slowest),
          Finding("the other tasks take under 5 s", _others_under_5_s)),
@@ -345,7 +393,7 @@ EXPERIMENTS: dict[str, StudyExperiment] = {e.name: e for e in (
         study=lambda row: STUDY_TASKS.get(row["task"], "< 5,000"), study_column=STUDY_MS),
     StudyExperiment(
         "task3-kinematics", "Fig. 4.7", "task 3 (a tool on the table) with the five presets",
-        lambda **options: experiments.presets(task="3_tool", **options),
+        _planning("presets", task="3_tool"),
         (Column("preset", "preset"), Column("dof", "DoF", "count"), Column("planner", "planner"),
          Column("endpoints", "endpoints"), *TIMES),
         (Finding("fewer joints plan faster: the right arm (7) is faster than all 43 joints",
@@ -355,14 +403,14 @@ EXPERIMENTS: dict[str, StudyExperiment] = {e.name: e for e in (
         study_column=STUDY_MS, note="the study shows this as a figure; its values are not in the workbench's record"),
     StudyExperiment(
         "second-box", "§4.5.2.2", "a second box on the lower shelf, reached from task 4's intermediate configuration",
-        experiments.second_box, (Column("method", "method"), Column("dof", "DoF", "count"), *TIMES),
+        _planning("second_box"), (Column("method", "method"), Column("dof", "DoF", "count"), *TIMES),
         (Finding("from the intermediate configuration the second box is reached faster than from the task's start",
                  _intermediate_faster),),
         defaults={"runs": 10, "time_limit": 10.0}, study_column=STUDY_MS,
         note="the second box stands 0.3 m beside task 4's; its grasp and approach come from inverse kinematics"),
     StudyExperiment(
         "presets", "Table 4.7", "task 1 (a deep box) with the five presets, RDT-connect against RDT-visibility",
-        experiments.presets, (Column("preset", "preset"), Column("dof", "DoF", "count"), Column("planner", "planner"),
+        _planning("presets"), (Column("preset", "preset"), Column("dof", "DoF", "count"), Column("planner", "planner"),
                               Column("endpoints", "endpoints"), *TIMES),
         (Finding("rdt-connect succeeds at least as often as rdt-visibility", _connect_succeeds_more),
          Finding("fewer joints plan faster: the right arm (7) is faster than all 43 joints with each planner",
@@ -371,14 +419,14 @@ EXPERIMENTS: dict[str, StudyExperiment] = {e.name: e for e in (
         bench="presets", note="the study's figures of this table are not in the workbench's record"),
     StudyExperiment(
         "subdivided", "Table 4.8", "task 4 undivided against divided through its approach configuration",
-        experiments.subdivided, (Column("variant", "variant"), *TIMES),
+        _planning("subdivided"), (Column("variant", "variant"), *TIMES),
         (Finding("divided is faster than undivided", _divided_faster),
          Finding("divided takes under 1 s", _divided_under_1_s)),
         defaults={"runs": 20, "time_limit": 10.0}, bench="subdivided",
         study=lambda row: "< 1,000" if row["divided"] else "~33,000", study_column=STUDY_MS),
     StudyExperiment(
         "grasp", "Table 4.9", "a grasp set of 15 grasps of a cylinder: RDT-connect to one grasp, RDTPRM modes",
-        experiments.grasp, (Column("case", "case"), *TIMES, Column("goals_reached_mean", "goals reached", "number"),
+        _planning("grasp"), (Column("case", "case"), *TIMES, Column("goals_reached_mean", "goals reached", "number"),
                             Column("goals_dropped", "dropped", "count")),
         (Finding("connect-break with two screwdrivers is faster than with one",
                  _faster("case", "rdtprm connect-break, two screwdrivers", "rdtprm connect-break, one screwdriver")),
@@ -390,16 +438,14 @@ EXPERIMENTS: dict[str, StudyExperiment] = {e.name: e for e in (
         study=_with_study_ms(STUDY_GRASP_MS, "case"), study_column=STUDY_MS),
     StudyExperiment(
         "roadmap", "stored roadmaps", "task 1 on a stored, loaded roadmap of the workshop against planning from scratch",
-        experiments.stored_roadmap, (Column("method", "method"), Column("preset", "preset"), *TIMES),
+        _planning("stored_roadmap"), (Column("method", "method"), Column("preset", "preset"), *TIMES),
         (Finding("a query on the loaded roadmap is faster than planning from scratch", _roadmap_faster),),
         options=(*PLANNING_OPTIONS, "samples"), defaults={"runs": 20, "time_limit": 10.0, "samples": 1000},
         bench="roadmap", study_column=STUDY_MS,
         note="the study states the finding (a query costs only the connection and a graph search), no figure"),
     StudyExperiment(
         "scan", "scan trajectories", "the meander scan of the KR16 cells, IK once, every join planned",
-        lambda runs, seed, time_limit, planners=None, scenes=None, progress=None: exploration.bench_scan(
-            scenes, planners, runs=runs, direct_first=False, seed=seed, segment_time_limit=time_limit,
-            progress=progress),
+        _scan,
         (Column("scene", "scene"), Column("planner", "planner"), Column("complete", "complete", "count"),
          Column("runs", "runs", "count"), Column("poses", "poses", "count"), Column("skipped", "skipped", "count"),
          Column("planning_time_median_s", "median ms", "ms"), Column("planning_time_max_s", "max ms", "ms"),
@@ -414,8 +460,7 @@ EXPERIMENTS: dict[str, StudyExperiment] = {e.name: e for e in (
              "time limit: seconds per join"),
     StudyExperiment(
         "viewpoints", "view-point candidates", "100 view-point candidates per method and distance limit",
-        lambda runs, seed, time_limit, scenes=None, progress=None: exploration.bench_viewpoints(
-            scenes, runs=runs, seed=seed, time_limit=time_limit, progress=progress),
+        _viewpoints,
         (Column("scene", "scene"), Column("method", "method"), Column("limit", "limit", "number"),
          Column("found_median", "found", "count"), Column("samples_median", "samples", "count"),
          Column("time_median_s", "median ms", "ms")),
@@ -425,8 +470,7 @@ EXPERIMENTS: dict[str, StudyExperiment] = {e.name: e for e in (
              "samples)"),
     StudyExperiment(
         "explore", "exploration loop", "the exploration loop per method: known C per iteration (5 iterations, MER)",
-        lambda runs, seed, scenes=None, progress=None: exploration.bench_explore(scenes, runs=runs, seed=seed,
-                                                                                 progress=progress),
+        _explore,
         (Column("scene", "scene"), Column("method", "method"),
          Column("known_fraction_median", "known C % per iteration", "percents"),
          Column("time_median_s", "median ms", "ms"), Column("contacts_median", "contacts", "count")),
