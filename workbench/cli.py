@@ -692,7 +692,8 @@ def build_parser() -> argparse.ArgumentParser:
                             "(as workbench study NAME)")
     bench.add_argument("--planner", action="append", help="planner (repeatable), default rdt-connect")
     bench.add_argument("--runs", type=_positive, help="runs per scene and planner (default 20; 'startup': warm "
-                                                       "repetitions, default 3)")
+                                                       "repetitions, default 3; 'sensing': scans, default 50; "
+                                                       "the study targets: see workbench study list)")
     bench.add_argument("--time-limit", type=flags.SECONDS, help="seconds per run (default: the scene's)")
     bench.add_argument("--workers", type=_positive,
                        help="processes, or Ray actors (default: all cores; on a Ray cluster, its CPUs)")

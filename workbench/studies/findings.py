@@ -42,6 +42,10 @@ class Finding:
 
 @dataclass(frozen=True)
 class StudyExperiment:
+    """One experiment of the study: how it runs (``run`` takes the keyword arguments named in
+    ``options``, over ``defaults``, and ``progress``), its table, the study's figure per row
+    (``study``) and the study's findings."""
+
     name: str
     source: str                        # where the study has it: "Table 4.8", "Fig. 4.5", "§4.5.2.2", a topic
     title: str
@@ -73,7 +77,7 @@ def _all_hold(pairs: list[tuple[bool, str]]) -> tuple[bool, str]:
     """Holds when every compared pair holds; the figures of those that fail (else of all)."""
     failing = [text for ok, text in pairs if not ok]
     if not pairs:
-        return False, "nothing to compare (no rows)"
+        return False, "nothing to compare in these rows"
     if failing:
         return False, "false: " + "; ".join(failing) + f" ({len(failing)} of {len(pairs)} comparisons fail)"
     shown = [text for _, text in pairs[:SHOWN]]
