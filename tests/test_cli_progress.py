@@ -19,6 +19,7 @@ def test_analyse_prints_each_part_and_a_progress_bar_for_the_sampling(capsys):
     assert "free ratio" in captured.err and "connectivity roadmap" in captured.err
     parts = captured.out.split("\n\n")
     assert len(parts) == 3 and "diagonal" in parts[0].lower() and "free" in parts[1].lower()
+    assert "/3,000; 95% CI" in parts[1]                   # counts with separators
 
 
 def test_analyse_json_stays_clean(capsys):

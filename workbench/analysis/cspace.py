@@ -101,13 +101,13 @@ class DiagonalReport:
                 "checks_to_cross": self.checks_to_cross, "spans": self.spans}
 
     def format_table(self) -> str:
-        lines = [(f"{self.robot}, {self.dof} active joints: diagonal {self.diagonal:.1f} units "
-                  f"({self.diagonal * self.metric_unit:.2f} m), {self.checks_to_cross} checks to cross it "
+        lines = [(f"{self.robot}, {self.dof} active joints: diagonal {self.diagonal:,.1f} units "
+                  f"({self.diagonal * self.metric_unit:,.2f} m), {self.checks_to_cross:,} checks to cross it "
                   f"at resolution {self.resolution:g}"),
                  f"  {'joint':<22} {'span (units)':>12} {'share':>7}"]
         for name, span in sorted(self.spans.items(), key=lambda item: -item[1]):
             share = span / self.diagonal if self.diagonal else 0.0
-            lines.append(f"  {name:<22} {span:12.1f} {share:7.1%}")
+            lines.append(f"  {name:<22} {span:12,.1f} {share:7.1%}")
         return "\n".join(lines)
 
 
@@ -157,7 +157,7 @@ class FreeRatioReport:
 
     def format_table(self) -> str:
         return (f"{self.robot}, {self.dof} active joints, {self.obstacles} obstacles: C_free ratio "
-                f"{self.ratio:.3%} ({self.free}/{self.samples}; {self.confidence:.0%} CI "
+                f"{self.ratio:.3%} ({self.free:,}/{self.samples:,}; {self.confidence:.0%} CI "
                 f"{self.ci_low:.3%}..{self.ci_high:.3%}, Wilson), seed {self.seed}, {self.seconds:.2f} s")
 
 
@@ -307,13 +307,13 @@ class ConnectivityReport:
                 "lifetimes": self.lifetime_summary(), "findings": self.findings}
 
     def format_table(self, rows: int = 10) -> str:
-        lines = [(f"{self.robot}, {len(self.active_joints)} active joints: PRM-visibility over {self.samples} "
-                  f"samples ({self.free_samples} free) in {self.seconds:.1f} s"),
-                 (f"  roadmap {self.roadmap_vertices} vertices ({self.guards} guards, {self.connectors} connectors), "
-                  f"{self.components} components; {self.discarded_share:.1%} of free samples discarded"),
+        lines = [(f"{self.robot}, {len(self.active_joints)} active joints: PRM-visibility over {self.samples:,} "
+                  f"samples ({self.free_samples:,} free) in {self.seconds:.1f} s"),
+                 (f"  roadmap {self.roadmap_vertices:,} vertices ({self.guards:,} guards, {self.connectors:,} "
+                  f"connectors), {self.components:,} components; {self.discarded_share:.1%} of free samples discarded"),
                  f"  {'samples':>8} {'vertices':>9} {'components':>11}"]
         for s, v, c in _thin(self.curve, rows):
-            lines.append(f"  {s:8d} {v:9d} {c:11d}")
+            lines.append(f"  {s:8,d} {v:9,d} {c:11,d}")
         summary = self.lifetime_summary()
         if summary["merged"]:
             lines.append(f"  {summary['merged']} of {summary['components_created']} components merged, median lifetime "
