@@ -305,11 +305,11 @@ def _version() -> str:
 
 
 def _ms(seconds: float | None) -> str:
-    return "–" if seconds is None else f"{seconds * 1000:.1f}"
+    return "–" if seconds is None else f"{seconds * 1000:,.1f}"
 
 
 def _number(value: float | None) -> str:
-    return "–" if value is None else f"{value:.0f}"
+    return "–" if value is None else f"{value:,.0f}"
 
 
 def _ratio(value: float | None) -> str:
