@@ -95,6 +95,7 @@ def test_the_study_list_names_every_experiment(capsys):
     (["bench", "subdivided", "--workers", "2"], "bench subdivided does not use --workers"),
     (["bench", "grasp", "--planner", "rdt-connect"], "bench grasp does not use --planner"),
     (["bench", "roadmap", "--compare-ompl"], "bench roadmap does not use --compare-ompl"),
+    (["bench", "presets", "justin_empty"], "bench presets does not use the scenes justin_empty"),
     (["bench", "viewpoints", "--planner", "rdt-connect"], "bench viewpoints does not use --planner"),
     (["bench", "sensing", "--workers", "2"], "bench sensing does not use --workers"),
     (["bench", "explore", "--time-limit", "1"], "bench explore does not use --time-limit"),

@@ -65,7 +65,8 @@ def bench_study(args) -> int:
     target = args.targets[0]
     refused = [flag for flag, given in (("--workers", args.workers is not None),
                                         ("--compare-ompl", args.compare_ompl), ("--ompl-plain-fcl", args.ompl_plain_fcl),
-                                        ("--users", bool(args.users)), ("more scenes", len(args.targets) > 1))
+                                        ("--users", bool(args.users)),
+                                        (f"the scenes {' '.join(args.targets[1:])}", len(args.targets) > 1))
                if given]
     if refused:
         raise ValueError(f"bench {target} does not use {', '.join(refused)} (its runs go one after another in one "
@@ -190,7 +191,8 @@ def format_result(experiment, result: dict, command: str = "") -> str:
     for row in result["rows"]:
         segments = row.get("segment_mean_s")
         if segments:
-            out.append(f"  {row['variant']}: segment means " + " / ".join(terminal.duration(s) for s in segments))
+            out.append(f"  {row['variant']}: segment means " + " / ".join(f"{terminal.milliseconds(s)} ms"
+                                                                          for s in segments))
     if experiment.note:
         out.append(f"note: {experiment.note}")
     for finding in result["findings"]:
