@@ -78,6 +78,14 @@ def test_a_finding_is_computed_from_the_rows():
     assert "10,820" in text and "~33,000" in text
 
 
+def test_the_study_list_prepares_nothing():
+    from workbench.cli import build_parser
+
+    parser = build_parser()
+    assert parser.parse_args(["study", "list"]).prepares is None
+    assert parser.parse_args(["study", "grasp"]).prepares == "all"
+
+
 def test_the_study_list_names_every_experiment(capsys):
     assert main(["study", "list", "--json"]) == 0
     listed = json.loads(capsys.readouterr().out)

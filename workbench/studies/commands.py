@@ -5,6 +5,7 @@ checked on our rows; ``workbench study list`` names them all. The study targets 
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import sys
@@ -28,7 +29,7 @@ def add_parsers(commands) -> None:
                     "in a column beside ours and checks each of the study's findings on our rows ('finding "
                     "holds' or 'finding does NOT hold: ...'). An option an experiment does not take is refused "
                     "by name.")
-    study.add_argument("name", choices=["list", *EXPERIMENTS], metavar="NAME",
+    study.add_argument("name", choices=["list", *EXPERIMENTS], metavar="NAME", action=_ExperimentName,
                        help="list, or one of: " + ", ".join(EXPERIMENTS))
     study.add_argument("--runs", type=flags.count(1, 10_000), help="seeded runs per case (planning experiments)")
     study.add_argument("--time-limit", type=flags.SECONDS, help="seconds per run (scan: per join)")
@@ -41,6 +42,15 @@ def add_parsers(commands) -> None:
     study.add_argument("--output", help="write STEM.json (table, options, findings) and STEM.csv (the rows)")
     study.add_argument("--json", action="store_true")
     study.set_defaults(run=study_command, prepares="all")
+
+
+class _ExperimentName(argparse.Action):
+    """The experiment's name; ``list`` needs no compiled kernels, so nothing is prepared for it."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, values)
+        if values == "list":
+            namespace.prepares = None
 
 
 def study_command(args) -> int:
