@@ -101,13 +101,13 @@ class DiagonalReport:
                 "checks_to_cross": self.checks_to_cross, "spans": self.spans}
 
     def format_table(self) -> str:
-        lines = [(f"{self.robot}, {self.dof} active joints: diagonal {self.diagonal:.1f} units "
-                  f"({self.diagonal * self.metric_unit:.2f} m), {self.checks_to_cross} checks to cross it "
+        lines = [(f"{self.robot}, {self.dof} active joints: diagonal {self.diagonal:,.1f} units "
+                  f"({self.diagonal * self.metric_unit:,.2f} m), {self.checks_to_cross:,} checks to cross it "
                   f"at resolution {self.resolution:g}"),
                  f"  {'joint':<22} {'span (units)':>12} {'share':>7}"]
         for name, span in sorted(self.spans.items(), key=lambda item: -item[1]):
             share = span / self.diagonal if self.diagonal else 0.0
-            lines.append(f"  {name:<22} {span:12.1f} {share:7.1%}")
+            lines.append(f"  {name:<22} {span:12,.1f} {share:7.1%}")
         return "\n".join(lines)
 
 
@@ -157,16 +157,18 @@ class FreeRatioReport:
 
     def format_table(self) -> str:
         return (f"{self.robot}, {self.dof} active joints, {self.obstacles} obstacles: C_free ratio "
-                f"{self.ratio:.3%} ({self.free}/{self.samples}; {self.confidence:.0%} CI "
+                f"{self.ratio:.3%} ({self.free:,}/{self.samples:,}; {self.confidence:.0%} CI "
                 f"{self.ci_low:.3%}..{self.ci_high:.3%}, Wilson), seed {self.seed}, {self.seconds:.2f} s")
 
 
 def free_ratio(world: World, active=None, samples: int = 100_000, seed: int = 0, base=None,
-               with_obstacles: bool = True, confidence: float = 0.95, batch: int = 20_000) -> FreeRatioReport:
+               with_obstacles: bool = True, confidence: float = 0.95, batch: int = 20_000,
+               progress=None) -> FreeRatioReport:
     """Estimate |C_free| / |C| over the active joints from ``samples`` uniform samples.
 
     ``with_obstacles=False`` checks self-collision only (the "free space without obstacles"
     of the study's Table 4.2). Reproducible: the same seed gives the same samples.
+    ``progress(done)`` hears of the samples checked after every batch.
     """
     if samples <= 0:
         raise ValueError("samples must be positive")
@@ -183,6 +185,8 @@ def free_ratio(world: World, active=None, samples: int = 100_000, seed: int = 0,
         Q = np.repeat(q0[None, :], n, axis=0)
         Q[:, indices] = lower + rng.random((n, len(indices))) * (upper - lower)
         free += int(np.count_nonzero(checker.is_valid_batch(Q)))
+        if progress is not None:
+            progress(offset + n)
     low, high = wilson_interval(free, samples, confidence)
     return FreeRatioReport(
         robot=world.robot.name, active_joints=_joint_names(world, indices), samples=samples, free=free,
@@ -303,13 +307,13 @@ class ConnectivityReport:
                 "lifetimes": self.lifetime_summary(), "findings": self.findings}
 
     def format_table(self, rows: int = 10) -> str:
-        lines = [(f"{self.robot}, {len(self.active_joints)} active joints: PRM-visibility over {self.samples} "
-                  f"samples ({self.free_samples} free) in {self.seconds:.1f} s"),
-                 (f"  roadmap {self.roadmap_vertices} vertices ({self.guards} guards, {self.connectors} connectors), "
-                  f"{self.components} components; {self.discarded_share:.1%} of free samples discarded"),
+        lines = [(f"{self.robot}, {len(self.active_joints)} active joints: PRM-visibility over {self.samples:,} "
+                  f"samples ({self.free_samples:,} free) in {self.seconds:.1f} s"),
+                 (f"  roadmap {self.roadmap_vertices:,} vertices ({self.guards:,} guards, {self.connectors:,} "
+                  f"connectors), {self.components:,} components; {self.discarded_share:.1%} of free samples discarded"),
                  f"  {'samples':>8} {'vertices':>9} {'components':>11}"]
         for s, v, c in _thin(self.curve, rows):
-            lines.append(f"  {s:8d} {v:9d} {c:11d}")
+            lines.append(f"  {s:8,d} {v:9,d} {c:11,d}")
         summary = self.lifetime_summary()
         if summary["merged"]:
             lines.append(f"  {summary['merged']} of {summary['components_created']} components merged, median lifetime "
@@ -374,13 +378,20 @@ def interpret(report: ConnectivityReport) -> list[str]:
 
 
 def connectivity_report(world: World, active=None, samples: int = 1000, seed: int = 0, base=None,
-                        time_limit: float = 60.0) -> ConnectivityReport:
+                        time_limit: float = 60.0, progress=None) -> ConnectivityReport:
     """Grow a PRM-visibility roadmap (Nissoux, Siméon, Laumond 1999) over the active joints
-    for ``samples`` samples (or ``time_limit`` seconds) and report how it grew."""
+    for ``samples`` samples (or ``time_limit`` seconds) and report how it grew;
+    ``progress(samples_drawn)`` hears of every batch of growth."""
     indices = active_indices(world, active)
     log = GrowthLog()
+
+    def observe(batch: GrowthBatch) -> None:
+        log(batch)
+        if progress is not None:
+            progress(int(batch.counters["samples"]))
+
     planner = make_planner("prm-visibility", world.space, world.checker, options={"max_samples": samples},
-                           observer=log)
+                           observer=observe)
     started = time.perf_counter()
     planner.construct(Termination.time(time_limit), indices, base_configuration(world, base), seed)
     lives, curve, guards = component_history(log)
