@@ -19,15 +19,17 @@ How the comparison is made fair
   weights in metric units per joint unit), where its L2 distance is the weighted L2 distance.
   Two motion-checking modes:
 
-  - ``"discrete"`` (default): OMPL's own ``DiscreteMotionValidator`` with a longest valid
-    segment of ``resolution / sqrt(k)`` (k active joints). Because the weighted L1 length
-    of a motion is at most ``sqrt(k)`` times its weighted L2 length, OMPL checks every
-    motion at least as densely as we do (measured on random motions: 1.3x as many checks on
-    average for the KR16, k = 6; 1.4x for the LWR, k = 7), so it is never rewarded with
-    coarser checks; this handicaps OMPL somewhat.
-  - ``"matched"``: a motion validator (Python) that checks exactly our points:
-    ``ceil(weighted L1 / resolution)`` of them, in our bisection order (end point first),
-    one ``is_valid`` call each (the validator's loop runs in Python: a small extra cost).
+  - ``"matched"`` (default, and what every comparison of the product uses): a motion
+    validator (Python) that checks exactly our points: ``ceil(weighted L1 / resolution)`` of
+    them, in our bisection order (end point first), one ``is_valid`` call each. OMPL's motion
+    checks are then at our resolution, neither denser nor coarser; the validator's loop runs
+    in Python, a small cost next to the ``is_valid`` call of each point. Every result states
+    the resolution (:func:`motion_check_statement`).
+  - ``"discrete"``: OMPL's own ``DiscreteMotionValidator`` with a longest valid segment of
+    ``resolution / sqrt(k)`` (k active joints). Because the weighted L1 length of a motion is
+    at most ``sqrt(k)`` times its weighted L2 length, OMPL then checks every motion at least as
+    densely as we do (measured on random motions: 1.3x as many checks on average for the KR16,
+    k = 6; 1.4x for the LWR, k = 7): a handicap for OMPL, kept to show its size.
 
 * **Same termination and measurement.** The same time limit; time is OMPL's own
   ``getLastPlanComputationTime`` (set-up excluded), ours ``PlanResult.planning_time_s``
@@ -64,7 +66,8 @@ from workbench.planning.problem import Problem, Termination, path_length
 
 OMPL_PLANNERS = ("RRTConnect", "PRM")
 PLAIN_FCL = "+plain-fcl"    # suffix of the runs behind plain python-fcl
-MOTION_CHECKS = ("discrete", "matched")
+MOTION_CHECKS = ("matched", "discrete")
+FAIR_MOTION_CHECK = "matched"
 REFERENCE = "rdt-connect:bi"
 WARMUP_TIME_LIMIT = 0.2  # seconds
 
@@ -98,7 +101,7 @@ class OmplSetup:
     and motion checking (see the module docstring). ``solve`` builds a fresh OMPL
     ``SimpleSetup`` per run, so runs share no roadmap or tree."""
 
-    def __init__(self, world, problem: Problem, motion_check: str = "discrete"):
+    def __init__(self, world, problem: Problem, motion_check: str = FAIR_MOTION_CHECK):
         if motion_check not in MOTION_CHECKS:
             raise ValueError(f"motion_check must be one of {MOTION_CHECKS}, got {motion_check!r}")
         self.ob, self.og, self.ou = require_ompl()
@@ -217,9 +220,10 @@ class OmplSetup:
             setup.setGoal(goal)
         return setup, space, validator
 
-    def solve(self, planner: str, time_limit: float, plain_fcl: bool = False) -> dict:
+    def solve(self, planner: str, time_limit: float, plain_fcl: bool = False, keep_path: bool = False) -> dict:
         """One OMPL run: a record with the same fields as a benchmark run. With ``plain_fcl``
-        the states are checked by plain python-fcl instead of the workbench's checker."""
+        the states are checked by plain python-fcl instead of the workbench's checker; with
+        ``keep_path`` the record holds the path too (``"path"``: (K, dof), empty without one)."""
         if planner not in OMPL_PLANNERS:
             raise ValueError(f"unknown OMPL planner {planner!r}; known: {OMPL_PLANNERS}")
         # the validator stays referenced until we return
@@ -235,16 +239,39 @@ class OmplSetup:
         checks = checks_made() - checks_before
         solved = bool(setup.haveExactSolutionPath())
         length = 0.0
+        path = np.empty((0, len(self._template)))
         if solved:
             solution = setup.getSolutionPath()
             path = np.array([self.configuration(solution.getState(i)) for i in range(solution.getStateCount())])
             length = path_length(self.world.space, path)
-        return {
+        record = {
             "planner": run_name(planner, plain_fcl), "status": "success" if solved else _STATUS.get(status.asString(), "no_path"),
             "ompl_status": status.asString(), "solved": solved, "time_s": float(elapsed),
             "path_length": float(length), "collision_checks": int(checks), "samples": 0,
             "iterations": 0, "graph_vertices": 0,
         }
+        if keep_path:
+            record["path"] = path
+        return record
+
+
+def motion_check_statement(motion_check: str, resolution: float, longest_segment: float) -> str:
+    """How OMPL checks motions, in words, with the resolutions (for every printed comparison)."""
+    if motion_check == "matched":
+        return (f"OMPL checks each motion at exactly our points, every {resolution:g} metric units "
+                "(weighted L1): the same resolution as ours")
+    return (f"OMPL's discrete motion validator, every {longest_segment:g} metric units (weighted L2; ours: "
+            f"{resolution:g} weighted L1): denser than ours")
+
+
+def seed_ompl(seed: int) -> None:
+    """Seed OMPL's random generator with ``seed + 1`` (OMPL rejects 0), once per process: OMPL
+    allows one seed per process, so OMPL runs are reproducible as a sequence, not one by one."""
+    global _seeded
+    if not _seeded:
+        _, _, util = require_ompl()
+        util.RNG.setSeed(int(seed) + 1)
+        _seeded = True
 
 
 def _reference_run(world, problem: Problem, time_limit: float) -> dict:
@@ -289,7 +316,7 @@ def _ratio(value: float | None, reference: float | None) -> float | None:
 
 
 def compare(world, problem: Problem, runs: int = 10, time_limit: float = 5.0, seed: int = 0,
-            planners: tuple[str, ...] = OMPL_PLANNERS, motion_check: str = "discrete",
+            planners: tuple[str, ...] = OMPL_PLANNERS, motion_check: str = FAIR_MOTION_CHECK,
             plain_fcl: tuple[str, ...] = ()) -> dict:
     """Solve ``problem`` ``runs`` times with our RDT-connect (bidirectional) and each OMPL
     planner, and each planner of ``plain_fcl`` once more behind plain python-fcl; per planner
@@ -298,14 +325,11 @@ def compare(world, problem: Problem, runs: int = 10, time_limit: float = 5.0, se
     its median collision checks / ours (the planners' work, free of the callback overhead).
     Our runs use seeds ``seed, seed + 1, ...``; OMPL's random generator is seeded once per
     process (with ``seed + 1``). ``runs`` holds every run's record."""
-    global _seeded
     unknown = sorted(set(plain_fcl) - set(OMPL_PLANNERS))
     if unknown:
         raise ValueError(f"unknown OMPL planner(s) {unknown} for plain fcl; known: {OMPL_PLANNERS}")
     setup = OmplSetup(world, problem, motion_check)
-    if not _seeded:
-        setup.ou.RNG.setSeed(int(seed) + 1)  # OMPL rejects seed 0
-        _seeded = True
+    seed_ompl(seed)
     # one unrecorded run each loads compiled code and OMPL's planners before timing starts
     warmup = min(WARMUP_TIME_LIMIT, time_limit)
     _reference_run(world, problem, warmup)
@@ -343,6 +367,7 @@ def compare(world, problem: Problem, runs: int = 10, time_limit: float = 5.0, se
         "active_joints": len(problem.active_joints),
         "resolution": float(world.space.resolution),
         "ompl_longest_valid_segment": float(setup.longest_segment),
+        "motion_check_statement": motion_check_statement(motion_check, world.space.resolution, setup.longest_segment),
         "checker_us_per_call": per_call,
         "checker_us_per_batched_config": per_batched,
         "planners": summary,
@@ -363,7 +388,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", type=int, default=20)
     parser.add_argument("--time-limit", type=float, default=10.0)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--motion-check", choices=MOTION_CHECKS, default="discrete")
+    parser.add_argument("--motion-check", choices=MOTION_CHECKS, default=FAIR_MOTION_CHECK)
     parser.add_argument("--plain-fcl", action="store_true", help="also run RRTConnect behind plain python-fcl")
     parser.add_argument("--json", action="store_true", help="print the whole result as JSON")
     args = parser.parse_args(argv)
@@ -374,8 +399,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
-    print(f"{world.scene.name}: {args.runs} runs, motion check {args.motion_check}, "
-          f"{result['active_joints']} active joints, resolution {result['resolution']:g}; is_valid "
+    print(f"{world.scene.name}: {args.runs} runs, {result['active_joints']} active joints; "
+          f"{result['motion_check_statement']}; is_valid "
           f"{result['checker_us_per_call']:.1f} us a call, {result['checker_us_per_batched_config']:.1f} us batched")
     for name, entry in result["planners"].items():
         print(f"  {name:16s} success {entry['success_rate']:4.0%}  median {entry['median_time_s'] * 1000:8.2f} ms"

@@ -203,8 +203,8 @@ class BenchmarkReport:
                                  _number(entry["median_collision_checks"]), _ratio(entry["time_ratio"]),
                                  _ratio(entry["check_ratio"])))
             first = next(iter(self.ompl.values()))
-            text += (f"\n\nOMPL comparison ({first['runs_per_planner']} runs each, motion check "
-                     f"'{first['motion_check']}', ours without shortcutting; time / ours > 1: ours is faster; "
+            text += (f"\n\nOMPL comparison ({first['runs_per_planner']} runs each; {first['motion_check_statement']}; "
+                     f"ours without shortcutting; time / ours > 1: ours is faster; "
                      f"OMPL calls is_valid per configuration: {first['checker_us_per_call']:.1f} us a call, "
                      f"{first['checker_us_per_batched_config']:.1f} us a configuration in our batches)\n"
                      + _table(header, rows))

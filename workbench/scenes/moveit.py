@@ -35,6 +35,7 @@ from workbench.scenes.schema import Scene, SceneError, parse_scene
 
 WORLD_FRAMES = {"", "world", "/world"}
 PRIMITIVE_TYPES = {1: "box", 2: "sphere", 3: "cylinder", 4: "cone"}
+_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)   # libyaml's parser: ~10x faster on MoveIt's files
 OPERATIONS = {0: "add", 1: "remove", 2: "append", 3: "move"}
 
 
@@ -552,7 +553,7 @@ def _read(path: Path) -> str:
 
 def _parse_document(text: str, path: Path) -> Any:
     try:
-        return json.loads(text) if path.suffix == ".json" else yaml.safe_load(text)
+        return json.loads(text) if path.suffix == ".json" else yaml.load(text, Loader=_YAML_LOADER)
     except (ValueError, yaml.YAMLError) as error:
         raise SceneError(f"cannot parse {path.name}: {error}") from error
 
@@ -585,3 +586,92 @@ def _obj_text(vertices: np.ndarray, triangles: np.ndarray) -> str:
     lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in vertices]
     lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in triangles]
     return "\n".join(lines) + "\n"
+
+
+# ----------------------------------------------------------------------------- writing
+def planning_scene_message(scene: Scene, start: dict[str, float]) -> dict:
+    """A ``moveit_msgs/PlanningScene`` of ``scene``'s obstacles and the robot at ``start``, as
+    MotionBenchMaker writes it: positions and quaternions as lists, every obstacle one collision
+    object in the robot's root link, the joint state naming the joints that follow another
+    (mimic) too. Boxes, spheres and cylinders are written; other shapes are refused."""
+    model = _written_robot(scene)
+    objects = []
+    for obstacle in scene.obstacles:
+        position, orientation = _list_pose(obstacle.pose())
+        objects.append({"header": {"frame_id": model.root_link}, "id": obstacle.name,
+                        "pose": {"position": position, "orientation": orientation},
+                        "primitives": [_primitive_message(obstacle)],
+                        "primitive_poses": [{"position": [0.0, 0.0, 0.0], "orientation": [0.0, 0.0, 0.0, 1.0]}],
+                        "operation": 0})
+    return {"name": scene.name, "robot_model_name": scene.robot.urdf,
+            "fixed_frame_transforms": [{"header": {"frame_id": "world"}, "child_frame_id": model.root_link,
+                                        "transform": {"translation": [0.0, 0.0, 0.0],
+                                                      "rotation": [0.0, 0.0, 0.0, 1.0]}}],
+            "robot_state": {"joint_state": _joint_state_message(start, model)},
+            "world": {"collision_objects": objects}, "is_diff": False}
+
+
+def motion_plan_request_message(scene: Scene, start: dict[str, float], goal: dict[str, float], group: str,
+                                planning_time: float) -> dict:
+    """A ``moveit_msgs/MotionPlanRequest`` from ``start`` to the joint goal ``goal`` (the joints
+    of ``group``), as MotionBenchMaker writes it."""
+    model = _written_robot(scene)
+    constraints = [{"joint_name": name, "position": float(value), "tolerance_above": 0.0, "tolerance_below": 0.0,
+                    "weight": 1.0} for name, value in goal.items()]
+    return {"group_name": group, "allowed_planning_time": float(planning_time), "num_planning_attempts": 1,
+            "start_state": {"joint_state": _joint_state_message(start, model)},
+            "goal_constraints": [{"joint_constraints": constraints}]}
+
+
+def matrix_quaternion(R: np.ndarray) -> list[float]:
+    """The unit quaternion (x, y, z, w), ROS order, of a rotation matrix (the inverse of
+    :func:`quaternion_matrix`; Shepperd's method, stable for every rotation)."""
+    R = np.asarray(R, dtype=float)
+    trace = R[0, 0] + R[1, 1] + R[2, 2]
+    if trace > 0:
+        s = 2.0 * math.sqrt(1.0 + trace)
+        q = [(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, s / 4]
+    elif R[0, 0] >= R[1, 1] and R[0, 0] >= R[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
+        q = [s / 4, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s, (R[2, 1] - R[1, 2]) / s]
+    elif R[1, 1] >= R[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
+        q = [(R[0, 1] + R[1, 0]) / s, s / 4, (R[1, 2] + R[2, 1]) / s, (R[0, 2] - R[2, 0]) / s]
+    else:
+        s = 2.0 * math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
+        q = [(R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, s / 4, (R[1, 0] - R[0, 1]) / s]
+    return [float(v) for v in q]
+
+
+def _written_robot(scene: Scene) -> RobotModel:
+    model = robot_model(scene.robot.urdf, Path(scene.folder) if scene.folder else None)
+    if model is None:
+        raise SceneError(f"robot {scene.robot.urdf!r}: its URDF cannot be read, so its root link is unknown")
+    if any(scene.robot.base_position) or any(scene.robot.base_rpy):
+        raise SceneError("a MoveIt planning scene places the robot at its root link: write scenes whose robot "
+                         "base is at the origin (base_position and base_rpy zero)")
+    return model
+
+
+def _primitive_message(obstacle) -> dict:
+    if obstacle.shape == "box":
+        return {"type": "box", "dimensions": [float(s) for s in obstacle.size]}
+    if obstacle.shape == "sphere":
+        return {"type": "sphere", "dimensions": [float(obstacle.radius)]}
+    if obstacle.shape == "cylinder":    # CYLINDER_HEIGHT = 0, CYLINDER_RADIUS = 1
+        return {"type": "cylinder", "dimensions": [float(obstacle.length), float(obstacle.radius)]}
+    raise SceneError(f"obstacle {obstacle.name!r}: a {obstacle.shape} is not written to a MoveIt planning scene "
+                     "(boxes, spheres and cylinders are)")
+
+
+def _list_pose(pose: np.ndarray) -> tuple[list[float], list[float]]:
+    return [float(v) for v in pose[:3, 3]], matrix_quaternion(pose[:3, :3])
+
+
+def _joint_state_message(values: dict[str, float], model: RobotModel) -> dict:
+    """Every joint of ``values`` and each joint that follows one of them (as MoveIt names them)."""
+    state = {name: float(value) for name, value in values.items()}
+    for follower, leader in model.followers.items():
+        if leader in state:
+            state[follower] = state[leader]
+    return {"name": list(state), "position": list(state.values())}
