@@ -343,6 +343,8 @@ def cmd_bench(args) -> int:
         else:
             print(format_report(report))
         return EXIT_OK
+    if args.targets == ["mbm"]:
+        return _bench_mbm(args)
     if args.targets == ["trajectory"]:
         from workbench.bench.trajectory import format_report, run_trajectory_benchmark
 
@@ -424,6 +426,25 @@ def cmd_bench(args) -> int:
         written += [str(p) for p in report.write_ompl_log(f"{stem}.log")]
     if written and not args.json:
         print("wrote " + ", ".join(written))
+    return EXIT_OK
+
+
+def _bench_mbm(args) -> int:
+    from workbench.bench.mbm import format_report, run_mbm_benchmark
+    from workbench.bench.ompl import OmplMissingError
+
+    if args.backend != "pool" or args.address:
+        raise ValueError("--backend ray and --address do not apply to 'bench mbm' (one process, one core)")
+    try:
+        report = run_mbm_benchmark(problems=args.problems, time_limit=args.time_limit or 1.0, seed=args.seed,
+                                   output=args.output, ompl=not args.no_ompl, progress=not args.json)
+    except OmplMissingError as error:
+        print(f"error: {error} (or leave OMPL out: --no-ompl)", file=sys.stderr)
+        return EXIT_ERROR
+    if args.json:
+        _print_json(report)
+    else:
+        print(format_report(report))
     return EXIT_OK
 
 
@@ -672,6 +693,8 @@ def build_parser() -> argparse.ArgumentParser:
                             "'startup' (a first run's compile cost and start-up times, cold and warm), "
                             "'gui-proxy' (the 3D workbench through the API's /gui against its own port), "
                             "'trajectory' (time parameterisation: time, optimality, limits at 1 kHz), "
+                            "'mbm' (MotionBenchMaker-style Panda problems, written and read in its file format, "
+                            "ours against OMPL RRTConnect; --output DIR keeps the files and results.json), "
                             "or a task-planning experiment: presets, subdivided, grasp, roadmap")
     bench.add_argument("--planner", action="append", help="planner (repeatable), default rdt-connect")
     bench.add_argument("--runs", type=_positive, help="runs per scene and planner (default 20; 'startup': warm "
@@ -693,6 +716,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--configurations", type=flags.count(1, 1_000_000), default=1000, help="batch size (checker)")
     bench.add_argument("--repeats", type=flags.count(1, 1000), default=7, help="repeats (checker)")
     bench.add_argument("--seed", type=flags.SEED, default=0)
+    bench.add_argument("--problems", type=flags.count(1, 10_000), default=10, help="problems per scenario (mbm)")
+    bench.add_argument("--no-ompl", action="store_true", help="mbm: ours only (OMPL's bindings not needed)")
     bench.add_argument("--json", action="store_true")
     bench.set_defaults(run=cmd_bench, prepares="all")
 

@@ -156,6 +156,22 @@ def test_ompl_checks_motions_at_least_as_densely_as_we_do(motion_check):
     assert motion_check == "matched" or denser > 0
 
 
+def test_every_ompl_comparison_checks_at_our_resolution_and_says_so():
+    pytest.importorskip("ompl")
+    from workbench.bench.ompl import FAIR_MOTION_CHECK, OmplSetup, compare
+
+    world = build_world(load_scene(SCENE))
+    problem = problem_from_scene(world)
+    assert FAIR_MOTION_CHECK == "matched" and OmplSetup(world, problem).motion_check == "matched"
+    comparison = compare(world, problem, runs=1, time_limit=5.0, planners=("RRTConnect",))
+    assert comparison["motion_check"] == "matched"
+    resolution = f"every {world.space.resolution:g} metric units"
+    assert resolution in comparison["motion_check_statement"] and "same resolution as ours" in \
+        comparison["motion_check_statement"]
+    report = BenchmarkReport([], {}, {SCENE: comparison})
+    assert comparison["motion_check_statement"] in report.format_table()
+
+
 def test_compare_ompl_returns_ratios():
     pytest.importorskip("ompl")
     from workbench.bench.ompl import REFERENCE, compare

@@ -35,9 +35,11 @@ obstacle anywhere on those points counts as invalid. The result states both reso
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import statistics
+import sys
 import tempfile
 import time
 from collections.abc import Callable
@@ -200,7 +202,7 @@ def colliding_points(reference, space, path: np.ndarray, resolution: float) -> i
     units) along its segments, ``reference`` (plain fcl) finds in collision."""
     path = np.asarray(path, dtype=float)
     points = [path[:1]]
-    for a, b in zip(path[:-1], path[1:]):
+    for a, b in itertools.pairwise(path):
         n = max(1, math.ceil(space.distance(a, b) / resolution - 1e-9))
         points.append(space.interpolate(a, b, np.arange(1, n + 1) / n))
     return int(np.count_nonzero(~reference.is_valid_batch(np.vstack(points))))
@@ -279,7 +281,7 @@ def run_mbm_benchmark(problems: int = 10, time_limit: float = 1.0, seed: int = 0
             if progress:
                 print(f"  {problem_files.scenario} {problem_files.index:04d}: "
                       + ", ".join(f"{r['planner']} {'ok' if r['solved'] else r['status']} {r['time_s'] * 1e3:.1f} ms"
-                                  for r in runs[-len(attempts):]), flush=True)
+                                  for r in runs[-len(attempts):]), file=sys.stderr, flush=True)
         resolution = world.space.resolution
         report = {"settings": {"problems_per_scenario": problems, "scenarios": list(scenarios),
                                "time_limit_s": float(time_limit), "seed": int(seed),
@@ -345,11 +347,11 @@ COLUMNS = ("scenario", "planner", "solved", "median ms", "p95 ms", "set-up ms", 
 def format_report(report: dict) -> str:
     """The settings in words, then one line per scenario and planner (times in ms)."""
     settings = report["settings"]
-    lines = [f"MotionBenchMaker-style Panda benchmark: {settings['problems_per_scenario']} problems per scenario "
-             f"({', '.join(settings['scenarios'])}), {settings['time_limit_s']:g} s limit, seed {settings['seed']}",
-             f"ours: whole request from the files (import, world set-up, plan, shortcut, re-validation), "
-             f"rdt-connect:bi {settings['planner']['options']}, resolution {settings['planner_resolution']:g} "
-             f"metric units ({settings['metric_unit_m']:g} m each)"]
+    lines = [(f"MotionBenchMaker-style Panda benchmark: {settings['problems_per_scenario']} problems per scenario "
+              f"({', '.join(settings['scenarios'])}), {settings['time_limit_s']:g} s limit, seed {settings['seed']}"),
+             (f"ours: whole request from the files (import, world set-up, plan, shortcut, re-validation), "
+              f"rdt-connect:bi {settings['planner']['options']}, resolution {settings['planner_resolution']:g} "
+              f"metric units ({settings['metric_unit_m']:g} m each)")]
     if settings["ompl_motion_check"]:
         lines.append(f"OMPL RRTConnect: planning time only, not simplified; motion check "
                      f"{settings['ompl_motion_check']}")
