@@ -216,13 +216,14 @@ def plan_ours(files: ProblemFiles, time_limit: float, seed: int) -> tuple[dict, 
 
     started = time.perf_counter()
     scene, _ = read_problem(files)
+    read = time.perf_counter()
     world = warm_world(scene)
     set_up = time.perf_counter()
     result = workbench.plan(scene, planner="rdt-connect", bidirectional=True, options=dict(panda.PLANNER_OPTIONS),
                             seed=seed, time_limit=time_limit, world=world)
     finished = time.perf_counter()
     record = {"planner": OURS, "solved": result.solved, "status": result.status.value,
-              "time_s": finished - started, "setup_s": set_up - started,
+              "time_s": finished - started, "import_s": read - started, "setup_s": set_up - started,
               "planner_time_s": float(result.details.get("planner_time_s", result.planning_time_s)),
               "path_length": float(result.path_length)}
     return record, result.path if result.solved else np.empty((0, world.robot.dof)), world
@@ -237,7 +238,7 @@ def plan_ompl(world: World, time_limit: float, seed: int, plain_fcl: bool) -> tu
     record = setup.solve("RRTConnect", time_limit, plain_fcl, keep_path=True)
     path = record.pop("path")
     return {"planner": OMPL_PLAIN_FCL if plain_fcl else OMPL, "solved": record["solved"],
-            "status": record["status"], "time_s": record["time_s"], "setup_s": None,
+            "status": record["status"], "time_s": record["time_s"], "import_s": None, "setup_s": None,
             "planner_time_s": record["time_s"], "path_length": record["path_length"]}, path
 
 
@@ -322,8 +323,9 @@ def percentile(values: list[float], q: float) -> float | None:
 
 def summarize(runs: list[dict]) -> list[dict]:
     """Per scenario and planner, then per planner over all scenarios (scenario ``"all"``):
-    solved, median and p95 time (failed runs count their time), median set-up and planner
-    time, and the paths the re-check found colliding."""
+    solved, median and p95 time (failed runs count their time), median import (reading the
+    files), set-up (import and world) and planner time, and the paths the re-check found
+    colliding."""
     planners = list(dict.fromkeys(r["planner"] for r in runs))
     scenarios = list(dict.fromkeys(r["scenario"] for r in runs))
     rows = []
@@ -332,16 +334,19 @@ def summarize(runs: list[dict]) -> list[dict]:
             mine = [r for r in runs if r["planner"] == planner and scenario in ("all", r["scenario"])]
             times = [r["time_s"] for r in mine]
             set_ups = [r["setup_s"] for r in mine if r["setup_s"] is not None]
+            imports = [r["import_s"] for r in mine if r["import_s"] is not None]
             rows.append({"scenario": scenario, "planner": planner, "runs": len(mine),
                          "solved": sum(r["solved"] for r in mine),
                          "median_time_s": statistics.median(times), "p95_time_s": percentile(times, 95),
+                         "median_import_s": statistics.median(imports) if imports else None,
                          "median_setup_s": statistics.median(set_ups) if set_ups else None,
                          "median_planner_time_s": statistics.median(r["planner_time_s"] for r in mine),
                          "invalid_paths": sum(r["solved"] and not r["path_valid"] for r in mine)})
     return rows
 
 
-COLUMNS = ("scenario", "planner", "solved", "median ms", "p95 ms", "set-up ms", "planner ms", "invalid paths")
+COLUMNS = ("scenario", "planner", "solved", "median ms", "p95 ms", "import ms", "set-up ms", "planner ms",
+           "invalid paths")
 
 
 def format_report(report: dict) -> str:
@@ -360,7 +365,7 @@ def format_report(report: dict) -> str:
     if settings["files"]:
         lines.append(f"problem files: {settings['files']}")
     rows = [(s["scenario"], s["planner"], f"{s['solved']}/{s['runs']}", _ms(s["median_time_s"]), _ms(s["p95_time_s"]),
-             _ms(s["median_setup_s"]), _ms(s["median_planner_time_s"]), str(s["invalid_paths"]))
+             _ms(s["median_import_s"]), _ms(s["median_setup_s"]), _ms(s["median_planner_time_s"]), str(s["invalid_paths"]))
             for s in report["summaries"]]
     widths = [max(len(str(row[i])) for row in [COLUMNS, *rows]) for i in range(len(COLUMNS))]
 
