@@ -130,7 +130,7 @@ def test_ompl_checks_motions_at_least_as_densely_as_we_do(motion_check):
     problem = problem_from_scene(world)
     calls = [0]
 
-    def counting(state) -> bool:
+    def counting(q) -> bool:
         calls[0] += 1
         return True
 
