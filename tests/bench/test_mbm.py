@@ -32,6 +32,12 @@ def test_problems_are_seeded_with_a_free_start_and_a_grasp_goal(box_problem):
     assert world.checker.is_valid(start) and world.checker.is_valid(goal)
     assert world.space.distance(start, goal) > world.space.resolution
     assert sorted(scene.goal) == [f"panda_joint{i}" for i in range(1, 8)]
+    tool = world.robot.fk(goal[None, :], world.base_pose)[0, world.robot.link_index[mbm.TOOL_LINK]]
+    assert tool[:3, 2] @ [0.0, 0.0, -1.0] > 0.99                      # the hand points down into the box
+    objects = [o for o in scene.obstacles if o.name.startswith("object")]
+    gaps = [tool[2, 3] - (o.position[2] + o.size[2] / 2) for o in objects
+            if np.hypot(*(tool[:2, 3] - o.position[:2])) < 0.01]
+    assert gaps and min(gaps) == pytest.approx(mbm.STANDOFF, abs=0.005)  # 5 cm above an object's top
     with pytest.raises(ValueError, match="unknown scenario 'kitchen'"):
         mbm.generate_problem("kitchen", 1)
 

@@ -250,6 +250,7 @@ def run_mbm_benchmark(problems: int = 10, time_limit: float = 1.0, seed: int = 0
     our checker and behind plain fcl; re-check every path (see the module docstring). Returns
     the settings, a summary per scenario and planner, and every run."""
     import workbench
+    from workbench.bench.ompl import FAIR_MOTION_CHECK, motion_check_statement
     from workbench.collision.reference import ReferenceChecker
 
     if problems < 1:
@@ -289,7 +290,7 @@ def run_mbm_benchmark(problems: int = 10, time_limit: float = 1.0, seed: int = 0
                                "planner": {"name": "rdt-connect:bi", "options": dict(panda.PLANNER_OPTIONS)},
                                "planner_resolution": resolution, "recheck_resolution": resolution / RECHECK_DIVISOR,
                                "recheck_padding_m": float(recheck_padding), "metric_unit_m": world.space.metric_unit,
-                               "ompl_motion_check": _ompl_statement(resolution) if ompl else None,
+                               "ompl_motion_check": motion_check_statement(FAIR_MOTION_CHECK, resolution) if ompl else None,
                                "files": str(folder) if output is not None else None},
                   "summaries": summarize(runs), "runs": runs}
         if output is not None:
@@ -309,11 +310,6 @@ def _warm_up(files: ProblemFiles, ompl: bool) -> None:
     if ompl:
         for plain in (False, True):
             plan_ompl(world, WARMUP_TIME_LIMIT, 0, plain)
-
-
-def _ompl_statement(resolution: float) -> str:
-    return (f"matched: each motion checked at exactly our points, every {resolution:g} metric units "
-            "(weighted L1), the same resolution as ours")
 
 
 # ---------------------------------------------------------------------- summary and table
@@ -358,8 +354,7 @@ def format_report(report: dict) -> str:
               f"rdt-connect:bi {settings['planner']['options']}, resolution {settings['planner_resolution']:g} "
               f"metric units ({settings['metric_unit_m']:g} m each)")]
     if settings["ompl_motion_check"]:
-        lines.append(f"OMPL RRTConnect: planning time only, not simplified; motion check "
-                     f"{settings['ompl_motion_check']}")
+        lines.append(f"OMPL RRTConnect: planning time only, not simplified; {settings['ompl_motion_check']}")
     lines.append(f"every path re-checked by plain fcl at {settings['recheck_resolution']:g} metric units "
                  f"(planner: {settings['planner_resolution']:g}), padding {settings['recheck_padding_m']:g} m")
     if settings["files"]:

@@ -253,7 +253,7 @@ class OmplSetup:
         return record
 
 
-def motion_check_statement(motion_check: str, resolution: float, longest_segment: float) -> str:
+def motion_check_statement(motion_check: str, resolution: float, longest_segment: float | None = None) -> str:
     """How OMPL checks motions, in words, with the resolutions (for every printed comparison)."""
     if motion_check == "matched":
         return (f"OMPL checks each motion at exactly our points, every {resolution:g} metric units "
