@@ -111,8 +111,8 @@ def test_every_path_is_rechecked_and_a_colliding_one_is_counted(monkeypatch):
         checked.append((len(path), resolution))
         return colliding_points(reference, space, path, resolution)
 
-    def injected(files, time_limit, seed):       # ours, then its path replaced by one through an obstacle
-        record, path, world = plan_ours(files, time_limit, seed)
+    def injected(files, time_limit, seed, label=mbm.OURS):   # ours, its path replaced by one through an obstacle
+        record, path, world = plan_ours(files, time_limit, seed, label)
         reference = ReferenceChecker(world.checker, padding=0.0)
         a, _, b = _colliding_configuration(world, reference, np.random.default_rng(seed))
         return record, np.array([path[0], a, b, path[-1]]), world
@@ -122,7 +122,7 @@ def test_every_path_is_rechecked_and_a_colliding_one_is_counted(monkeypatch):
     ompl = importlib.util.find_spec("ompl") is not None
     report = mbm.run_mbm_benchmark(problems=1, time_limit=2.0, scenarios=("box",), ompl=ompl)
     runs = report["runs"]
-    planners = [mbm.OURS, mbm.OMPL, mbm.OMPL_PLAIN_FCL] if ompl else [mbm.OURS]
+    planners = [mbm.OURS, mbm.OURS_REPEATED] + ([mbm.OMPL, mbm.OMPL_PLAIN_FCL] if ompl else [])
     assert [r["planner"] for r in runs] == planners
     assert len(checked) == sum(r["solved"] for r in runs) == len(planners)         # every returned path
     assert {resolution for _, resolution in checked} == {report["settings"]["recheck_resolution"]}
@@ -130,7 +130,7 @@ def test_every_path_is_rechecked_and_a_colliding_one_is_counted(monkeypatch):
     ours = next(r for r in runs if r["planner"] == mbm.OURS)
     assert ours["colliding_points"] > 0 and not ours["path_valid"]
     invalid = {(s["scenario"], s["planner"]): s["invalid_paths"] for s in report["summaries"]}
-    assert invalid[("box", mbm.OURS)] == invalid[("all", mbm.OURS)] == 1
+    assert invalid[("box", mbm.OURS)] == invalid[("all", mbm.OURS)] == invalid[("box", mbm.OURS_REPEATED)] == 1
     if ompl:
         assert invalid[("box", mbm.OMPL)] == invalid[("box", mbm.OMPL_PLAIN_FCL)] == 0
         assert "the same resolution as ours" in report["settings"]["ompl_motion_check"]
@@ -141,14 +141,17 @@ def test_the_table_has_its_columns_and_states_both_resolutions(tmp_path, capsys)
     text = capsys.readouterr().out
     header = next(line for line in text.splitlines() if line.startswith("scenario"))
     assert re.split(r"\s{2,}", header.strip()) == list(mbm.COLUMNS)
-    rows = [line.split()[0] for line in text.splitlines()[text.splitlines().index(header) + 2:]]
-    assert rows == [*mbm.SCENARIOS, "all"]
+    rows = [tuple(line.split()[:2]) for line in text.splitlines()[text.splitlines().index(header) + 2:]]
+    assert rows == [(scenario, planner) for scenario in [*mbm.SCENARIOS, "all"]
+                    for planner in (mbm.OURS, mbm.OURS_REPEATED)]
     assert "re-checked by plain fcl at 0.25 metric units (planner: 1)" in text
     for scenario in mbm.SCENARIOS:
         assert (tmp_path / scenario / "scene0001.yaml").is_file() and (tmp_path / scenario / "request0001.yaml").is_file()
     results = json.loads((tmp_path / "results.json").read_text())
     assert results["settings"]["ompl_motion_check"] is None
-    assert all(r["planner"] == mbm.OURS for r in results["runs"]) and len(results["runs"]) == len(mbm.SCENARIOS)
+    assert [r["planner"] for r in results["runs"]] == [mbm.OURS, mbm.OURS_REPEATED] * len(mbm.SCENARIOS)
+    repeated = [r for r in results["runs"] if r["planner"] == mbm.OURS_REPEATED]
+    assert all(r["setup_s"] - r["import_s"] < 0.005 for r in repeated)     # the world was kept warm
 
 
 def test_bad_sizes_are_refused():

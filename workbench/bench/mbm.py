@@ -22,7 +22,8 @@ importer, as a user's files would be. Then, side by side on each problem:
 
 * **ours**: the whole request, timed from the files: import, world set-up, then
   ``workbench.plan`` (RDT-connect, bidirectional, with the Panda bench's options; planning,
-  shortcutting and re-validation);
+  shortcutting and re-validation); then **ours:repeated**, the same request once more, whose
+  world is kept warm (:func:`~workbench.scenes.world.warm_world`);
 * **OMPL RRTConnect** behind our checker and behind plain python-fcl
   (:mod:`workbench.bench.ompl`), checking each motion at exactly our points, so at our
   resolution; its time is OMPL's planning time (set-up excluded, the path not simplified).
@@ -62,6 +63,7 @@ TOOL_LINK = "panda_hand_tcp"            # the point between the fingertips
 STANDOFF = 0.05                         # m between an object's surface and the tool point
 RECHECK_DIVISOR = 4                     # the re-check's points are this much closer than the planner's
 OURS = "ours"
+OURS_REPEATED = "ours:repeated"         # the same request again: the world is kept warm
 OMPL = "ompl:RRTConnect"
 OMPL_PLAIN_FCL = "ompl:RRTConnect+plain-fcl"
 WARMUP_TIME_LIMIT = 0.2
@@ -209,9 +211,10 @@ def colliding_points(reference, space, path: np.ndarray, resolution: float) -> i
 
 
 # ---------------------------------------------------------------------- runs
-def plan_ours(files: ProblemFiles, time_limit: float, seed: int) -> tuple[dict, np.ndarray, World]:
-    """Our whole request on a problem's files: import, world set-up, plan (with shortcutting and
-    re-validation). Returns the run's record, the path (empty without one) and the world."""
+def plan_ours(files: ProblemFiles, time_limit: float, seed: int, label: str = OURS) -> tuple[dict, np.ndarray, World]:
+    """Our whole request on a problem's files: import, world set-up (built, or kept warm from an
+    earlier request on the same scene), plan (with shortcutting and re-validation). Returns the
+    run's record, the path (empty without one) and the world."""
     import workbench
 
     started = time.perf_counter()
@@ -222,7 +225,7 @@ def plan_ours(files: ProblemFiles, time_limit: float, seed: int) -> tuple[dict, 
     result = workbench.plan(scene, planner="rdt-connect", bidirectional=True, options=dict(panda.PLANNER_OPTIONS),
                             seed=seed, time_limit=time_limit, world=world)
     finished = time.perf_counter()
-    record = {"planner": OURS, "solved": result.solved, "status": result.status.value,
+    record = {"planner": label, "solved": result.solved, "status": result.status.value,
               "time_s": finished - started, "import_s": read - started, "setup_s": set_up - started,
               "planner_time_s": float(result.details.get("planner_time_s", result.planning_time_s)),
               "path_length": float(result.path_length)}
@@ -271,7 +274,8 @@ def run_mbm_benchmark(problems: int = 10, time_limit: float = 1.0, seed: int = 0
         runs = []
         for n, problem_files in enumerate(files):
             record, path, world = plan_ours(problem_files, time_limit, seed + n)
-            attempts = [(record, path)]
+            repeated, repeated_path, _ = plan_ours(problem_files, time_limit, seed + n, OURS_REPEATED)
+            attempts = [(record, path), (repeated, repeated_path)]
             if ompl:
                 attempts += [plan_ompl(world, time_limit, seed + n, plain) for plain in (False, True)]
             reference = ReferenceChecker(world.checker, padding=recheck_padding)
