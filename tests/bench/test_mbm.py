@@ -159,3 +159,16 @@ def test_bad_sizes_are_refused():
         mbm.run_mbm_benchmark(problems=0, ompl=False)
     with pytest.raises(ValueError, match="time_limit must be positive"):
         mbm.run_mbm_benchmark(problems=1, time_limit=0.0, ompl=False)
+
+
+def test_the_writer_refuses_what_a_planning_scene_cannot_hold(box_problem):
+    from workbench.scenes.moveit import planning_scene_message
+    from workbench.scenes.schema import SceneError, parse_scene
+
+    data = box_problem.scene.model_dump(mode="json", exclude_none=True)
+    capsule = {"name": "pill", "shape": "capsule", "radius": 0.05, "length": 0.2, "position": [0.5, 0.0, 0.5]}
+    with pytest.raises(SceneError, match="obstacle 'pill': a capsule is not written"):
+        planning_scene_message(parse_scene({**data, "obstacles": [capsule]}), dict(box_problem.scene.start))
+    moved = {**data, "robot": {"urdf": "panda", "base_position": [0.0, 0.0, 0.1]}}
+    with pytest.raises(SceneError, match="robot base is at the origin"):
+        planning_scene_message(parse_scene(moved), dict(box_problem.scene.start))

@@ -104,7 +104,7 @@ def _approach(scenario: str, obstacles: list[dict], position: np.ndarray) -> np.
 
 
 @dataclass(frozen=True)
-class Problem:
+class GeneratedProblem:
     """One generated problem: its scenario, number (from 1, as MotionBenchMaker numbers its
     files) and scene (obstacles, start, joint goal of the arm)."""
 
@@ -114,7 +114,7 @@ class Problem:
 
 
 def generate_problem(scenario: str, index: int, seed: int = 0, time_limit: float = 1.0,
-                     attempts: int = 50) -> Problem:
+                     attempts: int = 50) -> GeneratedProblem:
     """Problem ``index`` of ``scenario``: a seeded scene whose start (the ``default`` posture) is
     collision-free and whose goal, found by inverse kinematics, puts the tool point before one of
     the scene's objects, pointing along its approach direction (see the module docstring)."""
@@ -137,7 +137,7 @@ def generate_problem(scenario: str, index: int, seed: int = 0, time_limit: float
             start = robot.named_configurations["default"]
             data["start"] = {joint: float(start[i]) for i, joint in enumerate(robot.joint_names)}
             data["goal"] = {robot.joint_names[i]: float(goal[i]) for i in robot.indices(GROUP)}
-            return Problem(scenario, index, parse_scene(data, source=name))
+            return GeneratedProblem(scenario, index, parse_scene(data, source=name))
     raise RuntimeError(f"{name}: no scene with a free start and a reachable grasp in {attempts} draws")
 
 
@@ -167,13 +167,15 @@ def _grasp_goal(world: World, scenario: str, obstacles: list[dict], rng: np.rand
 # ---------------------------------------------------------------------- files
 @dataclass(frozen=True)
 class ProblemFiles:
+    """Where a problem's planning scene and motion-plan request were written."""
+
     scenario: str
     index: int
     scene: Path
     request: Path
 
 
-def write_problem(problem: Problem, folder: str | Path) -> ProblemFiles:
+def write_problem(problem: GeneratedProblem, folder: str | Path) -> ProblemFiles:
     """``folder/<scenario>/sceneNNNN.yaml`` and ``requestNNNN.yaml``, MotionBenchMaker's layout."""
     scene = problem.scene
     target = Path(folder) / problem.scenario

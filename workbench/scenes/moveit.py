@@ -15,6 +15,11 @@ fixed, unknown) are left out and values beyond a limit are clamped, each with a 
 Parts the workbench cannot represent (attached objects, octomaps, planes, path constraints,
 ...) are named in warnings, never dropped silently; cones are refused with an error.
 
+The way back: :func:`planning_scene_message` and :func:`motion_plan_request_message` write a
+scene of boxes, spheres and cylinders, its start and a joint goal as MoveIt's messages, the way
+MotionBenchMaker writes them (lists, objects in the robot's root link), for the benchmark of
+:mod:`workbench.bench.mbm`.
+
 Like :mod:`workbench.scenes.schema`, this module never imports the geometry stack.
 """
 
