@@ -220,5 +220,7 @@ def test_benchmark_with_ompl_comparison_prints_ratios(tmp_path):
                    check=True, capture_output=True, cwd=tmp_path)
     names = {n for (n,) in sqlite3.connect(database).execute("SELECT name FROM plannerConfigs")}
     assert names == {"workbench_rdt-connect:bi", "ompl_RRTConnect", "ompl_PRM"}
+    (info,) = sqlite3.connect(database).execute("SELECT setup FROM experiments").fetchone()
+    assert "the same resolution as ours" in info               # the log states OMPL's motion checks
     report.write_json(tmp_path / "with_ompl.json")
     assert json.loads((tmp_path / "with_ompl.json").read_text())["ompl"][SCENE]["planners"]
