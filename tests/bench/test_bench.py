@@ -130,7 +130,7 @@ def test_ompl_checks_motions_at_least_as_densely_as_we_do(motion_check):
     problem = problem_from_scene(world)
     calls = [0]
 
-    def counting(state) -> bool:
+    def counting(q) -> bool:
         calls[0] += 1
         return True
 
@@ -154,6 +154,22 @@ def test_ompl_checks_motions_at_least_as_densely_as_we_do(motion_check):
             denser += calls[0] > ours
         assert np.allclose(ompl.configuration(ompl._state(space, a)), a)
     assert motion_check == "matched" or denser > 0
+
+
+def test_every_ompl_comparison_checks_at_our_resolution_and_says_so():
+    pytest.importorskip("ompl")
+    from workbench.bench.ompl import FAIR_MOTION_CHECK, OmplSetup, compare
+
+    world = build_world(load_scene(SCENE))
+    problem = problem_from_scene(world)
+    assert FAIR_MOTION_CHECK == "matched" and OmplSetup(world, problem).motion_check == "matched"
+    comparison = compare(world, problem, runs=1, time_limit=5.0, planners=("RRTConnect",))
+    assert comparison["motion_check"] == "matched"
+    resolution = f"every {world.space.resolution:g} metric units"
+    assert resolution in comparison["motion_check_statement"] and "same resolution as ours" in \
+        comparison["motion_check_statement"]
+    report = BenchmarkReport([], {}, {SCENE: comparison})
+    assert comparison["motion_check_statement"] in report.format_table()
 
 
 def test_compare_ompl_returns_ratios():
@@ -204,5 +220,7 @@ def test_benchmark_with_ompl_comparison_prints_ratios(tmp_path):
                    check=True, capture_output=True, cwd=tmp_path)
     names = {n for (n,) in sqlite3.connect(database).execute("SELECT name FROM plannerConfigs")}
     assert names == {"workbench_rdt-connect:bi", "ompl_RRTConnect", "ompl_PRM"}
+    (info,) = sqlite3.connect(database).execute("SELECT setup FROM experiments").fetchone()
+    assert "the same resolution as ours" in info               # the log states OMPL's motion checks
     report.write_json(tmp_path / "with_ompl.json")
     assert json.loads((tmp_path / "with_ompl.json").read_text())["ompl"][SCENE]["planners"]

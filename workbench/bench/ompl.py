@@ -19,15 +19,19 @@ How the comparison is made fair
   weights in metric units per joint unit), where its L2 distance is the weighted L2 distance.
   Two motion-checking modes:
 
-  - ``"discrete"`` (default): OMPL's own ``DiscreteMotionValidator`` with a longest valid
-    segment of ``resolution / sqrt(k)`` (k active joints). Because the weighted L1 length
-    of a motion is at most ``sqrt(k)`` times its weighted L2 length, OMPL checks every
-    motion at least as densely as we do (measured on random motions: 1.3x as many checks on
-    average for the KR16, k = 6; 1.4x for the LWR, k = 7), so it is never rewarded with
-    coarser checks; this handicaps OMPL somewhat.
-  - ``"matched"``: a motion validator (Python) that checks exactly our points:
-    ``ceil(weighted L1 / resolution)`` of them, in our bisection order (end point first),
-    one ``is_valid`` call each (the validator's loop runs in Python: a small extra cost).
+  - ``"matched"`` (default, and what every comparison of the product uses): a motion
+    validator (Python) that checks exactly our points: ``ceil(weighted L1 / resolution)`` of
+    them, in our bisection order (end point first), one ``is_valid`` call each on the
+    configuration. OMPL's motion checks are then at our resolution, neither denser nor
+    coarser. Measured with a check that does nothing, the validator costs 1.8 us a point,
+    less than the 3.3 us OMPL's own validator pays to hand each state to the callback as a
+    configuration; both are small next to ``is_valid`` itself. Every result states the resolution
+    (:func:`motion_check_statement`).
+  - ``"discrete"``: OMPL's own ``DiscreteMotionValidator`` with a longest valid segment of
+    ``resolution / sqrt(k)`` (k active joints). Because the weighted L1 length of a motion is
+    at most ``sqrt(k)`` times its weighted L2 length, OMPL then checks every motion at least as
+    densely as we do (measured on random motions: 1.3x as many checks on average for the KR16,
+    k = 6; 1.4x for the LWR, k = 7): a handicap for OMPL, kept to show its size.
 
 * **Same termination and measurement.** The same time limit; time is OMPL's own
   ``getLastPlanComputationTime`` (set-up excluded), ours ``PlanResult.planning_time_s``
@@ -64,7 +68,8 @@ from workbench.planning.problem import Problem, Termination, path_length
 
 OMPL_PLANNERS = ("RRTConnect", "PRM")
 PLAIN_FCL = "+plain-fcl"    # suffix of the runs behind plain python-fcl
-MOTION_CHECKS = ("discrete", "matched")
+MOTION_CHECKS = ("matched", "discrete")
+FAIR_MOTION_CHECK = "matched"
 REFERENCE = "rdt-connect:bi"
 WARMUP_TIME_LIMIT = 0.2  # seconds
 
@@ -98,7 +103,7 @@ class OmplSetup:
     and motion checking (see the module docstring). ``solve`` builds a fresh OMPL
     ``SimpleSetup`` per run, so runs share no roadmap or tree."""
 
-    def __init__(self, world, problem: Problem, motion_check: str = "discrete"):
+    def __init__(self, world, problem: Problem, motion_check: str = FAIR_MOTION_CHECK):
         if motion_check not in MOTION_CHECKS:
             raise ValueError(f"motion_check must be one of {MOTION_CHECKS}, got {motion_check!r}")
         self.ob, self.og, self.ou = require_ompl()
@@ -170,41 +175,37 @@ class OmplSetup:
 
         return check
 
-    def _matched_validator(self, si, space, is_valid: Callable):
-        """Checks exactly our points of a motion (count and order), one callback each."""
-        resolution, dimension = self.resolution, self.dimension
+    def _matched_validator(self, si, check: Callable[[np.ndarray], bool]):
+        """Checks exactly our points of a motion (count and order), one ``check`` call each on
+        the configuration itself (no OMPL state is made per point)."""
+        resolution, configuration = self.resolution, self.configuration
+        distance = self.world.space.distance
 
         class MatchedMotionValidator(self.ob.MotionValidator):
             def checkMotion(self, a, b) -> bool:
-                xa = np.array([a[i] for i in range(dimension)])
-                xb = np.array([b[i] for i in range(dimension)])
-                n = max(1, math.ceil(np.abs(xb - xa).sum() / resolution - 1e-9))
-                point = space.allocState()
-                for index in bisection_order(n):
-                    x = xa + (index + 1) / n * (xb - xa)
-                    for i in range(dimension):
-                        point[i] = float(x[i])
-                    if not is_valid(point):
-                        return False
-                return True
+                qa, qb = configuration(a), configuration(b)
+                n = max(1, math.ceil(distance(qa, qb) / resolution - 1e-9))
+                step = qb - qa
+                return all(check(qa + (index + 1) / n * step) for index in bisection_order(n))
 
         return MatchedMotionValidator(si)
 
-    def simple_setup(self, is_valid: Callable | None = None) -> tuple:
-        """An OMPL ``SimpleSetup`` with space, validity callback (``is_valid`` replaces ours,
-        e.g. to count calls), motion checking, start and goal, but no planner yet. Returns
-        ``(setup, space, validator)``; keep ``validator`` (the matched motion validator or
-        ``None``) alive while the setup is in use."""
+    def simple_setup(self, check: Callable[[np.ndarray], bool] | None = None) -> tuple:
+        """An OMPL ``SimpleSetup`` with space, validity callback, motion checking, start and
+        goal, but no planner yet; ``check`` (a test of a configuration) replaces our checker,
+        e.g. to count calls or to check with plain fcl. Returns ``(setup, space, validator)``;
+        keep ``validator`` (the matched motion validator or ``None``) alive while the setup is
+        in use."""
         ob, og = self.ob, self.og
         space = self._space()
         setup = og.SimpleSetup(space)
-        is_valid = is_valid or self._validity()
-        setup.setStateValidityChecker(is_valid)
+        check = check or self.world.checker.is_valid
+        setup.setStateValidityChecker(self._validity(check))
         si = setup.getSpaceInformation()
         si.setStateValidityCheckingResolution(self.longest_segment / space.getMaximumExtent())
         validator = None
         if self.motion_check == "matched":
-            validator = self._matched_validator(si, space, is_valid)
+            validator = self._matched_validator(si, check)
             si.setMotionValidator(validator)
         start = self._state(space, self.problem.start)
         if len(self.problem.goals) == 1:
@@ -217,13 +218,14 @@ class OmplSetup:
             setup.setGoal(goal)
         return setup, space, validator
 
-    def solve(self, planner: str, time_limit: float, plain_fcl: bool = False) -> dict:
+    def solve(self, planner: str, time_limit: float, plain_fcl: bool = False, keep_path: bool = False) -> dict:
         """One OMPL run: a record with the same fields as a benchmark run. With ``plain_fcl``
-        the states are checked by plain python-fcl instead of the workbench's checker."""
+        the states are checked by plain python-fcl instead of the workbench's checker; with
+        ``keep_path`` the record holds the path too (``"path"``: (K, dof), empty without one)."""
         if planner not in OMPL_PLANNERS:
             raise ValueError(f"unknown OMPL planner {planner!r}; known: {OMPL_PLANNERS}")
         # the validator stays referenced until we return
-        setup, _, _validator = self.simple_setup(self._validity(self._plain_check()) if plain_fcl else None)
+        setup, _, _validator = self.simple_setup(self._plain_check() if plain_fcl else None)
         si = setup.getSpaceInformation()
         setup.setPlanner(getattr(self.og, planner)(si))
         setup.setup()
@@ -235,16 +237,39 @@ class OmplSetup:
         checks = checks_made() - checks_before
         solved = bool(setup.haveExactSolutionPath())
         length = 0.0
+        path = np.empty((0, len(self._template)))
         if solved:
             solution = setup.getSolutionPath()
             path = np.array([self.configuration(solution.getState(i)) for i in range(solution.getStateCount())])
             length = path_length(self.world.space, path)
-        return {
+        record = {
             "planner": run_name(planner, plain_fcl), "status": "success" if solved else _STATUS.get(status.asString(), "no_path"),
             "ompl_status": status.asString(), "solved": solved, "time_s": float(elapsed),
             "path_length": float(length), "collision_checks": int(checks), "samples": 0,
             "iterations": 0, "graph_vertices": 0,
         }
+        if keep_path:
+            record["path"] = path
+        return record
+
+
+def motion_check_statement(motion_check: str, resolution: float, longest_segment: float | None = None) -> str:
+    """How OMPL checks motions, in words, with the resolutions (for every printed comparison)."""
+    if motion_check == "matched":
+        return (f"OMPL checks each motion at exactly our points, every {resolution:g} metric units "
+                "(weighted L1): the same resolution as ours")
+    return (f"OMPL's discrete motion validator, every {longest_segment:g} metric units (weighted L2; ours: "
+            f"{resolution:g} weighted L1): denser than ours")
+
+
+def seed_ompl(seed: int) -> None:
+    """Seed OMPL's random generator with ``seed + 1`` (OMPL rejects 0), once per process: OMPL
+    allows one seed per process, so OMPL runs are reproducible as a sequence, not one by one."""
+    global _seeded
+    if not _seeded:
+        _, _, util = require_ompl()
+        util.RNG.setSeed(int(seed) + 1)
+        _seeded = True
 
 
 def _reference_run(world, problem: Problem, time_limit: float) -> dict:
@@ -289,7 +314,7 @@ def _ratio(value: float | None, reference: float | None) -> float | None:
 
 
 def compare(world, problem: Problem, runs: int = 10, time_limit: float = 5.0, seed: int = 0,
-            planners: tuple[str, ...] = OMPL_PLANNERS, motion_check: str = "discrete",
+            planners: tuple[str, ...] = OMPL_PLANNERS, motion_check: str = FAIR_MOTION_CHECK,
             plain_fcl: tuple[str, ...] = ()) -> dict:
     """Solve ``problem`` ``runs`` times with our RDT-connect (bidirectional) and each OMPL
     planner, and each planner of ``plain_fcl`` once more behind plain python-fcl; per planner
@@ -298,14 +323,11 @@ def compare(world, problem: Problem, runs: int = 10, time_limit: float = 5.0, se
     its median collision checks / ours (the planners' work, free of the callback overhead).
     Our runs use seeds ``seed, seed + 1, ...``; OMPL's random generator is seeded once per
     process (with ``seed + 1``). ``runs`` holds every run's record."""
-    global _seeded
     unknown = sorted(set(plain_fcl) - set(OMPL_PLANNERS))
     if unknown:
         raise ValueError(f"unknown OMPL planner(s) {unknown} for plain fcl; known: {OMPL_PLANNERS}")
     setup = OmplSetup(world, problem, motion_check)
-    if not _seeded:
-        setup.ou.RNG.setSeed(int(seed) + 1)  # OMPL rejects seed 0
-        _seeded = True
+    seed_ompl(seed)
     # one unrecorded run each loads compiled code and OMPL's planners before timing starts
     warmup = min(WARMUP_TIME_LIMIT, time_limit)
     _reference_run(world, problem, warmup)
@@ -343,6 +365,7 @@ def compare(world, problem: Problem, runs: int = 10, time_limit: float = 5.0, se
         "active_joints": len(problem.active_joints),
         "resolution": float(world.space.resolution),
         "ompl_longest_valid_segment": float(setup.longest_segment),
+        "motion_check_statement": motion_check_statement(motion_check, world.space.resolution, setup.longest_segment),
         "checker_us_per_call": per_call,
         "checker_us_per_batched_config": per_batched,
         "planners": summary,
@@ -363,7 +386,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", type=int, default=20)
     parser.add_argument("--time-limit", type=float, default=10.0)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--motion-check", choices=MOTION_CHECKS, default="discrete")
+    parser.add_argument("--motion-check", choices=MOTION_CHECKS, default=FAIR_MOTION_CHECK)
     parser.add_argument("--plain-fcl", action="store_true", help="also run RRTConnect behind plain python-fcl")
     parser.add_argument("--json", action="store_true", help="print the whole result as JSON")
     args = parser.parse_args(argv)
@@ -374,8 +397,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
-    print(f"{world.scene.name}: {args.runs} runs, motion check {args.motion_check}, "
-          f"{result['active_joints']} active joints, resolution {result['resolution']:g}; is_valid "
+    print(f"{world.scene.name}: {args.runs} runs, {result['active_joints']} active joints; "
+          f"{result['motion_check_statement']}; is_valid "
           f"{result['checker_us_per_call']:.1f} us a call, {result['checker_us_per_batched_config']:.1f} us batched")
     for name, entry in result["planners"].items():
         print(f"  {name:16s} success {entry['success_rate']:4.0%}  median {entry['median_time_s'] * 1000:8.2f} ms"

@@ -203,8 +203,8 @@ class BenchmarkReport:
                                  _number(entry["median_collision_checks"]), _ratio(entry["time_ratio"]),
                                  _ratio(entry["check_ratio"])))
             first = next(iter(self.ompl.values()))
-            text += (f"\n\nOMPL comparison ({first['runs_per_planner']} runs each, motion check "
-                     f"'{first['motion_check']}', ours without shortcutting; time / ours > 1: ours is faster; "
+            text += (f"\n\nOMPL comparison ({first['runs_per_planner']} runs each; {first['motion_check_statement']}; "
+                     f"ours without shortcutting; time / ours > 1: ours is faster; "
                      f"OMPL calls is_valid per configuration: {first['checker_us_per_call']:.1f} us a call, "
                      f"{first['checker_us_per_batched_config']:.1f} us a configuration in our batches)\n"
                      + _table(header, rows))
@@ -268,7 +268,8 @@ class BenchmarkReport:
             f"Experiment {scene}",
             f"Running on {settings['host']}",
             f"Starting at {settings['started']}",
-            "<<<|", f"scene {scene}, {settings['runs']} runs per planner, seeds from {settings['seed']}", "|>>>",
+            "<<<|", f"scene {scene}, {settings['runs']} runs per planner, seeds from {settings['seed']}",
+            *([comparison["motion_check_statement"]] if comparison else []), "|>>>",
             "<<<|", settings["cpu"], "|>>>",
             f"{settings['seed']} is the random seed",
             f"{time_limit} seconds per run",
