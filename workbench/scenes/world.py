@@ -88,14 +88,30 @@ def load_robot(scene: Scene) -> Robot:
     return _load_robot(scene.robot.urdf, str(scene.folder))
 
 
+def robot_stamp(urdf: str, folder: str) -> tuple:
+    """What a loaded robot depends on besides its name: for a URDF file, the names and time
+    stamps of the files beside it (the URDF, its SRDF or groups file); a built-in robot ships
+    with the package and has none."""
+    if not urdf.endswith(".urdf"):
+        return ()
+    directory = (Path(folder) / urdf).parent
+    try:
+        return tuple(sorted((p.name, p.stat().st_mtime_ns) for p in directory.iterdir() if p.is_file()))
+    except OSError:
+        return ()
+
+
 @lru_cache(maxsize=16)
-def _cached_robot(urdf: str, folder: str) -> Robot:
+def _cached_robot(urdf: str, folder: str, stamp: tuple) -> Robot:
     return _load_robot(urdf, folder)
 
 
 def robot_of(scene: Scene) -> Robot:
-    """The scene's robot model, loaded once per URDF (for validation; read-only use)."""
-    return _cached_robot(scene.robot.urdf, str(scene.folder))
+    """The scene's robot model, loaded once per URDF and its files' time stamps
+    (:func:`robot_stamp`) and shared: worlds and validation only read a robot (its groups,
+    presets and tool link are set while it loads), so scenes of one robot share one model."""
+    urdf, folder = scene.robot.urdf, str(scene.folder)
+    return _cached_robot(urdf, folder, robot_stamp(urdf, folder))
 
 
 def _load_robot(urdf: str, folder: str) -> Robot:
@@ -154,8 +170,9 @@ def obstacle_from_spec(spec: ObstacleSpec, folder: Path) -> Obstacle:
 
 
 def build_world(scene: Scene, obstacles: list[Obstacle] | None = None) -> World:
-    """Robot, metric, padded collision world and local planner of a scene."""
-    robot = load_robot(scene)
+    """Robot (shared by the scenes of one robot, :func:`robot_of`), metric, padded collision
+    world and local planner of a scene."""
+    robot = robot_of(scene)
     base = scene.robot.base_pose()
     space = ConfigurationSpace(robot, resolution=scene.planner.resolution)
     padding = space.padding if scene.planner.padding is None else scene.planner.padding
@@ -176,10 +193,7 @@ def world_fingerprint(scene: Scene) -> str:
     scene's folder, from which mesh paths start). Two scenes that differ elsewhere (start,
     goal, planner settings, tasks) share one world."""
     urdf = scene.robot.urdf
-    stamp = None
-    if urdf.endswith(".urdf"):
-        path = Path(scene.folder) / urdf
-        stamp = path.stat().st_mtime_ns if path.is_file() else None
+    stamp = robot_stamp(urdf, str(scene.folder))
     return json.dumps({"robot": [urdf, str(scene.folder), stamp], "base": [scene.robot.base_position,
                        scene.robot.base_rpy], "resolution": scene.planner.resolution,
                        "padding": scene.planner.padding,
