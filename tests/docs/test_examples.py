@@ -1,0 +1,420 @@
+"""Every example is a test: each ``workbench`` command shown in the README and in docs/*.md
+(fenced blocks and inline code) runs here, through :func:`workbench.cli.main` in a temporary
+directory, and does what the text beside it says.
+
+The commands are read from the markdown, so a new example is tested without editing this
+file. What a test run changes is stated in one place, :data:`REDUCED` (smaller limits, so the
+suite stays fast; the reason is given per command). Commands that cannot run in a test are
+listed with their reason in :data:`NOT_RUN` and are still parsed. What an example's text
+claims beyond "exit code 0, the files it names exist and parse, ``--json`` prints JSON" is
+in :data:`CLAIMS`.
+
+Kinds of command text: an *example* names concrete values and runs; a *synopsis* shows
+placeholders (``SCENE``, ``[--flag]``, ``a|b``, ``...``) and has every flag it names checked
+against the parser; a *mention* names a command or a flag of it in prose (``workbench
+plan``, ``workbench plan --no-via``) and is checked the same way."""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import functools
+import io
+import json
+import re
+import shlex
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from markdown_it import MarkdownIt
+
+from workbench.cli import build_parser, main
+from workbench.paths import REPO_ROOT
+
+DOCUMENTS = [REPO_ROOT / "README.md", *sorted((REPO_ROOT / "docs").glob("*.md"))]
+
+PLACEHOLDER = re.compile(r"\[|\]|\||\.\.\.|…|^[A-Z][A-Z_]*(\.\w+)?$|^--[\w-]+/--")
+"""A token of a synopsis: an optional part, alternatives, a repetition, an upper-case name
+(``SCENE``, ``FILE``, ``REQ.yaml``, ``N``) or flags written ``--a/--b``."""
+
+OUTPUT_FLAGS = ("--output", "-o", "--trajectory", "--map")
+"""Flags naming a file (or, for benchmarks, a file stem) the command writes."""
+
+
+@dataclass(frozen=True)
+class Example:
+    """A ``workbench`` command as the documentation shows it."""
+
+    text: str                           # the command, continuation lines joined
+    places: tuple[str, ...]             # where it is shown, "docs/x.md:12"
+    note: str = ""                      # the comment beside it or the output shown below it
+
+    @property
+    def argv(self) -> list[str]:
+        return shlex.split(self.text, comments=True)[1:]
+
+    @property
+    def document(self) -> str:
+        return self.places[0].split(":")[0]
+
+    @property
+    def kind(self) -> str:
+        """``example``, ``synopsis`` or ``mention`` (see the module's docstring)."""
+        if any(PLACEHOLDER.search(token) for token in self.argv):
+            return "synopsis"
+        if not parses(tuple(self.argv)) and not [t for t in self.argv[1:] if not t.startswith("-")]:
+            return "mention"
+        return "example"
+
+
+@functools.cache
+def parses(argv: tuple[str, ...]) -> bool:
+    try:
+        with contextlib.redirect_stderr(io.StringIO()):     # argparse's usage message
+            build_parser().parse_args(argv)
+    except SystemExit:
+        return False
+    return True
+
+
+def _fence_commands(content: str, first_line: int) -> list[tuple[str, int, str]]:
+    """(command, line, note) of each line of a fenced block that starts with ``workbench``;
+    the note is its comment and the comment lines right below it."""
+    lines = content.splitlines()
+    found, index = [], 0
+    while index < len(lines):
+        line, number = lines[index], first_line + index
+        while line.rstrip().endswith("\\") and index + 1 < len(lines):
+            index += 1
+            line = line.rstrip()[:-1] + " " + lines[index].strip()
+        index += 1
+        if not line.startswith("workbench "):
+            continue
+        command, _, comment = line.partition(" #")
+        notes = [comment.strip()]
+        while index < len(lines) and lines[index].lstrip().startswith("#"):
+            notes.append(lines[index].lstrip("# ").strip())
+            index += 1
+        found.append((" ".join(command.split()), number, " ".join(n for n in notes if n)))
+    return found
+
+
+def collect_examples() -> list[Example]:
+    """Every ``workbench`` command of the documents, once per text (with all its places)."""
+    markdown = MarkdownIt()
+    by_text: dict[str, tuple[list[str], list[str]]] = {}
+    for path in DOCUMENTS:
+        name = str(path.relative_to(REPO_ROOT))
+        for token in markdown.parse(path.read_text(encoding="utf-8")):
+            found = []
+            if token.type == "fence":
+                found = _fence_commands(token.content, token.map[0] + 2)
+            elif token.type == "inline":
+                found = [(" ".join(child.content.split()), token.map[0] + 1, "") for child in token.children
+                         if child.type == "code_inline" and child.content.startswith("workbench ")]
+            for text, line, note in found:
+                places, notes = by_text.setdefault(text, ([], []))
+                places.append(f"{name}:{line}")
+                if note:
+                    notes.append(note)
+    return [Example(text, tuple(places), " / ".join(notes)) for text, (places, notes) in by_text.items()]
+
+
+EXAMPLES = collect_examples()
+
+
+def target_of(argv: list[str]) -> str:
+    """The command and what it acts on, as :data:`REDUCED` and :data:`NOT_RUN` name it:
+    ``plan``, ``roadmap build``, ``bench checker``, ``bench scenes`` (any scene names),
+    ``bench panda``, ``bench grasp``..."""
+    command = argv[0]
+    if command == "roadmap":
+        return f"roadmap {argv[1]}"
+    if command != "bench":
+        return command
+    first = argv[1]
+    named = ("checker", "world", "panda", "load", "startup", "gui-proxy", "trajectory", "presets", "subdivided",
+             "grasp", "roadmap", "scan", "scan:plan-all", "viewpoints", "explore", "sensing")
+    return f"bench {first}" if first in named else "bench scenes"
+
+
+# What a test run adds to each example (argparse keeps a flag's last value, so these override
+# the text's) and why. Nothing else about an example changes.
+STUDY_RUN = ["--runs", "1", "--time-limit", "2"]
+REDUCED: dict[str, tuple[list[str], str]] = {
+    "analyse": (["--samples", "2000", "--roadmap-samples", "200", "--time-limit", "20"],
+                "100,000 uniform samples and a 1,000-sample roadmap take most of a minute for Justin; "
+                "the same three reports come out of fewer"),
+    "explore": (["--iterations", "1", "--candidates", "20"],
+                "each iteration samples 200 candidates and scans; one iteration of 20 shows the table"),
+    "bench scenes": (["--runs", "1", "--workers", "1", "--time-limit", "1"],
+                     "20-40 runs on all cores measure speed; one run each checks the table, files and OMPL"),
+    "bench panda": (["--runs", "1", "--workers", "1", "--time-limit", "0.3"],
+                    "20 generated scenes with a 1 s limit each, and plain fcl is slow; 0.3 s shows every row"),
+    "bench checker": (["--configurations", "200", "--repeats", "1"],
+                      "7 repeats of 1,000-configuration batches; the agreement check runs at any size"),
+    "bench trajectory": (["--runs", "1"], "20 paths per case; one per case fills the report"),
+    "bench gui-proxy": (["--runs", "20"], "200 growth updates through the proxy; 20 compare the two ports"),
+    "bench load": (["--time-limit", "0.2"], "its 200 jobs stay; each plan's limit is cut (they succeed in ms)"),
+    "bench presets": (STUDY_RUN, "the study's 10-20 runs of up to 5-10 s each; one short run per row"),
+    "bench subdivided": (STUDY_RUN, "as presets"),
+    "bench grasp": (STUDY_RUN, "as presets"),
+    "bench roadmap": (STUDY_RUN, "as presets (the roadmap is still built in full)"),
+    "bench scan": (["--runs", "1"], "20 scans of up to a minute each; one per scene"),
+    "bench scan:plan-all": (["--runs", "1"], "as bench scan"),
+    "bench viewpoints": (["--runs", "1"], "3 runs of every method; one"),
+    "bench explore": (["--runs", "1"], "5 explorations of every method; one"),
+}
+
+# Commands that do not run here, with the reason; they are parsed (every flag exists and
+# takes the value shown), and what can run of them runs elsewhere, as named.
+NOT_RUN: dict[str, str] = {
+    "serve": "serves until stopped; tests/server/ and tests/gui/ start real servers and use them",
+    "bench startup": "compiles every kernel cold, in fresh processes with empty caches (minutes of CPU on two "
+                     "cores); tests/test_first_contact.py runs the same cold starts",
+}
+NEEDS_A_CLUSTER = "--address"
+"""``--address auto|HOST:6379|ray://...`` names a running Ray cluster, which no test machine
+has; such an example runs with the flag left out, on a local Ray instance."""
+
+# Input files an example names, and where a test run takes them from.
+FIXTURES = {"planning_scene.yaml": REPO_ROOT / "tests" / "scenes" / "moveit" / "shelf.yaml"}
+
+
+@dataclass(frozen=True)
+class Claim:
+    """What an example's text says beyond exit code 0, files that parse and JSON output."""
+
+    says: tuple[str, ...] = ()          # regular expressions its printed output matches
+    exit_code: int = 0
+    quiet: bool = False                 # prints no warning
+    check: str = ""                     # a name in CHECKS: a further check of the output files
+
+
+CLAIMS: dict[str, Claim] = {
+    "workbench plan kr16_cell_pillar": Claim(says=(r"rdt-connect: success in [\d.]+ ms, path length",)),
+    "workbench plan lwr_boxes --planner prm-visibility --json": Claim(says=(r'"status": "success"',
+                                                                            r'"planner": "prm-visibility"')),
+    "workbench plan justin_workshop --task 4_shelf_box --time-limit 10": Claim(
+        says=(r"success", r"via_\w+|approach|segment|joints")),
+    "workbench plan kr16_cell_block --trajectory out.json --max-velocity-scaling 0.5 --max-acceleration-scaling 0.5":
+        Claim(says=(r"rdt-connect: success in [\d.]+ ms, path length [\d.]+ units over \d+ waypoints",
+                    r"trajectory: [\d.]+ s \(toppra, .*samples at 100 Hz -> out\.json \(json\)")),
+    "workbench plan kr16_cell_pillar --trajectory out.yaml --jerk-limited": Claim(
+        says=(r"trajectory: .*ruckig.* -> out\.yaml \(moveit\)",), check="moveit trajectory"),
+    "workbench plan kr16_cell_pillar --trajectory out.csv --sample-rate 250": Claim(
+        says=(r"samples at 250 Hz -> out\.csv \(csv\)",)),
+    "workbench plan justin_workshop --task 4_shelf_box --trajectory out.yaml --trajectory-format ros2": Claim(
+        says=(r"-> out\.yaml \(ros2\)",), check="ros2 trajectory"),
+    "workbench analyse justin_wall_0.5 --group no_hands": Claim(
+        says=(r"(?i)diagonal", r"(?i)free", r"95", r"(?i)component")),
+    "workbench bench kr16_cell_pillar lwr_boxes --planner rdt-connect --planner prm-visibility --runs 20 "
+    "--output results/pillar": Claim(says=(r"kr16_cell_pillar", r"lwr_boxes", r"prm-visibility",
+                                           r"wrote results/pillar\.json, results/pillar\.csv"),
+                                     check="bench files"),
+    "workbench bench kr16_cell_pillar --compare-ompl": Claim(says=(r"OMPL RRTConnect", r"PRM")),
+    "workbench bench panda --ompl-plain-fcl": Claim(says=(r"(?i)plain", r"RRTConnect")),
+    "workbench bench checker": Claim(says=(r"kr16", r"lwr", r"\bok\b")),
+    "workbench bench gui-proxy": Claim(says=(r"(?i)gui",)),
+    "workbench prepare": Claim(says=(r"kinematics", r"compiled|loaded|already prepared")),
+    "workbench bench trajectory": Claim(says=(r"(?i)toppra", r"(?i)ruckig")),
+    "workbench bench load": Claim(says=(r"(?i)errors?\W+0|0 errors",)),
+    "workbench plan justin_grasp_two_screwdrivers --planner rdtprm --option mode=connect-break": Claim(
+        says=(r"rdtprm: success", r"goal +\d+: reached")),
+    "workbench plan justin_workshop --task 4_shelf_box --no-via": Claim(says=(r": success in",)),
+    "workbench roadmap build justin_workshop --group no_hands_left_arm --samples 1000 --output shelf.npz": Claim(
+        says=(r"wrote shelf\.npz: \d+ vertices, \d+ edges, 1 component,",), quiet=True, check="roadmap file"),
+    "workbench roadmap query justin_workshop shelf.npz --task 4_shelf_box": Claim(
+        says=(r"\(stored roadmap\): success in",)),
+    "workbench scan kr16_cell_pillar_scan": Claim(says=(r"\d+ of \d+ poses reached", r"joins .*planned",
+                                                         r"map: \d+ free")),
+    "workbench explore kr16_explore_narrow --method M0 --iterations 5 --seed 0": Claim(
+        says=(r"M0 with MER", r"known C")),
+    "workbench import moveit planning_scene.yaml -o my_scene.yaml": Claim(
+        says=(r"my_scene\.yaml: \d+ obstacles",), check="scene file"),
+    "workbench users add alice --role planner": Claim(says=(r"token of alice .*: \S{16,}",)),
+    "workbench bench grasp": Claim(says=(r"connect-break, two screwdrivers",)),
+    "workbench bench scan": Claim(says=(r"kr16_cell_pillar_scan",)),
+    "workbench info justin": Claim(says=(r"justin: 43 planned joints", r"group no_hands")),
+    "workbench schema scene": Claim(says=(r'"properties"',)),
+}
+
+
+def _read(path: Path):
+    """The file parsed by its suffix; an error if it does not parse."""
+    if path.suffix == ".json":
+        return json.loads(path.read_text())
+    if path.suffix in (".yaml", ".yml"):
+        return yaml.safe_load(path.read_text())
+    if path.suffix == ".csv":
+        return list(csv.reader(io.StringIO(path.read_text())))
+    if path.suffix == ".npz":
+        with np.load(path, allow_pickle=False) as data:
+            return {key: data[key] for key in data.files}
+    return path.read_text()
+
+
+def _check_moveit_trajectory(folder: Path) -> None:
+    points = _read(folder / "out.yaml")["joint_trajectory"]["points"]
+    assert len(points) > 2 and points[-1]["time_from_start"]
+
+
+def _check_ros2_trajectory(folder: Path) -> None:
+    data = _read(folder / "out.yaml")
+    assert data["joint_names"] and len(data["points"]) > 2
+
+
+def _check_bench_files(folder: Path) -> None:
+    report = _read(folder / "results" / "pillar.json")
+    assert {row["scene"] for row in report["summaries"]} >= {"kr16_cell_pillar", "lwr_boxes"}
+    assert len(_read(folder / "results" / "pillar.csv")) > 1
+    assert list(folder.glob("results/pillar*.log"))
+
+
+def _check_roadmap_file(folder: Path) -> None:
+    from workbench.tasks.roadmaps import read_roadmap
+
+    assert read_roadmap(folder / "shelf.npz").info()["components"] == 1
+
+
+def _check_scene_file(folder: Path) -> None:
+    from workbench.scenes.files import load_scene
+
+    assert load_scene(folder / "my_scene.yaml").obstacles
+
+
+CHECKS = {"moveit trajectory": _check_moveit_trajectory, "ros2 trajectory": _check_ros2_trajectory,
+          "bench files": _check_bench_files, "roadmap file": _check_roadmap_file, "scene file": _check_scene_file}
+
+
+@dataclass
+class Run:
+    code: int
+    out: str
+    err: str
+    folder: Path
+    written: list[Path] = field(default_factory=list)
+
+
+def argv_for_test(example: Example, folder: Path) -> list[str]:
+    """The example's arguments as a test runs them: :data:`REDUCED`'s flags added, a cluster
+    address left out, a user store in ``folder``."""
+    argv = list(example.argv)
+    if NEEDS_A_CLUSTER in argv:
+        at = argv.index(NEEDS_A_CLUSTER)
+        del argv[at:at + 2]
+    argv += REDUCED.get(target_of(argv), ([], ""))[0]
+    if argv[0] == "users":
+        argv += ["--data-dir", str(folder / "data")]
+    return argv
+
+
+def _written_by(argv: list[str], folder: Path) -> list[Path]:
+    """The files a command's output flags name (a benchmark's ``--output`` is a stem)."""
+    written = []
+    for flag in OUTPUT_FLAGS:
+        if flag in argv:
+            named = folder / argv[argv.index(flag) + 1]
+            written += [named] if named.suffix else sorted(named.parent.glob(named.name + ".*"))
+    return written
+
+
+def run_example(example: Example, folder: Path, capsys, monkeypatch) -> Run:
+    """Run ``example`` in ``folder``: first its input files (a fixture, or the output of
+    another example of the same document), then the command itself."""
+    monkeypatch.chdir(folder)
+    for token in example.argv[1:]:
+        if (folder / token).exists() or not re.search(r"\.(npz|yaml|json)$", token):
+            continue
+        if token in FIXTURES:
+            shutil.copy(FIXTURES[token], folder / token)
+            continue
+        producers = [other for other in EXAMPLES if other is not example and other.document == example.document
+                     and other.kind == "example" and any(other.argv[i] in OUTPUT_FLAGS and other.argv[i + 1] == token
+                                                         for i in range(len(other.argv) - 1))]
+        if producers:
+            made = run_example(producers[0], folder, capsys, monkeypatch)
+            assert made.code == 0, f"{producers[0].text} (which makes {token}) failed: {made.err}"
+    capsys.readouterr()
+    argv = argv_for_test(example, folder)
+    try:
+        code = main(argv)
+    except SystemExit as exit_:             # argparse: a usage error
+        code = exit_.code
+    out, err = capsys.readouterr()
+    return Run(code, out, err, folder, _written_by(argv, folder))
+
+
+def _id(example: Example) -> str:
+    return f"{example.places[0]} {example.text.removeprefix('workbench ')}"
+
+
+RUNNABLE = [e for e in EXAMPLES if e.kind == "example" and target_of(e.argv) not in NOT_RUN]
+PARSED_ONLY = [e for e in EXAMPLES if e.kind == "example" and target_of(e.argv) in NOT_RUN]
+SYNOPSES = [e for e in EXAMPLES if e.kind != "example"]
+
+
+@pytest.mark.parametrize("example", RUNNABLE, ids=_id)
+def test_the_example_does_what_its_text_says(example, tmp_path, capsys, monkeypatch):
+    claim = CLAIMS.get(example.text, Claim())
+    run = run_example(example, tmp_path, capsys, monkeypatch)
+    where = f"{example.text} ({', '.join(example.places)})"
+    assert run.code == claim.exit_code, f"{where} exited {run.code}:\n{run.err[-2000:]}"
+    assert "Traceback" not in run.err, where
+    if "--json" in example.argv:
+        json.loads(run.out)
+    for flag in OUTPUT_FLAGS:
+        if flag in example.argv:
+            assert run.written, f"{where}: nothing written for {flag}"
+    for path in run.written:
+        _read(path)
+    printed = run.out + run.err
+    for pattern in claim.says:
+        assert re.search(pattern, printed), f"{where}: the output does not say /{pattern}/:\n{printed[-3000:]}"
+    if claim.quiet:
+        assert "warning" not in run.err.lower(), f"{where} warned: {run.err}"
+    if claim.check:
+        CHECKS[claim.check](tmp_path)
+
+
+@pytest.mark.parametrize("example", PARSED_ONLY, ids=_id)
+def test_an_example_that_cannot_run_here_parses(example):
+    assert parses(tuple(argv_for_test(example, Path('.')))), f"{example.text} ({', '.join(example.places)}) does not parse"
+
+
+def _subcommand_flags() -> dict[str, set[str]]:
+    parser = build_parser()
+    commands = next(a for a in parser._actions if a.dest == "command")  # argparse keeps subparsers only here
+    return {name: {s for action in sub._actions for s in action.option_strings}
+            for name, sub in commands.choices.items()}
+
+
+@pytest.mark.parametrize("example", SYNOPSES, ids=_id)
+def test_every_flag_a_synopsis_names_exists(example):
+    flags = _subcommand_flags()
+    command = example.argv[0]
+    assert command in flags, f"{example.text}: no command {command!r}"
+    named = {part for token in example.argv[1:] for part in re.findall(r"(?<![\w-])--?[a-z][\w-]*", token)}
+    assert sorted(named - flags[command]) == [], f"{example.text} ({', '.join(example.places)})"
+
+
+def test_the_quick_tour_is_read():
+    """The extraction itself: every command of the README's quick tour is an example here."""
+    readme = (REPO_ROOT / "README.md").read_text(encoding="utf-8")
+    tour = readme.split("\n## Quick tour\n", 1)[1].split("```", 2)[1]
+    commands = [text for text, _, _ in _fence_commands(tour, 1)]
+    examples = {e.text for e in EXAMPLES if e.kind == "example"}
+    assert len(commands) >= 25 and sorted(set(commands) - examples) == []
+
+
+def test_claims_and_limits_name_current_examples():
+    """A claim whose example text changed would silently check nothing: each names an example."""
+    texts = {e.text for e in EXAMPLES}
+    assert sorted(set(CLAIMS) - texts) == []
+    targets = {target_of(e.argv) for e in EXAMPLES if e.kind == "example"}
+    assert sorted(set(REDUCED) - targets) == []
+    assert sorted(set(NOT_RUN) - targets) == []
