@@ -229,9 +229,6 @@ def cmd_roadmap(args) -> int:
     from workbench.scenes.world import build_world
     from workbench.tasks import roadmaps
 
-    _refuse_unused(args, {"build": ("output", "planner", "samples", "group", "sampler", "sampler_option",
-                                    "time_limit", "seed"),
-                          "query": ("roadmap", "task", "revalidate", "time_limit", "seed")})
     if args.action == "info":
         info = roadmaps.read_roadmap(args.target).info()
         warning = roadmaps.connectivity_note(info)
@@ -292,15 +289,91 @@ def cmd_roadmap(args) -> int:
     return EXIT_OK if result.status is Status.SUCCESS else EXIT_NO_PATH
 
 
-def _refuse_unused(args, used_by: dict[str, tuple[str, ...]]) -> None:
-    """Refuse, by name, a flag given to an action that does not use it (``used_by``: the flags
-    of each action that only some actions take; a flag not given is ``None`` or ``False``)."""
-    own = set(used_by.get(args.action, ()))
-    others = sorted({name for names in used_by.values() for name in names} - own)
-    given = [name for name in others if getattr(args, name, None) not in (None, False, [])]
-    if given:
-        flags_given = ", ".join(name if name == "roadmap" else "--" + name.replace("_", "-") for name in given)
-        raise ValueError(f"{args.command} {args.action} does not use {flags_given}")
+# ---------------------------------------------------------------------- flags a command does not use
+_NOT_GIVEN = object()
+
+
+def given_flags(argv: list[str]) -> dict[str, str]:
+    """The options given on the command line, ``dest`` -> flag (``time_limit`` ->
+    ``--time-limit``), told apart from defaults by parsing again with every default replaced
+    by a marker (so ``--seed 0`` counts as given, and abbreviations resolve as argparse
+    resolves them)."""
+    parser = build_parser()
+    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    flag_of = {}
+    for sub in commands.choices.values():
+        options = [a for a in sub._actions if a.option_strings and a.dest != "help"]
+        # a repeatable flag appends to its default, which stays None: a list means given
+        sub.set_defaults(**{a.dest: _NOT_GIVEN for a in options if not isinstance(a, argparse._AppendAction)})
+        flag_of.update({a.dest: max(a.option_strings, key=len) for a in options})
+    parsed = vars(parser.parse_args(argv))
+    return {dest: flag_of[dest] for dest, value in parsed.items()
+            if dest in flag_of and value is not _NOT_GIVEN and value is not None}
+
+
+BENCH_SCENE_FLAGS = ("planner", "runs", "time_limit", "workers", "backend", "address", "compare_ompl",
+                     "ompl_plain_fcl", "output", "seed")
+STUDY_FLAGS = ("runs", "time_limit")
+ACTION_FLAGS: dict[str, dict[str, tuple[str, ...]]] = {
+    "roadmap": {"build": ("output", "planner", "samples", "group", "sampler", "sampler_option", "time_limit", "seed"),
+                "query": ("task", "revalidate", "time_limit", "seed"),
+                "info": ()},
+    "bench": {"scenes": BENCH_SCENE_FLAGS, "panda": BENCH_SCENE_FLAGS,
+              "checker": ("configurations", "repeats", "seed"), "world": ("configurations", "seed"),
+              "load": ("runs", "time_limit", "seed", "workers", "users", "backend"),
+              "startup": ("runs", "output"), "gui-proxy": ("runs",), "trajectory": ("runs", "seed"),
+              "presets": STUDY_FLAGS, "subdivided": STUDY_FLAGS, "grasp": STUDY_FLAGS, "roadmap": STUDY_FLAGS,
+              "scan": ("planner", "runs"), "scan:plan-all": ("planner", "runs"), "viewpoints": ("runs",),
+              "explore": ("runs",), "sensing": ()},
+}
+"""The flags each action (``roadmap``) or target (``bench``) uses besides ``--json``; any other
+given flag is refused by name."""
+
+FLAG_RULES = {  # command -> (flag, unused when, why)
+    "plan": [("graph", lambda a: not a.json, "only with --json (the graph is part of the JSON)"),
+             ("no_via", lambda a: a.task is None, "only with --task (a scene's own problem has no via configurations)")],
+    "analyse": [("time_limit", lambda a: a.roadmap_samples == 0,
+                 "only with --roadmap-samples above 0 (it bounds the connectivity roadmap)")],
+    "explore": [("limit", lambda a: a.method == "M0", "only with --method M1, M2 or M3 (M0 has no distance limit)"),
+                ("density", lambda a: a.score == "mpv", "only with --score mer (MPV uses no density)")],
+    "users": [("role", lambda a: a.action not in ("add", "role"), "only with users add and users role")],
+    "serve": [("ray_address", lambda a: a.backend != "ray", "only with --backend ray")],
+}
+"""Flags that one value of another flag makes meaningless."""
+
+
+def bench_target(targets: list[str]) -> str:
+    """What ``workbench bench`` measures: a named benchmark, or ``scenes`` (scene names or files)."""
+    return targets[0] if targets[0] in ACTION_FLAGS["bench"] and targets[0] != "scenes" else "scenes"
+
+
+def refuse_unused_flags(args, given: dict[str, str]) -> None:
+    """Refuse, by name, every given flag the command, action or target does not use: no
+    option is silently ignored."""
+    refused = []
+    if args.command in ACTION_FLAGS:
+        action = bench_target(args.targets) if args.command == "bench" else args.action
+        used = {*ACTION_FLAGS[args.command][action], "json"}
+        unused = [flag for dest, flag in given.items() if dest not in used]
+        if args.command == "roadmap" and args.action != "query" and args.roadmap is not None:
+            unused.insert(0, f"a second file ({args.roadmap})")
+        if unused:
+            uses = ", ".join(flag_names(args.command, used - {"json"})) or "no flags"
+            name = f"{args.command} {'SCENE...' if action == 'scenes' else action}"
+            refused.append(f"{name} does not use {', '.join(unused)} (it uses {uses})")
+    for dest, unused_when, why in FLAG_RULES.get(args.command, ()):
+        if dest in given and unused_when(args):
+            refused.append(f"{given[dest]}: {why}")
+    if refused:
+        raise ValueError("; ".join(refused))
+
+
+def flag_names(command: str, dests) -> list[str]:
+    """The flags of ``command`` for ``dests``, in the order of its help."""
+    parser = build_parser()
+    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return [max(a.option_strings, key=len) for a in commands.choices[command]._actions
+            if a.option_strings and a.dest in dests]
 
 
 def _joint_list(text: str):
@@ -352,11 +425,18 @@ def cmd_bench(args) -> int:
         else:
             print(format_report(report))
         return EXIT_OK
+    if args.targets == ["load"]:
+        from workbench.bench.load import format_load_report, run_load_test
+
+        report = run_load_test(jobs=args.runs or 200, time_limit=args.time_limit or 0.5, seed=args.seed,
+                               workers=args.workers, users=args.users,
+                               backend="ray" if args.backend == "ray" else "processes")
+        if args.json:
+            _print_json(report)
+        else:
+            print(format_load_report(report))
+        return EXIT_OK if report["ok"] else EXIT_ERROR
     args.runs = args.runs or 20
-    single_process = (*BENCH_TARGETS, "presets", "subdivided", "grasp", "roadmap", "checker", "world")
-    if args.targets[0] in single_process and (args.backend != "pool" or args.address):
-        raise ValueError(f"--backend ray and --address apply to benchmarks of scenes and planners (and 'panda'), "
-                         f"not to 'bench {args.targets[0]}'")
     if args.targets[0] in BENCH_TARGETS:
         return bench_command(args)
     if args.targets[0] in ("presets", "subdivided", "grasp", "roadmap"):
@@ -382,16 +462,6 @@ def cmd_bench(args) -> int:
         else:
             print(format_report(report))
         return EXIT_OK
-    if args.targets == ["load"]:
-        from workbench.bench.load import format_load_report, run_load_test
-
-        report = run_load_test(time_limit=args.time_limit or 0.5, seed=args.seed, workers=args.workers,
-                               users=args.users, backend="ray" if args.backend == "ray" else "processes")
-        if args.json:
-            _print_json(report)
-        else:
-            print(format_load_report(report))
-        return EXIT_OK if report["ok"] else EXIT_ERROR
     from workbench.bench.runs import run_benchmark
 
     planners = args.planner or ["rdt-connect"]
@@ -430,8 +500,6 @@ def cmd_bench(args) -> int:
 def _bench_startup(args) -> int:
     from workbench.bench.startup import format_report, run_startup_benchmark
 
-    if args.backend != "pool" or args.address:
-        raise ValueError("--backend ray and --address do not apply to 'bench startup'")
     report = run_startup_benchmark(runs=args.runs or 3,
                                    progress=None if args.json else lambda text: print(text, file=sys.stderr))
     if args.json:
@@ -675,7 +743,7 @@ def build_parser() -> argparse.ArgumentParser:
                             "or a task-planning experiment: presets, subdivided, grasp, roadmap")
     bench.add_argument("--planner", action="append", help="planner (repeatable), default rdt-connect")
     bench.add_argument("--runs", type=_positive, help="runs per scene and planner (default 20; 'startup': warm "
-                                                       "repetitions, default 3)")
+                                                       "repetitions, default 3; 'load': plan jobs, default 200)")
     bench.add_argument("--time-limit", type=flags.SECONDS, help="seconds per run (default: the scene's)")
     bench.add_argument("--workers", type=_positive,
                        help="processes, or Ray actors (default: all cores; on a Ray cluster, its CPUs)")
@@ -742,8 +810,10 @@ def main(argv: list[str] | None = None) -> int:
     from workbench.scenes.schema import SceneError
     from workbench.server.store import StoreError
 
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
     try:
+        refuse_unused_flags(args, given_flags(argv))
         prepares = getattr(args, "prepares", None)
         if getattr(args, "action", None) == "info" or getattr(args, "targets", None) in (["startup"], ["gui-proxy"]):
             prepares = None          # roadmap info reads a file; these benchmarks measure servers they start

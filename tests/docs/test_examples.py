@@ -142,13 +142,13 @@ def target_of(argv: list[str]) -> str:
     return f"bench {first}" if first in named else "bench scenes"
 
 
-# What a test run adds to each example (argparse keeps a flag's last value, so these override
-# the text's) and why. Nothing else about an example changes.
+# The most each example may ask for in a test run, and why: a flag the example gives with a
+# larger value, or leaves out, is added with this value (argparse keeps a flag's last value);
+# a smaller value the example gives stays. Nothing else about an example changes.
 STUDY_RUN = ["--runs", "1", "--time-limit", "2"]
 REDUCED: dict[str, tuple[list[str], str]] = {
-    "analyse": (["--samples", "2000", "--roadmap-samples", "200", "--time-limit", "20"],
-                "100,000 uniform samples and a 1,000-sample roadmap take most of a minute for Justin; "
-                "the same three reports come out of fewer"),
+    "analyse": (["--samples", "2000", "--roadmap-samples", "200"],
+                "100,000 samples and a 1,000-sample roadmap take most of a minute; fewer give the same reports"),
     "explore": (["--iterations", "1", "--candidates", "20"],
                 "each iteration samples 200 candidates and scans; one iteration of 20 shows the table"),
     "bench scenes": (["--runs", "1", "--workers", "1", "--time-limit", "1"],
@@ -307,7 +307,11 @@ def argv_for_test(example: Example, folder: Path) -> list[str]:
     if NEEDS_A_CLUSTER in argv:
         at = argv.index(NEEDS_A_CLUSTER)
         del argv[at:at + 2]
-    argv += REDUCED.get(target_of(argv), ([], ""))[0]
+    limits = REDUCED.get(target_of(argv), ([], ""))[0]
+    for flag, most in zip(limits[::2], limits[1::2]):
+        given = argv[argv.index(flag) + 1] if flag in argv else None
+        if given is None or float(given) > float(most):
+            argv += [flag, most]
     if argv[0] == "users":
         argv += ["--data-dir", str(folder / "data")]
     return argv

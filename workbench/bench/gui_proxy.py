@@ -61,10 +61,13 @@ class _Client:
         self.socket.close()
 
 
-def _seed_input(client: _Client) -> str:
+def _seed_input(client: _Client) -> tuple[str, type]:
+    """The Plan tab's seed input: its id, and the type of its value (a checked field is a
+    text input, whose value is the text)."""
+    kinds = {"GuiNumberMessage": int, "GuiTextMessage": str}
     for message in client.messages(10.0):
-        if message.get("type") == "GuiNumberMessage" and message.get("props", {}).get("label") == "Seed":
-            return message["uuid"]
+        if message.get("type") in kinds and message.get("props", {}).get("label") == "Seed":
+            return message["uuid"], kinds[message["type"]]
     raise RuntimeError("the Plan tab's seed input did not arrive")
 
 
@@ -82,7 +85,7 @@ def run_gui_proxy_benchmark(updates: int = 200) -> dict:
                     raise RuntimeError("workbench serve did not open its 3D workbench")
                 time.sleep(0.2)
             sender = _Client(f"ws://127.0.0.1:{gui_port}/")
-            seed = _seed_input(sender)
+            seed, kind = _seed_input(sender)
             readers = {"gui port": _Client(f"ws://127.0.0.1:{gui_port}/"),
                        "api port /gui": _Client(f"ws://127.0.0.1:{port}/gui")}
             for reader in readers.values():
@@ -95,9 +98,9 @@ def run_gui_proxy_benchmark(updates: int = 200) -> dict:
                 for name in order:
                     value += 1
                     started = time.perf_counter()
-                    sender.send({"type": "GuiUpdateMessage", "uuid": seed, "updates": {"value": value}})
+                    sender.send({"type": "GuiUpdateMessage", "uuid": seed, "updates": {"value": kind(value)}})
                     for message in readers[name].messages(5.0):
-                        if message.get("uuid") == seed and message.get("updates", {}).get("value") == value:
+                        if message.get("uuid") == seed and message.get("updates", {}).get("value") == kind(value):
                             latency[name].append(time.perf_counter() - started)
                             break
                     for other in readers.values():     # what the other reader got meanwhile

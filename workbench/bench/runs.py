@@ -39,6 +39,7 @@ import socket
 import statistics
 import threading
 import time
+from collections import Counter
 from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
@@ -193,7 +194,7 @@ class BenchmarkReport:
                          f"{_ms(t.mean)} ± {_ms(t.std)}", f"{_ms(t.min)}–{_ms(t.max)}",
                          _ms(s.planner_time_s.median), _number(s.path_length.median),
                          _number(s.collision_checks.median), _number(s.samples.median)))
-        text = _table(header, rows)
+        text = _table(header, rows) + self._unsolved_lines()
         if self.ompl:
             header = ("scene", "planner", "success", "median ms", "median checks", "time / ours", "checks / ours")
             rows = []
@@ -209,6 +210,17 @@ class BenchmarkReport:
                      f"{first['checker_us_per_batched_config']:.1f} us a configuration in our batches)\n"
                      + _table(header, rows))
         return text
+
+    def _unsolved_lines(self) -> str:
+        """How the unsolved runs ended, per scene and planner: the statuses the JSON gives."""
+        lines = []
+        for scene in self.scenes:
+            for planner in self.planners:
+                ended = Counter(r["status"] for r in self.runs_of(scene, planner) if not r["solved"])
+                if ended:
+                    how = ", ".join(f"{count} {status}" for status, count in ended.most_common())
+                    lines.append(f"\n  {scene} {planner}: unsolved runs ended {how}")
+        return "".join(lines)
 
     # -- writers
     def to_dict(self) -> dict:
