@@ -300,13 +300,13 @@ def given_flags(argv: list[str]) -> dict[str, str]:
     resolves them)."""
     parser = build_parser()
     commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-    flag_of = {}
     for sub in commands.choices.values():
-        options = [a for a in sub._actions if a.option_strings and a.dest != "help"]
         # a repeatable flag appends to its default, which stays None: a list means given
-        sub.set_defaults(**{a.dest: _NOT_GIVEN for a in options if not isinstance(a, argparse._AppendAction)})
-        flag_of.update({a.dest: max(a.option_strings, key=len) for a in options})
+        sub.set_defaults(**{a.dest: _NOT_GIVEN for a in sub._actions if a.option_strings and a.dest != "help"
+                            and not isinstance(a, argparse._AppendAction)})
     parsed = vars(parser.parse_args(argv))
+    flag_of = {a.dest: max(a.option_strings, key=len) for a in commands.choices[parsed["command"]]._actions
+               if a.option_strings and a.dest != "help"}
     return {dest: flag_of[dest] for dest, value in parsed.items()
             if dest in flag_of and value is not _NOT_GIVEN and value is not None}
 

@@ -129,7 +129,7 @@ def test_backend_options_are_checked(capsys):
     with pytest.raises(ValueError, match="only the Ray backend"):
         run_benchmark(SCENES[:1], PLANNERS[:1], runs=1, address="auto", progress=False)
     assert main(["bench", "checker", "--backend", "ray"]) == 1
-    assert "not to 'bench checker'" in capsys.readouterr().err
+    assert "bench checker does not use --backend" in capsys.readouterr().err
 
 
 def test_an_unreachable_cluster_is_named_at_once(capsys):

@@ -170,16 +170,28 @@ REDUCED: dict[str, tuple[list[str], str]] = {
     "bench explore": (["--runs", "1"], "5 explorations of every method; one"),
 }
 
-# Commands that do not run here, with the reason; they are parsed (every flag exists and
-# takes the value shown), and what can run of them runs elsewhere, as named.
-NOT_RUN: dict[str, str] = {
-    "serve": "serves until stopped; tests/server/ and tests/gui/ start real servers and use them",
-    "bench startup": "compiles every kernel cold, in fresh processes with empty caches (minutes of CPU on two "
-                     "cores); tests/test_first_contact.py runs the same cold starts",
+# Commands that do not run here, with the reason: (target, tokens the command contains) ->
+# why. They are parsed (every flag exists and takes the value shown); what can run of them
+# runs elsewhere, as named.
+NOT_RUN: dict[tuple[str, tuple[str, ...]], str] = {
+    ("serve", ()): "serves until stopped; tests/server/ and tests/gui/ start real servers and use them",
+    ("bench startup", ()): "compiles every kernel cold, in fresh processes with empty caches (minutes of CPU on "
+                           "two cores); tests/test_first_contact.py runs the same cold starts",
+    ("bench load", ("--backend", "ray")): "200 jobs through Ray actors take over five minutes on two cores; "
+                                          "tests/bench/test_load.py runs the load test with users on Ray, smaller",
 }
-NEEDS_A_CLUSTER = "--address"
-"""``--address auto|HOST:6379|ray://...`` names a running Ray cluster, which no test machine
-has; such an example runs with the flag left out, on a local Ray instance."""
+CLUSTER = "--address"
+"""``--address auto|HOST:6379|ray://...`` names a running Ray cluster, which a test machine has
+not: such an example runs as written and must say so (exit code 1, the missing Ray instance
+named); tests/bench/test_ray_backend.py runs the same runs on a local Ray instance."""
+
+
+def not_run_reason(argv: list[str]) -> str | None:
+    for (target, tokens), reason in NOT_RUN.items():
+        if target_of(argv) == target and any(argv[i:i + len(tokens)] == list(tokens) for i in range(len(argv))):
+            return reason
+    return None
+
 
 # Input files an example names, and where a test run takes them from.
 FIXTURES = {"planning_scene.yaml": REPO_ROOT / "tests" / "scenes" / "moveit" / "shelf.yaml"}
@@ -241,6 +253,8 @@ CLAIMS: dict[str, Claim] = {
     "workbench bench scan": Claim(says=(r"kr16_cell_pillar_scan",)),
     "workbench info justin": Claim(says=(r"justin: 43 planned joints", r"group no_hands")),
     "workbench schema scene": Claim(says=(r'"properties"',)),
+    "workbench bench subdivided --output X": Claim(
+        says=(r"error: bench subdivided does not use --output \(it uses --runs, --time-limit\)",), exit_code=1),
 }
 
 
@@ -301,12 +315,9 @@ class Run:
 
 
 def argv_for_test(example: Example, folder: Path) -> list[str]:
-    """The example's arguments as a test runs them: :data:`REDUCED`'s flags added, a cluster
-    address left out, a user store in ``folder``."""
+    """The example's arguments as a test runs them: at most :data:`REDUCED`'s limits, a user
+    store in ``folder``."""
     argv = list(example.argv)
-    if NEEDS_A_CLUSTER in argv:
-        at = argv.index(NEEDS_A_CLUSTER)
-        del argv[at:at + 2]
     limits = REDUCED.get(target_of(argv), ([], ""))[0]
     for flag, most in zip(limits[::2], limits[1::2]):
         given = argv[argv.index(flag) + 1] if flag in argv else None
@@ -357,14 +368,17 @@ def _id(example: Example) -> str:
     return f"{example.places[0]} {example.text.removeprefix('workbench ')}"
 
 
-RUNNABLE = [e for e in EXAMPLES if e.kind == "example" and target_of(e.argv) not in NOT_RUN]
-PARSED_ONLY = [e for e in EXAMPLES if e.kind == "example" and target_of(e.argv) in NOT_RUN]
+RUNNABLE = [e for e in EXAMPLES if e.kind == "example" and not_run_reason(e.argv) is None]
+PARSED_ONLY = [e for e in EXAMPLES if e.kind == "example" and not_run_reason(e.argv) is not None]
 SYNOPSES = [e for e in EXAMPLES if e.kind != "example"]
 
 
 @pytest.mark.parametrize("example", RUNNABLE, ids=_id)
 def test_the_example_does_what_its_text_says(example, tmp_path, capsys, monkeypatch):
     claim = CLAIMS.get(example.text, Claim())
+    if CLUSTER in example.argv:
+        monkeypatch.delenv("RAY_ADDRESS", raising=False)
+        claim = Claim(says=(r"error: .*Ray",), exit_code=1)
     run = run_example(example, tmp_path, capsys, monkeypatch)
     where = f"{example.text} ({', '.join(example.places)})"
     assert run.code == claim.exit_code, f"{where} exited {run.code}:\n{run.err[-2000:]}"
@@ -372,7 +386,7 @@ def test_the_example_does_what_its_text_says(example, tmp_path, capsys, monkeypa
     if "--json" in example.argv:
         json.loads(run.out)
     for flag in OUTPUT_FLAGS:
-        if flag in example.argv:
+        if flag in example.argv and claim.exit_code == 0:
             assert run.written, f"{where}: nothing written for {flag}"
     for path in run.written:
         _read(path)
@@ -421,4 +435,4 @@ def test_claims_and_limits_name_current_examples():
     assert sorted(set(CLAIMS) - texts) == []
     targets = {target_of(e.argv) for e in EXAMPLES if e.kind == "example"}
     assert sorted(set(REDUCED) - targets) == []
-    assert sorted(set(NOT_RUN) - targets) == []
+    assert sorted(target for target, _ in NOT_RUN if target not in targets) == []
