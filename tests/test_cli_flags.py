@@ -95,9 +95,9 @@ def test_the_tables_name_flags_the_commands_have():
 
 
 def test_every_bench_target_has_an_entry():
-    """A new benchmark target is refused nothing by accident: each one the help names has its row."""
-    help_text = " ".join(subparsers()["bench"].format_help().split())
-    for target in ("checker", "world", "panda", "load", "startup", "gui-proxy", "trajectory", "presets",
-                   "subdivided", "grasp", "roadmap"):
-        assert f"'{target}'" in help_text or f" {target}" in help_text
-        assert target in ACTION_FLAGS["bench"]
+    """A new benchmark target gets its row: the exploration and study targets are listed."""
+    from workbench.exploration.commands import BENCH_TARGETS
+    from workbench.studies.experiments import TARGETS
+
+    named = {"checker", "world", "panda", "load", "startup", "gui-proxy", "trajectory", *BENCH_TARGETS, *TARGETS}
+    assert sorted(named - set(ACTION_FLAGS["bench"])) == []

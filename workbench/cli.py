@@ -416,10 +416,10 @@ def cmd_bench(args) -> int:
         else:
             print(format_report(report))
         return EXIT_OK
-    if args.targets == ["trajectory"]:
+    if args.targets[0] == "trajectory":
         from workbench.bench.trajectory import format_report, run_trajectory_benchmark
 
-        report = run_trajectory_benchmark(runs=args.runs or 20, seed=args.seed)
+        report = run_trajectory_benchmark(runs=args.runs or 20, seed=args.seed, scenes=args.targets[1:] or None)
         if args.json:
             _print_json(report)
         else:
@@ -739,7 +739,8 @@ def build_parser() -> argparse.ArgumentParser:
                             "(mesh robot among generated MoveIt-style scenes), 'load' (the API load test), "
                             "'startup' (a first run's compile cost and start-up times, cold and warm), "
                             "'gui-proxy' (the 3D workbench through the API's /gui against its own port), "
-                            "'trajectory' (time parameterisation: time, optimality, limits at 1 kHz), "
+                            "'trajectory [SCENE...]' (time parameterisation: time, optimality, limits at 1 kHz; "
+                            "every scene, or those named), "
                             "or a task-planning experiment: presets, subdivided, grasp, roadmap")
     bench.add_argument("--planner", action="append", help="planner (repeatable), default rdt-connect")
     bench.add_argument("--runs", type=_positive, help="runs per scene and planner (default 20; 'startup': warm "

@@ -144,7 +144,8 @@ def target_of(argv: list[str]) -> str:
 
 # The most each example may ask for in a test run, and why: a flag the example gives with a
 # larger value, or leaves out, is added with this value (argparse keeps a flag's last value);
-# a smaller value the example gives stays. Nothing else about an example changes.
+# a smaller value the example gives stays. A word without dashes is a scene a benchmark of
+# named scenes measures when the example names none. Nothing else about an example changes.
 STUDY_RUN = ["--runs", "1", "--time-limit", "2"]
 REDUCED: dict[str, tuple[list[str], str]] = {
     "analyse": (["--samples", "2000", "--roadmap-samples", "200"],
@@ -157,7 +158,8 @@ REDUCED: dict[str, tuple[list[str], str]] = {
                     "20 generated scenes with a 1 s limit each, and plain fcl is slow; 0.3 s shows every row"),
     "bench checker": (["--configurations", "200", "--repeats", "1"],
                       "7 repeats of 1,000-configuration batches; the agreement check runs at any size"),
-    "bench trajectory": (["--runs", "1"], "20 paths per case; one per case fills the report"),
+    "bench trajectory": (["--runs", "1", "kr16_cell_block"],
+                         "20 timings per case, then 16 scenes at 1 kHz against plain fcl; 1 timing, 1 scene"),
     "bench gui-proxy": (["--runs", "20"], "200 growth updates through the proxy; 20 compare the two ports"),
     "bench load": (["--time-limit", "0.2"], "its 200 jobs stay; each plan's limit is cut (they succeed in ms)"),
     "bench presets": (STUDY_RUN, "the study's 10-20 runs of up to 5-10 s each; one short run per row"),
@@ -228,7 +230,8 @@ CLAIMS: dict[str, Claim] = {
     "--output results/pillar": Claim(says=(r"kr16_cell_pillar", r"lwr_boxes", r"prm-visibility",
                                            r"wrote results/pillar\.json, results/pillar\.csv"),
                                      check="bench files"),
-    "workbench bench kr16_cell_pillar --compare-ompl": Claim(says=(r"OMPL RRTConnect", r"PRM")),
+    "workbench bench kr16_cell_pillar --compare-ompl": Claim(says=(r"OMPL comparison", r"ompl:RRTConnect",
+                                                                   r"ompl:PRM")),
     "workbench bench panda --ompl-plain-fcl": Claim(says=(r"(?i)plain", r"RRTConnect")),
     "workbench bench checker": Claim(says=(r"kr16", r"lwr", r"\bok\b")),
     "workbench bench gui-proxy": Claim(says=(r"(?i)gui",)),
@@ -319,6 +322,10 @@ def argv_for_test(example: Example, folder: Path) -> list[str]:
     store in ``folder``."""
     argv = list(example.argv)
     limits = REDUCED.get(target_of(argv), ([], ""))[0]
+    scenes = [word for word in limits if not word.startswith("-") and not word[0].isdigit()]
+    if scenes and not build_parser().parse_args(argv).targets[1:]:
+        argv[2:2] = scenes
+    limits = [word for word in limits if word not in scenes]
     for flag, most in zip(limits[::2], limits[1::2]):
         given = argv[argv.index(flag) + 1] if flag in argv else None
         if given is None or float(given) > float(most):

@@ -105,16 +105,16 @@ def _case(name: str, world, path: np.ndarray, runs: int) -> dict:
             "toppra_optimal_s": reference, "over_optimal": trajectory.duration / reference - 1.0}
 
 
-def _scene_rows(seed: int, fcl: bool) -> list[dict]:
+def _scene_rows(seed: int, fcl: bool, scenes: list[str] | None = None) -> list[dict]:
     from workbench.trajectory.limits import TrajectoryError
     from workbench.trajectory.parameterize import parameterize_plan
     from workbench.trajectory.settings import TrajectorySettings
 
     rows = []
-    for file in sorted(SCENES_DIR.glob("*.yaml")):
-        world, result = _plan(file.stem, seed)
+    for scene in scenes or sorted(file.stem for file in SCENES_DIR.glob("*.yaml")):
+        world, result = _plan(scene, seed)
         for mode, settings in (("toppra", TrajectorySettings()), ("ruckig", TrajectorySettings(jerk_limited=True))):
-            row = {"scene": file.stem, "mode": mode, "status": result.status.value, "waypoints": len(result.path)}
+            row = {"scene": scene, "mode": mode, "status": result.status.value, "waypoints": len(result.path)}
             try:
                 trajectory = parameterize_plan(result, world, settings)
             except TrajectoryError as error:
@@ -139,7 +139,9 @@ def _in_collision(world, positions: np.ndarray) -> int:
     return int(np.count_nonzero(~ReferenceChecker(world.checker, padding=0.0).is_valid_batch(positions)))
 
 
-def run_trajectory_benchmark(runs: int = 20, seed: int = 0, fcl: bool = True) -> dict:
+def run_trajectory_benchmark(runs: int = 20, seed: int = 0, fcl: bool = True, scenes: list[str] | None = None) -> dict:
+    """The two timed cases, then the path of every built-in scene (or of ``scenes``) timed at
+    1 kHz with its violations and collisions counted."""
     import workbench
 
     workbench.prepare()
@@ -154,7 +156,7 @@ def run_trajectory_benchmark(runs: int = 20, seed: int = 0, fcl: bool = True) ->
     cases.append(_case(f"Justin, task {JUSTIN_TASK} ({JUSTIN_SCENE})", world, planned.path, runs))
     return {"runs": runs, "seed": seed, "numba_threads": os.environ.get("NUMBA_NUM_THREADS", "default"),
             "load_average": load,
-            "cases": cases, "scenes": _scene_rows(seed, fcl)}
+            "cases": cases, "scenes": _scene_rows(seed, fcl, scenes)}
 
 
 def format_report(report: dict) -> str:
