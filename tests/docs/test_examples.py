@@ -32,7 +32,7 @@ import pytest
 import yaml
 from markdown_it import MarkdownIt
 
-from workbench.cli import build_parser, main
+from workbench.cli import bench_target, build_parser, main
 from workbench.paths import REPO_ROOT
 
 DOCUMENTS = [REPO_ROOT / "README.md", *sorted((REPO_ROOT / "docs").glob("*.md"))]
@@ -131,15 +131,11 @@ def target_of(argv: list[str]) -> str:
     """The command and what it acts on, as :data:`REDUCED` and :data:`NOT_RUN` name it:
     ``plan``, ``roadmap build``, ``bench checker``, ``bench scenes`` (any scene names),
     ``bench panda``, ``bench grasp``..."""
-    command = argv[0]
-    if command == "roadmap":
+    if argv[0] == "roadmap":
         return f"roadmap {argv[1]}"
-    if command != "bench":
-        return command
-    first = argv[1]
-    named = ("checker", "world", "panda", "load", "startup", "gui-proxy", "trajectory", "presets", "subdivided",
-             "grasp", "roadmap", "scan", "scan:plan-all", "viewpoints", "explore", "sensing")
-    return f"bench {first}" if first in named else "bench scenes"
+    if argv[0] == "bench":
+        return f"bench {bench_target(argv[1:2])}"
+    return argv[0]
 
 
 # The most each example may ask for in a test run, and why: a flag the example gives with a
@@ -161,7 +157,7 @@ REDUCED: dict[str, tuple[list[str], str]] = {
     "bench trajectory": (["--runs", "1", "kr16_cell_block"],
                          "20 timings per case, then 16 scenes at 1 kHz against plain fcl; 1 timing, 1 scene"),
     "bench gui-proxy": (["--runs", "20"], "200 growth updates through the proxy; 20 compare the two ports"),
-    "bench load": (["--time-limit", "0.2"], "its 200 jobs stay; each plan's limit is cut (they succeed in ms)"),
+    "bench load": (["--runs", "20", "--time-limit", "0.2"], "200 plan jobs; 20 show the report, no errors"),
     "bench presets": (STUDY_RUN, "the study's 10-20 runs of up to 5-10 s each; one short run per row"),
     "bench subdivided": (STUDY_RUN, "as presets"),
     "bench grasp": (STUDY_RUN, "as presets"),
@@ -179,8 +175,8 @@ NOT_RUN: dict[tuple[str, tuple[str, ...]], str] = {
     ("serve", ()): "serves until stopped; tests/server/ and tests/gui/ start real servers and use them",
     ("bench startup", ()): "compiles every kernel cold, in fresh processes with empty caches (minutes of CPU on "
                            "two cores); tests/test_first_contact.py runs the same cold starts",
-    ("bench load", ("--backend", "ray")): "200 jobs through Ray actors take over five minutes on two cores; "
-                                          "tests/bench/test_load.py runs the load test with users on Ray, smaller",
+    ("bench load", ("--backend", "ray")): "a local Ray instance with its actors, then 200 jobs: five minutes on "
+                                          "two cores; tests/bench/test_load.py runs it with users on Ray, 24 jobs",
 }
 CLUSTER = "--address"
 """``--address auto|HOST:6379|ray://...`` names a running Ray cluster, which a test machine has
@@ -256,7 +252,7 @@ CLAIMS: dict[str, Claim] = {
     "workbench bench scan": Claim(says=(r"kr16_cell_pillar_scan",)),
     "workbench info justin": Claim(says=(r"justin: 43 planned joints", r"group no_hands")),
     "workbench schema scene": Claim(says=(r'"properties"',)),
-    "workbench bench subdivided --output X": Claim(
+    "workbench bench subdivided --output results/subdivided": Claim(
         says=(r"error: bench subdivided does not use --output \(it uses --runs, --time-limit\)",), exit_code=1),
 }
 
@@ -375,35 +371,50 @@ def _id(example: Example) -> str:
     return f"{example.places[0]} {example.text.removeprefix('workbench ')}"
 
 
-RUNNABLE = [e for e in EXAMPLES if e.kind == "example" and not_run_reason(e.argv) is None]
+def _same_run(examples: list[Example]) -> list[list[Example]]:
+    """The examples grouped by what a test run does with them (``bench grasp`` and ``bench
+    grasp --runs 20`` both run one short round): each group runs once, every claim is checked."""
+    groups: dict[tuple, list[Example]] = {}
+    for example in examples:
+        parsed = vars(build_parser().parse_args(argv_for_test(example, Path("data"))))
+        groups.setdefault(tuple(sorted((k, repr(v)) for k, v in parsed.items() if k != "run")), []).append(example)
+    return list(groups.values())
+
+
+RUNNABLE = _same_run([e for e in EXAMPLES if e.kind == "example" and not_run_reason(e.argv) is None])
 PARSED_ONLY = [e for e in EXAMPLES if e.kind == "example" and not_run_reason(e.argv) is not None]
 SYNOPSES = [e for e in EXAMPLES if e.kind != "example"]
 
 
-@pytest.mark.parametrize("example", RUNNABLE, ids=_id)
-def test_the_example_does_what_its_text_says(example, tmp_path, capsys, monkeypatch):
-    claim = CLAIMS.get(example.text, Claim())
+def claim_of(example: Example, monkeypatch) -> Claim:
     if CLUSTER in example.argv:
         monkeypatch.delenv("RAY_ADDRESS", raising=False)
-        claim = Claim(says=(r"error: .*Ray",), exit_code=1)
-    run = run_example(example, tmp_path, capsys, monkeypatch)
-    where = f"{example.text} ({', '.join(example.places)})"
-    assert run.code == claim.exit_code, f"{where} exited {run.code}:\n{run.err[-2000:]}"
-    assert "Traceback" not in run.err, where
-    if "--json" in example.argv:
-        json.loads(run.out)
-    for flag in OUTPUT_FLAGS:
-        if flag in example.argv and claim.exit_code == 0:
-            assert run.written, f"{where}: nothing written for {flag}"
-    for path in run.written:
-        _read(path)
-    printed = run.out + run.err
-    for pattern in claim.says:
-        assert re.search(pattern, printed), f"{where}: the output does not say /{pattern}/:\n{printed[-3000:]}"
-    if claim.quiet:
-        assert "warning" not in run.err.lower(), f"{where} warned: {run.err}"
-    if claim.check:
-        CHECKS[claim.check](tmp_path)
+        return Claim(says=(r"error: .*Ray",), exit_code=1)
+    return CLAIMS.get(example.text, Claim())
+
+
+@pytest.mark.parametrize("examples", RUNNABLE, ids=lambda group: _id(group[0]))
+def test_the_example_does_what_its_text_says(examples, tmp_path, capsys, monkeypatch):
+    run = run_example(examples[0], tmp_path, capsys, monkeypatch)
+    for example in examples:
+        claim = claim_of(example, monkeypatch)
+        where = f"{example.text} ({', '.join(example.places)})"
+        assert run.code == claim.exit_code, f"{where} exited {run.code}:\n{run.err[-2000:]}"
+        assert "Traceback" not in run.err, where
+        if "--json" in example.argv:
+            json.loads(run.out)
+        for flag in OUTPUT_FLAGS:
+            if flag in example.argv and claim.exit_code == 0:
+                assert run.written, f"{where}: nothing written for {flag}"
+        for path in run.written:
+            _read(path)
+        printed = run.out + run.err
+        for pattern in claim.says:
+            assert re.search(pattern, printed), f"{where}: the output does not say /{pattern}/:\n{printed[-3000:]}"
+        if claim.quiet:
+            assert "warning" not in run.err.lower(), f"{where} warned: {run.err}"
+        if claim.check:
+            CHECKS[claim.check](tmp_path)
 
 
 @pytest.mark.parametrize("example", PARSED_ONLY, ids=_id)
@@ -437,8 +448,9 @@ def test_the_quick_tour_is_read():
 
 
 def test_claims_and_limits_name_current_examples():
-    """A claim whose example text changed would silently check nothing: each names an example."""
-    texts = {e.text for e in EXAMPLES}
+    """A claim whose example text changed would silently check nothing: each names an example
+    that runs."""
+    texts = {e.text for group in RUNNABLE for e in group}
     assert sorted(set(CLAIMS) - texts) == []
     targets = {target_of(e.argv) for e in EXAMPLES if e.kind == "example"}
     assert sorted(set(REDUCED) - targets) == []
