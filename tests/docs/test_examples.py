@@ -162,10 +162,10 @@ REDUCED: dict[str, tuple[list[str], str]] = {
     "bench subdivided": (STUDY_RUN, "as presets"),
     "bench grasp": (STUDY_RUN, "as presets"),
     "bench roadmap": (STUDY_RUN, "as presets (the roadmap is still built in full)"),
-    "bench scan": (["--runs", "1"], "20 scans of up to a minute each; one per scene"),
-    "bench scan:plan-all": (["--runs", "1"], "as bench scan"),
-    "bench viewpoints": (["--runs", "1"], "3 runs of every method; one"),
-    "bench explore": (["--runs", "1"], "5 explorations of every method; one"),
+    "bench scan": (["--runs", "1", "kr16_cell_empty"], "20 scans of three scenes; one scan of one scene"),
+    "bench scan:plan-all": (["--runs", "1", "kr16_cell_empty"], "as bench scan"),
+    "bench viewpoints": (["--runs", "1", "kr16_explore_open"], "3 runs of every method in two scenes; one, one"),
+    "bench explore": (["--runs", "1", "kr16_explore_open"], "5 explorations of every method in two scenes; one, one"),
 }
 
 # Commands that do not run here, with the reason: (target, tokens the command contains) ->
@@ -249,7 +249,7 @@ CLAIMS: dict[str, Claim] = {
         says=(r"my_scene\.yaml: \d+ obstacles",), check="scene file"),
     "workbench users add alice --role planner": Claim(says=(r"token of alice .*: \S{16,}",)),
     "workbench bench grasp": Claim(says=(r"connect-break, two screwdrivers",)),
-    "workbench bench scan": Claim(says=(r"kr16_cell_pillar_scan",)),
+    "workbench bench scan": Claim(says=(r"scene +planner +runs +complete +poses +skipped",)),
     "workbench info justin": Claim(says=(r"justin: 43 planned joints", r"group no_hands")),
     "workbench schema scene": Claim(says=(r'"properties"',)),
     "workbench bench subdivided --output results/subdivided": Claim(
@@ -398,7 +398,7 @@ def test_the_example_does_what_its_text_says(examples, tmp_path, capsys, monkeyp
     run = run_example(examples[0], tmp_path, capsys, monkeypatch)
     for example in examples:
         claim = claim_of(example, monkeypatch)
-        where = f"{example.text} ({', '.join(example.places)})"
+        where = f"{example.text} ({', '.join(example.places)}{': ' + example.note if example.note else ''})"
         assert run.code == claim.exit_code, f"{where} exited {run.code}:\n{run.err[-2000:]}"
         assert "Traceback" not in run.err, where
         if "--json" in example.argv:
