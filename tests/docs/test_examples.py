@@ -50,7 +50,7 @@ class Example:
     """A ``workbench`` command as the documentation shows it."""
 
     text: str                           # the command, continuation lines joined
-    places: tuple[str, ...]             # where it is shown, "docs/x.md:12"
+    places: tuple[str, ...]             # where it is shown, "README.md:12"
     note: str = ""                      # the comment beside it or the output shown below it
 
     @property
