@@ -37,7 +37,9 @@ def json_and_text(argv: list[str], capsys) -> tuple[set[str], str]:
     (["plan", "justin_workshop", "--task", "4_shelf_box"], {"success"}),
     (["bench", "justin_workshop", "--runs", "2", "--time-limit", "0.05", "--workers", "1"], {"timeout"}),
     (["analyse", "justin_wall_0.5", "--samples", "1000", "--roadmap-samples", "100"], set()),
-])
+    (["bench", "presets", "--runs", "1", "--time-limit", "0.2"], set()),
+    (["bench", "sensing"], set()),
+], ids=lambda value: " ".join(value) if isinstance(value, list) else None)
 def test_the_text_says_what_the_json_says(argv, expected, capsys):
     found, text = json_and_text(argv, capsys)
     assert expected <= found                       # the case shows what it is meant to show
@@ -53,3 +55,11 @@ def test_a_disconnected_roadmap_and_a_query_it_cannot_answer_say_why(tmp_path, c
     found, text = json_and_text(["roadmap", "query", "justin_workshop", roadmap], capsys)
     assert {"no_path_in_roadmap", "start and goal are in different components of the roadmap"} <= found
     assert sorted(r for r in found if r not in text) == []
+
+
+def test_a_scan_says_why_each_pose_was_skipped(capsys):
+    """A join that succeeded is not listed (exit code 0 says every join did); every other
+    status, and each skipped pose's reason, is."""
+    found, text = json_and_text(["scan", "kr16_cell_pillar_scan"], capsys)
+    assert "in collision" in found
+    assert sorted(r for r in found - {"success"} if r not in text) == []
