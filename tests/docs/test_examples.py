@@ -3,11 +3,13 @@
 directory, and does what the text beside it says.
 
 The commands are read from the markdown, so a new example is tested without editing this
-file. What a test run changes is stated in one place, :data:`REDUCED` (smaller limits, so the
-suite stays fast; the reason is given per command). Commands that cannot run in a test are
-listed with their reason in :data:`NOT_RUN` and are still parsed. What an example's text
-claims beyond "exit code 0, the files it names exist and parse, ``--json`` prints JSON" is
-in :data:`CLAIMS`.
+file. What a test run changes is stated in one place, :data:`REDUCED` (smaller limits, one
+scene for benchmarks of several, so the suite stays fast; the reason is given per command).
+Examples a test runs alike run once. Commands that cannot run in a test are listed with their
+reason in :data:`NOT_RUN` and are still parsed; one naming a Ray cluster must say that there
+is none (:data:`CLUSTER`). What an example's text claims beyond "exit code 0, the files it
+names exist and parse, ``--json`` prints JSON" is in :data:`CLAIMS`; input files come from
+:data:`FIXTURES` or from the example of the same document that writes them.
 
 Kinds of command text: an *example* names concrete values and runs; a *synopsis* shows
 placeholders (``SCENE``, ``[--flag]``, ``a|b``, ``...``) and has every flag it names checked
@@ -309,7 +311,6 @@ class Run:
     code: int
     out: str
     err: str
-    folder: Path
     written: list[Path] = field(default_factory=list)
 
 
@@ -364,7 +365,7 @@ def run_example(example: Example, folder: Path, capsys, monkeypatch) -> Run:
     except SystemExit as exit_:             # argparse: a usage error
         code = exit_.code
     out, err = capsys.readouterr()
-    return Run(code, out, err, folder, _written_by(argv, folder))
+    return Run(code, out, err, _written_by(argv, folder))
 
 
 def _id(example: Example) -> str:
