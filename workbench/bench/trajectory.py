@@ -105,19 +105,19 @@ def _case(name: str, world, path: np.ndarray, runs: int) -> dict:
             "toppra_optimal_s": reference, "over_optimal": trajectory.duration / reference - 1.0}
 
 
-def _scene_rows(seed: int, fcl: bool, progress=None) -> list[dict]:
+def _scene_rows(seed: int, fcl: bool, scenes: list[str] | None = None, progress=None) -> list[dict]:
     from workbench.trajectory.limits import TrajectoryError
     from workbench.trajectory.parameterize import parameterize_plan
     from workbench.trajectory.settings import TrajectorySettings
 
     rows = []
-    files = sorted(SCENES_DIR.glob("*.yaml"))
-    for done, file in enumerate(files):
+    names = scenes or sorted(file.stem for file in SCENES_DIR.glob("*.yaml"))
+    for done, scene in enumerate(names):
         if progress is not None:
-            progress(2 + done, 2 + len(files), f"scene {file.stem}")
-        world, result = _plan(file.stem, seed)
+            progress(2 + done, 2 + len(names), f"scene {scene}")
+        world, result = _plan(scene, seed)
         for mode, settings in (("toppra", TrajectorySettings()), ("ruckig", TrajectorySettings(jerk_limited=True))):
-            row = {"scene": file.stem, "mode": mode, "status": result.status.value, "waypoints": len(result.path)}
+            row = {"scene": scene, "mode": mode, "status": result.status.value, "waypoints": len(result.path)}
             try:
                 trajectory = parameterize_plan(result, world, settings)
             except TrajectoryError as error:
@@ -142,9 +142,11 @@ def _in_collision(world, positions: np.ndarray) -> int:
     return int(np.count_nonzero(~ReferenceChecker(world.checker, padding=0.0).is_valid_batch(positions)))
 
 
-def run_trajectory_benchmark(runs: int = 20, seed: int = 0, fcl: bool = True, progress=None) -> dict:
-    """The two timed cases, then every scene's plan parameterised; ``progress(done, total,
-    note)`` hears of each."""
+def run_trajectory_benchmark(runs: int = 20, seed: int = 0, fcl: bool = True, scenes: list[str] | None = None,
+                             progress=None) -> dict:
+    """The two timed cases, then the path of every built-in scene (or of ``scenes``) timed at
+    1 kHz with its violations and collisions counted; ``progress(done, total, note)`` hears of
+    each."""
     import workbench
 
     report = progress or (lambda done, total=None, note=None: None)
@@ -163,7 +165,7 @@ def run_trajectory_benchmark(runs: int = 20, seed: int = 0, fcl: bool = True, pr
     cases.append(_case(f"Justin, task {JUSTIN_TASK} ({JUSTIN_SCENE})", world, planned.path, runs))
     return {"runs": runs, "seed": seed, "numba_threads": os.environ.get("NUMBA_NUM_THREADS", "default"),
             "load_average": load,
-            "cases": cases, "scenes": _scene_rows(seed, fcl, report)}
+            "cases": cases, "scenes": _scene_rows(seed, fcl, scenes, report)}
 
 
 def format_report(report: dict) -> str:
