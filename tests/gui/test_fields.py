@@ -120,3 +120,27 @@ def test_the_server_setting_a_value_clears_the_note_but_leaves_a_text_that_means
     field.input.type("4.0")
     field.set(4)
     assert field.input.value == "4.0"  # the same number as typed: the browser's text stays
+
+
+def test_recheck_follows_a_rule_that_depends_on_another_input():
+    """The Plan tab's options depend on the chosen planner: a change of planner checks the shown
+    text again; a value that no longer fits gets the note, and loses it when it fits again."""
+    allowed = {"goal_bias"}
+
+    def known_options(options: dict) -> dict:
+        unknown = sorted(set(options) - allowed)
+        if unknown:
+            raise ValueError(f"no option(s) {unknown}")
+        return options
+
+    field = Field(Gui(), "Planner options (JSON)", {}, Json(dict, check=known_options))
+    field.input.type('{"goal_bias": 0.2}')
+    assert field.value == {"goal_bias": 0.2} and field.error is None
+    allowed = {"connection_radius"}
+    field.recheck()
+    assert field.error == "no option(s) ['goal_bias']" and field.note.visible
+    with pytest.raises(Invalid, match="goal_bias"):
+        field.checked()
+    allowed = {"goal_bias"}
+    field.recheck()
+    assert field.error is None and not field.note.visible and field.checked() == {"goal_bias": 0.2}

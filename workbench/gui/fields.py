@@ -213,6 +213,19 @@ class Field:
             self.value, self.error = value, None
             self.note.visible = False
 
+    def recheck(self) -> None:
+        """Check the shown text again, when the rule depends on another input that changed (the
+        planner whose options these are): a value that no longer fits gets the note, one that
+        fits again loses it."""
+        with self._lock:
+            try:
+                value = self.rule.parse(self._text)
+            except ValueError as error:
+                self.refuse(str(error))
+                return
+            self.value, self.error = value, None
+            self.note.visible = False
+
     def refuse(self, reason: str) -> None:
         """Show why the typed value is not applied; the last good value stays."""
         with self._lock:

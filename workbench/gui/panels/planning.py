@@ -38,11 +38,13 @@ class PlanningPanel(Panel):
         self.planner = gui.add_dropdown("Planner", planner_choices(), initial_value=settings.planner)
         self.sampler = gui.add_dropdown("Sampler", sampler_choices(), initial_value=settings.sampler)
         self.sampler_options = Field(gui, "Sampler parameters (JSON)", dict(settings.sampler_options),
-                                     Json(dict, '{"per_axis": 3}'), hint=catalog.describe_samplers())
+                                     Json(dict, '{"per_axis": 3}', check=self._check_sampler_options),
+                                     hint=catalog.describe_samplers())
         self.seed = Field(gui, "Seed", settings.seed, seed_rule())
         self.time_limit = Field(gui, "Time limit (s)", settings.time_limit, time_limit_rule(self.engine))
         self.bidirectional = gui.add_checkbox("Bidirectional", settings.bidirectional)
-        self.options = Field(gui, "Planner options (JSON)", dict(settings.options), Json(dict, '{"goal_bias": 0.1}'))
+        self.options = Field(gui, "Planner options (JSON)", dict(settings.options),
+                             Json(dict, '{"goal_bias": 0.1}', check=self._check_options))
         self.draw_link = gui.add_dropdown("Draw graph at link", ["(tool)"], initial_value="(tool)")
         self.draw_edges = gui.add_checkbox("Draw edges", True, hint="untick: vertices only, for large trees in a "
                                            "slow (software-rendering) browser")
@@ -54,6 +56,8 @@ class PlanningPanel(Panel):
         self.run.add_player("Path playback", "Path position", "Play path")
         self.trajectory = TrajectoryView(self)
         self.draw_edges.on_update(lambda event: self.run.show_edges(bool(event.target.value)))
+        self.planner.on_update(lambda _: self.options.recheck())
+        self.sampler.on_update(lambda _: self.sampler_options.recheck())
         self.workspace.on("opened", self._on_opened)
         self.workspace.on("scene", self._on_scene)
         self._on_opened()
@@ -76,6 +80,16 @@ class PlanningPanel(Panel):
         self.options.set(dict(settings.options))
         self.sampler_options.set(dict(settings.sampler_options))
         self.counters.content = NO_PLAN
+
+    # ------------------------------------------------------------------ checking the JSON fields
+    def _check_options(self, options: dict) -> dict:
+        """``options`` if the chosen planner has them all, of the right kinds (else ValueError)."""
+        catalog.options_from_dict(self.planner.value, options)
+        return options
+
+    def _check_sampler_options(self, options: dict) -> dict:
+        catalog.sampler_choice(self.sampler.value, options)
+        return options
 
     def _on_scene(self) -> None:
         """The scene changed: the last result is another scene's (a running job's result still comes)."""

@@ -90,17 +90,18 @@ class ScenePanel(Panel):
     # ------------------------------------------------------------------ scenes
     def _show_info(self) -> None:
         workspace = self.workspace
-        if workspace.shared_by:
-            kind = f"shared by {workspace.shared_by}, read-only: *Save as* makes an editable copy of yours"
-        elif workspace.builtin:
-            kind = "built-in, read-only: *Save as* makes an editable copy"
+        read_only = workspace.builtin or workspace.shared_by
+        origin = f"shared by {workspace.shared_by}" if workspace.shared_by else "built-in"
+        if read_only and workspace.edited:
+            kind = f"{origin}, **edited, not saved**: *Save as* keeps the edits in a copy, *Revert* drops them"
+        elif read_only:
+            kind = f"{origin}, read-only: *Save as* makes an editable copy" + (" of yours" if workspace.shared_by else "")
         elif workspace.detached:
             kind = "deleted from the store elsewhere: edits stay here until *Save* stores it again"
         else:
             kind = "your scene: every edit is stored at once; *Revert* returns to the last *Save*"
-        if workspace.edited:
-            kind += (" · **unsaved changes**: *Save as* keeps them" if workspace.builtin or workspace.shared_by
-                     else " · **changed since the last Save**")
+            if workspace.edited:
+                kind += " · **changed since the last Save**"
         robot = workspace.world.robot
         self.info.content = f"**{workspace.scene_id}** ({kind}) · robot {robot.name}, {robot.dof} joints"
         self.save_button.disabled = workspace.builtin
