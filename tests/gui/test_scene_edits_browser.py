@@ -14,11 +14,14 @@ import numpy as np
 import pytest
 import trimesh
 import viser.transforms as vtf
+from playwright.sync_api import expect
 
+from tests.gui.test_feedback_browser import field
 from tests.gui.test_workbench_browser import (
     canvas_pixels,
     choose,
     near,
+    obstacle_blue,
     open_gui,
     row_inputs,
     scene_data,
@@ -32,6 +35,7 @@ from workbench.scenes.schema import RobotSpec
 
 COPY = "edits_cell"
 SELECTED_GOLD = np.array([167, 128, 40])  # the selected obstacle's colour, as the software renderer shades it
+GIZMO_BLUE = np.array([40, 130, 230])  # the transform gizmo's z arrow
 JOINTS = ["A1", "A2", "A3", "A4", "A5", "A6"]
 
 
@@ -89,8 +93,7 @@ def test_a_rest_api_edit_appears_in_the_open_page_within_a_second(page, live_ser
     httpx.put(f"{live_server.url}/api/scenes/{COPY}", json=data, timeout=10).raise_for_status()
     answered = time.monotonic()
     page.wait_for_function(
-        "() => { const values = [...document.querySelectorAll('input')].map(i => i.value);"
-        " return values.includes('0.6') && values.includes('0.9'); }", timeout=5000)
+        "() => [...document.querySelectorAll('input')].some(i => i.value === '0.6, 0.9, 0.8')", timeout=5000)
     shown = time.monotonic()
     (artefacts / "10_rest_edit_timing.txt").write_text(
         f"PUT answered after {answered - started:.3f} s; the page showed the edit {shown - answered:.3f} s later\n")
@@ -100,7 +103,7 @@ def test_a_rest_api_edit_appears_in_the_open_page_within_a_second(page, live_ser
     assert before.sum() > 300 and after.sum() > 300, (before.sum(), after.sum())
     moved = np.linalg.norm(centre(after) - centre(before))
     assert moved > 30, f"the pillar moved {moved:.0f} px on the canvas"
-    assert [row_inputs(page, "Position").nth(i).input_value() for i in range(3)] == ["0.6", "0.9", "0.8"]
+    assert field(page, "Position (m)").input_value() == "0.6, 0.9, 0.8"
 
 
 def test_an_uploaded_stl_becomes_a_mesh_obstacle(page, live_server, artefacts):
@@ -152,8 +155,7 @@ def test_dragging_an_obstacle_gizmo_moves_it_in_the_saved_scene(page, live_serve
         client.close()
     stored = obstacle(scene_data(live_server, COPY), "bracket_1")
     assert stored["rpy"] == pytest.approx([0.0, 0.0, 0.5], abs=1e-4)
-    page.wait_for_function(
-        f"() => [...document.querySelectorAll('input')].some(i => i.value === '{round(end[1], 4):g}')", timeout=5000)
+    expect(field(page, "Position (m)")).to_have_value(", ".join(f"{round(v, 4):g}" for v in end), timeout=5000)
     page.wait_for_timeout(1500)
     page.screenshot(path=str(artefacts / "13_gizmo_moved_mesh.png"))
 
@@ -190,3 +192,46 @@ def test_dragging_the_end_effector_gizmo_moves_only_the_active_joints(page, live
     np.testing.assert_array_equal(moved[3:], q[3:])  # A4-A6 are locked
     reached = robot.fk(moved[None, :], base)[0, tool, :3, 3]
     assert np.linalg.norm(reached - target) < 0.25 * np.linalg.norm(target - pose[:3, 3]), (reached, target)
+
+
+def test_a_mouse_drag_on_the_obstacle_gizmo_moves_the_obstacle_not_the_camera(page, live_server, artefacts):
+    """The page's own gizmo, dragged with the mouse: pressed on the tip of its z arrow (found on
+    the canvas by colour, near the selected obstacle), moved up, released. The obstacle rises
+    in the saved scene and nothing else on the canvas moves (the camera did not orbit)."""
+    tab(page, "Robot")
+    page.get_by_label("End-effector gizmo (IK)").uncheck()  # one gizmo on the canvas: no mistaking its arrows
+    tab(page, "Scene")
+    choose(page, "Obstacle", "pillar")
+    page.wait_for_timeout(1500)
+    start = np.array(obstacle(scene_data(live_server, COPY), "pillar")["position"])
+    pixels = canvas_pixels(page, artefacts / "15_before_mouse_drag.png")
+    pillar = centre(near(pixels, SELECTED_GOLD, 30))
+    arrow = near(pixels, GIZMO_BLUE, 45)
+    ys, xs = np.nonzero(arrow)
+    close = np.hypot(xs - pillar[0], ys - pillar[1]) < 250
+    assert close.sum() > 100, f"no z arrow near the pillar at {pillar} ({close.sum()} blue pixels)"
+    xs, ys = xs[close], ys[close]
+    tip = ys < ys.min() + 12  # the arrow's cone, above the pillar
+    press = np.array([xs[tip].mean(), ys[tip].mean() + 4])
+    canvas = page.locator("canvas").first.bounding_box()
+    x, y = canvas["x"] + press[0], canvas["y"] + press[1]
+    page.mouse.move(x, y)
+    page.mouse.down()
+    for step in range(1, 11):
+        page.mouse.move(x, y - 6 * step)
+        page.wait_for_timeout(50)
+    page.mouse.up()
+    wait_until(lambda: obstacle(scene_data(live_server, COPY), "pillar")["position"][2] > start[2] + 0.05,
+               what="the saved pillar rising")
+    page.wait_for_timeout(1500)
+    moved = np.array(obstacle(scene_data(live_server, COPY), "pillar")["position"])
+    after = canvas_pixels(page, artefacts / "15_after_mouse_drag.png")
+    np.testing.assert_allclose(moved[:2], start[:2], atol=1e-3)  # along the z arrow only
+    # the floor and the wall, away from the pillar and its gizmo, stay where they were
+    still = np.ones(pixels.shape[:2], dtype=bool)
+    still[:, max(0, int(press[0]) - 200):int(press[0]) + 200] = False
+    before_static, after_static = obstacle_blue(pixels) & still, obstacle_blue(after) & still
+    overlap = (before_static & after_static).sum() / max(1, (before_static | after_static).sum())
+    assert before_static.sum() > 5000 and overlap > 0.95, \
+        f"the floor and wall moved on the canvas (overlap {overlap:.2f}): the camera orbited"
+    expect(field(page, "Position (m)")).to_have_value(f"{moved[0]:g}, {moved[1]:g}, {moved[2]:g}")
