@@ -129,7 +129,7 @@ class PlanningPanel(Panel):
             self.report(f"not planned: {error}", error=True, event=event)
             return
         if self.run.start(params, data, event, "plan", link=self.draw_link.value):
-            self.counters.content = "planning …"
+            self.counters.content = "waiting to start …"  # until its first progress: it may be queued
 
     # ------------------------------------------------------------------ following the job
     def _drawn(self) -> str:
