@@ -9,7 +9,7 @@ import re
 
 import httpx
 
-from tests.gui.test_workbench_browser import WAIT_MS, choose, open_gui, scene_data, tab, type_into
+from tests.gui.test_workbench_browser import WAIT_MS, choose, field, open_gui, scene_data, tab, type_into
 
 COPY = "feedback_cell"
 
@@ -31,6 +31,8 @@ BAD_VALUES = [
     ("Scene", "Length (m)", "abc", "'abc' is not a number"),
     ("Grasps", "Grasp seed", "-1", "-1 is less than 0"),
     ("Grasps", "Grasp time limit (s)", "0", "0 is not more than 0 s"),
+    ("Grasps", "Goal qualities (JSON)", "[1, 2]", "2 qualities for 1 goal: give one per goal"),
+    ("Grasps", "Goal qualities (JSON)", "[NaN]", "every quality must be a finite number"),
     ("Tasks", "Task seed", "1.5", "1.5 is not a whole number"),
     ("Tasks", "Task time limit (s)", "ten", "'ten' is not a number"),
     ("Roadmaps", "Roadmap samples", "0", "0 is less than 1"),
@@ -50,12 +52,6 @@ BAD_VALUES = [
 # the buttons that use a tab's fields: pressed while a field shows a refused value, they start nothing
 RUN_BUTTONS = {"Plan": ("Plan", "not planned: "), "Grasps": ("Run rdtprm", "not run: "),
                "Explore": ("Run scan", "")}
-
-
-def field(page, label: str):
-    """The visible text input labelled ``label`` (labels repeat across tabs: Seed)."""
-    row = page.locator("div.mantine-Flex-root:visible", has=page.locator(f"label:text-is('{label}')")).last
-    return row.locator("input:not([type=hidden])").first
 
 
 def jobs(live_server) -> int:

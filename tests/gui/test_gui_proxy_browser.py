@@ -58,7 +58,7 @@ def test_a_remote_browser_plans_through_the_one_origin(browser, remote_server, a
     page.get_by_role("tab", name="Scene").wait_for(timeout=60_000)
     page.get_by_role("tab", name="Plan").click()
     page.get_by_role("button", name="Plan", exact=True).click()
-    page.get_by_text("succeeded: success").first.wait_for(timeout=60_000)
+    page.get_by_text("found a path in").first.wait_for(timeout=60_000)
     page.screenshot(path=str(artefacts / "gui_through_the_api_port.png"))
     # the page's links lead to this server, through the same door
     docs = page.get_by_role("link", name="API documentation")

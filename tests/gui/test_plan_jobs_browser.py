@@ -11,9 +11,8 @@ import time
 import httpx
 from playwright.sync_api import expect
 
-from tests.gui.test_feedback_browser import field
 from tests.gui.test_scene_change_browser import live_nodes
-from tests.gui.test_workbench_browser import WAIT_MS, choose, latest_job, open_gui, tab, type_into, wait_text
+from tests.gui.test_workbench_browser import WAIT_MS, choose, field, latest_job, open_gui, tab, type_into, wait_text
 from tests.gui.viser_client import WireClient
 from workbench.gui.growth import EDGE_BUDGET
 

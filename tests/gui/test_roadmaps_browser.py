@@ -6,12 +6,14 @@ named."""
 from __future__ import annotations
 
 import httpx
+from playwright.sync_api import expect
 
 from tests.gui.test_task_panels_browser import finished_job, newest_id, result_of
 from tests.gui.test_workbench_browser import (
     PATH_RED,
     canvas_pixels,
     choose,
+    field,
     near,
     open_gui,
     row_inputs,
@@ -57,7 +59,9 @@ def test_plan_on_a_roadmap_then_on_a_stale_one_re_validated(browser, live_server
 
     tab(page, "Scene")
     choose(page, "Obstacle", "pillar")
-    type_into(row_inputs(page, "Position").nth(0), "0.8")
+    position = field(page, "Position (m)")
+    expect(position).not_to_have_value("")
+    type_into(position, "0.8, " + position.input_value().split(", ", 1)[1])
     wait_text(page, "changed pillar")
     tab(page, "Roadmaps")
     page.get_by_role("button", name="Plan on this roadmap").click()

@@ -11,11 +11,11 @@ from playwright.sync_api import expect
 
 import workbench
 from tests.gui.test_explore_browser import FREE_BLUE, LINE
-from tests.gui.test_feedback_browser import field
 from tests.gui.test_workbench_browser import (
     WAIT_MS,
     canvas_pixels,
     choose,
+    field,
     near,
     open_gui,
     scene_data,

@@ -16,10 +16,10 @@ import trimesh
 import viser.transforms as vtf
 from playwright.sync_api import expect
 
-from tests.gui.test_feedback_browser import field
 from tests.gui.test_workbench_browser import (
     canvas_pixels,
     choose,
+    field,
     near,
     obstacle_blue,
     open_gui,

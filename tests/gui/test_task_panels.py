@@ -5,8 +5,11 @@ for any number of configurations) and the path playback's spacing."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
+from workbench.gui.fields import Invalid
 from workbench.gui.ghosts import Ghosts, tool_chain
+from workbench.gui.panels.grasps import Qualities, fate_table
 from workbench.gui.panels.roadmaps import roadmap_answer, roadmap_segments
 from workbench.gui.panels.tasks import segment_table
 from workbench.gui.playback import path_positions
@@ -101,3 +104,27 @@ def test_path_positions_are_evenly_spaced_in_c_space():
     dense, fractions = path_positions(path, 5)
     np.testing.assert_allclose(fractions, [0, 0.25, 0.5, 0.75, 1])
     np.testing.assert_allclose(dense, [[0, 0], [1, 0], [2, 0], [3, 0], [3, 1]])
+
+
+@pytest.mark.parametrize(("text", "reason"), [
+    ("[1, 2]", "2 qualities for 3 goals: give one per goal, in the goals' order"),
+    ('[1, "high", 0]', "every quality must be a finite number"),
+    ("[1, true, 0]", "every quality must be a finite number"),
+    ('{"a": 1}', "expected a JSON list such as [1.0, 0.4, 0.7]"),
+])
+def test_goal_qualities_are_one_finite_number_per_goal(text, reason):
+    rule = Qualities(lambda: 3)
+    with pytest.raises(Invalid) as refused:
+        rule.parse(text)
+    assert str(refused.value) == reason
+    assert rule.parse(" ") is None and rule.parse("[1, 0.5, 2]") == [1.0, 0.5, 2.0]
+
+
+def test_the_fate_table_shows_qualities_only_where_they_tell_goals_apart():
+    def goal(index, quality):
+        return {"index": index, "fate": "reached", "quality": quality, "reached_after_s": 0.5, "reason": ""}
+
+    alike = fate_table({0: goal(0, 0.0), 1: goal(1, 0.0)})
+    scored = fate_table({0: goal(0, 1.0), 1: goal(1, 0.4)})
+    assert "quality" not in alike
+    assert "| goal | fate | quality |" in scored and "| 1 | reached | 0.4 |" in scored

@@ -5,14 +5,27 @@ workshop from the Scene tab)."""
 
 from __future__ import annotations
 
+import json
 import time
 
 import httpx
 import numpy as np
 import pytest
+from playwright.sync_api import expect
 
 from tests.gui.conftest import LiveServer
-from tests.gui.test_workbench_browser import PATH_RED, WAIT_MS, canvas_pixels, choose, near, open_gui, tab, wait_text
+from tests.gui.test_workbench_browser import (
+    PATH_RED,
+    WAIT_MS,
+    canvas_pixels,
+    choose,
+    field,
+    near,
+    open_gui,
+    tab,
+    type_into,
+    wait_text,
+)
 
 NOT_REACHED_AMBER = np.array([240, 170, 0])
 def lime(pixels: np.ndarray) -> np.ndarray:
@@ -81,14 +94,21 @@ def test_rdtprm_colours_every_goal_by_its_fate(browser, grasp_server, artefacts)
     assert near(pixels, PATH_RED, 40).sum() > red_before + 50, "no path to the chosen goal on the canvas"
 
     choose(page, "RDTPRM mode", "connect-all")
+    qualities = [round(0.1 * ((7 * i) % 15), 1) for i in range(15)]   # distinct, not in the goals' order
+    type_into(field(page, "Goal qualities (JSON)"), json.dumps(qualities))
     previous = job["id"]
     page.get_by_role("button", name="Run rdtprm").click()
     job = finished_job(grasp_server, previous)
     result = result_of(grasp_server, job)
     fates = [goal["fate"] for goal in result["details"]["goals"]]
     assert job["state"] == "succeeded" and result["details"]["mode"] == "connect-all", job
+    assert job["params"]["options"]["qualities"] == qualities
     reached = [goal["index"] for goal in result["details"]["goals"] if goal["fate"] == "reached"]
     wait_text(page, f"{len(reached)} reached · {fates.count('dropped')} dropped")
+    assert result["goal_index"] == max(reached, key=lambda index: qualities[index])  # the best reached goal
+    expect(page.get_by_role("columnheader", name="quality")).to_be_visible()
+    best = page.get_by_role("row").filter(has=page.get_by_role("cell", name=str(result["goal_index"]), exact=True))
+    expect(best.first).to_contain_text(f"{qualities[result['goal_index']]:g}")
     other = next(index for index in reached if index != result["goal_index"])
     choose(page, "Grasp goal", f"goal {other}: reached")
     page.get_by_role("button", name="Play grasp path").click()

@@ -38,6 +38,12 @@ def row_inputs(page, label: str):
     return row.locator("input:not([type=hidden])")
 
 
+def field(page, label: str):
+    """The visible text input labelled ``label`` (labels repeat across tabs: Seed)."""
+    row = page.locator("div.mantine-Flex-root:visible", has=page.locator(f"label:text-is('{label}')")).last
+    return row.locator("input:not([type=hidden])").first
+
+
 def type_into(field, text: str) -> None:
     field.fill(text)
     field.press("Enter")
@@ -107,7 +113,7 @@ def plan_and_wait(page, live_server) -> dict:
         time.sleep(0.2)
     assert job is not None and job["id"] != previous and job["state"] == "succeeded", job
     result = httpx.get(f"{live_server.url}/api/jobs/{job['id']}/result", timeout=10).json()
-    wait_text(page, f"drawn {result['graph_vertices']} vertices")
+    wait_text(page, f"drawn {result['graph_vertices']:,} vertices")
     return result
 
 
@@ -137,7 +143,7 @@ def test_plan_grows_a_tree_and_shows_the_path(browser, live_server, artefacts):
     result = plan_and_wait(page, live_server)
     assert result["status"] == "success" and result["planner"] == "rdt-classic"
     assert 10 <= result["graph_vertices"] <= 2000
-    wait_text(page, "succeeded: success")
+    wait_text(page, "found a path in")
     page.wait_for_timeout(1500)
     pixels = canvas_pixels(page, artefacts / "02_tree_and_path.png")
     assert near(pixels, TREE_BLUE, 50).sum() > 50, "no start-tree pixels on the canvas"
@@ -155,13 +161,16 @@ def test_moving_an_obstacle_is_saved_and_seen_by_a_second_page(browser, live_ser
     choose(page, "Obstacle", "pillar")
     second = open_gui(browser, live_server, width=800, height=500)  # already open when the edit happens
     tab(second, "Scene")
-    x, y, _ = (row_inputs(page, "Position").nth(i) for i in range(3))
-    type_into(y, "-0.45")
+    position = field(page, "Position (m)")
+    page.wait_for_function("() => [...document.querySelectorAll('input')].some(i => i.value.split(', ').length === 3)")
+    z = position.input_value().split(", ")[2]
+    type_into(position, f"0.95, -0.45, {z}")
     wait_text(page, "changed pillar")
     started = time.monotonic()
-    type_into(x, "0.7")
+    type_into(position, f"0.7, -0.45, {z}")
     second.wait_for_function(
-        "() => [...document.querySelectorAll('input')].some(i => i.value === '0.7')", timeout=20000)
+        "expected => [...document.querySelectorAll('input')].some(i => i.value === expected)",
+        arg=f"0.7, -0.45, {z}", timeout=20000)
     propagated = time.monotonic() - started
     pillar = next(o for o in scene_data(live_server, COPY)["obstacles"] if o["name"] == "pillar")
     assert pillar["position"][:2] == pytest.approx([0.7, -0.45])
@@ -179,11 +188,15 @@ def test_a_bad_size_gives_a_message_and_changes_nothing(browser, live_server, ar
     saved = scene_data(live_server, COPY)
     tab(page, "Scene")
     choose(page, "Obstacle", "wall_front")
-    type_into(row_inputs(page, "Size").nth(0), "-0.3")
+    size = field(page, "Size (m)")
+    page.wait_for_function("() => [...document.querySelectorAll('input')].some(i => i.value.startsWith('0.05, '))")
+    shown = size.input_value()
+    type_into(size, "-0.3, " + shown.split(", ", 1)[1])
     wait_text(page, "size.0: Input should be greater than 0")
     page.screenshot(path=str(artefacts / "04_bad_size.png"))
     assert scene_data(live_server, COPY) == saved
-    assert row_inputs(page, "Size").nth(0).input_value() == "0.05"
+    assert shown.startswith("0.05, ")
+    page.get_by_text(f"still {shown} m").first.wait_for(timeout=WAIT_MS)
     page.close()
 
 

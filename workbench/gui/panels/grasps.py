@@ -5,9 +5,13 @@ job's result, and the path to a reached goal played back."""
 
 from __future__ import annotations
 
+import json
+import math
+from collections.abc import Callable
+
 import numpy as np
 
-from workbench.gui.fields import Invalid
+from workbench.gui.fields import Field, Invalid, Json
 from workbench.gui.ghosts import GHOST_GREY
 from workbench.gui.panels.ghosted import GhostedPlanPanel
 from workbench.gui.plan_runs import PlanRun
@@ -26,6 +30,31 @@ def goal_label(index: int, fate: dict | None) -> str:
     return f"goal {index}: {FATE_WORDS[fate['fate']]}"
 
 
+class Qualities:
+    """The Goal qualities field's rule: nothing (every goal scores alike) or a JSON list of one
+    finite number per goal of the open scene's goal set (``goals()`` counts them)."""
+
+    unit = ""
+
+    def __init__(self, goals: Callable[[], int]):
+        self.goals, self.json = goals, Json(list, "[1.0, 0.4, 0.7]")
+
+    def parse(self, text: str) -> list[float] | None:
+        if not text.strip():
+            return None
+        values = self.json.parse(text)
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in values):
+            raise Invalid("every quality must be a finite number")
+        count = self.goals()
+        if len(values) != count:
+            raise Invalid(f"{len(values)} qualities for {count} goal{'s' if count != 1 else ''}: give one per goal, "
+                          "in the goals' order")
+        return [float(v) for v in values]
+
+    def show(self, value) -> str:
+        return "" if value is None else json.dumps(value)
+
+
 class GraspsPanel(GhostedPlanPanel):
     title = "Grasps"
     icon = "hand-grab"
@@ -40,6 +69,9 @@ class GraspsPanel(GhostedPlanPanel):
         self.remove_button = gui.add_button("Remove goal", icon="trash", color="red")
         self.remove_button.on_click(self._on_remove)
         self.mode = gui.add_dropdown("RDTPRM mode", list(MODES), initial_value=MODES[0])
+        self.qualities = Field(gui, "Goal qualities (JSON)", None, Qualities(lambda: len(self.goals())),
+                               hint="one score per goal, higher is better (rdtprm prefers the best reached "
+                                    "goal); empty: all alike")
         self.run = PlanRun(self, "/grasps", "Run rdtprm", self._on_run, self._on_result, on_progress=self._on_progress,
                            settings_prefix="Grasp")
         self.counters = gui.add_markdown("")
@@ -57,7 +89,12 @@ class GraspsPanel(GhostedPlanPanel):
         return np.array([world.configuration(g, f"goal_set.{i}") for i, g in enumerate(specs)]).reshape(
             -1, world.robot.dof)
 
+    def _on_opened(self) -> None:
+        self.qualities.set(None)   # another scene's goals
+        super()._on_opened()
+
     def on_scene(self) -> None:
+        self.qualities.recheck()   # the goal set may have another size now
         if not self.run.running:
             self._forget_result()
         self._draw_goals()
@@ -138,7 +175,9 @@ class GraspsPanel(GhostedPlanPanel):
             self.report("the scene has no goal set: add the shown pose as a goal first", error=True, event=event)
             return
         try:
-            params = {"planner": "rdtprm", "options": {"mode": self.mode.value}, **self.run.settings()}
+            qualities = self.qualities.checked()
+            options = {"mode": self.mode.value} | ({"qualities": qualities} if qualities is not None else {})
+            params = {"planner": "rdtprm", "options": options, **self.run.settings()}
         except Invalid as error:
             self.report(f"not run: {error}", error=True, event=event)
             return
