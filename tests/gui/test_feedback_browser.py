@@ -83,7 +83,7 @@ def test_every_field_refuses_a_bad_value_with_its_reason_and_keeps_the_stored_st
         below = note.first.bounding_box()["y"] - (box.bounding_box()["y"] + box.bounding_box()["height"])
         assert 0 <= below < 40, f"{label}: the note is {below:.0f} px from the field"
         assert box.input_value() == text, f"{label}: the typed text was changed to {box.input_value()!r}"
-        assert f"still {before}" in note.first.inner_text(), (label, before, note.first.inner_text())
+        assert f"still {before or 'empty'}" in note.first.inner_text(), (label, before, note.first.inner_text())
         if tab_name in RUN_BUTTONS and tab_name not in seen_tabs:
             seen_tabs.add(tab_name)
             button, refusal = RUN_BUTTONS[tab_name]

@@ -231,7 +231,9 @@ class Field:
         with self._lock:
             self.error = reason
             unit = f" {self.rule.unit}" if self.rule.unit else ""
-            self.note.content = f"**Not applied:** {reason}; still {self.rule.show(self.value)}{unit}"
+            shown = self.rule.show(self.value)
+            still = f"{shown}{unit}" if shown else "empty"
+            self.note.content = f"**Not applied:** {reason}; still {still}"
             self.note.visible = self.input.visible
 
 
