@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from playwright.sync_api import expect
 
-import workbench
+from tests.gui.test_camera import links_and_boxes
 from tests.gui.test_explore_browser import FREE_BLUE, LINE
 from tests.gui.test_workbench_browser import (
     WAIT_MS,
@@ -24,8 +24,6 @@ from tests.gui.test_workbench_browser import (
     wait_text,
 )
 from tests.gui.viser_client import WireClient
-from workbench.gui.camera import obstacle_boxes, robot_points
-from workbench.scenes.world import build_world
 
 NEW_SCENE = "justin_wall_0.5"
 
@@ -56,14 +54,6 @@ def new_page_sees(live_server) -> tuple[set[str], dict]:
         elif message["type"] == "SetCameraLookAtMessage":
             camera["look_at"] = np.array(message["look_at"])
     return live_nodes(messages), camera
-
-
-def links_and_boxes(scene_id: str) -> tuple[np.ndarray, np.ndarray]:
-    """The robot's link positions at the scene's start and the obstacles' bounding boxes."""
-    scene = workbench.load_scene(scene_id)
-    world = build_world(scene)
-    points = robot_points(world.robot, world.configuration(scene.start, "start"), world.base_pose)
-    return points, obstacle_boxes(scene, scene.folder)
 
 
 def hidden_links(camera: np.ndarray, points: np.ndarray, boxes: np.ndarray) -> int:
