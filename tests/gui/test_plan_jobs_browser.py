@@ -2,7 +2,7 @@
 (one worker): a big tree that timed out is drawn within the drawing's budget and never sent
 whole to a new page, Clear removes it, a plan queued behind a busy worker says what it waits
 for, Cancel reads plainly and empties the progress bar, a timeout does not read "succeeded",
-and a path length carries its unit."""
+a path length carries its unit, and the path slider refuses a position beyond the goal."""
 
 from __future__ import annotations
 
@@ -18,6 +18,7 @@ from workbench.gui.growth import EDGE_BUDGET
 
 NO_GOAL_BIAS = '{"goal_bias": 0}'   # one tree that never aims at the goal: it grows until the time limit
 EDGE_BYTES = 2 * 3 * 4              # a line segment: two float32 points
+TREE_S = 8                          # 15,000-30,000 edges on a shared two-core machine
 
 
 def finished_job(live_server, previous: str | None, timeout: float = WAIT_MS / 1000) -> dict:
@@ -69,7 +70,7 @@ def test_big_trees_queues_cancels_and_outcomes_read_plainly(browser, live_server
     choose(page, "Planner", "rdt-classic")
     page.get_by_label("Bidirectional").uncheck()
     type_into(field(page, "Planner options (JSON)"), NO_GOAL_BIAS)
-    type_into(field(page, "Time limit (s)"), "4")
+    type_into(field(page, "Time limit (s)"), str(TREE_S))
     page.get_by_label("Time-parameterise").uncheck()
 
     # a big tree that timed out: told as a timeout, drawn within the budget
@@ -77,8 +78,9 @@ def test_big_trees_queues_cancels_and_outcomes_read_plainly(browser, live_server
     page.get_by_role("button", name="Plan", exact=True).click()
     job = finished_job(live_server, previous)
     result = httpx.get(f"{live_server.url}/api/jobs/{job['id']}/result", timeout=10).json()
-    assert result["status"] == "timeout" and result["graph_edges"] > 10_000, (result["status"], result["graph_edges"])
-    wait_text(page, f"plan {job['id'][:8]} timed out without a path after 4 s (the time limit)")
+    assert result["status"] == "timeout" and result["graph_edges"] > 2 * EDGE_BUDGET, (result["status"],
+                                                                                        result["graph_edges"])
+    wait_text(page, f"plan {job['id'][:8]} timed out without a path after {TREE_S} s (the time limit)")
     wait_text(page, f"of {result['graph_edges']:,} edges")
     assert page.get_by_text("succeeded: timeout").count() == 0
     page.screenshot(path=str(artefacts / "40_big_tree_timeout.png"))
@@ -140,5 +142,10 @@ def test_big_trees_queues_cancels_and_outcomes_read_plainly(browser, live_server
     wait_text(page, f"plan {job['id'][:8]} found a path in")
     expect(page.get_by_text("path length").first).to_contain_text("units of 1 cm over")
     assert progress_value(page) == 100.0
+    position = field(page, "Path position")   # the playback slider's box: refused, never clamped
+    shown = position.input_value()
+    type_into(position, "5")
+    wait_text(page, f"Not applied: Path position 5 is more than 1 (0 is the start, 1 the goal); still {shown}")
+    expect(position).to_have_value(shown)
     page.screenshot(path=str(artefacts / "42_path_with_unit.png"))
     page.close()
