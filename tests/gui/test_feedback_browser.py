@@ -101,8 +101,11 @@ def test_every_field_refuses_a_bad_value_with_its_reason_and_keeps_the_stored_st
     joint = field(page, "A1")
     shown = joint.input_value()
     type_into(joint, "99")
-    page.get_by_text("Not applied: A1 99 is more than 3.2288591 rad (its limits are -3.229 to 3.229 rad)") \
-        .locator("visible=true").first.wait_for(timeout=10_000)
+    note = page.get_by_text(f"Not applied: A1 99 is more than 3.2288591 rad (its limits are -3.229 to 3.229 rad); "
+                            f"still {shown} rad").locator("visible=true").first
+    note.wait_for(timeout=10_000)
+    below = note.bounding_box()["y"] - (joint.bounding_box()["y"] + joint.bounding_box()["height"])
+    assert 0 <= below < 40, f"the joint's note is {below:.0f} px from its slider"
     page.wait_for_function(f"() => [...document.querySelectorAll('input')].some(i => i.value === '{shown}')",
                            timeout=10_000)
     assert joint.input_value() == shown

@@ -36,6 +36,7 @@ class RobotPanel(Panel):
         self.view: RobotView | None = None
         self._views = 0
         self.sliders: dict[str, object] = {}
+        self.joint_notes: dict[str, object] = {}   # a refused typed value's reason, under its slider
         self.indicator = gui.add_markdown("")
         self.collision_toggle = gui.add_checkbox("Show collision geometry", False)
         self.collision_toggle.on_update(lambda _: self.view and self.view.show_collision(self.collision_toggle.value))
@@ -73,7 +74,7 @@ class RobotPanel(Panel):
             self.joints_folder.remove()
         with self.in_tab():
             self.joints_folder = self.server.gui.add_folder("Joints")
-        self.sliders = {}
+        self.sliders, self.joint_notes = {}, {}
         with self.joints_folder:
             for group, joints in joint_folders(robot).items():
                 with self.server.gui.add_folder(group, expand_by_default=len(joints) <= 7):
@@ -84,6 +85,7 @@ class RobotPanel(Panel):
                             step=0.001, initial_value=float(self.workspace.q[i]))
                         slider.on_update(lambda event, name=name: self._on_slider(name, event))
                         self.sliders[name] = slider
+                        self.joint_notes[name] = self.server.gui.add_markdown("", visible=False)
         self._lock_sliders()
         self._show_pose()
 
@@ -105,9 +107,12 @@ class RobotPanel(Panel):
         except Invalid as error:
             current = float(self.workspace.q[i])
             event.target.value = current
-            self.report(f"Not applied: {name} {error} (its limits are {robot.lower[i]:.4g} to {robot.upper[i]:.4g} "
-                        f"{unit}); still {current:.4g} {unit}", error=True, event=event)
+            reason = f"{name} {error} (its limits are {robot.lower[i]:.4g} to {robot.upper[i]:.4g} {unit})"
+            note = self.joint_notes[name]   # under the slider; the browser that typed it also gets a pop-up
+            note.content, note.visible = f"**Not applied:** {reason}; still {current:.4g} {unit}", True
+            event.client.add_notification("Not applied", reason, color="red", auto_close_seconds=8.0)
             return
+        self.joint_notes[name].visible = False
         self.workspace.set_joint(name, value)
 
     def _show_pose(self) -> None:
