@@ -18,8 +18,8 @@ def subparsers() -> dict[str, argparse.ArgumentParser]:
 @pytest.mark.parametrize("argv, message", [
     # the issue's case was 'bench subdivided --output X', which wrote nothing and exited 0: it now
     # writes (tests/studies/test_commands.py); what the study targets cannot use is refused
-    (["bench", "subdivided", "--workers", "2"], "bench subdivided does not use --workers (it uses --planner, --runs, "
-                                                "--time-limit, --output, --seed)"),
+    (["bench", "subdivided", "--workers", "2"],
+     "bench subdivided does not use --workers (it uses --planner, --runs, --time-limit, --output, --seed)"),
     (["bench", "grasp", "--seed", "0", "--workers", "2", "--compare-ompl"],
      "bench grasp does not use --workers, --compare-ompl"),
     (["bench", "presets", "--backend", "ray"], "bench presets does not use --backend"),
@@ -100,8 +100,8 @@ def test_the_tables_name_flags_the_commands_have():
 
 def test_every_bench_target_has_an_entry():
     """A new benchmark target gets its row: the exploration and study targets are listed."""
-    from workbench.exploration.commands import BENCH_TARGETS
     from workbench.cli import STUDY_TARGETS
+    from workbench.exploration.commands import BENCH_TARGETS
 
     named = {"checker", "world", "panda", "load", "startup", "gui-proxy", "trajectory", "mbm", *BENCH_TARGETS, *STUDY_TARGETS}
     assert sorted(named - set(ACTION_FLAGS["bench"])) == []

@@ -137,6 +137,8 @@ def target_of(argv: list[str]) -> str:
         return f"roadmap {argv[1]}"
     if argv[0] == "bench":
         return f"bench {bench_target(argv[1:2])}"
+    if argv[0] == "study" and len(argv) > 1:
+        return f"study {argv[1]}"
     return argv[0]
 
 
@@ -145,6 +147,24 @@ def target_of(argv: list[str]) -> str:
 # a smaller value the example gives stays. A word without dashes is a scene a benchmark of
 # named scenes measures when the example names none. Nothing else about an example changes.
 STUDY_RUN = ["--runs", "1", "--time-limit", "2"]
+
+
+def _study_reduced() -> dict[str, tuple[list[str], str]]:
+    """``workbench study NAME``: one run, a 2 s limit, 2,000 samples, one scene, of what each
+    experiment takes (an option it does not take would be refused)."""
+    from workbench.studies.findings import EXPERIMENTS
+
+    limits = {"runs": ["--runs", "1"], "time_limit": ["--time-limit", "2"], "samples": ["--samples", "2000"]}
+    why = "the study's run counts and sample sizes take minutes; one short run (2,000 samples) shows the table"
+    reduced = {}
+    for experiment in EXPERIMENTS.values():
+        flags = [token for option in experiment.options if option in limits for token in limits[option]]
+        if "scenes" in experiment.options:
+            flags += ["--scene", "kr16_explore_open" if experiment.name != "scan" else "kr16_cell_empty"]
+        reduced[f"study {experiment.name}"] = (flags, why)
+    return reduced
+
+
 REDUCED: dict[str, tuple[list[str], str]] = {
     "analyse": (["--samples", "2000", "--roadmap-samples", "200"],
                 "100,000 samples and a 1,000-sample roadmap take most of a minute; fewer give the same reports"),
@@ -160,15 +180,15 @@ REDUCED: dict[str, tuple[list[str], str]] = {
                          "20 timings per case, then 16 scenes at 1 kHz against plain fcl; 1 timing, 1 scene"),
     "bench gui-proxy": (["--runs", "20"], "200 growth updates through the proxy; 20 compare the two ports"),
     "bench load": (["--runs", "20", "--time-limit", "0.2"], "200 plan jobs; 20 show the report, no errors"),
-    "bench presets": (STUDY_RUN, "the study's 10-20 runs of up to 5-10 s each; one short run per row"),
-    "bench subdivided": (STUDY_RUN, "as presets"),
-    "bench grasp": (STUDY_RUN, "as presets"),
-    "bench roadmap": (STUDY_RUN, "as presets (the roadmap is still built in full)"),
+    "bench subdivided": (STUDY_RUN, "the study's 10-20 runs of up to 5-10 s each; one short run per row"),
+    "bench grasp": (STUDY_RUN, "as bench subdivided"),
+    "bench mbm": (["--problems", "1", "--time-limit", "0.5"],
+                  "25 problems of each of four scenarios; one each shows every planner's row and the re-check"),
+    "bench sensing": (["--runs", "5"], "50 map updates per sensor model; 5 show the table"),
     "bench scan": (["--runs", "1", "kr16_cell_empty"], "20 scans of three scenes; one scan of one scene"),
     "bench scan:plan-all": (["--runs", "1", "kr16_cell_empty"], "as bench scan"),
-    "bench viewpoints": (["--runs", "1", "kr16_explore_open"], "3 runs of every method in two scenes; one, one"),
-    "bench explore": (["--runs", "1", "kr16_explore_open"], "5 explorations of every method in two scenes; one, one"),
 }
+REDUCED.update(_study_reduced())
 
 # Commands that do not run here, with the reason: (target, tokens the command contains) ->
 # why. They are parsed (every flag exists and takes the value shown); what can run of them
@@ -244,7 +264,7 @@ CLAIMS: dict[str, Claim] = {
     "workbench roadmap query justin_workshop shelf.npz --task 4_shelf_box": Claim(
         says=(r"\(stored roadmap\): success in",)),
     "workbench scan kr16_cell_pillar_scan": Claim(says=(r"\d+ of \d+ poses reached", r"joins .*planned",
-                                                         r"map: \d+ free")),
+                                                         r"map: [\d,]+ free")),
     "workbench explore kr16_explore_narrow --method M0 --iterations 5 --seed 0": Claim(
         says=(r"M0 with MER", r"known C")),
     "workbench import moveit planning_scene.yaml -o my_scene.yaml": Claim(
@@ -254,8 +274,11 @@ CLAIMS: dict[str, Claim] = {
     "workbench bench scan": Claim(says=(r"scene +planner +runs +complete +poses +skipped",)),
     "workbench info justin": Claim(says=(r"justin: 43 planned joints", r"group no_hands")),
     "workbench schema scene": Claim(says=(r'"properties"',)),
-    "workbench bench subdivided --output results/subdivided": Claim(
-        says=(r"error: bench subdivided does not use --output \(it uses --runs, --time-limit\)",), exit_code=1),
+    "workbench bench subdivided --workers 2": Claim(
+        says=(r"error: bench subdivided does not use --workers \(it uses --planner, --runs, --time-limit, --output, "
+              r"--seed\)",), exit_code=1),
+    "workbench study diagonals --runs 5": Claim(
+        says=(r"error: study diagonals does not use --runs \(it takes --samples, --seed\)",), exit_code=1),
 }
 
 
@@ -319,14 +342,15 @@ def argv_for_test(example: Example, folder: Path) -> list[str]:
     store in ``folder``."""
     argv = list(example.argv)
     limits = REDUCED.get(target_of(argv), ([], ""))[0]
-    scenes = [word for word in limits if not word.startswith("-") and not word[0].isdigit()]
+    scenes = [word for i, word in enumerate(limits)
+              if not word.startswith("-") and not word[0].isdigit() and (i == 0 or not limits[i - 1].startswith("-"))]
     if scenes and not build_parser().parse_args(argv).targets[1:]:
         argv[2:2] = scenes
     limits = [word for word in limits if word not in scenes]
     for flag, most in zip(limits[::2], limits[1::2]):
         given = argv[argv.index(flag) + 1] if flag in argv else None
-        if given is None or float(given) > float(most):
-            argv += [flag, most]
+        if given is None or (most[0].isdigit() and float(given) > float(most)):
+            argv += [flag, most]     # a number at most this; a name (--scene) where none is given
     if argv[0] == "users":
         argv += ["--data-dir", str(folder / "data")]
     return argv
@@ -454,5 +478,5 @@ def test_claims_and_limits_name_current_examples():
     texts = {e.text for group in RUNNABLE for e in group}
     assert sorted(set(CLAIMS) - texts) == []
     targets = {target_of(e.argv) for e in EXAMPLES if e.kind == "example"}
-    assert sorted(set(REDUCED) - targets) == []
+    assert sorted(set(REDUCED) - targets - set(_study_reduced())) == []   # those follow the experiments
     assert sorted(target for target, _ in NOT_RUN if target not in targets) == []
