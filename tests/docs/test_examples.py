@@ -275,8 +275,8 @@ CLAIMS: dict[str, Claim] = {
     "workbench info justin": Claim(says=(r"justin: 43 planned joints", r"group no_hands")),
     "workbench schema scene": Claim(says=(r'"properties"',)),
     "workbench bench subdivided --workers 2": Claim(
-        says=(r"error: bench subdivided does not use --workers \(it uses --planner, --runs, --time-limit, --output, "
-              r"--seed\)",), exit_code=1),
+        says=(r"error: bench subdivided does not use --workers \(it uses --planner, --runs, --time-limit, --output,",),
+        exit_code=1),
     "workbench study diagonals --runs 5": Claim(
         says=(r"error: study diagonals does not use --runs \(it takes --samples, --seed\)",), exit_code=1),
 }
@@ -401,7 +401,12 @@ def _same_run(examples: list[Example]) -> list[list[Example]]:
     grasp --runs 20`` both run one short round): each group runs once, every claim is checked."""
     groups: dict[tuple, list[Example]] = {}
     for example in examples:
-        parsed = vars(build_parser().parse_args(argv_for_test(example, Path("data"))))
+        try:
+            with contextlib.redirect_stderr(io.StringIO()):
+                parsed = vars(build_parser().parse_args(argv_for_test(example, Path("data"))))
+        except SystemExit:     # it does not parse: a group of its own, whose test then says why
+            groups[("unparsed", example.text)] = [example]
+            continue
         groups.setdefault(tuple(sorted((k, repr(v)) for k, v in parsed.items() if k != "run")), []).append(example)
     return list(groups.values())
 

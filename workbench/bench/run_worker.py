@@ -6,6 +6,7 @@ A worker keeps its worlds in this module, so every run in that process reuses th
 
 from __future__ import annotations
 
+import gc
 from typing import TYPE_CHECKING
 
 from workbench.planning.problem import Status
@@ -32,6 +33,7 @@ def load_worlds(scenes: dict[str, Scene], warmup: PlannerChoice | None, time_lim
     if warmup is not None:
         for key in scenes:
             _plan(key, warmup, seed=0, time_limit=min(WARMUP_TIME_LIMIT, time_limits[key]))
+    gc.freeze()    # what is loaded stays: full collections (about 100 ms with it) walk only what runs make
 
 
 def clear_worlds() -> None:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import gc
 import json
 import logging
 import math
@@ -258,6 +259,10 @@ def worker_main(slot: int, tasks, messages, cancel: CancelFlag, warmup_scene: st
     workbench.prepare()           # the rest (it compiles only what a failed preparation left)
     if warmup_scene:
         _warm_up(warmup_scene, worlds)
+    # What is loaded by now (modules, kernels, the warm world) lives as long as the worker: out
+    # of the collector's reach, a full collection walks only what jobs make (3 ms instead of
+    # about 100 ms of CPU, a pause that would delay a cancel; docs/architecture.md)
+    gc.freeze()
     messages.send(("ready", slot, os.getpid()))
     while True:
         try:
