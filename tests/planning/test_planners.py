@@ -6,8 +6,8 @@ Every returned path is re-checked independently with plain python-fcl
 
 from __future__ import annotations
 
-import json
 import gc
+import json
 import threading
 import time
 
