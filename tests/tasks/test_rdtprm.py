@@ -236,3 +236,25 @@ def test_a_request_counts_the_same_checks_whatever_the_checker_served_before(kr1
     assert first.solved and again.solved
     np.testing.assert_array_equal(first.path, again.path)
     assert first.collision_checks == again.collision_checks
+
+
+def test_a_goal_tree_gives_up_a_probed_line_toward_a_near_goal_draw_that_collides(planar):
+    planner = make_planner("rdtprm", planar.space, planar.checker)
+    planner._start_run(Problem(START, FAR, seed=5))
+    tree = planner._new_tree()
+    tree.add(np.array(FAR), -1)
+    assert planar.space.distance(np.array(FAR), np.array(START)) >= 2 * planner.probe_spacing
+    # the line from FAR back to the start runs through the post: probed, it is given up whole
+    assert 0.0 < planner._probe(np.array(FAR), np.array(START)) < 1.0
+    checks = planar.checker.counter.configurations
+    assert planner._extend(tree, np.array(START), Termination.never(), probe_first=True) == -1
+    assert len(tree) == 1 and planar.checker.counter.configurations - checks < 8
+    # swept, the same line adds a vertex short of the post
+    new = planner._extend(tree, np.array(START), Termination.never())
+    assert new == 1 and planar.checker.is_valid(tree.vertices[new])
+    assert not np.array_equal(tree.vertices[new], START)
+    # a free line passes the probe
+    free_end = np.array([0.9, 0.0])
+    assert planar.space.distance(np.array(START), free_end) >= 2 * planner.probe_spacing
+    assert planar.local_planner.check_motion(np.array(START), free_end)
+    assert planner._probe(np.array(START), free_end) is None

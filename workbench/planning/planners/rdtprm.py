@@ -30,8 +30,12 @@ How the work is shared, and why (measured on the study's grasp scenes, docs/task
   the goal see the start; so a goal tree grows toward a configuration drawn near its goal
   (normal per active joint, ``goal_radius`` of the range) with probability ``goal_sampling``;
   a draw in collision is skipped after its one check (from inside a pocket the line toward
-  it is nearly always blocked at once). A goal tree whose last extension reached its target
-  is out in the open and grows toward the sampler's next sample instead.
+  it is nearly always blocked at once), and the line toward a free draw is probed first, as a
+  connection is (below), and given up if a probe point collides: a tree leaves its pocket by
+  a line that runs far, and sweeping a blocked one from the tree cost about 20 checks to add a
+  vertex a few units out (on the grasp scenes probing first saves 8-17 % of a request's
+  checks in both modes). A goal tree whose last extension reached its target is out in the
+  open and grows toward the sampler's next sample instead.
 * **Connections are probed first.** After every extension the new vertex and the nearest
   vertex of the start's component try to meet with the connect rule. Points every
   :attr:`RDTPRM.probe_spacing` metric units along the line are checked first, in bisection
@@ -146,15 +150,16 @@ class RDTPRM(RDT):
             self.iterations += 1
             tree = self._next_tree()
             before = self.checker.counter.decided
+            drawn_near_goal = False
             if tree.tree_id == 0:
                 self._blocked = [0, 0]
                 target = self._streams[0].next()
             elif tree.tree_id not in self._in_the_open and self._rng.random() < self.options.goal_sampling:
-                target = self._near_goal(tree, problem.active_joints)
+                target, drawn_near_goal = self._near_goal(tree, problem.active_joints), True
             else:
                 target = self._streams[tree.tree_id].next()
             if target is not None:
-                new = self._extend(tree, target, termination)
+                new = self._extend(tree, target, termination, probe_first=drawn_near_goal)
                 if new >= 0 and np.array_equal(tree.vertices[new], target):
                     self._in_the_open.add(tree.tree_id)
                 else:
@@ -204,10 +209,13 @@ class RDTPRM(RDT):
                             lower, upper)
         return q if self.checker.is_valid(q) else None
 
-    def _extend(self, tree: Tree, target: np.ndarray, termination: Termination) -> int:
+    def _extend(self, tree: Tree, target: np.ndarray, termination: Termination, probe_first: bool = False) -> int:
         """The study's connect rule: from the nearest vertex as far along the line to
-        ``target`` as it is free; the new vertex, or -1."""
+        ``target`` as it is free; the new vertex, or -1. With ``probe_first`` (a free draw
+        near the goal) the line is probed first and given up if a probe point collides."""
         near = tree.nearest(target)
+        if probe_first and self._probe(tree.vertices[near], target) is not None:
+            return -1
         q_free, fraction = self.local_planner.farthest_free(tree.vertices[near], target)
         return tree.add(q_free, near) if fraction > 0.0 else -1
 
@@ -299,12 +307,9 @@ class RDTPRM(RDT):
         goal runs is one the re-validation need not check again. A free stretch the sweep
         finds is added to ``far``; a reached ``near`` vertex becomes ``far``'s last vertex."""
         q, target = near.vertices[near_vertex], far.vertices[far_vertex]
-        probes = int(self.space.distance(q, target) // self.probe_spacing)
-        if probes >= 2:
-            order = bisection_order(probes)[1:]   # the far vertex itself is known to be free
-            hit = self.checker.first_invalid(self.space.interpolate(q, target, (order + 1) / probes))
-            if hit >= 0:
-                return False, (order[hit] + 1) / probes
+        blocked_at = self._probe(q, target)
+        if blocked_at is not None:
+            return False, blocked_at
         q_free, fraction = self.local_planner.farthest_free(target, q, ledger="connections")
         if fraction > 0.0:
             far.add(q_free, far_vertex)
@@ -312,6 +317,17 @@ class RDTPRM(RDT):
             return False, 1.0 - fraction
         self._merge(far, len(far) - 1, near, near_vertex, started)
         return True, 1.0
+
+    def _probe(self, q: np.ndarray, target: np.ndarray) -> float | None:
+        """Check the points ``probe_spacing`` apart on the line q -> target, in bisection
+        order (``target`` itself is known to be free); where the first collision found lies
+        (fraction of the line from ``q``), or None if every probe point is free."""
+        probes = int(self.space.distance(q, target) // self.probe_spacing)
+        if probes < 2:
+            return None
+        order = bisection_order(probes)[1:]
+        hit = self.checker.first_invalid(self.space.interpolate(q, target, (order + 1) / probes))
+        return None if hit < 0 else (order[hit] + 1) / probes
 
     def _merge(self, a: Tree, vertex_a: int, b: Tree, vertex_b: int, started: float) -> None:
         self.recorder.edge(a.ids[vertex_a], b.ids[vertex_b])
