@@ -28,10 +28,11 @@ How the work is shared, and why (measured on the study's grasp scenes, docs/task
 * **Goal trees grow near their goal.** A grasp's pocket is left through a narrow opening that
   uniform samples almost never point to, while about half of the configurations drawn around
   the goal see the start; so a goal tree grows toward a configuration drawn near its goal
-  (normal per active joint, ``goal_radius`` of the range) with probability ``goal_sampling``;
-  a draw in collision is skipped after its one check (from inside a pocket the line toward
-  it is nearly always blocked at once), and the line toward a free draw is probed first, as a
-  connection is (below), and given up if a probe point collides: a tree leaves its pocket by
+  (normal per active joint, ``goal_radius`` of the range) with probability ``goal_sampling``.
+  The draw and the points of the line toward it are probed first, as a connection is
+  (below), in one checker call, and the line is given up if one collides: a draw in
+  collision costs one check (from inside a pocket the line toward it is nearly always
+  blocked at once), and a tree leaves its pocket by
   a line that runs far, and sweeping a blocked one from the tree cost about 20 checks to add a
   vertex a few units out (on the grasp scenes probing first saves 8-17 % of a request's
   checks in both modes). A goal tree whose last extension reached its target is out in the
@@ -198,23 +199,23 @@ class RDTPRM(RDT):
             raise ValueError(f"rdtprm: {len(given)} goal qualities given for {count} goals")
         return [float(q) for q in given]
 
-    def _near_goal(self, tree: Tree, active: np.ndarray) -> np.ndarray | None:
+    def _near_goal(self, tree: Tree, active: np.ndarray) -> np.ndarray:
         """A configuration drawn around the tree's goal (normal per active joint, clipped to
-        the limits), or None if it is in collision: from inside a pocket the line toward a
-        draw in collision is nearly always blocked at once, so one check saves an extension."""
+        the limits), not yet checked."""
         self._near_goal_samples += 1
         q = tree.vertices[0].copy()
         lower, upper = self.space.lower[active], self.space.upper[active]
         q[active] = np.clip(q[active] + self._rng.normal(0.0, self.options.goal_radius, len(active)) * (upper - lower),
                             lower, upper)
-        return q if self.checker.is_valid(q) else None
+        return q
 
     def _extend(self, tree: Tree, target: np.ndarray, termination: Termination, probe_first: bool = False) -> int:
         """The study's connect rule: from the nearest vertex as far along the line to
-        ``target`` as it is free; the new vertex, or -1. With ``probe_first`` (a free draw
-        near the goal) the line is probed first and given up if a probe point collides."""
+        ``target`` as it is free; the new vertex, or -1. With ``probe_first`` (a draw near
+        the goal) the target and the line's probe points are checked first, in one batch,
+        and the line is given up if one of them collides."""
         near = tree.nearest(target)
-        if probe_first and self._probe(tree.vertices[near], target) is not None:
+        if probe_first and self._probe(tree.vertices[near], target, with_target=True) is not None:
             return -1
         q_free, fraction = self.local_planner.farthest_free(tree.vertices[near], target)
         return tree.add(q_free, near) if fraction > 0.0 else -1
@@ -318,15 +319,19 @@ class RDTPRM(RDT):
         self._merge(far, len(far) - 1, near, near_vertex, started)
         return True, 1.0
 
-    def _probe(self, q: np.ndarray, target: np.ndarray) -> float | None:
-        """Check the points ``probe_spacing`` apart on the line q -> target, in bisection
-        order (``target`` itself is known to be free); where the first collision found lies
-        (fraction of the line from ``q``), or None if every probe point is free."""
+    def _probe(self, q: np.ndarray, target: np.ndarray, with_target: bool = False) -> float | None:
+        """Check the points ``probe_spacing`` apart on the line q -> target in bisection
+        order, ``target`` itself first only ``with_target`` (else it is known to be free);
+        where the first collision found lies (fraction of the line from ``q``), or None if
+        every point checked is free."""
         probes = int(self.space.distance(q, target) // self.probe_spacing)
         if probes < 2:
-            return None
-        order = bisection_order(probes)[1:]
-        hit = self.checker.first_invalid(self.space.interpolate(q, target, (order + 1) / probes))
+            return None if not with_target or self.checker.is_valid(target) else 1.0
+        order = bisection_order(probes) if with_target else bisection_order(probes)[1:]
+        points = self.space.interpolate(q, target, (order + 1) / probes)
+        if with_target:
+            points[0] = target       # the draw exactly as the sweep would end at it
+        hit = self.checker.first_invalid(points)
         return None if hit < 0 else (order[hit] + 1) / probes
 
     def _merge(self, a: Tree, vertex_a: int, b: Tree, vertex_b: int, started: float) -> None:
