@@ -16,27 +16,31 @@ reported. Modes:
 
 How the work is shared, and why (measured on the study's grasp scenes, docs/task_planning.md):
 
-* **Turns by collision checks.** The goal tree grown next is the one, among those not yet
-  connected to the start, that has spent the fewest collision checks: a tree in a pocket,
-  whose extensions fail after a few checks, gets many cheap turns (counted as configurations
+* **Goal trees take turns in turn.** The goal tree grown next is the one, among those not
+  yet connected to the start, that has taken the fewest turns: every goal's pocket gets as
+  many draws toward its opening (below). Sharing by collision checks instead starved the
+  tree that was getting out: once blocked lines are given up after their probes, the checks
+  a turn spends are those of a line that runs free (a tree leaving its pocket), so that tree
+  got a fifth of the turns of those stuck in theirs (2 goals connected out of 6 with two
+  screwdrivers: 18 % slower on average, 9 % more checks). The start tree takes a turn when
+  it has spent fewer checks than every waiting goal tree (counted as configurations
   decided, :class:`CheckCounter`, so that a line the certified check passes whole counts as
-  much as one the batch classifier checked point by point). The start tree takes a
-  turn when it has spent fewer still and the failed connections to it since its last turn
-  were blocked at least as often in the half of their line next to it as in the goal tree's
-  half; when the goals' pockets are what blocks the way, a start in open space (whose
-  extensions run a long way and cost a thousand checks each) does not grow for nothing.
+  much as one the batch classifier checked point by point) and the failed connections to it
+  since its last turn were blocked at least as often in the half of their line next to it
+  as in the goal tree's half; when the goals' pockets are what blocks the way, a start in
+  open space (whose extensions run a long way and cost a thousand checks each) does not
+  grow for nothing.
 * **Goal trees grow near their goal.** A grasp's pocket is left through a narrow opening that
   uniform samples almost never point to, while about half of the configurations drawn around
   the goal see the start; so a goal tree grows toward a configuration drawn near its goal
   (normal per active joint, ``goal_radius`` of the range) with probability ``goal_sampling``.
   The draw and the points of the line toward it are probed first, as a connection is
   (below), in one checker call, and the line is given up if one collides: a draw in
-  collision costs one check (from inside a pocket the line toward it is nearly always
-  blocked at once), and a tree leaves its pocket by
-  a line that runs far, and sweeping a blocked one from the tree cost about 20 checks to add a
-  vertex a few units out (on the grasp scenes probing first saves 8-17 % of a request's
-  checks in both modes). A goal tree whose last extension reached its target is out in the
-  open and grows toward the sampler's next sample instead.
+  collision costs one check, and a tree leaves its pocket by a line that runs far, where
+  sweeping a blocked one cost about 20 checks to add a vertex a few units out (probing first
+  saves 8-17 % of a request's checks on the grasp scenes, in both modes). A goal tree whose
+  last extension reached its target is out in the open and grows toward the sampler's next
+  sample instead.
 * **Connections are probed first.** After every extension the new vertex and the nearest
   vertex of the start's component try to meet with the connect rule. Points every
   :attr:`RDTPRM.probe_spacing` metric units along the line are checked first, in bisection
@@ -229,17 +233,17 @@ class RDTPRM(RDT):
         return len(self._reached_at) == len(self.trees) - 1
 
     def _next_tree(self) -> Tree:
-        """Of the goal trees not yet connected to the start, the one that has spent the fewest
-        collision checks; the start tree instead when it has spent fewer still and the failed
-        connections to it since its last turn were blocked in the half of their line next to
-        the start's component at least as often as in the goal tree's half (a start in the
-        open need not grow toward goals whose own pockets block the way)."""
+        """Of the goal trees not yet connected to the start, the one that has taken the fewest
+        turns; the start tree instead when it has spent fewer collision checks than any of
+        them and the failed connections to it since its last turn were blocked in the half of
+        their line next to the start's component at least as often as in the goal tree's half
+        (a start in the open need not grow toward goals whose own pockets block the way)."""
         waiting = [t for t in self.trees[1:] if not self._sets.connected(t.tree_id, 0)]
         if not waiting:
             return self.trees[0]
-        tree = min(waiting, key=lambda t: self._spent[t.tree_id])
+        tree = min(waiting, key=lambda t: self._turns[t.tree_id])
         near_goal, near_start = self._blocked
-        spent, least = self._spent[0], self._spent[tree.tree_id]
+        spent, least = self._spent[0], min(self._spent[t.tree_id] for t in waiting)
         if spent < least and near_start >= near_goal:
             return self.trees[0]
         return tree
