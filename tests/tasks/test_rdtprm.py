@@ -258,3 +258,16 @@ def test_a_goal_tree_gives_up_a_probed_line_toward_a_near_goal_draw_that_collide
     assert planar.space.distance(np.array(START), free_end) >= 2 * planner.probe_spacing
     assert planar.local_planner.check_motion(np.array(START), free_end)
     assert planner._probe(np.array(START), free_end) is None
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_goal_trees_not_yet_connected_take_equal_turns(planar, seed):
+    # both goals behind the post: their trees take turns until one reaches the start
+    problem = Problem(START, goal_set=[FAR, [2.5, 0.3], [2.4, -0.2]], seed=seed)
+    result = solve(planar.space, planar.checker, problem, "rdtprm", options={"mode": "connect-break"},
+                   time_limit=20.0, shortcut=False)
+    assert result.solved
+    goal_turns = result.details["turns"][1:]
+    assert sum(goal_turns) > len(goal_turns)      # more than one round, or the test shows nothing
+    assert max(goal_turns) - min(goal_turns) <= 1
+    planar.assert_free(result.path, problem.start, problem.goals[result.goal_index])
