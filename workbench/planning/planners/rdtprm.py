@@ -16,15 +16,14 @@ reported. Modes:
 
 How the work is shared, and why (measured on the study's grasp scenes, docs/task_planning.md):
 
-* **Goal trees take turns in turn.** The goal tree grown next is the one, among those not
-  yet connected to the start, that has taken the fewest turns: every goal's pocket gets as
-  many draws toward its opening (below). Sharing by collision checks instead starved the
-  tree that was getting out: once blocked lines are given up after their probes, the checks
-  a turn spends are those of a line that runs free (a tree leaving its pocket), so that tree
+* **Goal trees take equal turns.** The goal tree grown next is the one, among those not yet
+  connected to the start, that has taken the fewest turns: every goal's pocket gets as many
+  draws toward its opening (below). Sharing by collision checks instead starved the tree
+  that was getting out: once blocked lines are given up after their probes, the checks a
+  turn spends are those of a line that runs free (a tree leaving its pocket), so that tree
   got fewer turns than those stuck in theirs (with two screwdrivers, 40 seeds alternating in
-  one process: 29.1 against 24.0 ms mean, 2,897 against 2,656 checks; connect-all 16 %
-  faster too). The start tree takes a turn when
-  it has spent fewer checks than every waiting goal tree (counted as configurations
+  one process: 29.1 against 24.0 ms mean, 2,897 against 2,656 checks). The start tree takes
+  a turn when it has spent fewer checks than every waiting goal tree (counted as configurations
   decided, :class:`CheckCounter`, so that a line the certified check passes whole counts as
   much as one the batch classifier checked point by point) and the failed connections to it
   since its last turn were blocked at least as often in the half of their line next to it
