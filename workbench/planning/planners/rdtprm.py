@@ -16,22 +16,31 @@ reported. Modes:
 
 How the work is shared, and why (measured on the study's grasp scenes, docs/task_planning.md):
 
-* **Turns by collision checks.** The goal tree grown next is the one, among those not yet
-  connected to the start, that has spent the fewest collision checks: a tree in a pocket,
-  whose extensions fail after a few checks, gets many cheap turns (counted as configurations
+* **Goal trees take equal turns.** The goal tree grown next is the one, among those not yet
+  connected to the start, that has taken the fewest turns: every goal's pocket gets as many
+  draws toward its opening (below). Sharing by collision checks instead starved the tree
+  that was getting out: once blocked lines are given up after their probes, the checks a
+  turn spends are those of a line that runs free (a tree leaving its pocket), so that tree
+  got fewer turns than those stuck in theirs (with two screwdrivers, 40 seeds alternating in
+  one process: 29.1 against 24.0 ms mean, 2,897 against 2,656 checks). The start tree takes
+  a turn when it has spent fewer checks than every waiting goal tree (counted as configurations
   decided, :class:`CheckCounter`, so that a line the certified check passes whole counts as
-  much as one the batch classifier checked point by point). The start tree takes a
-  turn when it has spent fewer still and the failed connections to it since its last turn
-  were blocked at least as often in the half of their line next to it as in the goal tree's
-  half; when the goals' pockets are what blocks the way, a start in open space (whose
-  extensions run a long way and cost a thousand checks each) does not grow for nothing.
+  much as one the batch classifier checked point by point) and the failed connections to it
+  since its last turn were blocked at least as often in the half of their line next to it
+  as in the goal tree's half; when the goals' pockets are what blocks the way, a start in
+  open space (whose extensions run a long way and cost a thousand checks each) does not
+  grow for nothing.
 * **Goal trees grow near their goal.** A grasp's pocket is left through a narrow opening that
   uniform samples almost never point to, while about half of the configurations drawn around
   the goal see the start; so a goal tree grows toward a configuration drawn near its goal
-  (normal per active joint, ``goal_radius`` of the range) with probability ``goal_sampling``;
-  a draw in collision is skipped after its one check (from inside a pocket the line toward
-  it is nearly always blocked at once). A goal tree whose last extension reached its target
-  is out in the open and grows toward the sampler's next sample instead.
+  (normal per active joint, ``goal_radius`` of the range) with probability ``goal_sampling``.
+  The draw and the points of the line toward it are probed first, as a connection is
+  (below), in one checker call, and the line is given up if one collides: a draw in
+  collision costs one check, and a tree leaves its pocket by a line that runs far, where
+  sweeping a blocked one cost about 20 checks to add a vertex a few units out (probing first
+  saves 8-17 % of a request's checks on the grasp scenes, in both modes). A goal tree whose
+  last extension reached its target is out in the open and grows toward the sampler's next
+  sample instead.
 * **Connections are probed first.** After every extension the new vertex and the nearest
   vertex of the start's component try to meet with the connect rule. Points every
   :attr:`RDTPRM.probe_spacing` metric units along the line are checked first, in bisection
@@ -146,15 +155,16 @@ class RDTPRM(RDT):
             self.iterations += 1
             tree = self._next_tree()
             before = self.checker.counter.decided
+            drawn_near_goal = False
             if tree.tree_id == 0:
                 self._blocked = [0, 0]
                 target = self._streams[0].next()
             elif tree.tree_id not in self._in_the_open and self._rng.random() < self.options.goal_sampling:
-                target = self._near_goal(tree, problem.active_joints)
+                target, drawn_near_goal = self._near_goal(tree, problem.active_joints), True
             else:
                 target = self._streams[tree.tree_id].next()
             if target is not None:
-                new = self._extend(tree, target, termination)
+                new = self._extend(tree, target, termination, probe_first=drawn_near_goal)
                 if new >= 0 and np.array_equal(tree.vertices[new], target):
                     self._in_the_open.add(tree.tree_id)
                 else:
@@ -193,21 +203,24 @@ class RDTPRM(RDT):
             raise ValueError(f"rdtprm: {len(given)} goal qualities given for {count} goals")
         return [float(q) for q in given]
 
-    def _near_goal(self, tree: Tree, active: np.ndarray) -> np.ndarray | None:
+    def _near_goal(self, tree: Tree, active: np.ndarray) -> np.ndarray:
         """A configuration drawn around the tree's goal (normal per active joint, clipped to
-        the limits), or None if it is in collision: from inside a pocket the line toward a
-        draw in collision is nearly always blocked at once, so one check saves an extension."""
+        the limits), not yet checked."""
         self._near_goal_samples += 1
         q = tree.vertices[0].copy()
         lower, upper = self.space.lower[active], self.space.upper[active]
         q[active] = np.clip(q[active] + self._rng.normal(0.0, self.options.goal_radius, len(active)) * (upper - lower),
                             lower, upper)
-        return q if self.checker.is_valid(q) else None
+        return q
 
-    def _extend(self, tree: Tree, target: np.ndarray, termination: Termination) -> int:
+    def _extend(self, tree: Tree, target: np.ndarray, termination: Termination, probe_first: bool = False) -> int:
         """The study's connect rule: from the nearest vertex as far along the line to
-        ``target`` as it is free; the new vertex, or -1."""
+        ``target`` as it is free; the new vertex, or -1. With ``probe_first`` (a draw near
+        the goal) the target and the line's probe points are checked first, in one batch,
+        and the line is given up if one of them collides."""
         near = tree.nearest(target)
+        if probe_first and self._probe(tree.vertices[near], target, with_target=True) is not None:
+            return -1
         q_free, fraction = self.local_planner.farthest_free(tree.vertices[near], target)
         return tree.add(q_free, near) if fraction > 0.0 else -1
 
@@ -220,17 +233,17 @@ class RDTPRM(RDT):
         return len(self._reached_at) == len(self.trees) - 1
 
     def _next_tree(self) -> Tree:
-        """Of the goal trees not yet connected to the start, the one that has spent the fewest
-        collision checks; the start tree instead when it has spent fewer still and the failed
-        connections to it since its last turn were blocked in the half of their line next to
-        the start's component at least as often as in the goal tree's half (a start in the
-        open need not grow toward goals whose own pockets block the way)."""
+        """Of the goal trees not yet connected to the start, the one that has taken the fewest
+        turns; the start tree instead when it has spent fewer collision checks than any of
+        them and the failed connections to it since its last turn were blocked in the half of
+        their line next to the start's component at least as often as in the goal tree's half
+        (a start in the open need not grow toward goals whose own pockets block the way)."""
         waiting = [t for t in self.trees[1:] if not self._sets.connected(t.tree_id, 0)]
         if not waiting:
             return self.trees[0]
-        tree = min(waiting, key=lambda t: self._spent[t.tree_id])
+        tree = min(waiting, key=lambda t: self._turns[t.tree_id])
         near_goal, near_start = self._blocked
-        spent, least = self._spent[0], self._spent[tree.tree_id]
+        spent, least = self._spent[0], min(self._spent[t.tree_id] for t in waiting)
         if spent < least and near_start >= near_goal:
             return self.trees[0]
         return tree
@@ -299,12 +312,9 @@ class RDTPRM(RDT):
         goal runs is one the re-validation need not check again. A free stretch the sweep
         finds is added to ``far``; a reached ``near`` vertex becomes ``far``'s last vertex."""
         q, target = near.vertices[near_vertex], far.vertices[far_vertex]
-        probes = int(self.space.distance(q, target) // self.probe_spacing)
-        if probes >= 2:
-            order = bisection_order(probes)[1:]   # the far vertex itself is known to be free
-            hit = self.checker.first_invalid(self.space.interpolate(q, target, (order + 1) / probes))
-            if hit >= 0:
-                return False, (order[hit] + 1) / probes
+        blocked_at = self._probe(q, target)
+        if blocked_at is not None:
+            return False, blocked_at
         q_free, fraction = self.local_planner.farthest_free(target, q, ledger="connections")
         if fraction > 0.0:
             far.add(q_free, far_vertex)
@@ -312,6 +322,21 @@ class RDTPRM(RDT):
             return False, 1.0 - fraction
         self._merge(far, len(far) - 1, near, near_vertex, started)
         return True, 1.0
+
+    def _probe(self, q: np.ndarray, target: np.ndarray, with_target: bool = False) -> float | None:
+        """Check the points ``probe_spacing`` apart on the line q -> target in bisection
+        order, ``target`` itself first only ``with_target`` (else it is known to be free);
+        where the first collision found lies (fraction of the line from ``q``), or None if
+        every point checked is free."""
+        probes = int(self.space.distance(q, target) // self.probe_spacing)
+        if probes < 2:
+            return None if not with_target or self.checker.is_valid(target) else 1.0
+        order = bisection_order(probes) if with_target else bisection_order(probes)[1:]
+        points = self.space.interpolate(q, target, (order + 1) / probes)
+        if with_target:
+            points[0] = target       # the draw exactly as the sweep would end at it
+        hit = self.checker.first_invalid(points)
+        return None if hit < 0 else (order[hit] + 1) / probes
 
     def _merge(self, a: Tree, vertex_a: int, b: Tree, vertex_b: int, started: float) -> None:
         self.recorder.edge(a.ids[vertex_a], b.ids[vertex_b])
