@@ -44,3 +44,31 @@ def test_a_plan_on_a_kept_world_equals_one_on_a_fresh_world():
         fresh = workbench.plan(scene, seed=seed, world=build_world(scene))
         assert (kept.status, kept.collision_checks, kept.path.tolist()) == \
             (fresh.status, fresh.collision_checks, fresh.path.tolist())
+
+
+def test_scenes_of_one_robot_share_its_model_and_a_changed_robot_file_is_loaded_again(tmp_path):
+    """Two scenes of one robot (a built-in one, from scene folders anywhere) share its model and
+    its fcl geometries, each world with checkers of its own; a robot file that changes (a new
+    time stamp beside the URDF) is loaded again."""
+    import os
+    import shutil
+
+    from workbench.collision.checker import robot_geometries
+    from workbench.paths import REPO_ROOT
+    from workbench.scenes.schema import parse_scene
+
+    pillar, block = workbench.load_scene("kr16_cell_pillar"), workbench.load_scene("kr16_cell_block")
+    elsewhere = parse_scene(pillar.model_dump(mode="json", exclude_none=True), folder=tmp_path)
+    a, b, c = build_world(pillar), build_world(block), build_world(elsewhere)
+    assert a.robot is b.robot is c.robot and a.checker is not b.checker
+    assert robot_geometries(a.robot) is robot_geometries(b.robot)
+
+    shutil.copytree(REPO_ROOT / "robots" / "lwr", tmp_path / "lwr")
+    urdf = next((tmp_path / "lwr").glob("*.urdf"))
+    data = workbench.load_scene("lwr_boxes").model_dump(mode="json", exclude_none=True)
+    own = parse_scene({**data, "robot": {**data["robot"], "urdf": f"lwr/{urdf.name}"}}, folder=tmp_path)
+    first = build_world(own)
+    assert build_world(own).robot is first.robot
+    stamp = urdf.stat().st_mtime_ns + 10**9
+    os.utime(urdf, ns=(stamp, stamp))
+    assert build_world(own).robot is not first.robot

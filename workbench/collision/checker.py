@@ -13,6 +13,7 @@ Self-collision skips the pairs of the allowed-collision matrix (:mod:`workbench.
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Collection, Iterable
 from dataclasses import dataclass
 from itertools import combinations
@@ -66,6 +67,21 @@ def fcl_geometry(shape: Shape, padding: float = 0.0):
         model.endModel()
         return model
     raise ValueError(f"unknown shape kind {shape.kind!r}")
+
+
+def robot_geometries(robot: Robot) -> list:
+    """The fcl geometry of each of ``robot``'s shapes, built once per robot model and shared by
+    its checkers (each has its own collision objects; fcl only reads a geometry, and a mesh's
+    bounding-volume tree is most of a new world's cost)."""
+    key = id(robot)
+    geometries = _ROBOT_GEOMETRIES.get(key)
+    if geometries is None:
+        geometries = _ROBOT_GEOMETRIES[key] = [fcl_geometry(s.shape) for s in robot.shapes]
+        weakref.finalize(robot, _ROBOT_GEOMETRIES.pop, key, None)
+    return geometries
+
+
+_ROBOT_GEOMETRIES: dict[int, list] = {}   # by id of a live robot (a dataclass: unhashable), kept out of its pickle
 
 
 def transform(pose: np.ndarray) -> fcl.Transform:
@@ -126,7 +142,7 @@ class CollisionChecker:
         self._robot_arrays = self._prims.arrays()
         self._shape_arrays = kernel_arrays(self._prims.shapes)
         self._kinematics = kinematics_arrays(robot, self.base_pose)
-        self._fcl_robot = [fcl.CollisionObject(fcl_geometry(s.shape), fcl.Transform()) for s in robot.shapes]
+        self._fcl_robot = [fcl.CollisionObject(geometry, fcl.Transform()) for geometry in robot_geometries(robot)]
         self._shape_link_index = [robot.link_index[s.link] for s in robot.shapes]
         shape_classes = [robot.collision_classes.get(s.link, "body") for s in robot.shapes]
         self._prim_classes = [shape_classes[i] for i in self._prims.shape_of]

@@ -110,7 +110,8 @@ def robot_of(scene: Scene) -> Robot:
     """The scene's robot model, loaded once per URDF and its files' time stamps
     (:func:`robot_stamp`) and shared: worlds and validation only read a robot (its groups,
     presets and tool link are set while it loads), so scenes of one robot share one model."""
-    urdf, folder = scene.robot.urdf, str(scene.folder)
+    urdf = scene.robot.urdf
+    folder = str(scene.folder) if urdf.endswith(".urdf") else ""   # a built-in name is found anywhere
     return _cached_robot(urdf, folder, robot_stamp(urdf, folder))
 
 
