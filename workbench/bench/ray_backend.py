@@ -60,6 +60,7 @@ class BenchmarkActor:
 
     def __init__(self, load: tuple):
         run_worker.load_worlds(*load)
+        run_worker.settle()
 
     def call(self, function: Callable[..., dict], arguments: tuple) -> dict:
         return function(*arguments)

@@ -21,6 +21,14 @@ WARMUP_TIME_LIMIT = 0.2  # seconds: one discarded run per scene and worker loads
 _worlds: dict[str, World] = {}
 
 
+def settle() -> None:
+    """In a worker process, once loaded: what is loaded stays for the worker's life, so it is
+    taken out of the collector's reach (``gc.freeze``); a full collection then walks only what
+    the runs make (3 ms instead of about 100 ms of CPU inside a timed run). Never in a process
+    that runs the calls itself (it would keep the caller's objects)."""
+    gc.freeze()
+
+
 def load_worlds(scenes: dict[str, Scene], warmup: PlannerChoice | None, time_limits: dict[str, float]) -> None:
     """Load every compiled kernel (the parent prepared them: this loads, never compiles), build
     each scene's world once, and plan each once (not recorded), so that nothing timed loads
@@ -33,7 +41,6 @@ def load_worlds(scenes: dict[str, Scene], warmup: PlannerChoice | None, time_lim
     if warmup is not None:
         for key in scenes:
             _plan(key, warmup, seed=0, time_limit=min(WARMUP_TIME_LIMIT, time_limits[key]))
-    gc.freeze()    # what is loaded stays: full collections (about 100 ms with it) walk only what runs make
 
 
 def clear_worlds() -> None:

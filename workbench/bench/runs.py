@@ -390,6 +390,7 @@ def _start_worker(parent_pid: int, *load) -> None:
     leaves a running plan no pipe to notice), then loads the worlds."""
     threading.Thread(target=_exit_without_parent, args=(parent_pid,), name="parent-watch", daemon=True).start()
     run_worker.load_worlds(*load)
+    run_worker.settle()
 
 
 def _exit_without_parent(parent_pid: int) -> None:
