@@ -8,6 +8,7 @@ from __future__ import annotations
 import re
 
 import httpx
+from playwright.sync_api import expect
 
 from tests.gui.test_workbench_browser import WAIT_MS, choose, field, open_gui, scene_data, tab, type_into
 
@@ -69,6 +70,7 @@ def test_every_field_refuses_a_bad_value_with_its_reason_and_keeps_the_stored_st
     page.get_by_text("your scene: every edit is stored at once").first.wait_for(timeout=WAIT_MS)
     choose(page, "Obstacle", "pillar")
     position = field(page, "Position (m)")
+    expect(position).not_to_have_value("")    # the pillar's position has arrived from the server
     type_into(position, position.input_value() + " ")  # a good edit: the copy as the workbench stores it
     page.get_by_text("changed pillar").first.wait_for(timeout=10_000)
     stored, submitted = scene_data(live_server, COPY), jobs(live_server)
