@@ -69,9 +69,6 @@ def test_big_trees_queues_cancels_and_outcomes_read_plainly(browser, live_server
     tab(page, "Plan")
     choose(page, "Planner", "rdt-classic")
     page.get_by_label("Bidirectional").uncheck()
-    # an options edit typed at once after these two can be lost (known, not yet understood: the
-    # issue's closing note); typed a moment later it always arrives, which the job's params check
-    page.wait_for_timeout(1500)
     type_into(field(page, "Planner options (JSON)"), NO_GOAL_BIAS)
     type_into(field(page, "Time limit (s)"), str(TREE_S))
     page.get_by_label("Time-parameterise").uncheck()
@@ -80,7 +77,7 @@ def test_big_trees_queues_cancels_and_outcomes_read_plainly(browser, live_server
     previous = (latest_job(live_server) or {}).get("id")
     page.get_by_role("button", name="Plan", exact=True).click()
     job = finished_job(live_server, previous)
-    assert job["params"]["options"] == {"goal_bias": 0}, job["params"]
+    assert job["params"]["options"] == {"goal_bias": 0}, job["params"]   # typed just before Plan: still taken
     result = httpx.get(f"{live_server.url}/api/jobs/{job['id']}/result", timeout=10).json()
     assert result["status"] == "timeout" and result["graph_edges"] > 2 * EDGE_BUDGET, (result["status"],
                                                                                         result["graph_edges"])

@@ -45,8 +45,12 @@ def field(page, label: str):
 
 
 def type_into(field, text: str) -> None:
+    """Type ``text`` as a whole and press Enter, then let viser's client send it: it sends input
+    updates through one 50 ms throttle that keeps only the newest message, so an edit of
+    another field within 50 ms would drop this one (no person types that fast; a test does)."""
     field.fill(text)
     field.press("Enter")
+    field.page.wait_for_timeout(80)
 
 
 def choose(page, label: str, option: str) -> None:
