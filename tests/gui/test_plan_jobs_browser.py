@@ -16,9 +16,11 @@ from tests.gui.test_workbench_browser import WAIT_MS, choose, field, latest_job,
 from tests.gui.viser_client import WireClient
 from workbench.gui.growth import EDGE_BUDGET
 
-NO_GOAL_BIAS = '{"goal_bias": 0}'   # one tree that never aims at the goal: it grows until the time limit
+# one tree that never aims at the goal and joins it only from within 2 units (2 cm): it grows
+# until the time limit (with the default step it can reach the goal by chance in a few dozen edges)
+NO_GOAL_BIAS = '{"goal_bias": 0, "step_size": 2}'
 EDGE_BYTES = 2 * 3 * 4              # a line segment: two float32 points
-TREE_S = 8                          # 15,000-30,000 edges on a shared two-core machine
+TREE_S = 6                          # tens of thousands of edges on a shared two-core machine
 
 
 def finished_job(live_server, previous: str | None, timeout: float = WAIT_MS / 1000) -> dict:
@@ -77,7 +79,7 @@ def test_big_trees_queues_cancels_and_outcomes_read_plainly(browser, live_server
     previous = (latest_job(live_server) or {}).get("id")
     page.get_by_role("button", name="Plan", exact=True).click()
     job = finished_job(live_server, previous)
-    assert job["params"]["options"] == {"goal_bias": 0}, job["params"]   # typed just before Plan: still taken
+    assert job["params"]["options"] == {"goal_bias": 0, "step_size": 2}, job["params"]   # typed just before Plan: still taken
     result = httpx.get(f"{live_server.url}/api/jobs/{job['id']}/result", timeout=10).json()
     assert result["status"] == "timeout" and result["graph_edges"] > 2 * EDGE_BUDGET, (result["status"],
                                                                                         result["graph_edges"])
