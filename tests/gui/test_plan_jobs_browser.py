@@ -71,15 +71,18 @@ def test_big_trees_queues_cancels_and_outcomes_read_plainly(browser, live_server
     tab(page, "Plan")
     choose(page, "Planner", "rdt-classic")
     page.get_by_label("Bidirectional").uncheck()
+    page.wait_for_timeout(80)   # viser's client: one 50 ms throttle for every input (see type_into)
     type_into(field(page, "Planner options (JSON)"), NO_GOAL_BIAS)
     type_into(field(page, "Time limit (s)"), str(TREE_S))
     page.get_by_label("Time-parameterise").uncheck()
+    page.wait_for_timeout(80)
 
     # a big tree that timed out: told as a timeout, drawn within the budget
     previous = (latest_job(live_server) or {}).get("id")
     page.get_by_role("button", name="Plan", exact=True).click()
     job = finished_job(live_server, previous)
-    assert job["params"]["options"] == {"goal_bias": 0, "step_size": 2}, job["params"]   # typed just before Plan: still taken
+    assert job["params"]["options"] == {"goal_bias": 0, "step_size": 2} and not job["params"]["bidirectional"], \
+        job["params"]   # typed just before Plan: still taken
     result = httpx.get(f"{live_server.url}/api/jobs/{job['id']}/result", timeout=10).json()
     assert result["status"] == "timeout" and result["graph_edges"] > 2 * EDGE_BUDGET, (result["status"],
                                                                                         result["graph_edges"])

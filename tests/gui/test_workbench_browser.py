@@ -56,6 +56,7 @@ def type_into(field, text: str) -> None:
 def choose(page, label: str, option: str) -> None:
     page.get_by_label(label, exact=True).click()
     page.get_by_role("option", name=option, exact=True).click()
+    page.wait_for_timeout(80)   # let viser's client send it (see type_into)
 
 
 def wait_text(page, text: str, timeout: int = WAIT_MS) -> None:
